@@ -54,6 +54,8 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Threads REQUIRED)
+# Mesh import (sim/mesh/): Debian's libassimp-dev.
+find_package(assimp 5 REQUIRED)
 
 # Warnings and optimisation shared by every target.
 add_library(orilla_options INTERFACE)

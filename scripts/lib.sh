@@ -4,7 +4,7 @@ set -euo pipefail
 ORILLA_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 ORILLA_BUILD=${ORILLA_BUILD:-$ORILLA_ROOT/build}
 ORILLA_PACKAGES=(cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev libgtest-dev libgmock-dev
-                 libbenchmark-dev)
+                 libbenchmark-dev libassimp-dev assimp-testmodels)
 
 orilla_install_packages() {
   local missing=()

@@ -15,6 +15,11 @@ set(ORILLA_HOST_SOURCES
   state_io.cpp
   boundary/boundary_set.cpp
   boundary/boundary_model.cpp
+  mesh/mesh.cpp
+  mesh/mesh_distance.cpp
+  mesh/mesh_sampler.cpp
+  mesh/mesh_cache.cpp
+  mesh/mesh_boundary.cpp
 )
 add_library(orilla_sim STATIC ${ORILLA_KERNEL_SOURCES} ${ORILLA_HOST_SOURCES})
 if(ORILLA_CUDA_ENABLED)
@@ -23,3 +28,4 @@ if(ORILLA_CUDA_ENABLED)
 endif()
 target_link_libraries(orilla_sim PUBLIC orilla_options nlohmann_json::nlohmann_json Eigen3::Eigen
                       Threads::Threads)
+target_link_libraries(orilla_sim PRIVATE assimp::assimp)

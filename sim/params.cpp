@@ -282,6 +282,14 @@ ParamTable makeFluidBlockTable() {
     b.vec3("min", ACCESS(FluidBlock, box.min), "m", "lower corner");
     b.vec3("max", ACCESS(FluidBlock, box.max), "m", "upper corner");
     b.vec3("velocity", ACCESS(FluidBlock, velocity), "m/s", "initial velocity");
+    // --- mesh fluid blocks (issue 6, docs/meshes.md) ---
+    b.text("mesh", ACCESS(FluidBlock, mesh),
+           "fill this closed mesh instead of min/max (relative to the scene file)");
+    b.vec3("transform.scale", ACCESS(FluidBlock, transform.scale), "", "mesh scale per axis");
+    b.vec3("transform.rotation", ACCESS(FluidBlock, transform.rotation), "deg",
+           "mesh rotation about x, then y, then z");
+    b.vec3("transform.translation", ACCESS(FluidBlock, transform.translation), "m",
+           "mesh translation (applied last)");
     return t;
 }
 
@@ -289,7 +297,8 @@ ParamTable makeBoundaryTable() {
     ParamTable t;
     Builder<BoundaryDesc> b{t};
     b.text("name", ACCESS(BoundaryDesc, name), "label");
-    b.choice("type", ACCESS(BoundaryDesc, type), {"box"}, "geometry (meshes come with issue 6)");
+    b.choice("type", ACCESS(BoundaryDesc, type), {"box", "mesh"},
+             "geometry: box (min, max, faces) or mesh (mesh, transform, sides)");
     b.vec3("min", ACCESS(BoundaryDesc, box.min), "m", "lower corner");
     b.vec3("max", ACCESS(BoundaryDesc, box.max), "m", "upper corner");
     b.choice("orientation", ACCESS(BoundaryDesc, orientation), {"inside", "outside"},
@@ -304,6 +313,17 @@ ParamTable makeBoundaryTable() {
     b.number("bc.value", ACCESS(BoundaryDesc, bc.value), -kInf, kInf, "m/s", "boundary value");
     b.number("beta", ACCESS(BoundaryDesc, beta), 0, 1, "", "tangential factor: 1 free slip, 0 no slip");
     b.vec3("velocity", ACCESS(BoundaryDesc, velocity), "m/s", "rigid surface velocity");
+    // --- mesh boundaries (issue 6, docs/meshes.md) ---
+    b.text("mesh", ACCESS(BoundaryDesc, mesh),
+           "type mesh: any file assimp reads (relative to the scene file)");
+    b.vec3("transform.scale", ACCESS(BoundaryDesc, transform.scale), "", "mesh scale per axis");
+    b.vec3("transform.rotation", ACCESS(BoundaryDesc, transform.rotation), "deg",
+           "mesh rotation about x, then y, then z");
+    b.vec3("transform.translation", ACCESS(BoundaryDesc, transform.translation), "m",
+           "mesh translation (applied last)");
+    b.choice("sides", ACCESS(BoundaryDesc, sides), {"auto", "one", "two"},
+             "two: an open sheet, sampled with offset 0, penetration = crossing it; auto: two "
+             "for an open mesh, one for a closed one");
     return t;
 }
 

@@ -82,6 +82,14 @@ struct BoundaryCondition {
     float gamma = 0.f, sigma = 1.f, value = 0.f;
 };
 
+// Mesh boundaries and fluid blocks (docs/meshes.md): scale, then rotation (degrees about x, then
+// y, then z), then translation, applied to the file's coordinates.
+struct MeshTransform {
+    Vec3 scale{1.f, 1.f, 1.f};
+    Vec3 rotation;
+    Vec3 translation;
+};
+
 struct BoundaryDesc {
     std::string name;
     std::string type = "box";
@@ -91,11 +99,19 @@ struct BoundaryDesc {
     BoundaryCondition bc;
     float beta = 1.f;  // tangential factor (1 free slip, 0 no slip)
     Vec3 velocity;     // rigid velocity of the surface [m/s]
+    // type "mesh": the file (resolved against the scene's folder by the loader, which also sets
+    // `box` to the transformed bounding box), its transform, and the sides that are walls:
+    // auto (two for an open mesh, one for a closed one) | one | two (an open sheet: offset 0).
+    std::string mesh;
+    MeshTransform transform;
+    std::string sides = "auto";
 };
 
 struct FluidBlock {
     Box box;
     Vec3 velocity;
+    std::string mesh;  // fill a closed mesh instead of the box (the loader sets `box` to its bounds)
+    MeshTransform transform;
 };
 
 struct ProbeDesc {

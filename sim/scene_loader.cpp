@@ -1,11 +1,13 @@
 #include "sim/scene_loader.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
 
 #include "sim/core/error.h"
+#include "sim/mesh/mesh.h"
 
 namespace orilla {
 
@@ -45,13 +47,13 @@ void validate(SceneDesc& s, const std::string& src) {
     auto at = [&](const std::string& ptr) { return src + ": " + ptr; };
     if (s.fluidBlocks.empty()) fail(at("/fluid_blocks"), "a scene needs at least one fluid block");
     for (size_t i = 0; i < s.fluidBlocks.size(); ++i)
-        if (!boxValid(s.fluidBlocks[i].box, s.dimension))
+        if (s.fluidBlocks[i].mesh.empty() && !boxValid(s.fluidBlocks[i].box, s.dimension))
             fail(at("/fluid_blocks/" + std::to_string(i)), "max must exceed min on every axis");
     std::set<std::string> names;
     for (size_t i = 0; i < s.boundaries.size(); ++i) {
         BoundaryDesc& b = s.boundaries[i];
         const std::string ptr = "/boundaries/" + std::to_string(i);
-        if (!boxValid(b.box, s.dimension)) fail(at(ptr), "max must exceed min on every axis");
+        if (b.mesh.empty() && !boxValid(b.box, s.dimension)) fail(at(ptr), "max must exceed min on every axis");
         if (b.name.empty()) b.name = "boundary" + std::to_string(i);
         if (!names.insert(b.name).second) fail(at(ptr + "/name"), "duplicate name '" + b.name + "'");
         if (b.faces.empty()) fail(at(ptr + "/faces"), "a boundary needs at least one face");
@@ -92,6 +94,58 @@ void validate(SceneDesc& s, const std::string& src) {
                                        std::to_string(static_cast<long long>(particles)) +
                                        " particles (limit 2e8)");
     if (particles < 1) fail(at("/fluid/spacing"), "larger than the fluid blocks: no particles");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Mesh boundaries and fluid blocks (issue 6, docs/meshes.md): the path is resolved against the
+// scene file's folder, the mesh imported once (mesh::loadMesh caches it for BoundarySet) and its
+// transformed bounding box becomes the entry's box (domain bounds, column height). The box keys
+// of a box and the mesh keys of a mesh are exclusive.
+void resolveMeshes(SceneDesc& s, const Json& doc, const std::string& src) {
+    namespace fs = std::filesystem;
+    auto resolve = [&](const std::string& file) {
+        const fs::path p(file);
+        return (p.is_absolute() ? p : fs::path(src).parent_path() / p).lexically_normal().string();
+    };
+    auto exclusive = [&](const char* array, size_t i, bool isMesh,
+                         std::initializer_list<const char*> boxKeys) {
+        const std::string ptr = src + ": /" + array + "/" + std::to_string(i);
+        if (!doc.contains(array) || !doc[array].is_array() || i >= doc[array].size()) return;
+        const Json& item = doc[array][i];
+        for (const char* k : boxKeys)
+            if (isMesh && item.contains(k))
+                fail(ptr + "/" + k, "a mesh entry takes its bounds from the mesh");
+        for (const char* k : {"mesh", "transform", "sides"})
+            if (!isMesh && item.contains(k))
+                fail(ptr + "/" + k, std::string("only for a mesh") +
+                                        (std::string(array) == "boundaries" ? " (type: mesh)" : ""));
+    };
+    auto load = [&](const std::string& ptr, std::string& file, const MeshTransform& t) {
+        if (s.dimension != 3) fail(src + ": " + ptr, "meshes need a 3-D scene (dimension 3)");
+        file = resolve(file);
+        try {
+            auto m = mesh::loadMesh(file, t);
+            return Box{m->report.min, m->report.max};
+        } catch (const Error& e) {
+            fail(src + ": " + ptr, e.what());
+        }
+    };
+    for (size_t i = 0; i < s.boundaries.size(); ++i) {
+        BoundaryDesc& b = s.boundaries[i];
+        const std::string ptr = "/boundaries/" + std::to_string(i);
+        const bool isMesh = b.type == "mesh";
+        exclusive("boundaries", i, isMesh, {"min", "max", "faces"});
+        if (!isMesh) continue;
+        if (b.mesh.empty()) fail(src + ": " + ptr + "/mesh", "missing (the mesh file)");
+        b.box = load(ptr + "/mesh", b.mesh, b.transform);
+    }
+    for (size_t i = 0; i < s.fluidBlocks.size(); ++i) {
+        FluidBlock& f = s.fluidBlocks[i];
+        const std::string ptr = "/fluid_blocks/" + std::to_string(i);
+        const bool isMesh = !f.mesh.empty();
+        exclusive("fluid_blocks", i, isMesh, {"min", "max"});
+        if (isMesh) f.box = load(ptr + "/mesh", f.mesh, f.transform);
+    }
 }
 
 }  // namespace
@@ -161,6 +215,7 @@ SceneDesc parseScene(Json doc, const std::string& source,
     readArray(doc, "fluid_blocks", fluidBlockParamTable(), s.fluidBlocks, source);
     readArray(doc, "boundaries", boundaryParamTable(), s.boundaries, source);
     readArray(doc, "probes", probeParamTable(), s.probes, source);
+    resolveMeshes(s, doc, source);
     validate(s, source);
     return s;
 }
@@ -196,6 +251,15 @@ Json sceneToJson(const SceneDesc& s) {
     };
     out["fluid_blocks"] = arrays(fluidBlockParamTable(), s.fluidBlocks);
     out["boundaries"] = arrays(boundaryParamTable(), s.boundaries);
+    // Only the keys of each entry's kind (a mesh's box comes from the mesh).
+    using Keys = std::vector<std::string>;
+    for (size_t i = 0; i < s.fluidBlocks.size(); ++i)
+        for (const auto& k : s.fluidBlocks[i].mesh.empty() ? Keys{"mesh", "transform"} : Keys{"min", "max"})
+            out["fluid_blocks"][i].erase(k);
+    for (size_t i = 0; i < s.boundaries.size(); ++i)
+        for (const auto& k : s.boundaries[i].type == "mesh" ? Keys{"min", "max", "faces"}
+                                                             : Keys{"mesh", "transform", "sides"})
+            out["boundaries"][i].erase(k);
     out["probes"] = arrays(probeParamTable(), s.probes);
     return out;
 }

@@ -10,6 +10,7 @@
 #include "sim/core/error.h"
 #include "sim/core/parallel.h"
 #include "sim/integrator.h"
+#include "sim/mesh/mesh_boundary.h"
 
 namespace orilla {
 
@@ -93,6 +94,11 @@ std::vector<FluidSeed> initialFluid(const SceneDesc& s) {
         return std::max(0, static_cast<int>(std::floor((b - a) / sp + 1e-3f)));
     };
     for (const auto& b : s.fluidBlocks) {
+        if (!b.mesh.empty()) {  // a closed mesh filled on the same lattice (sim/mesh/mesh_boundary.h)
+            for (const Vec3& p : mesh::fillMesh(b, sp, s.dimension))
+                out.push_back(FluidSeed{toVec4(p), toVec4(b.velocity)});
+            continue;
+        }
         const int nx = count(b.box.min.x, b.box.max.x), nz = count(b.box.min.z, b.box.max.z);
         const int ny = s.dimension == 3 ? count(b.box.min.y, b.box.max.y) : 1;
         const Vec3 v = s.dimension == 3 ? b.velocity : Vec3{b.velocity.x, 0.f, b.velocity.z};

@@ -5,6 +5,7 @@
 #include <tuple>
 
 #include "sim/core/error.h"
+#include "sim/mesh/mesh_boundary.h"
 
 namespace orilla {
 
@@ -61,6 +62,13 @@ std::vector<BoundarySample> sampleBox(const BoundaryDesc& desc, int boundaryId, 
     return out;
 }
 
+struct BoundarySet::MeshArrays {
+    mesh::DistanceData host;
+    Buffer<float> phi;
+    Buffer<BvhNode> nodes;
+    Buffer<MeshTriangle> tris;
+};
+
 void BoundarySet::build(const SceneDesc& scene, Backend backend, const GridGeometry& geometry,
                         float spacing, float offset) {
     m_spacing = spacing;
@@ -68,11 +76,46 @@ void BoundarySet::build(const SceneDesc& scene, Backend backend, const GridGeome
     std::vector<BoundarySample> samples;
     std::vector<Vec3> velocities;
     m_hostSurfaces.clear();
+    m_meshes.clear();
+    std::vector<Surface> deviceSurfaces;
+    int nextSurfaceId = 0;  // a box uses 6 ids (one per face), a mesh one per face group
     for (size_t b = 0; b < scene.boundaries.size(); ++b) {
         const BoundaryDesc& d = scene.boundaries[b];
+        if (d.type == "mesh") {
+            // Exact distances within 4 sample spacings (more than a kernel support at 1.9 R_f).
+            mesh::MeshBoundary mb = mesh::buildMeshBoundary(d, spacing, offset, 4.f * spacing);
+            for (size_t i = 0; i < mb.samples.position.size(); ++i)
+                samples.push_back(BoundarySample{mb.samples.position[i], static_cast<int>(b),
+                                                 nextSurfaceId + mb.samples.surface[i]});
+            nextSurfaceId += mb.samples.groups;
+            velocities.push_back(d.velocity);
+            auto arrays = std::make_shared<MeshArrays>();
+            arrays->host = std::move(mb.distance);
+            for (auto* buf : {&arrays->phi}) buf->setBackend(backend);
+            arrays->nodes.setBackend(backend);
+            arrays->tris.setBackend(backend);
+            arrays->phi.upload(arrays->host.phi);
+            arrays->nodes.upload(arrays->host.nodes);
+            arrays->tris.upload(arrays->host.tris);
+            Surface surf;
+            surf.kind = 1;
+            surf.min = mb.mesh->report.min;
+            surf.max = mb.mesh->report.max;
+            surf.velocity = d.velocity;
+            surf.inside = d.orientation == "inside";
+            surf.dimension = scene.dimension;
+            surf.mesh = arrays->host.field();
+            m_hostSurfaces.push_back(surf);
+            surf.mesh.phi = arrays->phi.data();
+            surf.mesh.nodes = arrays->nodes.data();
+            surf.mesh.tris = arrays->tris.data();
+            deviceSurfaces.push_back(surf);
+            m_meshes.push_back(std::move(arrays));
+            continue;
+        }
         std::vector<BoundarySample> s =
-            sampleBox(d, static_cast<int>(b), static_cast<int>(6 * b), spacing, offset,
-                      scene.dimension);
+            sampleBox(d, static_cast<int>(b), nextSurfaceId, spacing, offset, scene.dimension);
+        nextSurfaceId += 6;
         samples.insert(samples.end(), s.begin(), s.end());
         velocities.push_back(d.velocity);
         Surface surf;
@@ -83,6 +126,7 @@ void BoundarySet::build(const SceneDesc& scene, Backend backend, const GridGeome
         surf.faces = faceMask(d.faces);
         surf.dimension = scene.dimension;
         m_hostSurfaces.push_back(surf);
+        deviceSurfaces.push_back(surf);
     }
     m_n = static_cast<int>(samples.size());
     // Sort by cell once (host counting sort through the CPU grid, then upload).
@@ -106,7 +150,7 @@ void BoundarySet::build(const SceneDesc& scene, Backend backend, const GridGeome
     m_boundaryId.upload(bid);
     m_surfaceId.upload(sid);
     m_velocity.upload(velocities);
-    m_surfaces.upload(m_hostSurfaces);
+    m_surfaces.upload(deviceSurfaces);
     m_grid = NeighborGrid(backend, geometry);
     m_grid.build(m_x.data(), m_n);  // already sorted: the permutation is the identity
 }

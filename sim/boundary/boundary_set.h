@@ -5,6 +5,7 @@
 // the fluid particle's own cell coordinates.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -20,7 +21,7 @@ struct BoundarySample {
     int surfaceId = 0;
 };
 
-// Samples the walls of `desc` (a box) on a lattice of at most `spacing`, `offset` behind the surface
+// Samples the walls of `desc` (a box; meshes: sim/mesh/mesh_boundary.h) on a lattice of at most `spacing`, `offset` behind the surface
 // (outwards for a container, inwards for an obstacle). Edges and corners are sampled explicitly;
 // samples shared by two faces are kept once, by the first face. Deterministic.
 std::vector<BoundarySample> sampleBox(const BoundaryDesc& desc, int boundaryId, int firstSurfaceId,
@@ -60,6 +61,10 @@ private:
     Buffer<Surface> m_surfaces;
     std::vector<Surface> m_hostSurfaces;
     NeighborGrid m_grid;
+    // Mesh boundaries: the host arrays behind m_hostSurfaces' MeshFields and their copies on the
+    // backend behind m_surfaces'.
+    struct MeshArrays;
+    std::vector<std::shared_ptr<MeshArrays>> m_meshes;
 };
 
 }  // namespace orilla

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "sim/core/vec.h"
+#include "sim/mesh/mesh_field.h"
 
 namespace orilla {
 
@@ -17,9 +18,12 @@ struct Surface {
     int inside = 1;          // 1: container (fluid within), 0: obstacle (fluid outside)
     unsigned faces = 63;     // container walls present (open faces are not walls)
     int dimension = 3;
+    int kind = 0;            // 0: a box (min, max above); 1: a mesh (min, max: its bounds)
+    MeshField mesh;          // kind 1: the mesh's signed distance (sim/mesh/mesh_field.h)
 
     // Signed distance to the walls, positive on the fluid side.
     SPH_HOST_DEVICE float signedDistance(Vec3 p) const {
+        if (kind == 1) return mesh.signedDistance(p);
         if (inside) {
             float d = 3.4e38f;
             if (faces & kFaceMinusX) d = fminf(d, p.x - min.x);
