@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "sim/core/error.h"
+#include "sim/mesh/mesh_cache.h"
 
 namespace orilla::app {
 
@@ -58,6 +59,9 @@ bool parseRunOption(Args& args, RunOptions& o) {
     } else if (a == "--resume") {
         args.next();
         o.resumeDir = args.value("--resume");
+    } else if (a == "--no-cache") {  // mesh samples: recompute, do not read or write the cache
+        args.next();
+        mesh::setCacheEnabled(false);
     } else if (a == "--quiet" || a == "-q") {
         args.next();
         o.quiet = true;

@@ -5,6 +5,7 @@
 
 #include "app/bench.h"
 #include "app/cli.h"
+#include "app/mesh_info.h"
 #include "app/runner.h"
 #include "sim/core/error.h"
 
@@ -21,10 +22,13 @@ const char* kUsage =
     "      --set key=value         override a scene parameter (repeatable), e.g. solver.eta=0.005\n"
     "      --resume DIR            continue from the latest snapshot in DIR/snapshots\n"
     "      --quiet                 no progress line\n"
+    "      --no-cache              recompute mesh samples (no read or write of ~/.cache/orilla)\n"
     "  bench         time the dam break per pass\n"
     "      --particles 10000,100000  --support 2,2.4  --steps 20  --warmup 5\n"
     "      --iterations 3 | --eta 0.01   --cell-size auto|support|half_support|double_support   --prune   --backend ...\n"
     "      --json FILE\n"
+    "  mesh-info FILE  import a mesh (any assimp format), check it, sample it, report coverage\n"
+    "      --spacing S   --write-samples OUT.ply (samples in the mesh's coordinates)   --no-cache\n"
     "\n"
     "exit codes: 0 success, 1 bad input or error, 2 usage, 3 the simulation diverged\n";
 
@@ -53,6 +57,7 @@ int main(int argc, char** argv) {
     try {
         if (command == "run") return runMain(argc, argv);
         if (command == "bench") return orilla::app::benchCommand(argc, argv);
+        if (command == "mesh-info") return orilla::app::meshInfoCommand(argc, argv);
         std::fprintf(stderr, "orilla: unknown command '%s'\n\n%s", command.c_str(), kUsage);
         return 2;
     } catch (const std::exception& e) {

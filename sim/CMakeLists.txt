@@ -20,6 +20,7 @@ set(ORILLA_HOST_SOURCES
   mesh/mesh_sampler.cpp
   mesh/mesh_cache.cpp
   mesh/mesh_boundary.cpp
+  mesh/primitives.cpp
 )
 add_library(orilla_sim STATIC ${ORILLA_KERNEL_SOURCES} ${ORILLA_HOST_SOURCES})
 if(ORILLA_CUDA_ENABLED)
