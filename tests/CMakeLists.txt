@@ -7,6 +7,8 @@ add_executable(orilla_tests
   unit/grid_test.cpp
   unit/scene_loader_test.cpp
   unit/boundary_test.cpp
+  unit/mesh_test.cpp
+  physics/mesh_dam_break_test.cpp
   physics/hydrostatic_test.cpp
   physics/martin_moyce_test.cpp
   physics/determinism_test.cpp
@@ -15,7 +17,8 @@ add_executable(orilla_tests
 )
 target_link_libraries(orilla_tests PRIVATE orilla_app GTest::gtest GTest::gtest_main)
 target_compile_definitions(orilla_tests PRIVATE
-  ORILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ORILLA_BINARY="$<TARGET_FILE:orilla>")
+  ORILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ORILLA_BINARY="$<TARGET_FILE:orilla>"
+  ORILLA_ASSIMP_MODELS="/usr/share/assimp/models")  # Debian's assimp-testmodels
 add_dependencies(orilla_tests orilla)
 # GCC 12 reports a false -Wrestrict inside std::string (GCC bug 105329).
 target_compile_options(orilla_tests PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)

@@ -152,10 +152,13 @@ SurfaceSamples sampleSurface(const TriMesh& m, const SampleOptions& o, const Mes
     // the corners.
     std::vector<Vec3> vertexNormal(m.vertices.size());
     std::vector<int> vertexTri(m.vertices.size(), -1);
+    // Angle-weighted (a box corner: the diagonal, whatever the triangulation of its faces).
     for (int t = 0; t < nt; ++t)
         for (int k = 0; k < 3; ++k) {
             const int v = m.triangles[t][k];
-            vertexNormal[v] += fn[t];
+            const Vec3 p = m.vertices[v], e1 = unit(m.vertices[m.triangles[t][(k + 1) % 3]] - p),
+                       e2 = unit(m.vertices[m.triangles[t][(k + 2) % 3]] - p);
+            vertexNormal[v] += fn[t] * std::acos(std::clamp(dot(e1, e2), -1.f, 1.f));
             if (vertexTri[v] < 0) vertexTri[v] = t;
         }
     std::vector<float> vertexMinDot(m.vertices.size(), 1.f);
