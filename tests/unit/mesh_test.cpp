@@ -245,7 +245,8 @@ TEST(MeshDistance, OpenSheetIsUnsigned) {
     DistanceOptions o;
     o.twoSided = true;
     o.exactBand = 0.1f;
-    const MeshField f = buildDistance(m, o).field();
+    const DistanceData d = buildDistance(m, o);  // owns the arrays the field points into
+    const MeshField f = d.field();
     EXPECT_NEAR(f.signedDistance(Vec3{0.1f, 0.1f, 0.05f}), 0.05f, 1e-6f);
     EXPECT_NEAR(f.signedDistance(Vec3{0.1f, 0.1f, -0.05f}), 0.05f, 1e-6f);
     EXPECT_GT(f.signedDistance(Vec3{0.f, 0.f, -0.7f}), 0.f);
