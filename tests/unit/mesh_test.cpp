@@ -9,6 +9,7 @@
 #include <fstream>
 #include <random>
 #include <set>
+#include <sstream>
 
 #include "sim/core/error.h"
 #include "sim/mesh/mesh.h"
@@ -490,4 +491,49 @@ TEST(MeshCache, StoresReusesAndSkips) {
     EXPECT_EQ(files, 1u);
     setCacheEnabled(true);
     unsetenv("XDG_CACHE_HOME");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The command line
+
+TEST(MeshInfo, ReportsWritesSamplesAndFailsCleanly) {
+    const std::string dir = test::tempDir("mesh_info");
+    const std::string box = test::sourcePath("assets/meshes/box.obj");
+    std::string out;
+    ASSERT_EQ(test::runOrilla("mesh-info " + box + " --spacing 0.05 --no-cache --write-samples " +
+                                  dir + "/a.ply",
+                              &out, "ORILLA_THREADS=1"),
+              0)
+        << out;
+    EXPECT_NE(out.find("watertight:      yes"), std::string::npos) << out;
+    EXPECT_NE(out.find("surface ids:     6"), std::string::npos) << out;
+    EXPECT_NE(out.find("largest gap"), std::string::npos) << out;
+    // The same samples at another thread count; in the mesh's own coordinates (the unit cube).
+    ASSERT_EQ(test::runOrilla("mesh-info " + box + " --spacing 0.05 --no-cache --write-samples " +
+                                  dir + "/b.ply",
+                              &out, "ORILLA_THREADS=2"),
+              0);
+    const std::string a = test::readText(dir + "/a.ply");
+    EXPECT_EQ(a, test::readText(dir + "/b.ply"));
+    std::istringstream ply(a.substr(a.find("end_header\n") + 11));
+    float x, y, z;
+    size_t n = 0;
+    while (ply >> x >> y >> z) {
+        ++n;
+        EXPECT_TRUE(x >= -1e-6f && x <= 1 + 1e-6f && y >= -1e-6f && y <= 1 + 1e-6f && z >= -1e-6f &&
+                    z <= 1 + 1e-6f);
+    }
+    EXPECT_GT(n, 6 / (0.05 * 0.05));
+    // Errors: a missing file, a file assimp cannot read; exit 1 with the file's name.
+    EXPECT_EQ(test::runOrilla("mesh-info " + dir + "/none.stl --spacing 0.1", &out), 1);
+    EXPECT_NE(out.find(dir + "/none.stl"), std::string::npos) << out;
+    std::ofstream(dir + "/junk.ply") << "ply\nformat nonsense\n";
+    EXPECT_EQ(test::runOrilla("mesh-info " + dir + "/junk.ply --spacing 0.1", &out), 1);
+    EXPECT_NE(out.find("junk.ply"), std::string::npos) << out;
+    // A scene naming a missing mesh: the scene file, the pointer and the mesh file.
+    const std::string scene = writeScene(dir, R"({"type": "mesh", "mesh": "gone.obj"})",
+                                         R"({"min": [0, 0, 0], "max": [0.1, 0.1, 0.1]})");
+    EXPECT_EQ(test::runOrilla("run " + scene + " --steps 1 --out " + dir + "/o", &out), 1);
+    EXPECT_NE(out.find("/boundaries/0/mesh"), std::string::npos) << out;
+    EXPECT_NE(out.find("gone.obj"), std::string::npos) << out;
 }
