@@ -134,7 +134,9 @@ DistanceData buildDistance(const TriMesh& mesh, const DistanceOptions& o) {
     Vec3 lo = out.nodes[0].lo, hi = out.nodes[0].hi;
     const Vec3 ext = hi - lo;
     const float maxExt = std::max({ext.x, ext.y, ext.z});
-    float c = std::max(maxExt / 64.f, o.cellHint);
+    // Coarse: the grid only answers "far from the surface"; near it the BVH does (bbox/32 keeps
+    // the host build of a 1M-triangle mesh around a second).
+    float c = std::max(maxExt / 32.f, o.cellHint);
     MeshField& f = out.params;
     f.twoSided = o.twoSided;
     f.orient = o.obstacle ? 1.f : -1.f;

@@ -14,7 +14,7 @@ struct DistanceOptions {
     bool twoSided = false;
     bool obstacle = true;   // positive outside the mesh (false: a container, positive inside)
     float exactBand = 0.f;  // exact distances where the coarse value is below this (>= c sqrt 3)
-    float cellHint = 0.f;   // coarse cell edge at least this (0: bounding box / 64)
+    float cellHint = 0.f;   // coarse cell edge at least this (0: bounding box / 32)
 };
 
 struct DistanceData {

@@ -203,9 +203,12 @@ TEST(MeshDistance, MatchesBruteForceAndWindingNumber) {
                                             : makeTorus(0.35f, 0.15f, 32, 16);
         analyzeMesh(m, "shape");
         DistanceOptions o;
-        o.exactBand = 0.1f;
+        o.exactBand = 0.15f;
         const DistanceData d = buildDistance(m, o);
         const MeshField f = d.field();
+        // The exact search runs where the coarse value is below exactBand: certainly where the
+        // true distance is below exactBand - c sqrt 3.
+        const double exactFor = f.exactBand - 1.7321 * 1.001 * f.cell;
         std::mt19937 rng(7 + shape);
         std::uniform_real_distribution<float> u(-0.8f, 1.2f);
         int near = 0;
@@ -222,7 +225,7 @@ TEST(MeshDistance, MatchesBruteForceAndWindingNumber) {
             const Vec3 hi = f.origin + Vec3{f.cell * (f.nx - 1), f.cell * (f.ny - 1), f.cell * (f.nz - 1)};
             const bool inGrid = vmin(vmax(p, f.origin), hi).x == p.x && vmin(vmax(p, f.origin), hi).y == p.y &&
                                 vmin(vmax(p, f.origin), hi).z == p.z;
-            if (std::abs(ref) < o.exactBand) {
+            if (std::abs(ref) < exactFor) {
                 ++near;
                 EXPECT_NEAR(phi, ref, 1e-5) << shape;
             } else if (inGrid) {
