@@ -1,6 +1,7 @@
 #include "sim/mesh/mesh_boundary.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include "sim/core/error.h"
 #include "sim/core/parallel.h"
@@ -18,6 +19,11 @@ MeshBoundary buildMeshBoundary(const BoundaryDesc& d, float spacing, float offse
                                float exactBand) {
     MeshBoundary b;
     b.mesh = loadMesh(d.mesh, d.transform);
+    // A mesh a few samples across is almost certainly in the wrong units (mm for m).
+    const float diag = length(b.mesh->report.max - b.mesh->report.min);
+    if (diag < 3.f * spacing)
+        std::fprintf(stderr, "%s: warning: the mesh is %.3g sample spacings across (wrong units? "
+                             "use transform.scale)\n", d.mesh.c_str(), diag / spacing);
     b.twoSided = isTwoSided(d, b.mesh->report);
     // method.md, "Thin sheets": an open sheet is sampled two-sided with offset 0.
     b.offset = b.twoSided ? 0.f : offset;
