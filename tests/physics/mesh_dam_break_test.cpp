@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <tuple>
+
+#include "sim/core/backend.h"
 
 #include "sim/mesh/primitives.h"
 #include "sim/scene_loader.h"
@@ -15,16 +18,20 @@ using namespace orilla;
 
 namespace {
 
-class MeshDamBreak : public ::testing::TestWithParam<const char*> {};
+// (boundary method, backend)
+class MeshDamBreak : public ::testing::TestWithParam<std::tuple<const char*, const char*>> {};
 
 TEST_P(MeshDamBreak, NoPenetrationAroundMeshObstacles) {
-    const std::string dir = test::tempDir(std::string("mesh_dam_break_") + GetParam());
+    const char* method = std::get<0>(GetParam());
+    const Backend backend = std::string(std::get<1>(GetParam())) == "cuda" ? Backend::Cuda : Backend::Cpu;
+    if (backend == Backend::Cuda && !cudaAvailable()) GTEST_SKIP() << "no CUDA device";
+    const std::string dir = test::tempDir(std::string("mesh_dam_break_") + method + std::get<1>(GetParam()));
     mesh::writeStl(mesh::makeCylinder(0.5f, 1.f, 48), dir + "/cylinder.stl");
     mesh::writeObj(mesh::makeBox(Vec3{0, 0, 0}, Vec3{1, 1, 1}), dir + "/cube.obj");
     const std::string path = dir + "/scene.json";
     std::ofstream(path) << R"({"version": 1, "name": "mesh_dam_break", "dimension": 3,
       "fluid": {"spacing": 0.02}, "time": {"step": "cfl", "dt": 0.004, "duration": 0.6},
-      "boundary": {"method": ")" << GetParam() << R"("},
+      "boundary": {"method": ")" << method << R"("},
       "fluid_blocks": [{"min": [0, 0, 0], "max": [0.16, 0.24, 0.3]}],
       "boundaries": [
         {"name": "tank", "type": "box", "min": [0, 0, 0], "max": [0.6, 0.24, 0.4]},
@@ -34,16 +41,29 @@ TEST_P(MeshDamBreak, NoPenetrationAroundMeshObstacles) {
          "transform": {"scale": [0.08, 0.08, 0.08], "rotation": [0, 0, 45],
                        "translation": [0.45, 0.12, 0]}}]})";
     const SceneDesc scene = loadScene(path);
-    Simulation sim(scene, Backend::Cpu);
+    Simulation sim(scene, backend);
     ASSERT_GT(sim.fluidCount(), 900);
+    const Simulation reference(scene, Backend::Cpu);
+    EXPECT_EQ(sim.fluidCount(), reference.fluidCount());  // the same fill on every backend
+    long checked = 0;
     long worst = 0;
     double reached = 0;
     while (sim.time() < scene.time.duration) {
         sim.step();
         worst = std::max(worst, sim.stats().penetrating);
-        for (const Vec4& x : sim.state().x) reached = std::max(reached, double(x.x));
+        const std::vector<Vec4> xs = sim.state().x;
+        for (const Vec4& x : xs) reached = std::max(reached, double(x.x));
+        // The backend's count (computeStats, on the device for CUDA) against the host's
+        // evaluation of the same signed distances, every 10 steps.
+        if (sim.stepIndex() % 10 == 0) {
+            const BoundaryView rv = reference.boundaryView();
+            long host = 0;
+            for (const Vec4& x : xs) host += rv.surfaces.signedDistance(xyz(x)) < 0.f;
+            EXPECT_EQ(host, sim.stats().penetrating) << "step " << sim.stepIndex();
+            ++checked;
+        }
         if (sim.stats().penetrating) {
-            const BoundaryView bv = sim.boundaryView();
+            const BoundaryView bv = reference.boundaryView();  // host pointers
             for (const Vec4& x : sim.state().x)
                 for (int k = 0; k < bv.surfaces.count; ++k)
                     if (bv.surfaces.items[k].signedDistance(xyz(x)) < 0)
@@ -55,8 +75,11 @@ TEST_P(MeshDamBreak, NoPenetrationAroundMeshObstacles) {
     EXPECT_EQ(worst, 0) << "particles behind a surface at t = " << sim.time();
     EXPECT_EQ(sim.stats().lost, 0);
     EXPECT_GT(reached, 0.45);  // the front passed both obstacles
+    EXPECT_GT(checked, 5);
 }
 
-INSTANTIATE_TEST_SUITE_P(Methods, MeshDamBreak, ::testing::Values("akinci2012"));
+INSTANTIATE_TEST_SUITE_P(Methods, MeshDamBreak,
+                         ::testing::Combine(::testing::Values("akinci2012"),
+                                            ::testing::Values("cpu", "cuda")));
 
 }  // namespace
