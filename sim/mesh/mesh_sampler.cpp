@@ -188,8 +188,17 @@ SurfaceSamples sampleSurface(const TriMesh& m, const SampleOptions& o, const Mes
         }
         i = j;
     }
+    // Corners and edge points closer than 0.3 s to a kept one with a compatible normal are
+    // dropped: a finely tessellated rim (an open scan) would otherwise put a sample on every
+    // vertex. Coverage does not depend on them: the face passes below cover every point.
+    const float featureMin = 0.3f * s;
+    auto crowded = [&](Vec3 p, Vec3 n) {
+        return grid.any(p, featureMin, [&](int id) {
+            return dot(normal[id], n) >= 0.5f && length2(out.position[id] - p) < featureMin * featureMin;
+        });
+    };
     for (size_t v = 0; v < m.vertices.size(); ++v)
-        if (corner[v]) {
+        if (corner[v] && !crowded(m.vertices[v], unit(vertexNormal[v]))) {
             add(m.vertices[v], unit(vertexNormal[v]), group[vertexTri[v]],
                 1.f / std::max(vertexMinDot[v], 0.3f));
             ++out.corners;
@@ -198,7 +207,9 @@ SurfaceSamples sampleSurface(const TriMesh& m, const SampleOptions& o, const Mes
         const Vec3 a = m.vertices[f.a], b = m.vertices[f.b];
         const int n = std::max(1, static_cast<int>(std::ceil(length(b - a) / s - 1e-4f)));
         for (int k = 1; k < n; ++k) {
-            add(a + (b - a) * (float(k) / n), f.n, group[f.tri], 1.f / std::max(f.minDot, 0.3f));
+            const Vec3 p = a + (b - a) * (float(k) / n);
+            if (crowded(p, f.n)) continue;
+            add(p, f.n, group[f.tri], 1.f / std::max(f.minDot, 0.3f));
             ++out.edgeSamples;
         }
     }

@@ -11,7 +11,7 @@
 
 namespace orilla::mesh {
 
-constexpr int kSamplerVersion = 1;  // part of the cache key: bump when the samples change
+constexpr int kSamplerVersion = 2;  // part of the cache key: bump when the samples change
 
 struct SampleOptions {
     float spacing = 0.f;
