@@ -105,7 +105,10 @@ void resolveMeshes(SceneDesc& s, const Json& doc, const std::string& src) {
     namespace fs = std::filesystem;
     auto resolve = [&](const std::string& file) {
         const fs::path p(file);
-        return (p.is_absolute() ? p : fs::path(src).parent_path() / p).lexically_normal().string();
+        // Absolute, so that params.json (written elsewhere) finds it too.
+        std::error_code ec;
+        const fs::path full = p.is_absolute() ? p : fs::absolute(fs::path(src).parent_path() / p, ec);
+        return full.lexically_normal().string();
     };
     auto exclusive = [&](const char* array, size_t i, bool isMesh,
                          std::initializer_list<const char*> boxKeys) {

@@ -455,6 +455,13 @@ TEST(MeshScene, KeysPathsAndRoundTrip) {
         R"({"min": [0.1, 0.1, 1.1], "max": [0.5, 0.5, 1.5]})");
     const SceneDesc s = loadScene(path);
     EXPECT_TRUE(fs::path(s.boundaries[0].mesh).is_absolute());
+    {  // a scene named by a relative path: the mesh path is still absolute
+        const fs::path cwd = fs::current_path();
+        fs::current_path(dir);
+        const SceneDesc rel = loadScene("scene.json");
+        fs::current_path(cwd);
+        EXPECT_EQ(rel.boundaries[0].mesh, fs::path(dir + "/meshes/cube.obj").lexically_normal().string());
+    }
     EXPECT_NEAR(s.boundaries[0].box.max.x, 2.f, 1e-6f);
     EXPECT_NEAR(s.boundaries[0].box.min.z, 1.f, 1e-6f);
     const Json j = sceneToJson(s);
