@@ -393,6 +393,7 @@ TEST(MeshFill, VolumeWithinThreePercent) {
         auto m = loadMesh(b.mesh, b.transform);
         const double v = fillMesh(b, s, 3).size() * double(s) * s * s;
         EXPECT_NEAR(v / m->report.volume, 1.0, 0.03) << f;
+        std::printf("fill %-10s N s^3 / V = %.4f\n", f, v / m->report.volume);
     }
     // Through a scene: a sphere block in a box tank, and a box block minus a sphere obstacle
     // (particles closer than the clearance to a solid removed: expected = block - dilated sphere).
@@ -407,6 +408,7 @@ TEST(MeshFill, VolumeWithinThreePercent) {
     const double clearance = simB.derived().fillClearance - 0.01 * s;
     const double expected = 0.6 * 0.6 * 0.6 - 4.0 / 3.0 * M_PI * std::pow(0.2 + clearance, 3);
     EXPECT_NEAR(simB.fluidCount() * s * s * s / expected, 1.0, 0.03);
+    std::printf("fill box minus sphere: N s^3 / expected = %.4f\n", simB.fluidCount() * s * s * s / expected);
     // No particle starts inside or within the clearance of the obstacle.
     auto sph = loadMesh(b.boundaries[1].mesh, {});
     const DistanceData d = buildDistance(sph->mesh, DistanceOptions{false, true, 0.1f, 0.f});
