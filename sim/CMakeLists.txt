@@ -7,13 +7,14 @@ set(ORILLA_KERNEL_SOURCES
   simulation.cpp
   probes.cpp
   boundary/akinci2012.cpp
+  boundary/perea_cordero.cpp
+  boundary/boundary_set.cpp
 )
 set(ORILLA_HOST_SOURCES
   core/thread_pool.cpp
   params.cpp
   scene_loader.cpp
   state_io.cpp
-  boundary/boundary_set.cpp
   boundary/boundary_model.cpp
 )
 add_library(orilla_sim STATIC ${ORILLA_KERNEL_SOURCES} ${ORILLA_HOST_SOURCES})

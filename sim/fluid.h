@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include "sim/core/memory.h"
 #include "sim/core/vec.h"
@@ -27,6 +28,12 @@ struct FluidView {
     float* rho = nullptr;    // density at xEval
     float* rhoPred = nullptr;  // PCISPH predicted density
     int* neighbours = nullptr;  // fluid neighbours within the support (density pass)
+    // Wall fields of a restricting boundary model (null otherwise): P' (eq. 20) and rho' (eq. 22)
+    // of the last step, < 0 where none (reordered by every sort: the next solve may read them),
+    // and the per-particle outcome flags of the last restriction (WallFlag).
+    float* pWall = nullptr;
+    float* rhoWall = nullptr;
+    uint32_t* wallFlags = nullptr;
 };
 
 class FluidArrays {
@@ -48,6 +55,17 @@ public:
         neighbours.setBackend(b);
         neighbours.resize(n);
     }
+    // The wall fields (FluidView::pWall, rhoWall, wallFlags), for models that write them.
+    void allocateWallFields(Backend b) {
+        for (Buffer<float>* buf : {&pWall, &rhoWall}) {
+            buf->setBackend(b);
+            buf->upload(std::vector<float>(static_cast<size_t>(m_n), -1.f));
+        }
+        wallFlags.setBackend(b);
+        wallFlags.resize(m_n);
+        wallFlags.zero();
+    }
+    bool hasWallFields() const { return pWall.size() == static_cast<size_t>(m_n) && m_n > 0; }
     int size() const { return m_n; }
 
     FluidView view(float mass) {
@@ -66,6 +84,11 @@ public:
         f.rho = rho.data();
         f.rhoPred = rhoPred.data();
         f.neighbours = neighbours.data();
+        if (hasWallFields()) {
+            f.pWall = pWall.data();
+            f.rhoWall = rhoWall.data();
+            f.wallFlags = wallFlags.data();
+        }
         return f;
     }
 
@@ -73,6 +96,8 @@ public:
     Buffer<float> p, rho, rhoPred;
     Buffer<uint32_t> id;
     Buffer<int> neighbours;
+    Buffer<float> pWall, rhoWall;
+    Buffer<uint32_t> wallFlags;
     // Targets of the gathers after a sort (swapped in).
     Buffer<Vec4> scratch4;
     Buffer<float> scratch1;

@@ -156,6 +156,28 @@ struct Builder {
     ParamInfo& vec3(std::string key, Access a, std::string unit, std::string help) {
         return entry(std::move(key), ParamKind::Vector3, a, std::move(help), std::move(unit));
     }
+    // A number, or a keyword standing for "not set" (an unset std::optional<float>).
+    template <class Access>
+    ParamInfo& numberOr(std::string key, Access access, std::string word, double lo, double hi,
+                        std::string unit, std::string help) {
+        ParamInfo& p = entry(std::move(key), ParamKind::NumberOrAuto, access, std::move(help),
+                             std::move(unit));
+        p.minValue = lo;
+        p.maxValue = hi;
+        p.choices = {word};
+        p.get = [access, word](const void* o) -> Json {
+            const std::optional<float>& v = access(*const_cast<Obj*>(static_cast<const Obj*>(o)));
+            return v ? Json(decimal(*v)) : Json(word);
+        };
+        p.set = [access, word](const ParamInfo& info, void* o, const Json& v,
+                               const std::string& where) {
+            std::optional<float>& value = access(*static_cast<Obj*>(o));
+            if (v.is_string() && v.get<std::string>() == word) value.reset();
+            else if (v.is_number()) value = static_cast<float>(readNumber(info, v, where));
+            else fail(where, "expected a number or \"" + word + "\", got " + show(v));
+        };
+        return p;
+    }
     template <class Access>
     ParamInfo& flag(std::string key, Access a, std::string help) {
         return entry(std::move(key), ParamKind::Boolean, a, std::move(help), "");
@@ -230,10 +252,11 @@ ParamTable makeSceneTable() {
     b.positive("damping.time_scale", ACCESS(SceneDesc, damping.timeScale), "s",
                "velocity decay time of the settling phase");
 
-    b.choice("boundary.method", ACCESS(SceneDesc, boundary.method), {"akinci2012"},
-             "boundary model (perea_cordero, oger2006 and becker2009 come in their own issues)");
-    b.choice("boundary.reading", ACCESS(SceneDesc, boundary.reading), {"default"},
-             "reading of the method's paper");
+    b.choice("boundary.method", ACCESS(SceneDesc, boundary.method), {"akinci2012", "perea_cordero"},
+             "boundary model (oger2006 and becker2009 come in their own issues)");
+    b.choice("boundary.reading", ACCESS(SceneDesc, boundary.reading), {"default", "paper_literal"},
+             "reading of the method's paper: default (the stable reading of "
+             "../shared/spec/method.md) or paper_literal (perea_cordero: the switches as printed)");
     b.positive("boundary.spacing", ACCESS(SceneDesc, boundary.spacing), "R_f",
                "boundary sample spacing in units of R_f (printed: 1.9)");
     b.positive("boundary.radius_factor", ACCESS(SceneDesc, boundary.radiusFactor), "R_f",
@@ -252,6 +275,47 @@ ParamTable makeSceneTable() {
              {"single", "mirrored"},
              "single: p_i/rho_i^2 as baselines.md prints it; mirrored: p_k = p_i in the symmetric "
              "term (2 p_i/rho_i^2)");
+
+    // Perea-Cordero switches (../shared/spec/method.md, "Switches"; docs/method.md).
+#define PC(field) ACCESS(SceneDesc, boundary.pereaCordero.field)
+    b.choice("boundary.perea_cordero.interaction_test", PC(interactionTest),
+             {"contact_within_step", "theta_only"},
+             "eq. 1: approach and contact within the step, or theta >= theta_min within h (printed)");
+    b.number("boundary.perea_cordero.theta_contact", PC(thetaContact), -1, 1, "",
+             "cos of the widest approach angle of the contact test (0 = any approach)");
+    b.number("boundary.perea_cordero.theta_min", PC(thetaMin), -1, 1, "",
+             "cos theta_min of eq. 1 (theta_only, K'_i, corner passes)");
+    b.number("boundary.perea_cordero.delta", PC(delta), 0, 1, "R_f",
+             "contact thickness; lambda = R_f + R_c + delta");
+    b.choice("boundary.perea_cordero.slip_form", PC(slipForm), {"mean_normal", "per_k", "as_printed"},
+             "eqs. 2-9: one normal from the boundary neighbours, per-sample projections (eq. 8), "
+             "or eq. 8 with its printed prefactor");
+    b.choice("boundary.perea_cordero.slip_set", PC(slipSet), {"all", "interacting"},
+             "samples of the slip term: all within h, or K'_i");
+    b.choice("boundary.perea_cordero.velocity_estimate", PC(velocityEstimate),
+             {"free", "shepard", "as_printed"},
+             "velocity the restriction acts on: v*, its Shepard average, or printed eq. 6");
+    b.numberOr("boundary.perea_cordero.alpha", PC(alpha), "robin", 0, 1e6, "",
+               "normal factor: robin (eqs. 10-15 from each boundary's bc) or a constant");
+    b.number("boundary.perea_cordero.alpha_max", PC(alphaMax), 0, 1e6, "", "clamp of alpha");
+    b.numberOr("boundary.perea_cordero.beta", PC(beta), "per_boundary", 0, 1, "",
+               "tangential factor for every boundary, or each boundary's beta");
+    b.choice("boundary.perea_cordero.position_form", PC(positionForm),
+             {"contact_projection", "advance_rate", "off"},
+             "restricted position: projection to lambda, eqs. 16-17, or none");
+    b.flag("boundary.perea_cordero.eq20_dt", PC(eq20Dt), "eq. 20 with the 1/dt it drops as printed");
+    b.choice("boundary.perea_cordero.pressure_restriction", PC(pressureRestriction),
+             {"off", "neighbours", "increment", "replace"},
+             "consumer of P' (eq. 20): output only, neighbours' forces, added to p, replaces p");
+    b.choice("boundary.perea_cordero.collision_radius", PC(collisionRadius), {"body", "lambda"},
+             "Algorithm 3 hit distance: R_c + delta, or lambda");
+    b.choice("boundary.perea_cordero.density_restriction", PC(densityRestriction),
+             {"output_only", "carry", "off"},
+             "consumer of rho' (eq. 22): output field, next step's first PCISPH density, none");
+    b.flag("boundary.perea_cordero.collision_pass", PC(collisionPass), "Algorithm 3 segment test");
+    b.integer("boundary.perea_cordero.corner_passes", PC(cornerPasses), 1, 3,
+              "normal removals per step (passes 2-3 handle corners)");
+#undef PC
 
     b.vec3("camera.target", ACCESS(SceneDesc, camera.target), "m", "orbit centre");
     b.positive("camera.distance", ACCESS(SceneDesc, camera.distance), "m", "orbit radius");

@@ -68,6 +68,28 @@ struct Akinci2012Params {
     std::string pressure = "single";  // single (p_i/rho_i^2, baselines.md) | mirrored (2 p_i/rho_i^2)
 };
 
+// The switches of the Perea-Cordero contour-particle method (../shared/spec/method.md, "Switches";
+// docs/method.md gives each reading and its measurements). Defaults: the stable reading.
+struct PereaCorderoParams {
+    std::string interactionTest = "contact_within_step";  // | theta_only (paper-literal)
+    float thetaContact = 0.f;       // cos of the widest approach angle of the contact test
+    float thetaMin = 0.866f;        // cos 30 deg: theta_only, K'_i and the corner passes
+    float delta = 0.05f;            // contact thickness [R_f]; lambda = R_f + R_c + delta
+    std::string slipForm = "mean_normal";  // | per_k | as_printed (eq. 8)
+    std::string slipSet = "all";           // | interacting (K'_i)
+    std::string velocityEstimate = "free";  // | shepard | as_printed (eq. 6)
+    std::optional<float> alpha;     // unset = "robin" (eqs. 10-15); a number = constant alpha
+    float alphaMax = 1.f;
+    std::optional<float> beta;      // unset = each boundary's beta
+    std::string positionForm = "contact_projection";  // | advance_rate (eqs. 16-17) | off
+    bool eq20Dt = true;             // eq. 20 with the 1/dt it drops as printed
+    std::string pressureRestriction = "off";  // | neighbours | increment | replace
+    std::string collisionRadius = "body";     // R_c + delta | lambda
+    std::string densityRestriction = "output_only";  // | carry | off
+    bool collisionPass = true;      // Algorithm 3
+    int cornerPasses = 3;           // normal removals per step (1 = no corner passes)
+};
+
 struct BoundaryMethodParams {
     std::string method = "akinci2012";
     std::string reading = "default";
@@ -75,6 +97,7 @@ struct BoundaryMethodParams {
     float radiusFactor = 2.f;   // R_c / R_f
     std::optional<float> sampleOffset;  // [R_f] behind the surface; unset = the method's default
     Akinci2012Params akinci2012;
+    PereaCorderoParams pereaCordero;
 };
 
 struct BoundaryCondition {

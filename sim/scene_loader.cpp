@@ -77,7 +77,7 @@ void validate(SceneDesc& s, const std::string& src) {
         fail(at("/solver/min_iterations"), "exceeds solver.max_iterations");
     if (s.domain && !boxValid(*s.domain, s.dimension))
         fail(at("/domain"), "max must exceed min on every axis");
-    if (s.boundary.reading != "default")
+    if (s.boundary.reading != "default" && s.boundary.method != "perea_cordero")
         fail(at("/boundary/reading"), "the " + s.boundary.method + " model has no other reading");
     // Impossible sizes are user errors, not out-of-memory crashes.
     double particles = 0;
@@ -95,6 +95,21 @@ void validate(SceneDesc& s, const std::string& src) {
 }
 
 }  // namespace
+
+// The paper as printed (../shared/spec/method.md, "Switches": boundary.reading=paper_literal).
+void applyPaperLiteralReading(BoundaryMethodParams& b) {
+    PereaCorderoParams& p = b.pereaCordero;
+    p.interactionTest = "theta_only";
+    p.slipForm = "as_printed";
+    p.slipSet = "interacting";
+    p.velocityEstimate = "as_printed";
+    p.positionForm = "advance_rate";
+    p.eq20Dt = false;
+    p.pressureRestriction = "replace";
+    p.densityRestriction = "carry";
+    p.collisionRadius = "lambda";
+    b.sampleOffset = 0.f;
+}
 
 void applyOverride(Json& doc, const std::string& assignment) {
     const size_t eq = assignment.find('=');
@@ -157,6 +172,11 @@ SceneDesc parseScene(Json doc, const std::string& source,
         }
         scalars[k] = it.value();
     }
+    // A reading is a preset of switches: it sets their defaults, and switches the scene (or
+    // --set) names explicitly still win.
+    if (scalars.contains("boundary") && scalars["boundary"].is_object() &&
+        scalars["boundary"].value("reading", Json("default")) == Json("paper_literal"))
+        applyPaperLiteralReading(s.boundary);
     readObject(scalars, sceneParamTable(), &s, source, "");
     readArray(doc, "fluid_blocks", fluidBlockParamTable(), s.fluidBlocks, source);
     readArray(doc, "boundaries", boundaryParamTable(), s.boundaries, source);

@@ -18,6 +18,8 @@ SceneDesc parseScene(Json doc, const std::string& source,
 // Every parameter with its effective value: loading it gives the same scene.
 Json sceneToJson(const SceneDesc& scene);
 // Applies one "dotted.path=value" to a JSON document (value parsed as JSON, else a string).
+// Sets the Perea-Cordero switches to the paper as printed (boundary.reading = paper_literal).
+void applyPaperLiteralReading(BoundaryMethodParams& b);
 void applyOverride(Json& doc, const std::string& assignment);
 
 }  // namespace orilla

@@ -153,6 +153,7 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend)
                                        "boundaries, clear of the walls");
     const int n = static_cast<int>(x.size());
     m_fluid.allocate(backend, n);
+    if (m_model->coupling().usesWallFields) m_fluid.allocateWallFields(backend);
     m_fluid.x.upload(x);
     m_fluid.v.upload(v);
     m_fluid.a.zero();
@@ -238,6 +239,10 @@ float Simulation::chooseDt() const {
 
 namespace {
 
+Vec3 gravityOf(const SceneDesc& s) {
+    return s.dimension == 2 ? Vec3{s.fluid.gravity.x, 0.f, s.fluid.gravity.z} : s.fluid.gravity;
+}
+
 Integrator makeIntegrator(const SceneDesc& s, float dt) {
     const IntegratorParams& p = s.integrator;
     Integrator in;
@@ -267,7 +272,8 @@ struct ErrorSum {
 struct StatsSum {
     double densityErrorSum = 0, kinetic = 0;
     float densityErrorMax = -3.4e38f, speedMax = 0;
-    long long penetrating = 0, lost = 0, nonFinite = 0, pairs = 0;
+    long long penetrating = 0, lost = 0, nonFinite = 0, pairs = 0, overlapping = 0, firstLayer = 0;
+    double firstLayerPhi = 0;
 };
 
 }  // namespace
@@ -293,6 +299,11 @@ void Simulation::sortAndEvaluate(float dt) {
         m_fluid.p.swap(m_fluid.scratch1);
         gather(m_backend, order, m_fluid.id.data(), m_fluid.scratchId.data(), f.n);
         m_fluid.id.swap(m_fluid.scratchId);
+        if (m_fluid.hasWallFields())  // P' and rho' may feed this step's solve
+            for (Buffer<float>* b : {&m_fluid.pWall, &m_fluid.rhoWall}) {
+                gather(m_backend, order, b->data(), m_fluid.scratch1.data(), f.n);
+                b->swap(m_fluid.scratch1);
+            }
     });
 }
 
@@ -322,9 +333,7 @@ void Simulation::solve(const Terms& terms, float dt) {
 
     // Non-pressure accelerations at (xEval, vEval): gravity, Monaghan's artificial viscosity
     // [Monaghan 1992, eq. 4.1: Pi_ij = -alpha c0 h mu_ij / rho_ij], and the model's viscosity.
-    const Vec3 gravity = m_scene.dimension == 2
-                             ? Vec3{m_scene.fluid.gravity.x, 0.f, m_scene.fluid.gravity.z}
-                             : m_scene.fluid.gravity;
+    const Vec3 gravity = gravityOf(m_scene);
     const bool artificial = m_scene.fluid.viscosity == "artificial";
     const float alphaVisc = m_scene.fluid.viscosityAlpha, c0 = m_derived.soundSpeed;
     timed("non_pressure", [&] {
@@ -352,6 +361,11 @@ void Simulation::solve(const Terms& terms, float dt) {
     // Pressure acceleration from the current p: a_i = -sum_j m (p_i/rho_i^2 + p_j/rho_j^2) grad W_ij
     // plus the model's term. WCSPH divides by the particles' densities; PCISPH by rho0^2, as in
     // its derivation of delta [Solenthaler & Pajarola 2009, eq. 5] (and in SPlisHSPlasH).
+    // A wall's P' with the `neighbours` consumer pushes through particle j on its neighbours only
+    // (method.md, eq. 20): p_j + P'_j in the j-term, p_i alone in the i-term.
+    const WallCoupling coupling = m_model->coupling();
+    const float* pushThrough =
+        coupling.pressure == WallCoupling::Pressure::Neighbours ? f.pWall : nullptr;
     auto pressureForces = [&](const float* dens) {
         parallelFor(m_backend, "pressure_force", n, SPH_LAMBDA(int i) {
             const Vec3 xi = xyz(f.xEval[i]);
@@ -360,7 +374,8 @@ void Simulation::solve(const Terms& terms, float dt) {
             Vec3 acc;
             grid.forEachNeighbor(xi, k.supportRadius2, [&](int j, Vec3 rij, float r2) {
                 const float rhoj = dens ? dens[j] : rho0;
-                const float fj = f.p[j] / (rhoj * rhoj);
+                const float pj = pushThrough ? f.p[j] + fmaxf(pushThrough[j], 0.f) : f.p[j];
+                const float fj = pj / (rhoj * rhoj);
                 acc -= k.gradW(rij, sqrtf(r2)) * (m * (fi + fj));
             });
             acc += terms.pressureAccel(xi, pi, rhoi);
@@ -369,13 +384,22 @@ void Simulation::solve(const Terms& terms, float dt) {
     };
 
     const bool clampP = m_scene.solver.clampNegativePressure;
+    // P' of the last step added to (increment) or replacing (replace) a particle's pressure.
+    const float* wallSeed = coupling.pressure == WallCoupling::Pressure::Increment ||
+                                    coupling.pressure == WallCoupling::Pressure::Replace
+                                ? f.pWall
+                                : nullptr;
+    const bool replaceP = coupling.pressure == WallCoupling::Pressure::Replace;
+    const float* carriedDensity = coupling.carryDensity ? f.rhoWall : nullptr;
     int iterations = 1;
     bool converged = true;
     if (m_scene.solver.type == "wcsph") {
         const float gamma = m_scene.solver.gamma, B = c0 * c0 * rho0 / gamma;
         timed("pressure", [&] {
             parallelFor(m_backend, "eos", n, SPH_LAMBDA(int i) {
-                f.p[i] = taitPressure(f.rho[i], rho0, B, gamma, clampP);
+                float p = taitPressure(f.rho[i], rho0, B, gamma, clampP);
+                if (wallSeed && wallSeed[i] >= 0.f) p = replaceP ? wallSeed[i] : p + wallSeed[i];
+                f.p[i] = p;
             });
             pressureForces(f.rho);
         });
@@ -387,10 +411,13 @@ void Simulation::solve(const Terms& terms, float dt) {
         const float eta = m_scene.solver.eta;
         const float relax = m_scene.solver.relaxation;
         const int minIt = m_scene.solver.minIterations, maxIt = m_scene.solver.maxIterations;
-        const bool seeded = m_model->seedsPressure();
         timed("pressure", [&] {
-            if (seeded) {
-                pressureForces(nullptr);  // start from the model's seed, gathered with the sort
+            if (wallSeed) {
+                // The solve starts from the wall's P' where it has one, from 0 elsewhere.
+                parallelFor(m_backend, "pcisph.init_wall", n, SPH_LAMBDA(int i) {
+                    f.p[i] = wallSeed[i] > 0.f ? wallSeed[i] : 0.f;
+                });
+                pressureForces(nullptr);
             } else {
                 parallelFor(m_backend, "pcisph.init", n, SPH_LAMBDA(int i) {
                     f.p[i] = 0.f;
@@ -399,6 +426,7 @@ void Simulation::solve(const Terms& terms, float dt) {
             }
             converged = false;
             for (iterations = 1; iterations <= maxIt; ++iterations) {
+                const bool first = iterations == 1;
                 parallelFor(m_backend, "pcisph.predict", n, SPH_LAMBDA(int i) {
                     f.xPred[i] = toVec4(integ.endPosition(xyz(f.x[i]), xyz(f.v[i]),
                                                           integ.alpha(xyz(f.aOther[i])),
@@ -414,7 +442,9 @@ void Simulation::solve(const Terms& terms, float dt) {
                             if (r2 < k.supportRadius2) sum += k.W(sqrtf(r2));
                         }
                     });
-                    const float rhoStar = terms.density(xp, m * sum);
+                    float rhoStar = terms.density(xp, m * sum);
+                    // density_restriction carry: rho' starts the first error evaluation.
+                    if (carriedDensity && first && carriedDensity[i] > 0.f) rhoStar = carriedDensity[i];
                     f.rhoPred[i] = rhoStar;
                     float p = f.p[i] + relax * delta * (rhoStar - rho0);
                     f.p[i] = clampP ? fmaxf(p, 0.f) : p;
@@ -445,10 +475,18 @@ void Simulation::solve(const Terms& terms, float dt) {
                            ? std::exp(-dt / static_cast<float>(m_scene.damping.timeScale))
                            : 1.f;
     const bool flat = m_scene.dimension == 2;
+    // A restricting model needs the start state: r^n into xPred, v^n into aPressure (both free
+    // once read here; StepContext::xStart / vStart).
+    Vec4* saveX = m_model->restricts() ? f.xPred : nullptr;
+    Vec4* saveV = m_model->restricts() ? f.aPressure : nullptr;
     timed("integrate", [&] {
         parallelFor(m_backend, "integrate", n, SPH_LAMBDA(int i) {
             const Vec3 x = xyz(f.x[i]), v = xyz(f.v[i]);
             const Vec3 other = integ.alpha(xyz(f.aOther[i])), pres = integ.alpha(xyz(f.aPressure[i]));
+            if (saveX) {
+                saveX[i] = f.x[i];
+                saveV[i] = f.v[i];
+            }
             const Vec3 acc = other + pres;
             Vec3 vn = integ.endVelocity(v, acc) * damp;
             Vec3 xn = integ.endPosition(x, v, other, pres);
@@ -482,6 +520,7 @@ void Simulation::solve(const Terms& terms, float dt) {
 void Simulation::computeStats(float dt) {
     const FluidView f = fluidView();
     const float rho0 = m_scene.fluid.restDensity, m = f.mass, h = m_derived.smoothingLength;
+    const float rf = m_derived.particleRadius;
     const SurfaceList surfaces = m_boundary.surfaces();
     const Box dom = m_derived.domain;
     const bool flat = m_scene.dimension == 2;
@@ -497,7 +536,12 @@ void Simulation::computeStats(float dt) {
             a.kinetic = 0.5 * m * s2;
             a.speedMax = sqrtf(s2);
             if (!isFinite(x) || !isFinite(v)) a.nonFinite = 1;
-            if (surfaces.count && surfaces.signedDistance(x) < 0.f) a.penetrating = 1;
+            if (surfaces.count) {
+                const float phi = surfaces.signedDistance(x);
+                if (phi < 0.f) a.penetrating = 1;
+                if (phi < rf) a.overlapping = 1;
+                if (phi >= 0.f && phi < 2.f * rf) a.firstLayer = 1, a.firstLayerPhi = phi / rf;
+            }
             const bool outside = x.x < dom.min.x || x.x > dom.max.x || x.z < dom.min.z ||
                                  x.z > dom.max.z || (!flat && (x.y < dom.min.y || x.y > dom.max.y));
             if (outside) a.lost = 1;
@@ -511,6 +555,9 @@ void Simulation::computeStats(float dt) {
             c.densityErrorMax = fmaxf(a.densityErrorMax, b.densityErrorMax);
             c.speedMax = fmaxf(a.speedMax, b.speedMax);
             c.penetrating = a.penetrating + b.penetrating;
+            c.overlapping = a.overlapping + b.overlapping;
+            c.firstLayer = a.firstLayer + b.firstLayer;
+            c.firstLayerPhi = a.firstLayerPhi + b.firstLayerPhi;
             c.lost = a.lost + b.lost;
             c.nonFinite = a.nonFinite + b.nonFinite;
             c.pairs = a.pairs + b.pairs;
@@ -522,6 +569,8 @@ void Simulation::computeStats(float dt) {
     m_stats.speedMax = acc.speedMax;
     m_stats.cflMax = acc.speedMax * dt / h;
     m_stats.penetrating = static_cast<long>(acc.penetrating);
+    m_stats.overlapping = static_cast<long>(acc.overlapping);
+    m_stats.firstLayerGap = acc.firstLayer ? acc.firstLayerPhi / acc.firstLayer : 0.0;
     m_stats.lost = static_cast<long>(acc.lost);
     m_pairCount = acc.pairs;
     m_speedMax = acc.speedMax;
@@ -550,10 +599,24 @@ void Simulation::step() {
     const BoundaryTerms terms = m_model->terms(m_boundary.view(), m_kernel);
     std::visit([&](const auto& t) { solve(t, dt); }, terms);
 
+    // The boundary model's restriction of the free end state (walls at t_n), the walls' motion to
+    // t_{n+1}, then the model's projection onto them (docs/method.md, "Time step").
     StepContext ctx{m_backend, fluidView(), m_boundary.view(), fluidGrid(), m_kernel, dt,
-                    m_scene.fluid.restDensity, m_scene.fluid.gravity};
-    timed("boundary_restriction", [&] { m_model->restrict(ctx); });
-    timed("boundary_seed", [&] { m_model->seed(ctx); });
+                    m_scene.fluid.restDensity, gravityOf(m_scene), m_scene.dimension};
+    if (m_model->restricts()) {
+        ctx.xStart = m_fluid.xPred.data();
+        ctx.vStart = m_fluid.aPressure.data();
+        ctx.xOut = m_fluid.aOther.data();
+        ctx.vOut = m_fluid.scratch4.data();
+        timed("boundary_restriction", [&] { m_model->restrict(ctx); });
+    }
+    timed("boundary_motion", [&] { m_boundary.advance(dt); });
+    if (m_model->restricts()) {
+        ctx.boundary = m_boundary.view();
+        timed("boundary_restriction", [&] { m_model->finish(ctx); });
+        m_fluid.x.swap(m_fluid.aOther);
+        m_fluid.v.swap(m_fluid.scratch4);
+    }
     timed("stats", [&] { computeStats(dt); });
     m_stats.modelMetrics = m_model->metrics();
 

@@ -31,6 +31,8 @@ struct StepStats {
     double cflMax = 0;       // max |v| dt / h_M
     long penetrating = 0;    // fluid particles with phi < 0 (behind a boundary surface)
     long lost = 0;           // fluid particles outside the domain box
+    long overlapping = 0;    // fluid particles with phi < R_f (closer than their radius)
+    double firstLayerGap = 0;  // mean phi / R_f of the particles with 0 <= phi < 2 R_f
     std::vector<double> modelMetrics;
 };
 

@@ -7,6 +7,7 @@ add_executable(orilla_tests
   unit/grid_test.cpp
   unit/scene_loader_test.cpp
   unit/boundary_test.cpp
+  unit/perea_cordero_test.cpp
   physics/hydrostatic_test.cpp
   physics/martin_moyce_test.cpp
   physics/determinism_test.cpp

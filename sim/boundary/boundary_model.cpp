@@ -5,10 +5,12 @@
 namespace orilla {
 
 std::unique_ptr<BoundaryModel> makeAkinci2012(const SceneDesc& scene, float soundSpeed);
+std::unique_ptr<BoundaryModel> makePereaCordero(const SceneDesc& scene, float soundSpeed);
 
 std::unique_ptr<BoundaryModel> makeBoundaryModel(const SceneDesc& scene, float soundSpeed) {
     const std::string& m = scene.boundary.method;
     if (m == "akinci2012") return makeAkinci2012(scene, soundSpeed);
+    if (m == "perea_cordero") return makePereaCordero(scene, soundSpeed);
     throw Error(scene.sourcePath + ": /boundary/method: unknown boundary model '" + m + "'");
 }
 

@@ -6,8 +6,10 @@
 //     pressureAccel(xi, pi, rhoi)         -> a_i        inside every pressure-solver iteration
 //     viscosityAccel(xi, vi, rhoi)        -> a_i        with the non-pressure forces
 //   host hooks (each launches its own passes):
-//     restrict(ctx)     post-solve restriction (v*, r*) -> (v', r')   Perea-Cordero, Becker
-//     seed(ctx)         seed of the next step (pressure or density)   Perea-Cordero
+//     restrict(ctx)     post-solve restriction (v*, r*) -> (v', r') into ctx.vOut / ctx.xOut,
+//                       reading the walls at t_n                        Perea-Cordero, Becker
+//     finish(ctx)       after the walls moved to t_{n+1}: projection, accelerations
+//     coupling()        how the wall fields (P', rho') feed the next step's solve
 //     metrics           per-step counters, appended to metrics.csv
 //
 // Adding a model: a Terms struct with the three functions, a BoundaryModel subclass, an entry in
@@ -21,6 +23,7 @@
 #include <vector>
 
 #include "sim/boundary/akinci2012.h"
+#include "sim/boundary/perea_cordero.h"
 #include "sim/boundary/boundary_set.h"
 #include "sim/fluid.h"
 #include "sim/kernel.h"
@@ -29,18 +32,33 @@
 namespace orilla {
 
 // The kernel terms of every model; the solvers are instantiated once per alternative.
-using BoundaryTerms = std::variant<Akinci2012Terms>;
+using BoundaryTerms = std::variant<Akinci2012Terms, PereaCorderoTerms>;
 
-// What the host hooks see of a step.
+// What the host hooks see of a step. For a restricting model the simulation saves the start state
+// (xStart = r^n, vStart = v^n) during integration and swaps xOut / vOut in as x / v afterwards.
 struct StepContext {
     Backend backend;
-    FluidView fluid;
+    FluidView fluid;  // x = r*, v = v* (the free end state), rho and p of the solve
     BoundaryView boundary;
-    GridView fluidGrid;
+    GridView fluidGrid;  // on xEval
     CubicSpline kernel;
     float dt = 0;
     float restDensity = 0;
     Vec3 gravity;
+    int dimension = 3;
+    const Vec4* xStart = nullptr;
+    const Vec4* vStart = nullptr;
+    Vec4* xOut = nullptr;
+    Vec4* vOut = nullptr;
+};
+
+// How a model's per-particle wall fields (FluidView::pWall, rhoWall, written by restrict and
+// carried through the sort) enter the next step's pressure solve (method.md, eqs. 20 and 22).
+struct WallCoupling {
+    enum class Pressure { None, Neighbours, Increment, Replace };
+    bool usesWallFields = false;  // allocate pWall, rhoWall, wallFlags
+    Pressure pressure = Pressure::None;
+    bool carryDensity = false;    // rho' starts the first PCISPH density evaluation
 };
 
 class BoundaryModel {
@@ -60,11 +78,11 @@ public:
     virtual void initialize(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) = 0;
     // The kernel terms the solvers inline into their passes.
     virtual BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const = 0;
-    // Post-solve restriction of (v*, r*) and the seed of the next step. Default: none.
+    // Post-solve restriction of (v*, r*): restricts() says whether the model writes v', r'.
+    virtual bool restricts() const { return false; }
     virtual void restrict(StepContext&) {}
-    virtual void seed(StepContext&) {}
-    // True when seed() leaves the next PCISPH solve's initial pressure in fluid.p.
-    virtual bool seedsPressure() const { return false; }
+    virtual void finish(StepContext&) {}
+    virtual WallCoupling coupling() const { return {}; }
     virtual std::vector<std::string> metricNames() const { return {}; }
     virtual std::vector<double> metrics() const { return {}; }
 };

@@ -5,6 +5,7 @@
 #include <tuple>
 
 #include "sim/core/error.h"
+#include "sim/core/parallel.h"
 
 namespace orilla {
 
@@ -109,6 +110,36 @@ void BoundarySet::build(const SceneDesc& scene, Backend backend, const GridGeome
     m_surfaces.upload(m_hostSurfaces);
     m_grid = NeighborGrid(backend, geometry);
     m_grid.build(m_x.data(), m_n);  // already sorted: the permutation is the identity
+    m_backend = backend;
+    m_moving = false;
+    for (const Vec3& v : velocities) m_moving = m_moving || length2(v) > 0.f;
+    m_scratchX.setBackend(backend);
+    m_scratchId.setBackend(backend);
+}
+
+void BoundarySet::advance(float dt) {
+    if (!m_moving || m_n == 0) return;
+    Vec4* x = m_x.data();
+    const int* bid = m_boundaryId.data();
+    const Vec3* vel = m_velocity.data();
+    parallelFor(m_backend, "boundary.advance", m_n, SPH_LAMBDA(int i) {
+        const Vec3 p = xyz(x[i]) + vel[bid[i]] * dt;
+        x[i] = Vec4{p.x, p.y, p.z, x[i].w};
+    });
+    for (Surface& s : m_hostSurfaces) {
+        s.min += s.velocity * dt;
+        s.max += s.velocity * dt;
+    }
+    m_surfaces.upload(m_hostSurfaces);
+    m_grid.build(m_x.data(), m_n);
+    m_scratchX.resize(m_n);
+    m_scratchId.resize(m_n);
+    gather(m_backend, m_grid.order(), m_x.data(), m_scratchX.data(), m_n);
+    m_x.swap(m_scratchX);
+    for (Buffer<int>* b : {&m_boundaryId, &m_surfaceId}) {
+        gather(m_backend, m_grid.order(), b->data(), m_scratchId.data(), m_n);
+        b->swap(m_scratchId);
+    }
 }
 
 BoundaryView BoundarySet::view() const {

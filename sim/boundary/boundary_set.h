@@ -50,6 +50,9 @@ public:
     }
     float spacing() const { return m_spacing; }
     float offset() const { return m_offset; }
+    // Rigid motion over one step: every boundary with a velocity moves its samples and surface by
+    // velocity * dt, and the samples are sorted by cell again. Static scenes: nothing to do.
+    void advance(float dt);
 
 private:
     int m_n = 0;
@@ -60,6 +63,10 @@ private:
     Buffer<Surface> m_surfaces;
     std::vector<Surface> m_hostSurfaces;
     NeighborGrid m_grid;
+    Backend m_backend = Backend::Cpu;
+    bool m_moving = false;
+    Buffer<Vec4> m_scratchX;
+    Buffer<int> m_scratchId;
 };
 
 }  // namespace orilla

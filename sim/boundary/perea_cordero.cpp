@@ -1,0 +1,404 @@
+// The Perea-Cordero model's host side and its two per-step kernels (perea_cordero.h has the map).
+#include "sim/boundary/perea_cordero.h"
+
+#include <cmath>
+
+#include "sim/boundary/boundary_model.h"
+#include "sim/core/error.h"
+#include "sim/core/parallel.h"
+
+namespace orilla {
+
+// The counters of the metrics (a reduction over the per-particle flags). At namespace scope: nvcc's
+// extended lambdas may not use a function-local type in their signatures.
+struct WallCounts {
+    long long c[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+};
+
+namespace {
+
+const char* const kMetricNames[10] = {
+    "pc_interacting", "pc_collision_hits", "pc_guard_slow", "pc_guard_isolated",
+    "pc_guard_gradient", "pc_guard_alpha", "pc_alpha_clamped", "pc_density_clamped",
+    "pc_projected", "pc_pressure_restricted"};
+
+ContourConfig makeConfig(const SceneDesc& s, float particleRadius) {
+    const PereaCorderoParams& p = s.boundary.pereaCordero;
+    ContourConfig c;
+    c.thetaOnly = p.interactionTest == "theta_only";
+    c.thetaContact = p.thetaContact;
+    c.thetaMin = p.thetaMin;
+    const float rc = s.boundary.radiusFactor * particleRadius, delta = p.delta * particleRadius;
+    c.lambda = particleRadius + rc + delta;
+    c.hitRadius = p.collisionRadius == "lambda" ? c.lambda : rc + delta;
+    c.slip = p.slipForm == "per_k" ? SlipForm::PerK
+             : p.slipForm == "as_printed" ? SlipForm::AsPrinted : SlipForm::MeanNormal;
+    c.slipInteracting = p.slipSet == "interacting";
+    c.estimate = p.velocityEstimate == "shepard" ? VelocityEstimate::Shepard
+                 : p.velocityEstimate == "as_printed" ? VelocityEstimate::AsPrinted
+                                                      : VelocityEstimate::Free;
+    c.alphaRobin = !p.alpha.has_value();
+    c.alphaConstant = p.alpha.value_or(0.f);
+    c.alphaMax = p.alphaMax;
+    c.betaOverride = p.beta.value_or(-1.f);
+    c.position = p.positionForm == "advance_rate" ? PositionForm::AdvanceRate
+                 : p.positionForm == "off" ? PositionForm::Off : PositionForm::ContactProjection;
+    c.eq20Dt = p.eq20Dt;
+    c.pressure = p.pressureRestriction == "neighbours" ? PressureConsumer::Neighbours
+                 : p.pressureRestriction == "increment" ? PressureConsumer::Increment
+                 : p.pressureRestriction == "replace" ? PressureConsumer::Replace
+                                                      : PressureConsumer::Off;
+    c.density = p.densityRestriction == "carry" ? DensityConsumer::Carry
+                : p.densityRestriction == "off" ? DensityConsumer::Off : DensityConsumer::OutputOnly;
+    c.collisionPass = p.collisionPass;
+    c.cornerPasses = p.cornerPasses;
+    // Modak-Sotelino: x_{n+1} = x_n + dt v_n + dt^2/2 alpha with alpha = (v_{n+1} - v_n)/dt, so a
+    // change dv of the end velocity moves the end position by dt dv / 2.
+    c.positionGain = s.integrator.type == "modak_sotelino" ? 0.5f : 1.f;
+    c.eta = s.solver.eta;
+    for (const BoundaryDesc& b : s.boundaries)
+        if (length2(b.velocity) > 0.f) c.movingWalls = true;
+    return c;
+}
+
+class PereaCorderoModel : public BoundaryModel {
+public:
+    explicit PereaCorderoModel(const SceneDesc& s) : m_scene(s) {}
+    const char* name() const override { return "perea_cordero"; }
+    // Centres R_c + delta behind the surface: a particle in contact (lambda from a centre) touches
+    // the surface and the first layer sits about R_f from it (method.md, "Where the samples lie").
+    float defaultSampleOffset(float radiusFactor) const override {
+        return radiusFactor + m_scene.boundary.pereaCordero.delta;
+    }
+    // The first layer rests at contact, lambda from the sample centres.
+    float restDistance(const CubicSpline&, float spacing, int, float) const override {
+        const float rf = 0.5f * spacing;
+        return rf * (1.f + m_scene.boundary.radiusFactor + m_scene.boundary.pereaCordero.delta);
+    }
+    void initialize(Backend backend, BoundarySet&, const CubicSpline&) override {
+        std::vector<WallCondition> conds;
+        for (const BoundaryDesc& b : m_scene.boundaries)
+            conds.push_back(WallCondition{b.bc.gamma, b.bc.sigma, b.bc.value, b.beta});
+        if (conds.empty()) conds.push_back(WallCondition{});
+        m_conditions.setBackend(backend);
+        m_conditions.upload(conds);
+        m_backend = backend;
+    }
+    BoundaryTerms terms(const BoundaryView&, const CubicSpline&) const override {
+        return PereaCorderoTerms{};
+    }
+    bool restricts() const override { return true; }
+    WallCoupling coupling() const override {
+        const ContourConfig c = makeConfig(m_scene, 0.5f * m_scene.fluid.spacing);
+        WallCoupling w;
+        w.usesWallFields = true;
+        w.pressure = c.pressure == PressureConsumer::Neighbours ? WallCoupling::Pressure::Neighbours
+                     : c.pressure == PressureConsumer::Increment ? WallCoupling::Pressure::Increment
+                     : c.pressure == PressureConsumer::Replace ? WallCoupling::Pressure::Replace
+                                                               : WallCoupling::Pressure::None;
+        w.carryDensity = c.density == DensityConsumer::Carry;
+        return w;
+    }
+
+    void restrict(StepContext& ctx) override;
+    void finish(StepContext& ctx) override;
+
+    std::vector<std::string> metricNames() const override {
+        return std::vector<std::string>(kMetricNames, kMetricNames + 10);
+    }
+    std::vector<double> metrics() const override { return m_metrics; }
+
+private:
+    ContourKernel kernelFor(const StepContext& ctx) const {
+        ContourKernel k;
+        k.cfg = makeConfig(m_scene, 0.5f * m_scene.fluid.spacing);
+        k.wall = ctx.boundary;
+        k.conditions = m_conditions.data();
+        k.kernel = ctx.kernel;
+        k.dt = ctx.dt;
+        k.mass = ctx.fluid.mass;
+        k.restDensity = ctx.restDensity;
+        k.gravity = ctx.gravity;
+        return k;
+    }
+
+    SceneDesc m_scene;
+    Backend m_backend = Backend::Cpu;
+    Buffer<WallCondition> m_conditions;
+    std::vector<double> m_metrics = std::vector<double>(10, 0.0);
+};
+
+}  // namespace
+
+// Stage 3 of a step (method.md, "One time step"): every particle at once, Jacobi style — it reads
+// the free state (x = r*, v = v*, xStart = r^n, vStart = v^n, rho, p) and writes v', r', P', rho'
+// and the flags into separate arrays.
+void PereaCorderoModel::restrict(StepContext& ctx) {
+    const ContourKernel K = kernelFor(ctx);
+    const ContourConfig c = K.cfg;
+    const FluidView f = ctx.fluid;
+    const GridView fluid = ctx.fluidGrid;
+    const Vec4* xStart = ctx.xStart;
+    Vec4* xOut = ctx.xOut;
+    Vec4* vOut = ctx.vOut;
+    const CubicSpline W = K.kernel;
+    const float h2 = W.supportRadius2, dt = K.dt, m = K.mass, rho0 = K.restDensity;
+    const float gAbs = length(K.gravity);
+    const Vec3 up = gAbs > 0.f ? K.gravity / (-gAbs) : Vec3{0.f, 0.f, 1.f};
+    const bool flat = ctx.dimension == 2;
+
+    parallelFor(ctx.backend, "perea_cordero.restrict", f.n, SPH_LAMBDA(int i) {
+        const Vec3 x0 = xStart ? xyz(xStart[i]) : xyz(f.xEval[i]);
+        const Vec3 xs = xyz(f.x[i]), vs = xyz(f.v[i]);
+        uint32_t flags = 0;
+
+        // The boundary whose frame the particle is restricted in: that of its nearest sample
+        // (static walls all share the rest frame: one walk less).
+        int bid = -1;
+        float nearest2 = 3.4e38f;
+        if (c.movingWalls)
+            K.wall.grid.forEachNeighbor(x0, h2, [&](int k, Vec3, float r2) {
+                if (r2 < nearest2) nearest2 = r2, bid = K.wall.boundaryId[k];
+            });
+        const Vec3 ub = bid >= 0 ? K.wall.boundaryVelocity[bid] : Vec3{};
+        const Vec3 w = vs - ub;  // velocity in the boundary's frame (method.md, "Moving boundaries")
+        const float wlen = length(w);
+
+        // eq. 1 and the interaction test (Algorithm 2, lines 2-5).
+        bool interacting = false;
+        K.wall.grid.forEachNeighbor(x0, h2, [&](int k, Vec3 rik, float r2) {
+            if (!c.movingWalls && r2 < nearest2) nearest2 = r2, bid = K.wall.boundaryId[k];
+            const float dlen = sqrtf(r2);
+            if (!interacting && dlen > 0.f) interacting = K.interacts(w, wlen, -rik, dlen);
+        });
+        const WallCondition cond = K.conditions[bid >= 0 ? bid : 0];
+        const float beta = c.betaOverride >= 0.f ? c.betaOverride : cond.beta;
+        const float epsV = 1e-6f * W.supportRadius / dt;
+        const bool slow = wlen < epsV;
+        if (interacting && slow) flags |= kWallGuardSlow;
+        const bool isolated = f.neighbours[i] <= 0;
+        if (interacting && isolated) flags |= kWallGuardIsolated;
+
+        // The velocity the restriction acts on (eq. 6 and its readings), in the boundary frame.
+        const Vec3 xe = xyz(f.xEval[i]);
+        const float rhoi = f.rho[i];
+        const Vec3 ve = interacting && !slow && !isolated
+                            ? K.estimateVelocity(fluid, f.xEval, f.v, f.rho, xe, rhoi, ub, w)
+                            : w;
+
+        // eqs. 2-9: the restricted velocity, with alpha from eqs. 10-15.
+        Vec3 wr = w;
+        float alpha = c.alphaRobin ? 0.f : c.alphaConstant;
+        Vec3 normal;
+        if (interacting && !slow) {
+            const float velen = length(ve);
+            auto inSlipSet = [&](Vec3 d, float dlen) {
+                return !c.slipInteracting || K.aligned(ve, velen, d, dlen);
+            };
+            normal = K.meanNormal(x0, inSlipSet);
+            if (c.alphaRobin) {
+                // Robin on the normal component zeta = v.n: A = |value| / |gamma d_n zeta + sigma zeta|
+                // with d_n zeta = sum_j V_j (zeta_j - zeta_i) grad W_ij . n (eqs. 13-15).
+                const float zeta = dot(ve, normal);
+                float dnZeta = 0.f;
+                if (cond.gamma != 0.f)
+                    fluid.forEachNeighbor(xe, h2, [&](int j, Vec3 rij, float r2) {
+                        const float zj = dot(xyz(f.v[j]) - ub, normal);
+                        dnZeta += m / f.rho[j] * (zj - zeta) * dot(W.gradW(-rij, sqrtf(r2)), normal);
+                    });
+                const float denom = fabsf(cond.gamma * dnZeta + cond.sigma * zeta);
+                // eps_A in the denominator's units: a velocity (Dirichlet) or a rate (Neumann, Robin).
+                const float epsA = 1e-6f * velen / (cond.gamma != 0.f ? W.supportRadius : 1.f);
+                if (denom < epsA) {
+                    alpha = cond.value == 0.f ? 0.f : c.alphaMax;
+                    flags |= kWallGuardAlpha;
+                } else {
+                    alpha = fabsf(cond.value) / denom;
+                }
+                if (alpha > c.alphaMax) alpha = c.alphaMax, flags |= kWallAlphaClamped;
+            } else {
+                alpha = c.alphaConstant;
+            }
+            if (c.slip == SlipForm::MeanNormal) {
+                wr = ContourKernel::applyNormal(ve, normal, alpha, beta);
+            } else {
+                const Vec3 vt = K.perSampleTangential(x0, ve, rhoi, c.slip == SlipForm::AsPrinted,
+                                                      inSlipSet);
+                wr = (ve - vt) * (-alpha) + vt * beta;  // eq. 9: -alpha v_n + beta v_t
+            }
+            // Corner passes: remove what still drives the particle into samples it reaches within
+            // the step, with a normal from those samples only (method.md, "Corners").
+            for (int pass = 1; pass < c.cornerPasses; ++pass) {
+                const float len = length(wr);
+                if (!(len > epsV)) break;
+                auto approached = [&](Vec3 d, float dlen) {
+                    return K.aligned(wr, len, d, dlen) && K.reachesContact(wr, len, d, dlen, c.thetaMin);
+                };
+                const Vec3 n2 = K.meanNormal(x0, approached);
+                if (length2(n2) == 0.f) break;
+                const float vn = dot(wr, n2);
+                if (!(vn > 0.f)) break;
+                wr -= n2 * ((1.f + alpha) * vn);
+            }
+            flags |= kWallInteracting;
+        }
+        Vec3 v1 = ub + wr;
+        if (flat) v1.y = 0.f;
+
+        // Position: the integrator's end position with the restricted velocity (eqs. 16-17 as an
+        // option); the projection of finish() follows.
+        Vec3 r1 = xs + (v1 - vs) * (c.positionGain * dt);
+        if (c.position == PositionForm::AdvanceRate && (flags & kWallInteracting)) {
+            // eqs. 16-17: r' = r + d_bar (1 - lambda / |d_bar|), d_bar the mean of d_k over K'_i.
+            Vec3 dbar;
+            int count = 0;
+            K.wall.grid.forEachNeighbor(x0, h2, [&](int, Vec3 rik, float r2) {
+                const float dlen = sqrtf(r2);
+                if (dlen > 0.f && K.aligned(w, wlen, -rik, dlen)) dbar -= rik, ++count;
+            });
+            if (count > 0) {
+                dbar = dbar / float(count);
+                const float len = length(dbar);
+                if (len > 0.f) r1 = x0 + dbar * (1.f - c.lambda / len);
+            }
+        }
+
+        // Algorithm 3: a hit the interaction stage did not see (no aligned sample within h, or a
+        // step longer than h) — the segment [r^n, r] passes within the hit radius of a sample.
+        if (c.collisionPass) {
+            const Vec3 s = r1 - x0;
+            if (length2(s) > 0.f) {
+                const Vec3 pad{c.lambda, c.lambda, c.lambda};
+                float tEntry = 2.f;
+                forEachCellInBox(K.wall.grid, vmin(x0, r1) - pad, vmax(x0, r1) + pad,
+                                 [&](int b, int e) {
+                                     for (int k = b; k < e; ++k) {
+                                         const Vec3 ck = xyz(K.wall.x[k]);
+                                         if (!(dot(s, ck - x0) > 0.f)) continue;
+                                         if (segmentDistance(x0, s, ck) >= c.hitRadius) continue;
+                                         const float t = segmentEntry(x0, s, ck, c.lambda);
+                                         if (t < tEntry) tEntry = t;
+                                     }
+                                 });
+                if (tEntry <= 1.f) {
+                    const Vec3 pe = x0 + s * tEntry;
+                    const Vec3 n = K.meanNormal(pe, [](Vec3, float) { return true; });
+                    if (length2(n) > 0.f) {
+                        Vec3 wc = v1 - ub;
+                        wc = ContourKernel::applyNormal(wc, n, alpha, 1.f);
+                        v1 = ub + wc;
+                        if (flat) v1.y = 0.f;
+                    }
+                    r1 = pe + v1 * ((1.f - tEntry) * dt);
+                    flags |= kWallCollision;
+                }
+            }
+        }
+        if (flat) r1.y = 0.f;
+
+        // eq. 20: P' = rho^2 |dv| / (2 m dt |sum_j grad W_ij|), dv = v' - v* (method.md: the dt the
+        // printed equation drops is a switch), and eqs. 21-22: rho' from Bernoulli along the step.
+        float pWall = -1.f, rhoWall = -1.f;
+        const Vec3 dv = v1 - vs;
+        if ((flags & (kWallInteracting | kWallCollision)) && !slow && !isolated &&
+            length2(dv) > 0.f) {
+            Vec3 sumGrad;
+            float sumAbs = 0.f;
+            fluid.forEachNeighbor(xe, h2, [&](int, Vec3 rij, float r2) {
+                const Vec3 g = W.gradW(rij, sqrtf(r2));
+                sumGrad += g;
+                sumAbs += length(g);
+            });
+            const float gradLen = length(sumGrad);
+            if (gradLen < 0.05f * sumAbs || !(gradLen > 0.f)) {
+                flags |= kWallGuardGradient;
+            } else {
+                const float rhoRef = c.pressure == PressureConsumer::Increment ? rhoi : rho0;
+                pWall = K.wallPressure(rhoRef, length(dv), gradLen);
+                flags |= kWallPressure;
+                if (c.density != DensityConsumer::Off) {
+                    const float dz = dot(xs - r1, up);  // z* - z', against gravity
+                    const float denom = f.p[i] + rhoi * gAbs * dz +
+                                        0.5f * rhoi * (length2(vs) - length2(v1));
+                    if (denom > 1e-3f * rho0 * gAbs * W.supportRadius) {
+                        float rw = rhoi * pWall / denom;
+                        const float lo = rho0 * (1.f - 5.f * c.eta), hi = rho0 * (1.f + 5.f * c.eta);
+                        if (rw < lo || rw > hi) {
+                            rw = rw < lo ? lo : hi;
+                            flags |= kWallDensityClamped;
+                        }
+                        rhoWall = rw;
+                    }
+                }
+            }
+        }
+        xOut[i] = toVec4(r1);
+        vOut[i] = toVec4(v1);
+        f.pWall[i] = pWall;
+        f.rhoWall[i] = rhoWall;
+        f.wallFlags[i] = flags;
+    });
+}
+
+// Stage 4-5: the contact projection against the walls at t_{n+1} (every particle, up to three
+// sweeps: r <- r_ck + lambda (r - r_ck)/|r - r_ck| for every sample closer than lambda), then
+// a = (v' - v^n)/dt for the restricted particles.
+void PereaCorderoModel::finish(StepContext& ctx) {
+    const ContourKernel K = kernelFor(ctx);
+    const ContourConfig c = K.cfg;
+    const FluidView f = ctx.fluid;
+    Vec4* xOut = ctx.xOut;
+    const Vec4* vOut = ctx.vOut;
+    const Vec4* vStart = ctx.vStart;
+    const float lambda2 = c.lambda * c.lambda, dt = K.dt;
+    const bool project = c.position == PositionForm::ContactProjection;
+    const bool flat = ctx.dimension == 2;
+    parallelFor(ctx.backend, "perea_cordero.project", f.n, SPH_LAMBDA(int i) {
+        uint32_t flags = f.wallFlags[i];
+        Vec3 r = xyz(xOut[i]);
+        if (project) {
+            for (int sweep = 0; sweep < 3; ++sweep) {
+                bool moved = false;
+                const Vec3 at = r;
+                K.wall.grid.forEachCandidateRange(at, [&](int b, int e) {
+                    for (int k = b; k < e; ++k) {
+                        const Vec3 ck = xyz(K.wall.x[k]);
+                        const Vec3 d = r - ck;
+                        const float d2 = dot(d, d);
+                        if (d2 >= lambda2 || d2 <= 0.f) continue;
+                        r = ck + d * (c.lambda / sqrtf(d2));
+                        moved = true;
+                    }
+                });
+                if (!moved) break;
+                flags |= kWallProjected;
+            }
+            if (flat) r.y = 0.f;
+            xOut[i] = toVec4(r);
+        }
+        if ((flags & (kWallInteracting | kWallCollision)) && vStart)
+            f.a[i] = toVec4((xyz(vOut[i]) - xyz(vStart[i])) / dt);
+        f.wallFlags[i] = flags;
+    });
+
+    const uint32_t* flagsArray = f.wallFlags;
+    const WallCounts counts = reduce(
+        ctx.backend, "perea_cordero.metrics", f.n, WallCounts{},
+        SPH_LAMBDA(int i) {
+            WallCounts w;
+            const uint32_t fl = flagsArray[i];
+            for (int b = 0; b < 10; ++b) w.c[b] = (fl >> b) & 1u;
+            return w;
+        },
+        SPH_LAMBDA(WallCounts a, WallCounts b) {
+            for (int k = 0; k < 10; ++k) a.c[k] += b.c[k];
+            return a;
+        });
+    for (int b = 0; b < 10; ++b) m_metrics[b] = static_cast<double>(counts.c[b]);
+}
+
+std::unique_ptr<BoundaryModel> makePereaCordero(const SceneDesc& scene, float) {
+    return std::make_unique<PereaCorderoModel>(scene);
+}
+
+}  // namespace orilla

@@ -1,0 +1,222 @@
+// Perea & Cordero, "Modelling the Fluid-Boundary Interaction in SPH" (../shared/paper/): contour
+// particles that enter no fluid sum and restrict the free velocity and position of the fluid
+// particles that reach them, as restated in ../shared/spec/method.md (the equations below cite the
+// paper's numbers; docs/method.md, "Perea-Cordero", says how each printed formula was read).
+//
+// The kernels of one step (PereaCorderoModel::restrict, perea_cordero.cpp):
+//   1. restriction (Jacobi: reads v*, r*, rho, P of the free dynamics, writes v', r', P', rho'):
+//      eq. 1 interaction test, eqs. 2-9 velocity with the corner passes, eqs. 10-15 alpha,
+//      eq. 20 P', eqs. 21-22 rho', Algorithm 3 collision pass;
+//   2. (after the walls moved to t_{n+1}) the contact projection of every particle and the
+//      acceleration a = (v' - v^n) / dt for the integrators that carry one.
+// Everything a kernel needs is in ContourKernel, a trivially copyable struct with host/device
+// member functions, so that unit tests call the same functions the kernels do.
+#pragma once
+
+#include <cstdint>
+
+#include "sim/boundary/boundary_set.h"
+#include "sim/fluid.h"
+#include "sim/grid.h"
+#include "sim/kernel.h"
+
+namespace orilla {
+
+// No fluid-sum terms: "no es necesario utilizar [la densidad del contorno] en nuestra propuesta"
+// (paper §4). The wall acts only through the restriction.
+struct PereaCorderoTerms {
+    SPH_HOST_DEVICE float density(Vec3, float fluidSum) const { return fluidSum; }
+    SPH_HOST_DEVICE Vec3 pressureAccel(Vec3, float, float) const { return Vec3{}; }
+    SPH_HOST_DEVICE Vec3 viscosityAccel(Vec3, Vec3, float) const { return Vec3{}; }
+};
+
+// Per-particle outcome bits (FluidView::wallFlags; counted into the metrics).
+enum WallFlag : uint32_t {
+    kWallInteracting = 1u << 0,   // eq. 1 test passed: velocity restricted
+    kWallCollision = 1u << 1,     // Algorithm 3 segment hit
+    kWallGuardSlow = 1u << 2,     // |v*| < eps_v: velocity, P', rho' skipped
+    kWallGuardIsolated = 1u << 3, // no fluid neighbour: v = v*, P', rho' skipped
+    kWallGuardGradient = 1u << 4, // |sum grad W| < eps_grad: P', rho' skipped
+    kWallGuardAlpha = 1u << 5,    // Robin denominator < eps_A
+    kWallAlphaClamped = 1u << 6,  // A > alpha_max
+    kWallDensityClamped = 1u << 7,  // rho' clamped to rho0 (1 +- 5 eta)
+    kWallProjected = 1u << 8,     // the contact projection moved the particle
+    kWallPressure = 1u << 9,      // P' computed
+};
+
+enum class SlipForm : int { MeanNormal, PerK, AsPrinted };
+enum class VelocityEstimate : int { Free, Shepard, AsPrinted };
+enum class PositionForm : int { ContactProjection, AdvanceRate, Off };
+enum class PressureConsumer : int { Off, Neighbours, Increment, Replace };
+enum class DensityConsumer : int { OutputOnly, Carry, Off };
+
+// Per-boundary condition of eqs. 10-15 (indexed by boundary id).
+struct WallCondition {
+    float gamma = 0, sigma = 1, value = 0;  // Robin gamma d_n zeta + sigma zeta = value
+    float beta = 1;                         // tangential factor
+};
+
+struct ContourConfig {
+    bool thetaOnly = false;     // interaction_test theta_only
+    float thetaContact = 0.f, thetaMin = 0.866f;
+    float lambda = 0;           // contact distance R_f + R_c + delta from a sample centre
+    float hitRadius = 0;        // Algorithm 3: R_c + delta (body) or lambda
+    SlipForm slip = SlipForm::MeanNormal;
+    bool slipInteracting = false;  // slip_set interacting (K'_i)
+    VelocityEstimate estimate = VelocityEstimate::Free;
+    bool alphaRobin = true;
+    float alphaConstant = 0, alphaMax = 1;
+    float betaOverride = -1;    // < 0: each boundary's beta
+    PositionForm position = PositionForm::ContactProjection;
+    bool eq20Dt = true;
+    PressureConsumer pressure = PressureConsumer::Off;
+    DensityConsumer density = DensityConsumer::OutputOnly;
+    bool collisionPass = true;
+    int cornerPasses = 3;
+    float positionGain = 1;     // d r_{n+1} / d (dt v_{n+1}): 1 symplectic Euler, 1/2 Modak-Sotelino
+    float eta = 0.01f;          // PCISPH target (rho' clamp)
+    bool movingWalls = false;   // some boundary has a rigid velocity
+};
+
+struct ContourKernel {
+    ContourConfig cfg;
+    BoundaryView wall;
+    const WallCondition* conditions = nullptr;  // per boundary id
+    CubicSpline kernel;
+    float dt = 0, mass = 0, restDensity = 1000;
+    Vec3 gravity;
+
+    // Contact within the step (eq. 1 with the proximity test of method.md): sample k at d from the
+    // particle is approached (theta_k > theta_contact) and reached: |d| - lambda <= dt v.d^.
+    SPH_HOST_DEVICE bool reachesContact(Vec3 v, float vlen, Vec3 d, float dlen, float cosMin) const {
+        const float vd = dot(v, d);
+        if (!(vd > cosMin * vlen * dlen)) return false;
+        return dlen - cfg.lambda <= dt * vd / dlen;
+    }
+    // The test that marks a particle as interacting with sample k.
+    SPH_HOST_DEVICE bool interacts(Vec3 v, float vlen, Vec3 d, float dlen) const {
+        if (cfg.thetaOnly) return dot(v, d) >= cfg.thetaMin * vlen * dlen;
+        return reachesContact(v, vlen, d, dlen, cfg.thetaContact);
+    }
+    // K'_i membership (eq. 1: theta_k >= theta_min).
+    SPH_HOST_DEVICE bool aligned(Vec3 v, float vlen, Vec3 d, float dlen) const {
+        return dot(v, d) >= cfg.thetaMin * vlen * dlen;
+    }
+
+    // Mean-normal estimate from the relative positions (eqs. 2-9, slip_form mean_normal):
+    // n = normalise(sum_k W(d_k) d^_k), pointing from the fluid into the wall, over the samples
+    // within the support of p that `select(d, |d|)` keeps. Zero when none.
+    template <class Select>
+    SPH_HOST_DEVICE Vec3 meanNormal(Vec3 p, Select&& select) const {
+        Vec3 n;
+        wall.grid.forEachNeighbor(p, kernel.supportRadius2, [&](int k, Vec3 rik, float r2) {
+            const float dlen = sqrtf(r2);
+            if (dlen <= 0.f) return;
+            const Vec3 d = -rik;  // r_ck - p
+            if (!select(d, dlen)) return;
+            n += d * (kernel.W(dlen) / dlen);
+        });
+        const float len = length(n);
+        return len > 0.f ? n / len : Vec3{};
+    }
+
+    // Tangential part by per-sample projections (eq. 8 with the projector it names, slip_form
+    // per_k): v_t = sum_k w_k (v - (v.d^_k) d^_k) / sum_k w_k; as_printed keeps the printed
+    // prefactor m_i / (2 rho_i) and the unnormalised sum of eq. 8.
+    template <class Select>
+    SPH_HOST_DEVICE Vec3 perSampleTangential(Vec3 p, Vec3 v, float rhoi, bool asPrinted,
+                                             Select&& select) const {
+        Vec3 sum;
+        float weight = 0;
+        wall.grid.forEachNeighbor(p, kernel.supportRadius2, [&](int k, Vec3 rik, float r2) {
+            const float dlen = sqrtf(r2);
+            if (dlen <= 0.f) return;
+            const Vec3 d = -rik;
+            if (!select(d, dlen)) return;
+            const Vec3 dh = d / dlen;
+            const float w = kernel.W(dlen);
+            sum += (v - dh * dot(v, dh)) * w;
+            weight += w;
+        });
+        if (asPrinted) return sum * (mass / (2.f * rhoi));
+        return weight > 0.f ? sum / weight : v;
+    }
+
+    // The velocity the restriction acts on, in the boundary frame (w = v - u_b): v* itself
+    // (free), its Shepard average sum_j V_j w_j W_ij / sum_j V_j W_ij (j including i), or printed
+    // eq. 6, rho_i sum_j m_j (w_j/rho_j^2 - w_i/rho_i^2) W_ij — about 0 in a uniform flow.
+    SPH_HOST_DEVICE Vec3 estimateVelocity(const GridView& fluid, const Vec4* at, const Vec4* v,
+                                          const float* rho, Vec3 xi, float rhoi, Vec3 ub,
+                                          Vec3 wi) const {
+        if (cfg.estimate == VelocityEstimate::Free) return wi;
+        Vec3 sum;
+        float weight = 0;
+        const bool shepard = cfg.estimate == VelocityEstimate::Shepard;
+        fluid.forEachNeighbor(xi, kernel.supportRadius2, at, [&](int j, Vec3, float r2) {
+            const float wij = kernel.W(sqrtf(r2));
+            const Vec3 wj = xyz(v[j]) - ub;
+            if (shepard) {
+                sum += wj * (mass / rho[j] * wij);
+                weight += mass / rho[j] * wij;
+            } else {
+                sum += (wj / (rho[j] * rho[j]) - wi / (rhoi * rhoi)) * (mass * wij);
+            }
+        });
+        if (shepard) return weight > 0.f ? sum / weight : wi;
+        return sum * rhoi;
+    }
+
+    // eq. 20 solved for P': |dv / dt| = m (2 P' / rho^2) |sum_j grad W_ij|, i.e.
+    // P' = rho^2 |dv| / (2 m dt |sum_j grad W_ij|); the printed equation drops the dt (eq20_dt).
+    SPH_HOST_DEVICE float wallPressure(float rhoRef, float dvLength, float sumGradLength) const {
+        return rhoRef * rhoRef * dvLength / (2.f * mass * (cfg.eq20Dt ? dt : 1.f) * sumGradLength);
+    }
+
+    // eq. 2: v' = -alpha v_n + beta v_t, v_n the part along n (only an approaching one: a
+    // particle leaving the wall keeps its normal velocity).
+    SPH_HOST_DEVICE static Vec3 applyNormal(Vec3 v, Vec3 n, float alpha, float beta) {
+        const float vn = dot(v, n);
+        if (!(vn > 0.f)) return v * beta;
+        const Vec3 normal = n * vn;
+        return normal * (-alpha) + (v - normal) * beta;
+    }
+};
+
+// Point where the segment a + t s (t in [0, 1]) first comes within `radius` of c; returns t, or a
+// value > 1 when it never does.
+SPH_HOST_DEVICE inline float segmentEntry(Vec3 a, Vec3 s, Vec3 c, float radius) {
+    const Vec3 ac = a - c;
+    const float c0 = dot(ac, ac) - radius * radius;
+    if (c0 <= 0.f) return 0.f;
+    const float s2 = dot(s, s);
+    if (s2 <= 0.f) return 2.f;
+    const float b = dot(ac, s);
+    const float disc = b * b - s2 * c0;
+    if (disc < 0.f || b >= 0.f) return 2.f;
+    return (-b - sqrtf(disc)) / s2;
+}
+
+// Distance from c to the segment a + t s, t in [0, 1].
+SPH_HOST_DEVICE inline float segmentDistance(Vec3 a, Vec3 s, Vec3 c) {
+    const float s2 = dot(s, s);
+    float t = s2 > 0.f ? dot(c - a, s) / s2 : 0.f;
+    t = t < 0.f ? 0.f : (t > 1.f ? 1.f : t);
+    return length(a + s * t - c);
+}
+
+// Calls visit(begin, end) for the sample ranges of every grid cell row overlapping the box
+// [lo, hi] (Algorithm 3: the candidates of a step that may exceed the support).
+template <class F>
+SPH_HOST_DEVICE void forEachCellInBox(const GridView& grid, Vec3 lo, Vec3 hi, F&& visit) {
+    const GridGeometry& g = grid.geometry;
+    const int x0 = g.coord(lo.x, g.origin.x, g.nx), x1 = g.coord(hi.x, g.origin.x, g.nx);
+    const int y0 = g.coord(lo.y, g.origin.y, g.ny), y1 = g.coord(hi.y, g.origin.y, g.ny);
+    const int z0 = g.coord(lo.z, g.origin.z, g.nz), z1 = g.coord(hi.z, g.origin.z, g.nz);
+    for (int z = z0; z <= z1; ++z)
+        for (int y = y0; y <= y1; ++y) {
+            const int row = (z * g.ny + y) * g.nx;
+            visit(grid.cellStart[row + x0], grid.cellStart[row + x1 + 1]);
+        }
+}
+
+}  // namespace orilla
