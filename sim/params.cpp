@@ -304,6 +304,9 @@ ParamTable makeSceneTable() {
              {"contact_projection", "advance_rate", "off"},
              "restricted position: projection to lambda, eqs. 16-17, or none");
     b.flag("boundary.perea_cordero.eq20_dt", PC(eq20Dt), "eq. 20 with the 1/dt it drops as printed");
+    b.choice("boundary.perea_cordero.eq20_form", PC(eq20Form), {"along_gradient", "magnitude"},
+             "eq. 20 matches |dv| (printed: magnitude) or the part of dv along sum grad W, the only "
+             "direction a pressure at i can push");
     b.choice("boundary.perea_cordero.pressure_restriction", PC(pressureRestriction),
              {"off", "neighbours", "increment", "replace"},
              "consumer of P' (eq. 20): output only, neighbours' forces, added to p, replaces p");

@@ -83,6 +83,7 @@ struct PereaCorderoParams {
     std::optional<float> beta;      // unset = each boundary's beta
     std::string positionForm = "contact_projection";  // | advance_rate (eqs. 16-17) | off
     bool eq20Dt = true;             // eq. 20 with the 1/dt it drops as printed
+    std::string eq20Form = "along_gradient";  // | magnitude (printed): which part of dv P' produces
     std::string pressureRestriction = "off";  // | neighbours | increment | replace
     std::string collisionRadius = "body";     // R_c + delta | lambda
     std::string densityRestriction = "output_only";  // | carry | off

@@ -105,6 +105,7 @@ void applyPaperLiteralReading(BoundaryMethodParams& b) {
     p.velocityEstimate = "as_printed";
     p.positionForm = "advance_rate";
     p.eq20Dt = false;
+    p.eq20Form = "magnitude";
     p.pressureRestriction = "replace";
     p.densityRestriction = "carry";
     p.collisionRadius = "lambda";

@@ -13,6 +13,7 @@ add_executable(orilla_tests
   physics/determinism_test.cpp
   app/cli_test.cpp
   physics/parity_test.cpp
+  physics/perea_cordero_physics_test.cpp
 )
 target_link_libraries(orilla_tests PRIVATE orilla_app GTest::gtest GTest::gtest_main)
 target_compile_definitions(orilla_tests PRIVATE

@@ -44,6 +44,7 @@ ContourConfig makeConfig(const SceneDesc& s, float particleRadius) {
     c.position = p.positionForm == "advance_rate" ? PositionForm::AdvanceRate
                  : p.positionForm == "off" ? PositionForm::Off : PositionForm::ContactProjection;
     c.eq20Dt = p.eq20Dt;
+    c.eq20AlongGradient = p.eq20Form == "along_gradient";
     c.pressure = p.pressureRestriction == "neighbours" ? PressureConsumer::Neighbours
                  : p.pressureRestriction == "increment" ? PressureConsumer::Increment
                  : p.pressureRestriction == "replace" ? PressureConsumer::Replace
@@ -226,20 +227,7 @@ void PereaCorderoModel::restrict(StepContext& ctx) {
                                                       inSlipSet);
                 wr = (ve - vt) * (-alpha) + vt * beta;  // eq. 9: -alpha v_n + beta v_t
             }
-            // Corner passes: remove what still drives the particle into samples it reaches within
-            // the step, with a normal from those samples only (method.md, "Corners").
-            for (int pass = 1; pass < c.cornerPasses; ++pass) {
-                const float len = length(wr);
-                if (!(len > epsV)) break;
-                auto approached = [&](Vec3 d, float dlen) {
-                    return K.aligned(wr, len, d, dlen) && K.reachesContact(wr, len, d, dlen, c.thetaMin);
-                };
-                const Vec3 n2 = K.meanNormal(x0, approached);
-                if (length2(n2) == 0.f) break;
-                const float vn = dot(wr, n2);
-                if (!(vn > 0.f)) break;
-                wr -= n2 * ((1.f + alpha) * vn);
-            }
+            wr = K.cornerPasses(x0, wr, alpha, dt);
             flags |= kWallInteracting;
         }
         Vec3 v1 = ub + wr;
@@ -265,33 +253,40 @@ void PereaCorderoModel::restrict(StepContext& ctx) {
 
         // Algorithm 3: a hit the interaction stage did not see (no aligned sample within h, or a
         // step longer than h) — the segment [r^n, r] passes within the hit radius of a sample.
+        // The particle stops at the entry point p_e of the first lambda-sphere, its velocity is
+        // restricted with the mean normal at p_e, and it moves on for the rest of the step; the
+        // rest is tested again (a corner), up to three segments.
         if (c.collisionPass) {
-            const Vec3 s = r1 - x0;
-            if (length2(s) > 0.f) {
+            Vec3 a = x0;
+            float remaining = 1.f;  // fraction of the step left
+            for (int segment = 0; segment < 3; ++segment) {  // the third hit stops the particle
+                const Vec3 s = r1 - a;
+                if (!(length2(s) > 0.f)) break;
                 const Vec3 pad{c.lambda, c.lambda, c.lambda};
                 float tEntry = 2.f;
-                forEachCellInBox(K.wall.grid, vmin(x0, r1) - pad, vmax(x0, r1) + pad,
+                forEachCellInBox(K.wall.grid, vmin(a, r1) - pad, vmax(a, r1) + pad,
                                  [&](int b, int e) {
                                      for (int k = b; k < e; ++k) {
                                          const Vec3 ck = xyz(K.wall.x[k]);
-                                         if (!(dot(s, ck - x0) > 0.f)) continue;
-                                         if (segmentDistance(x0, s, ck) >= c.hitRadius) continue;
-                                         const float t = segmentEntry(x0, s, ck, c.lambda);
+                                         if (!(dot(s, ck - a) > 0.f)) continue;
+                                         if (segmentDistance(a, s, ck) >= c.hitRadius) continue;
+                                         const float t = segmentEntry(a, s, ck, c.lambda);
                                          if (t < tEntry) tEntry = t;
                                      }
                                  });
-                if (tEntry <= 1.f) {
-                    const Vec3 pe = x0 + s * tEntry;
-                    const Vec3 n = K.meanNormal(pe, [](Vec3, float) { return true; });
-                    if (length2(n) > 0.f) {
-                        Vec3 wc = v1 - ub;
-                        wc = ContourKernel::applyNormal(wc, n, alpha, 1.f);
-                        v1 = ub + wc;
-                        if (flat) v1.y = 0.f;
-                    }
-                    r1 = pe + v1 * ((1.f - tEntry) * dt);
-                    flags |= kWallCollision;
-                }
+                if (tEntry > 1.f) break;
+                const Vec3 pe = a + s * tEntry;
+                remaining *= 1.f - tEntry;
+                const Vec3 n = K.meanNormal(pe, [](Vec3, float) { return true; });
+                Vec3 wc = v1 - ub;
+                if (length2(n) > 0.f) wc = ContourKernel::applyNormal(wc, n, alpha, 1.f);
+                wc = K.cornerPasses(pe, wc, alpha, remaining * dt);
+                v1 = ub + wc;
+                if (flat) v1.y = 0.f;
+                a = pe;
+                // The last segment allowed: stop at the contact point rather than go on untested.
+                r1 = segment == 2 ? pe : pe + v1 * (remaining * dt);
+                flags |= kWallCollision;
             }
         }
         if (flat) r1.y = 0.f;
@@ -314,7 +309,11 @@ void PereaCorderoModel::restrict(StepContext& ctx) {
                 flags |= kWallGuardGradient;
             } else {
                 const float rhoRef = c.pressure == PressureConsumer::Increment ? rhoi : rho0;
-                pWall = K.wallPressure(rhoRef, length(dv), gradLen);
+                // A pressure at i pushes its neighbours along sum_j grad W_ij: only that part of
+                // dv is what P' can produce (eq20_form; the printed equation matches |dv|).
+                const float dvPart = c.eq20AlongGradient ? fmaxf(dot(dv, sumGrad) / gradLen, 0.f)
+                                                         : length(dv);
+                pWall = K.wallPressure(rhoRef, dvPart, gradLen);
                 flags |= kWallPressure;
                 if (c.density != DensityConsumer::Off) {
                     const float dz = dot(xs - r1, up);  // z* - z', against gravity

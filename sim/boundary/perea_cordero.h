@@ -69,6 +69,7 @@ struct ContourConfig {
     float betaOverride = -1;    // < 0: each boundary's beta
     PositionForm position = PositionForm::ContactProjection;
     bool eq20Dt = true;
+    bool eq20AlongGradient = true;  // P' from dv . sum grad W / |sum grad W| (else |dv|)
     PressureConsumer pressure = PressureConsumer::Off;
     DensityConsumer density = DensityConsumer::OutputOnly;
     bool collisionPass = true;
@@ -88,15 +89,16 @@ struct ContourKernel {
 
     // Contact within the step (eq. 1 with the proximity test of method.md): sample k at d from the
     // particle is approached (theta_k > theta_contact) and reached: |d| - lambda <= dt v.d^.
-    SPH_HOST_DEVICE bool reachesContact(Vec3 v, float vlen, Vec3 d, float dlen, float cosMin) const {
+    SPH_HOST_DEVICE bool reachesContact(Vec3 v, float vlen, Vec3 d, float dlen, float cosMin,
+                                        float within) const {
         const float vd = dot(v, d);
         if (!(vd > cosMin * vlen * dlen)) return false;
-        return dlen - cfg.lambda <= dt * vd / dlen;
+        return dlen - cfg.lambda <= within * vd / dlen;
     }
     // The test that marks a particle as interacting with sample k.
     SPH_HOST_DEVICE bool interacts(Vec3 v, float vlen, Vec3 d, float dlen) const {
         if (cfg.thetaOnly) return dot(v, d) >= cfg.thetaMin * vlen * dlen;
-        return reachesContact(v, vlen, d, dlen, cfg.thetaContact);
+        return reachesContact(v, vlen, d, dlen, cfg.thetaContact, dt);
     }
     // K'_i membership (eq. 1: theta_k >= theta_min).
     SPH_HOST_DEVICE bool aligned(Vec3 v, float vlen, Vec3 d, float dlen) const {
@@ -170,6 +172,26 @@ struct ContourKernel {
     // P' = rho^2 |dv| / (2 m dt |sum_j grad W_ij|); the printed equation drops the dt (eq20_dt).
     SPH_HOST_DEVICE float wallPressure(float rhoRef, float dvLength, float sumGradLength) const {
         return rhoRef * rhoRef * dvLength / (2.f * mass * (cfg.eq20Dt ? dt : 1.f) * sumGradLength);
+    }
+
+    // Corner passes 2..cornerPasses (method.md, "Corners"): remove what still drives the particle
+    // at p into samples that the velocity approaches within theta_min and reaches within `within`
+    // seconds, with a normal from those samples only. alpha as in pass 1.
+    SPH_HOST_DEVICE Vec3 cornerPasses(Vec3 p, Vec3 v, float alpha, float within) const {
+        const float epsV = 1e-6f * kernel.supportRadius / dt;
+        for (int pass = 1; pass < cfg.cornerPasses; ++pass) {
+            const float len = length(v);
+            if (!(len > epsV)) break;
+            const Vec3 n = meanNormal(p, [&](Vec3 d, float dlen) {
+                return aligned(v, len, d, dlen) &&
+                       reachesContact(v, len, d, dlen, cfg.thetaMin, within);
+            });
+            if (length2(n) == 0.f) break;
+            const float vn = dot(v, n);
+            if (!(vn > 0.f)) break;
+            v -= n * ((1.f + alpha) * vn);
+        }
+        return v;
     }
 
     // eq. 2: v' = -alpha v_n + beta v_t, v_n the part along n (only an approaching one: a
