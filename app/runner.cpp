@@ -146,6 +146,8 @@ void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
                       {"domain_min", {d.domain.min.x, d.domain.min.y, d.domain.min.z}},
                       {"domain_max", {d.domain.max.x, d.domain.max.y, d.domain.max.z}}};
     if (resuming) run["resumed_from_step"] = resumeStep;
+    run["status"] = "running";
+    m_runInfo = run.dump();
     writeFileAtomic((fs::path(m_out) / "run.json").string(), run.dump(2) + "\n");
 
     const fs::path metricsPath = fs::path(m_out) / "metrics.csv";
@@ -248,8 +250,20 @@ bool Runner::advance() {
     return !finished();
 }
 
+// run.json says how the run ended: completed (with the steps and time reached) or diverged (with
+// the message), so that an output folder describes itself.
+void Runner::writeStatus(const std::string& status, const std::string& message) {
+    Json run = Json::parse(m_runInfo);
+    run["status"] = status;
+    if (!message.empty()) run["message"] = message;
+    run["steps"] = m_sim->stepIndex();
+    run["time"] = m_sim->time();
+    writeFileAtomic((fs::path(m_out) / "run.json").string(), run.dump(2) + "\n");
+}
+
 void Runner::finish() {
     writeSnapshot();
+    writeStatus("completed", "");
     std::fflush(m_metrics);
     if (!m_opt.quiet) {
         progress(true);
@@ -275,6 +289,7 @@ int Runner::run() {
         std::fprintf(stderr, "orilla run: %s: %s\n", m_opt.scenePath.c_str(), e.what());
         std::fprintf(stderr, "orilla run: the last good snapshot is kept in %s/snapshots\n",
                      m_out.c_str());
+        writeStatus("diverged", e.what());
         return 3;
     }
     finish();

@@ -42,6 +42,8 @@ private:
     std::unique_ptr<Simulation> m_sim;
     std::unique_ptr<ProbeSet> m_probes;
     std::string m_out;
+    std::string m_runInfo;  // run.json as written at the start; its status is updated at the end
+    void writeStatus(const std::string& status, const std::string& message);
     std::FILE* m_metrics = nullptr;
     std::vector<std::FILE*> m_probeFiles;
     long m_targetSteps = -1;

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 #include "sim/boundary/perea_cordero.h"
 #include "sim/simulation.h"
@@ -308,5 +309,27 @@ TEST(PereaCorderoDamBreak, NoPenetrationAtThePapersStepAndAtTheCflStep) {
                     r.maxPenetrating, r.maxLost);
         EXPECT_EQ(r.maxPenetrating, 0) << c.preset;
         EXPECT_EQ(r.maxLost, 0) << c.preset;
+    }
+}
+
+TEST(PereaCorderoDamBreak, LiteralReadingsDivergeAndAreCaughtCleanly) {
+    // `replace` and the paper-literal reading on the paper's set-up (2-D, dt = 0.025 s) diverge
+    // (measured: step 14 and step 23): the run stops with exit code 3, a message naming the step
+    // and the cause, and the last good snapshot kept; nothing half-written.
+    for (const char* reading : {"boundary.perea_cordero.pressure_restriction=replace",
+                                "boundary.reading=paper_literal"}) {
+        const std::string out = test::tempDir("pc_diverge");
+        std::string log;
+        const int rc = test::runOrilla("run " + test::presetPath("paper") +
+                                           " --set dimension=2 --set boundary.method=perea_cordero"
+                                           " --set " + std::string(reading) + " --quiet --out " + out,
+                                       &log);
+        std::printf("  %s: exit %d: %s", reading, rc, log.substr(0, log.find('\n') + 1).c_str());
+        EXPECT_EQ(rc, 3) << reading << ": " << log;
+        EXPECT_NE(log.find("diverged at step"), std::string::npos) << log;
+        EXPECT_NE(log.find("last good snapshot"), std::string::npos) << log;
+        EXPECT_TRUE(std::filesystem::exists(out + "/snapshots/step_000000000.bin"));
+        for (const auto& e : std::filesystem::directory_iterator(out + "/snapshots"))
+            EXPECT_EQ(e.path().extension(), ".bin") << e.path();
     }
 }
