@@ -272,8 +272,13 @@ struct ErrorSum {
 struct StatsSum {
     double densityErrorSum = 0, kinetic = 0;
     float densityErrorMax = -3.4e38f, speedMax = 0;
-    long long penetrating = 0, lost = 0, nonFinite = 0, pairs = 0, overlapping = 0, firstLayer = 0;
-    double firstLayerPhi = 0;
+    long long penetrating = 0, lost = 0, nonFinite = 0, pairs = 0, overlapping = 0;
+    float minPhi = 3.4e38f;  // the smallest phi >= 0 (the first layer's distance)
+};
+
+struct LayerSum {
+    long long count = 0;
+    double phi = 0;
 };
 
 }  // namespace
@@ -540,7 +545,7 @@ void Simulation::computeStats(float dt) {
                 const float phi = surfaces.signedDistance(x);
                 if (phi < 0.f) a.penetrating = 1;
                 if (phi < rf) a.overlapping = 1;
-                if (phi >= 0.f && phi < 2.f * rf) a.firstLayer = 1, a.firstLayerPhi = phi / rf;
+                if (phi >= 0.f) a.minPhi = phi;
             }
             const bool outside = x.x < dom.min.x || x.x > dom.max.x || x.z < dom.min.z ||
                                  x.z > dom.max.z || (!flat && (x.y < dom.min.y || x.y > dom.max.y));
@@ -556,8 +561,7 @@ void Simulation::computeStats(float dt) {
             c.speedMax = fmaxf(a.speedMax, b.speedMax);
             c.penetrating = a.penetrating + b.penetrating;
             c.overlapping = a.overlapping + b.overlapping;
-            c.firstLayer = a.firstLayer + b.firstLayer;
-            c.firstLayerPhi = a.firstLayerPhi + b.firstLayerPhi;
+            c.minPhi = fminf(a.minPhi, b.minPhi);
             c.lost = a.lost + b.lost;
             c.nonFinite = a.nonFinite + b.nonFinite;
             c.pairs = a.pairs + b.pairs;
@@ -570,7 +574,22 @@ void Simulation::computeStats(float dt) {
     m_stats.cflMax = acc.speedMax * dt / h;
     m_stats.penetrating = static_cast<long>(acc.penetrating);
     m_stats.overlapping = static_cast<long>(acc.overlapping);
-    m_stats.firstLayerGap = acc.firstLayer ? acc.firstLayerPhi / acc.firstLayer : 0.0;
+    // The first fluid layer: the particles within R_f of the closest one's distance to a surface
+    // (docs/method.md, "What to measure", separation); its mean phi in units of R_f.
+    m_stats.firstLayerGap = 0;
+    if (surfaces.count && acc.minPhi < 3.4e38f) {
+        const float upTo = acc.minPhi + rf;
+        const LayerSum layer = reduce(
+            m_backend, "stats.first_layer", f.n, LayerSum{},
+            SPH_LAMBDA(int i) {
+                const float phi = surfaces.signedDistance(xyz(f.x[i]));
+                LayerSum l;
+                if (phi >= 0.f && phi < upTo) l.count = 1, l.phi = phi / rf;
+                return l;
+            },
+            SPH_LAMBDA(LayerSum a, LayerSum b) { return LayerSum{a.count + b.count, a.phi + b.phi}; });
+        if (layer.count) m_stats.firstLayerGap = layer.phi / layer.count;
+    }
     m_stats.lost = static_cast<long>(acc.lost);
     m_pairCount = acc.pairs;
     m_speedMax = acc.speedMax;

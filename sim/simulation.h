@@ -32,7 +32,7 @@ struct StepStats {
     long penetrating = 0;    // fluid particles with phi < 0 (behind a boundary surface)
     long lost = 0;           // fluid particles outside the domain box
     long overlapping = 0;    // fluid particles with phi < R_f (closer than their radius)
-    double firstLayerGap = 0;  // mean phi / R_f of the particles with 0 <= phi < 2 R_f
+    double firstLayerGap = 0;  // mean phi / R_f of the first layer: 0 <= phi < min phi + R_f
     std::vector<double> modelMetrics;
 };
 
