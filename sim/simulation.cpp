@@ -183,6 +183,10 @@ SimState Simulation::state() const {
     s.a = m_fluid.a.download();
     s.p = m_fluid.p.download();
     s.id = m_fluid.id.download();
+    if (m_fluid.hasWallFields()) {
+        s.pWall = m_fluid.pWall.download();
+        s.rhoWall = m_fluid.rhoWall.download();
+    }
     return s;
 }
 
@@ -201,6 +205,12 @@ void Simulation::setState(const SimState& s) {
     m_fluid.a.upload(s.a);
     m_fluid.p.upload(s.p);
     m_fluid.id.upload(s.id);
+    if (m_fluid.hasWallFields()) {
+        // A snapshot without them (another model's, or an older one) starts from "none".
+        const bool fits = s.pWall.size() == n && s.rhoWall.size() == n;
+        m_fluid.pWall.upload(fits ? s.pWall : std::vector<float>(n, -1.f));
+        m_fluid.rhoWall.upload(fits ? s.rhoWall : std::vector<float>(n, -1.f));
+    }
     m_fluid.xEval.copyFrom(m_fluid.x);
     const FluidView f = fluidView();
     m_speedMax = static_cast<float>(reduce(
@@ -454,7 +464,9 @@ void Simulation::solve(const Terms& terms, float dt) {
                     float p = f.p[i] + relax * delta * (rhoStar - rho0);
                     f.p[i] = clampP ? fmaxf(p, 0.f) : p;
                 });
-                const ErrorSum err = reduce(
+                // The error comes back while the pressure forces run (the one read-back of a
+                // step's solve, asynchronous: reduceAsync).
+                auto pendingError = reduceAsync(
                     m_backend, "pcisph.error", n, ErrorSum{},
                     SPH_LAMBDA(int i) {
                         const float e = f.rhoPred[i] / rho0 - 1.f;
@@ -464,6 +476,7 @@ void Simulation::solve(const Terms& terms, float dt) {
                         return ErrorSum{a.positiveSum + b.positiveSum, fmaxf(a.maxError, b.maxError)};
                     });
                 pressureForces(nullptr);
+                const ErrorSum err = pendingError.get();
                 if (iterations >= minIt && err.positiveSum / n < eta) {
                     converged = true;
                     break;

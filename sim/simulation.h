@@ -44,6 +44,9 @@ struct SimState {
     std::vector<Vec4> x, v, a;
     std::vector<float> p;
     std::vector<uint32_t> id;
+    // The wall fields of a restricting boundary model (P', rho'), empty for the others: the next
+    // step may read them (docs/method.md, Perea-Cordero consumers).
+    std::vector<float> pWall, rhoWall;
 };
 
 // Parameters derived from a scene (written to run.json).

@@ -12,6 +12,8 @@ namespace orilla {
 namespace {
 constexpr char kMagic[8] = {'O', 'R', 'I', 'L', 'L', 'A', 'S', 'N'};
 constexpr uint32_t kFormat = 1;
+// Optional trailing section of format 1: the wall fields (SimState::pWall, rhoWall).
+constexpr char kWallSection[4] = {'W', 'A', 'L', 'L'};
 
 template <class T>
 void put(std::ostream& o, const T& v) {
@@ -61,6 +63,11 @@ void writeSnapshot(const std::string& path, const SimState& s) {
         putArray(o, s.a);
         putArray(o, s.p);
         putArray(o, s.id);
+        if (!s.pWall.empty()) {
+            o.write(kWallSection, sizeof(kWallSection));
+            putArray(o, s.pWall);
+            putArray(o, s.rhoWall);
+        }
         if (!o.flush()) throw Error(path + ": snapshot write failed");
     }
     std::filesystem::rename(tmp, path);
@@ -93,6 +100,13 @@ SimState readSnapshot(const std::string& path) {
     getArray(in, s.a, n, path);
     getArray(in, s.p, n, path);
     getArray(in, s.id, n, path);
+    char section[4];
+    if (in.read(section, sizeof(section))) {
+        if (std::memcmp(section, kWallSection, sizeof(section)) != 0)
+            throw Error(path + ": corrupt snapshot (unknown section after the particle arrays)");
+        getArray(in, s.pWall, n, path);
+        getArray(in, s.rhoWall, n, path);
+    }
     return s;
 }
 

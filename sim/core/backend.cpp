@@ -188,6 +188,15 @@ void* cudaReduceScratch(size_t bytes, void** pinnedHost) {
     *pinnedHost = pinned;
     return device;
 }
+
+cudaEvent_t cudaReduceEvent() {
+    static cudaEvent_t event = [] {
+        cudaEvent_t e;
+        CUDA_CHECK(cudaEventCreateWithFlags(&e, cudaEventDisableTiming));
+        return e;
+    }();
+    return event;
+}
 #endif
 
 }  // namespace orilla

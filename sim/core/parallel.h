@@ -53,8 +53,10 @@ __global__ void reduceKernel(int n, T identity, Map map, Combine combine, T* par
     if (threadIdx.x == 0) partials[blockIdx.x] = s[0];
 }
 
-// Scratch for reduction partials (device) and their read-back (pinned host).
+// Scratch for reduction partials (device) and their read-back (pinned host), and the event that
+// marks the end of the read-back.
 void* cudaReduceScratch(size_t bytes, void** pinnedHost);
+cudaEvent_t cudaReduceEvent();
 void cudaAfterLaunch(const char* name);
 #endif
 
@@ -81,10 +83,39 @@ void parallelFor(Backend backend, const char* name, int n, F f) {
         &f);
 }
 
+// A reduction whose value the host reads later. On CUDA the block partials are copied into
+// pinned memory asynchronously and get() waits for that copy only, so the host can queue more
+// work (PCISPH queues the pressure forces) before it needs the value and the device never idles
+// waiting for the host. One pending reduction at a time: they share the scratch.
+template <class T, class Combine>
+class PendingReduction {
+public:
+    PendingReduction(T value, Combine combine) : m_value(value), m_combine(combine) {}
+    PendingReduction(T identity, Combine combine, const T* pinned, int blocks)
+        : m_value(identity), m_combine(combine), m_pinned(pinned), m_blocks(blocks) {}
+    T get() {
+#if defined(__CUDACC__)
+        if (m_pinned) {
+            CUDA_CHECK(cudaEventSynchronize(cudaReduceEvent()));
+            for (int b = 0; b < m_blocks; ++b) m_value = m_combine(m_value, m_pinned[b]);
+            m_pinned = nullptr;
+        }
+#endif
+        return m_value;
+    }
+
+private:
+    T m_value;
+    Combine m_combine;
+    const T* m_pinned = nullptr;
+    int m_blocks = 0;
+};
+
 template <class T, class Map, class Combine>
-T reduce(Backend backend, const char* name, int n, T identity, Map map, Combine combine) {
+PendingReduction<T, Combine> reduceAsync(Backend backend, const char* name, int n, T identity,
+                                         Map map, Combine combine) {
     static_assert(std::is_trivially_copyable_v<T>, "reduction values are copied between devices");
-    if (n <= 0) return identity;
+    if (n <= 0) return PendingReduction<T, Combine>(identity, combine);
     if (backend == Backend::Cuda) {
 #if defined(__CUDACC__)
         int blocks = (n + kBlockSize - 1) / kBlockSize;
@@ -93,11 +124,9 @@ T reduce(Backend backend, const char* name, int n, T identity, Map map, Combine 
         T* partials = static_cast<T*>(cudaReduceScratch(blocks * sizeof(T), &pinned));
         reduceKernel<<<blocks, kBlockSize>>>(n, identity, map, combine, partials);
         cudaAfterLaunch(name);
-        CUDA_CHECK(cudaMemcpy(pinned, partials, blocks * sizeof(T), cudaMemcpyDeviceToHost));
-        const T* host = static_cast<const T*>(pinned);
-        T acc = identity;
-        for (int b = 0; b < blocks; ++b) acc = combine(acc, host[b]);
-        return acc;
+        CUDA_CHECK(cudaMemcpyAsync(pinned, partials, blocks * sizeof(T), cudaMemcpyDeviceToHost));
+        CUDA_CHECK(cudaEventRecord(cudaReduceEvent()));
+        return PendingReduction<T, Combine>(identity, combine, static_cast<const T*>(pinned), blocks);
 #else
         throwNoCuda(name);
 #endif
@@ -125,7 +154,12 @@ T reduce(Backend backend, const char* name, int n, T identity, Map map, Combine 
         &ctx);
     T acc = identity;
     for (int k = 0; k < chunks; ++k) acc = combine(acc, partial[k]);
-    return acc;
+    return PendingReduction<T, Combine>(acc, combine);
+}
+
+template <class T, class Map, class Combine>
+T reduce(Backend backend, const char* name, int n, T identity, Map map, Combine combine) {
+    return reduceAsync(backend, name, n, identity, map, combine).get();
 }
 
 }  // namespace orilla

@@ -47,6 +47,25 @@ TEST(Determinism, BitIdenticalAtAnyThreadCount) {
     EXPECT_GT(s.time, 0.0);
 }
 
+TEST(Determinism, PereaCorderoBitIdenticalAtAnyThreadCountAndAcrossResume) {
+    // With the consumers that carry the wall fields into the next step (P' neighbours, rho'
+    // carry): the snapshot holds them, so a resumed run continues bit-identically too.
+    const std::string pc = "--set boundary.method=perea_cordero"
+                           " --set boundary.perea_cordero.pressure_restriction=neighbours"
+                           " --set boundary.perea_cordero.density_restriction=carry";
+    const std::string one = runSnapshot("pc_threads1", pc, "ORILLA_THREADS=1", 30);
+    const std::string three = runSnapshot("pc_threads3", pc, "ORILLA_THREADS=3", 30);
+    EXPECT_EQ(test::readText(one), test::readText(three));
+    EXPECT_FALSE(readSnapshot(one).pWall.empty());
+    const std::string out = test::tempDir("pc_resumed");
+    std::string log;
+    ASSERT_EQ(test::runOrilla("run " + test::presetPath("dam_break") + " " + kSmallDamBreak + " " +
+                                  pc + " --steps 18 --out " + out, &log), 0) << log;
+    ASSERT_EQ(test::runOrilla("run " + test::presetPath("dam_break") + " " + kSmallDamBreak + " " +
+                                  pc + " --steps 30 --resume " + out, &log), 0) << log;
+    EXPECT_EQ(test::readText(one), test::readText(out + "/snapshots/step_000000030.bin"));
+}
+
 TEST(Determinism, ResumedRunContinuesBitIdentically) {
     const std::string straight = runSnapshot("straight", "", "", 40);
     const std::string out = test::tempDir("resumed");
