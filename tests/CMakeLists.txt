@@ -28,3 +28,9 @@ gtest_discover_tests(orilla_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 find_package(benchmark REQUIRED)
 add_executable(orilla_microbench bench/micro_benchmarks.cpp)
 target_link_libraries(orilla_microbench PRIVATE orilla_sim benchmark::benchmark)
+
+# The card's copy bandwidth, the reference of the DRAM-bandwidth analysis (docs/BENCHMARKS.md).
+if(ORILLA_CUDA_ENABLED)
+  add_executable(orilla_copy_bandwidth bench/copy_bandwidth.cu)
+  target_link_libraries(orilla_copy_bandwidth PRIVATE CUDA::cudart)
+endif()

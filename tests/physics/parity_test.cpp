@@ -34,13 +34,18 @@ ById byId(const Simulation& sim) {
     return out;
 }
 
+// Every boundary model the parity tests cover.
+const char* const kMethods[] = {"boundary.method=akinci2012", "boundary.method=perea_cordero"};
+
 TEST(Parity, ThirtyStepsFromTheSameState) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
+    for (const char* method : kMethods)
     for (const char* preset : {"dam_break", "martin_moyce"}) {
-        SCOPED_TRACE(preset);
+        SCOPED_TRACE(std::string(preset) + " " + method);
         const SceneDesc scene = test::loadPreset(preset, {std::string("dam_break") == preset
                                                               ? "fluid.spacing=0.015"
-                                                              : "solver.eta=0.01"});
+                                                              : "solver.eta=0.01",
+                                                          method});
         Simulation cpu(scene, Backend::Cpu), gpu(scene, Backend::Cuda);
         for (int i = 0; i < 30; ++i) {
             cpu.step();
@@ -55,8 +60,8 @@ TEST(Parity, ThirtyStepsFromTheSameState) {
             maxDrho = std::max<double>(maxDrho, std::fabs(a.rho.at(id) - b.rho.at(id)));
         }
         const double s = scene.fluid.spacing, rho0 = scene.fluid.restDensity;
-        std::printf("  %s: max |dx| = %.3e spacings, max |drho| = %.3e rho0\n", preset, maxDx / s,
-                    maxDrho / rho0);
+        std::printf("  %s, %s: max |dx| = %.3e spacings, max |drho| = %.3e rho0\n", preset, method,
+                    maxDx / s, maxDrho / rho0);
         EXPECT_LT(maxDx, 1e-3 * s);
         EXPECT_LT(maxDrho, 1e-4 * rho0);
     }
@@ -64,7 +69,9 @@ TEST(Parity, ThirtyStepsFromTheSameState) {
 
 TEST(Parity, WholeRunAggregates) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
-    const SceneDesc scene = test::loadPreset("martin_moyce");
+    for (const char* method : kMethods) {
+    SCOPED_TRACE(method);
+    const SceneDesc scene = test::loadPreset("martin_moyce", {method});
     double front[2] = {0, 0}, kinetic[2] = {0, 0};
     long penetrating[2] = {0, 0};
     for (int b = 0; b < 2; ++b) {
@@ -77,12 +84,13 @@ TEST(Parity, WholeRunAggregates) {
         front[b] = probes.sample(sim)[0];
         kinetic[b] = sim.stats().kineticEnergy;
     }
-    std::printf("  front cpu %.4f gpu %.4f; kinetic energy cpu %.4f gpu %.4f\n", front[0], front[1],
-                kinetic[0], kinetic[1]);
+    std::printf("  %s: front cpu %.4f gpu %.4f; kinetic energy cpu %.4f gpu %.4f\n", method,
+                front[0], front[1], kinetic[0], kinetic[1]);
     EXPECT_NEAR(front[1] / front[0], 1.0, 0.02);
     EXPECT_NEAR(kinetic[1] / kinetic[0], 1.0, 0.05);
     EXPECT_EQ(penetrating[0], 0);
     EXPECT_EQ(penetrating[1], 0);
+    }
 }
 
 TEST(Parity, CudaRunsAreBitReproducible) {
