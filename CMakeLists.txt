@@ -74,6 +74,7 @@ if(ORILLA_CUDA_ENABLED)
 endif()
 
 add_subdirectory(sim)
+add_subdirectory(render)
 add_subdirectory(app)
 if(ORILLA_BUILD_TESTS)
   enable_testing()

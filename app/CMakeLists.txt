@@ -1,5 +1,5 @@
-# The orilla command line: thin wiring over orilla_sim (and later orilla_render).
-add_library(orilla_app STATIC runner.cpp bench.cpp cli.cpp)
-target_link_libraries(orilla_app PUBLIC orilla_sim)
+# The orilla command line: thin wiring over orilla_sim and orilla_render.
+add_library(orilla_app STATIC runner.cpp bench.cpp cli.cpp render_command.cpp)
+target_link_libraries(orilla_app PUBLIC orilla_sim orilla_render)
 add_executable(orilla main.cpp)
 target_link_libraries(orilla PRIVATE orilla_app)

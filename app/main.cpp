@@ -5,6 +5,7 @@
 
 #include "app/bench.h"
 #include "app/cli.h"
+#include "app/render_command.h"
 #include "app/runner.h"
 #include "sim/core/error.h"
 
@@ -21,12 +22,24 @@ const char* kUsage =
     "      --set key=value         override a scene parameter (repeatable), e.g. solver.eta=0.005\n"
     "      --resume DIR            continue from the latest snapshot in DIR/snapshots\n"
     "      --quiet                 no progress line\n"
+    "  render SCENE  simulate and render frames (PNG) and a video: the run options, plus\n"
+    "      --frames N | --time T   frames from now, or up to simulated time T (default: duration)\n"
+    "      --fps F  --size WxH     frame rate and size (default: the scene's output section)\n"
+    "      --color FIELD           velocity|pressure|density|density_error|boundary\n"
+    "      --range MIN,MAX         colour-map range (default: from the scene's hydrostatic scales)\n"
+    "      --overlay               ImGui panel: time, step, particles, ms/step, density error, method\n"
+    "      --video FILE.mp4        H.264 through FFmpeg's libraries (when built with them)\n"
+    "      --compare GOLDEN_DIR    compare each frame with GOLDEN_DIR/frame_*.png; exit 4 if any differs\n"
+    "      --tolerance C[,F]       a pixel differs when a channel differs by > C (24); fail above\n"
+    "                              a fraction F of such pixels (0.005)\n"
+    "      --no-colorbar  --timing (median times of pack, interop map/unmap, impostor pass...)\n"
     "  bench         time the dam break per pass\n"
     "      --particles 10000,100000  --support 2,2.4  --steps 20  --warmup 5\n"
     "      --iterations 3 | --eta 0.01   --cell-size auto|support|half_support|double_support   --prune   --backend ...\n"
     "      --json FILE\n"
     "\n"
-    "exit codes: 0 success, 1 bad input or error, 2 usage, 3 the simulation diverged\n";
+    "exit codes: 0 success, 1 bad input or error, 2 usage, 3 the simulation diverged,\n"
+    "            4 rendered frames differ from the golden ones\n";
 
 int runMain(int argc, char** argv) {
     orilla::app::Args args(argc, argv, 2);
@@ -52,6 +65,8 @@ int main(int argc, char** argv) {
     const std::string command = argv[1];
     try {
         if (command == "run") return runMain(argc, argv);
+        if (command == "render")
+            return orilla::app::renderCommand(orilla::app::parseRenderOptions(argc, argv));
         if (command == "bench") return orilla::app::benchCommand(argc, argv);
         std::fprintf(stderr, "orilla: unknown command '%s'\n\n%s", command.c_str(), kUsage);
         return 2;

@@ -1,5 +1,6 @@
 # orilla_tests: unit tests (kernel, grid, loader, boundaries), physics tests (hydrostatic tank,
-# Martin & Moyce, determinism, state round trip) and command-line tests, all run by ctest.
+# Martin & Moyce, determinism, state round trip), command-line tests and renderer tests (EGL: llvmpipe
+# without a GPU), all run by ctest.
 find_package(GTest REQUIRED)
 add_executable(orilla_tests
   support/test_support.cpp
@@ -12,6 +13,7 @@ add_executable(orilla_tests
   physics/determinism_test.cpp
   app/cli_test.cpp
   physics/parity_test.cpp
+  render/render_test.cpp
 )
 target_link_libraries(orilla_tests PRIVATE orilla_app GTest::gtest GTest::gtest_main)
 target_compile_definitions(orilla_tests PRIVATE

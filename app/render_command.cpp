@@ -1,0 +1,439 @@
+#include "app/render_command.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include "app/runner.h"
+#include "render/camera.h"
+#include "render/egl_context.h"
+#include "render/overlay.h"
+#include "render/renderer.h"
+#include "render/video_writer.h"
+#include "sim/core/error.h"
+#include "sim/core/memory.h"
+#include "sim/scene_loader.h"
+#include "sim/state_io.h"
+
+namespace fs = std::filesystem;
+
+namespace orilla::app {
+
+namespace {
+
+double wallSeconds() {
+    using namespace std::chrono;
+    return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+std::string frameName(long k) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "frame_%06ld.png", k);
+    return buf;
+}
+
+std::string fmt(const char* f, double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), f, v);
+    return buf;
+}
+
+// Boundary samples on the host with their fluid-side normals (the gradient of the signed distance
+// of their own boundary's surface), for the renderer's wall culling.
+void uploadBoundary(render::Renderer& r, Simulation& sim) {
+    const BoundaryView bv = sim.boundaryView();
+    std::vector<Vec4> x(bv.n);
+    std::vector<int> id(bv.n);
+    if (bv.n) {
+        memory::copyToHost(sim.backend(), x.data(), bv.x, bv.n * sizeof(Vec4));
+        memory::copyToHost(sim.backend(), id.data(), bv.boundaryId, bv.n * sizeof(int));
+    }
+    const SceneDesc& scene = sim.scene();
+    std::vector<Surface> surfaces;
+    for (const BoundaryDesc& d : scene.boundaries) {
+        Surface s;
+        s.min = d.box.min;
+        s.max = d.box.max;
+        s.inside = d.orientation == "inside";
+        s.faces = faceMask(d.faces);
+        s.dimension = scene.dimension;
+        surfaces.push_back(s);
+    }
+    const float h = 0.25f * sim.derived().boundarySpacing;
+    std::vector<Vec3> n(bv.n);
+    for (int i = 0; i < bv.n; ++i) {
+        const Surface& s = surfaces.at(id[i]);
+        const Vec3 p = xyz(x[i]);
+        Vec3 g;
+        for (int a = 0; a < 3; ++a) {
+            Vec3 e;
+            (a == 0 ? e.x : a == 1 ? e.y : e.z) = h;
+            (a == 0 ? g.x : a == 1 ? g.y : g.z) = s.signedDistance(p + e) - s.signedDistance(p - e);
+        }
+        const float len = length(g);
+        n[i] = len > 0 ? g / len : Vec3{};
+    }
+    r.setBoundary(x, n, 0.5f * sim.derived().boundarySpacing);
+}
+
+struct Range {
+    float lo, hi;
+};
+
+// Fixed over the animation (colours compare between frames), from the scene: hydrostatic scales.
+Range defaultRange(render::ColorField f, const Simulation& sim) {
+    const float g = length(sim.scene().fluid.gravity), H = sim.derived().referenceHeight;
+    const float rho0 = sim.scene().fluid.restDensity;
+    switch (f) {
+        case render::ColorField::Velocity: return {0.f, std::sqrt(2.f * g * H)};  // free fall from H
+        case render::ColorField::Pressure: return {0.f, rho0 * g * H};             // hydrostatic at the floor
+        case render::ColorField::Density: return {0.98f * rho0, 1.02f * rho0};
+        case render::ColorField::DensityError: return {-0.02f, 0.02f};
+        case render::ColorField::Boundary: return {0.f, 1.f};
+    }
+    return {0.f, 1.f};
+}
+
+render::OverlayRows overlayRows(const Simulation& sim, const std::string& gl) {
+    const StepStats& s = sim.stats();
+    const SceneDesc& sc = sim.scene();
+    const BoundaryMethodParams& b = sc.boundary;
+    render::OverlayRows rows = {
+        {"time", fmt("%.4f s", sim.time())},
+        {"step", std::to_string(sim.stepIndex())},
+        {"particles", std::to_string(sim.fluidCount()) + " fluid + " +
+                          std::to_string(sim.boundaryCount()) + " boundary"},
+        {"ms/step", fmt("%.2f", s.msStep)},
+        {"density error", fmt("mean %.3f%%", 100 * s.densityErrorMean) +
+                              fmt(", max %.3f%%", 100 * s.densityErrorMax)},
+        {"solver", sc.solver.type + (sc.solver.type == "pcisph" ? fmt(" (eta %.3g)", sc.solver.eta) +
+                                                                      " iter " + std::to_string(s.iterations)
+                                                                : "")},
+        {"boundary", std::string(sim.boundaryModelName()) + ", " + b.reading},
+        {"  spacing", fmt("%.3g R_f", b.spacing)},
+        {"  radius", fmt("%.3g R_f", b.radiusFactor)},
+        {"  offset", fmt("%.3g R_f", sim.derived().boundarySampleOffset /
+                                         std::max(1e-12f, sim.derived().particleRadius))},
+    };
+    if (b.method == "akinci2012")
+        rows.push_back({"  akinci2012", fmt("viscosity %.3g, ", b.akinci2012.viscosity) +
+                                            "pressure " + b.akinci2012.pressure});
+    rows.push_back({"device", deviceDescription(sim.backend())});
+    rows.push_back({"GL", gl.substr(0, gl.find(" (OpenGL"))});
+    return rows;
+}
+
+std::string formatEta(double s) {
+    char buf[32];
+    if (s < 60) std::snprintf(buf, sizeof(buf), "%.0fs", s);
+    else if (s < 3600) std::snprintf(buf, sizeof(buf), "%dm%02ds", int(s) / 60, int(s) % 60);
+    else std::snprintf(buf, sizeof(buf), "%dh%02dm", int(s) / 3600, (int(s) % 3600) / 60);
+    return buf;
+}
+
+double median(std::vector<double> v) {
+    if (v.empty()) return 0;
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+}
+
+}  // namespace
+
+// [SECTION] options ---------------------------------------------------------------------------
+
+RenderOptions parseRenderOptions(int argc, char** argv) {
+    Args args(argc, argv, 2);
+    RenderOptions o;
+    while (!args.done()) {
+        if (parseRunOption(args, o.run)) continue;
+        const std::string a = args.next();
+        if (a == "--frames") {
+            o.frames = args.integer("--frames", 1);
+        } else if (a == "--fps") {
+            o.fps = int(args.integer("--fps", 1));
+        } else if (a == "--size") {
+            const std::string v = args.value("--size");
+            int w = 0, h = 0;
+            char tail = 0;
+            if (std::sscanf(v.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 16 || h < 16 ||
+                w > 16384 || h > 16384)
+                throw Error("--size: expected WxH with 16 <= W, H <= 16384, got '" + v + "'");
+            o.width = w;
+            o.height = h;
+        } else if (a == "--color") {
+            o.color = args.value("--color");
+            render::parseColorField(*o.color);
+        } else if (a == "--range") {
+            const std::string v = args.value("--range");
+            float lo = 0, hi = 0;
+            char tail = 0;
+            if (std::sscanf(v.c_str(), "%f,%f%c", &lo, &hi, &tail) != 2 || !(hi > lo))
+                throw Error("--range: expected MIN,MAX with MIN < MAX, got '" + v + "'");
+            o.rangeMin = lo;
+            o.rangeMax = hi;
+        } else if (a == "--overlay") {
+            o.overlay = true;
+        } else if (a == "--no-colorbar") {
+            o.colorBar = false;
+        } else if (a == "--video") {
+            o.video = args.value("--video");
+        } else if (a == "--compare") {
+            o.compareDir = args.value("--compare");
+        } else if (a == "--tolerance") {
+            const std::string v = args.value("--tolerance");
+            int c = 0;
+            double f = o.tolerance.fraction;
+            char tail = 0;
+            const int n = std::sscanf(v.c_str(), "%d,%lf%c", &c, &f, &tail);
+            if ((n != 1 && n != 2) || c < 0 || c > 255 || f < 0 || f > 1)
+                throw Error("--tolerance: expected CHANNEL[,FRACTION] (0..255, 0..1), got '" + v + "'");
+            o.tolerance.channel = c;
+            o.tolerance.fraction = f;
+        } else if (a == "--timing") {
+            o.timing = true;
+        } else if (!a.empty() && a[0] == '-') {
+            throw Error("unknown option '" + a + "'");
+        } else {
+            if (!o.run.scenePath.empty()) throw Error("one scene at a time");
+            o.run.scenePath = a;
+        }
+    }
+    if (o.run.scenePath.empty()) throw Error("missing SCENE");
+    if (o.frames && (o.run.time || o.run.steps))
+        throw Error("--frames excludes --time and --steps");
+    if (!o.compareDir.empty() && !fs::is_directory(o.compareDir))
+        throw Error("--compare " + o.compareDir + ": not a folder of golden frames");
+    return o;
+}
+
+// [SECTION] the frame loop --------------------------------------------------------------------
+
+int renderCommand(const RenderOptions& o) {
+    // Everything that can fail on input fails before an output exists.
+    const SceneDesc scene = loadScene(o.run.scenePath, o.run.overrides);
+    const render::ColorField field = render::parseColorField(o.color.value_or(scene.output.color));
+    const int width = o.width.value_or(scene.output.width);
+    const int height = o.height.value_or(scene.output.height);
+    const int fps = o.fps.value_or(scene.output.fps);
+    render::EglContext gl;
+    render::Renderer renderer(width, height);  // shaders compile before any output exists
+
+    RunOptions runOpt = o.run;
+    runOpt.quiet = true;    // the render loop prints its own progress
+    runOpt.steps.reset();   // the loop below decides when to stop
+    runOpt.time = 1e300;
+    Runner runner(runOpt);
+    Simulation& sim = runner.simulation();
+    const std::string out = runner.outDir();
+    const fs::path framesDir = fs::path(out) / "frames";
+    fs::create_directories(framesDir);
+    for (const auto& e : fs::directory_iterator(framesDir))  // a render owns its frames folder
+        if (e.path().extension() == ".png") fs::remove(e.path());
+
+    uploadBoundary(renderer, sim);
+    const render::Camera camera = render::Camera::orbit(scene.camera, float(width) / height);
+    const Range def = defaultRange(field, sim);
+    render::FrameStyle style;
+    style.field = field;
+    style.rangeMin = o.rangeMin.value_or(def.lo);
+    style.rangeMax = o.rangeMax.value_or(def.hi);
+    style.colorBar = o.colorBar;
+    style.barTitle = std::string(render::colorFieldName(field)) + " [" + render::colorFieldUnit(field) + "]";
+    if (field == render::ColorField::Boundary) {
+        // The boundary-interaction flag is a per-particle array of the boundary method (issue 5);
+        // no method provides one yet.
+        style.uniformFluid = true;
+        style.barTitle = std::string("boundary flag: not provided by ") + sim.boundaryModelName();
+        std::fprintf(stderr, "orilla render: --color boundary: %s has no per-particle interaction "
+                             "flag; fluid drawn in one colour\n", sim.boundaryModelName());
+    }
+    std::unique_ptr<render::Overlay> imgui;
+    if (o.overlay && render::Overlay::available())
+        imgui = std::make_unique<render::Overlay>(std::max(1, int(std::lround(height / 540.0))));
+    else if (o.overlay)
+        std::fprintf(stderr, "orilla render: built without Dear ImGui: the overlay is plain text\n");
+
+    std::unique_ptr<render::VideoWriter> video;
+    std::string videoNote;
+    if (!o.video.empty()) {
+        if (render::VideoWriter::available()) {
+            video = std::make_unique<render::VideoWriter>(o.video, width, height, fps);
+            videoNote = video->codec();
+            if (videoNote.rfind("libx264", 0) != 0)
+                std::fprintf(stderr, "orilla render: note: %s\n", videoNote.c_str());
+        } else {
+            videoNote = "not written: built without FFmpeg's libraries";
+            std::fprintf(stderr, "orilla render: --video %s: this orilla was built without FFmpeg's "
+                                 "libraries (libavcodec-dev libavformat-dev libswscale-dev): frames only\n",
+                         o.video.c_str());
+        }
+    }
+
+    // Which frames: --frames N from now, else every 1/fps up to --time / the scene's duration, or
+    // up to --steps (absolute, as in `orilla run`) plus the final state.
+    const double t0 = sim.time();
+    long frameCount = -1;
+    if (o.frames) frameCount = *o.frames;
+    else if (!o.run.steps) {
+        const double end = o.run.time.value_or(scene.time.duration);
+        frameCount = std::max(1l, long(std::floor((end - t0) * fps + 1e-6)) + 1);
+    }
+    const bool tty = isatty(STDERR_FILENO);
+    const double wall0 = wallSeconds();
+    double lastProgress = 0;
+    long lastShown = -1;
+    std::map<std::string, std::vector<double>> timings;
+    long differing = 0, compared = 0;
+    int exitCode = 0;
+
+    auto renderFrame = [&](long k) {
+        const double f0 = wallSeconds();
+        renderer.setFluid(sim.backend(), sim.fluidView(), field, scene.fluid.restDensity, nullptr,
+                          sim.derived().particleRadius);
+        if (o.overlay && !imgui) {
+            style.textLines.clear();
+            for (const auto& [key, value] : overlayRows(sim, gl.description()))
+                style.textLines.push_back(key + ": " + value);
+        }
+        renderer.draw(camera, style);
+        if (imgui) imgui->draw(width, height, 1.f / fps, "orilla " + scene.name, overlayRows(sim, gl.description()));
+        const render::Image img = renderer.readColor();
+        const double w0 = wallSeconds();
+        render::writePng((framesDir / frameName(k)).string(), img);
+        if (video) video->add(img);
+        const render::FrameTimings& t = renderer.timings();
+        timings["pack_ms"].push_back(t.packMs);
+        timings["map_ms"].push_back(t.mapMs);
+        timings["unmap_ms"].push_back(t.unmapMs);
+        timings["upload_ms"].push_back(t.uploadMs);
+        timings["impostor_gpu_ms"].push_back(t.impostorMs);
+        timings["readback_ms"].push_back(t.readbackMs);
+        timings["encode_ms"].push_back((wallSeconds() - w0) * 1e3);
+        timings["frame_ms"].push_back((wallSeconds() - f0) * 1e3);
+        if (!o.compareDir.empty()) {
+            ++compared;
+            const fs::path golden = fs::path(o.compareDir) / frameName(k);
+            const fs::path cmp = fs::path(out) / "compare";
+            bool ok = false;
+            std::string why;
+            if (!fs::exists(golden)) {
+                why = golden.string() + ": no golden frame";
+            } else {
+                const render::Image expected = render::readPng(golden.string());
+                const render::Comparison c = render::compareImages(img, expected, o.tolerance);
+                ok = c.passed;
+                if (!c.sizeMatches)
+                    why = "size " + std::to_string(img.width) + "x" + std::to_string(img.height) +
+                          " vs golden " + std::to_string(expected.width) + "x" + std::to_string(expected.height);
+                else
+                    why = fmt("%.4f%% of pixels differ", 100 * c.badFraction) +
+                          fmt(" by more than %.0f", o.tolerance.channel) +
+                          fmt(" (allowed %.4f%%)", 100 * o.tolerance.fraction) +
+                          fmt(", max channel difference %.0f", c.maxChannelDiff);
+                if (!ok) {
+                    fs::create_directories(cmp);
+                    const std::string stem = (cmp / frameName(k)).replace_extension().string();
+                    render::writePng(stem + "_actual.png", img);
+                    render::writePng(stem + "_expected.png", expected);
+                    if (c.sizeMatches) render::writePng(stem + "_diff.png", c.diff);
+                }
+            }
+            if (!ok) ++differing;
+            std::fprintf(stderr, "%scompare %s: %s: %s\n", tty && !o.run.quiet ? "\r" : "",
+                         frameName(k).c_str(), ok ? "ok" : "DIFFERS", why.c_str());
+        }
+    };
+    auto progress = [&](long k, bool force) {
+        if (o.run.quiet) return;
+        const double now = wallSeconds();
+        if (!force && now - lastProgress < (tty ? 0.5 : 10.0)) return;
+        if (force && lastShown == k) return;
+        lastProgress = now;
+        lastShown = k;
+        double fraction = frameCount > 0 ? double(k) / frameCount
+                                         : double(sim.stepIndex()) / std::max(1l, *o.run.steps);
+        fraction = std::clamp(fraction, 1e-9, 1.0);
+        const double elapsed = now - wall0;
+        const int bar = 24, filled = int(fraction * bar);
+        std::string b(filled, '#');
+        b += std::string(bar - filled, '.');
+        std::fprintf(stderr, "%s[%s] %3.0f%%  frame %ld%s  t %.3f s  step %ld  ETA %s%s",
+                     tty ? "\r" : "", b.c_str(), 100 * fraction, k,
+                     frameCount > 0 ? ("/" + std::to_string(frameCount)).c_str() : "", sim.time(),
+                     sim.stepIndex(), formatEta(elapsed / fraction - elapsed).c_str(), tty ? "  " : "\n");
+    };
+
+    long k = 0;
+    try {
+        renderFrame(k++);
+        progress(k, false);
+        for (;;) {
+            if (frameCount > 0 && k >= frameCount) break;
+            const double next = t0 + double(k) / fps;
+            bool stepsDone = false;
+            while (sim.time() < next - 1e-9) {
+                if (o.run.steps && sim.stepIndex() >= *o.run.steps) {
+                    stepsDone = true;
+                    break;
+                }
+                runner.advance();
+            }
+            renderFrame(k++);
+            progress(k, false);
+            if (stepsDone) break;
+        }
+    } catch (const DivergenceError& e) {
+        if (tty && !o.run.quiet) std::fprintf(stderr, "\n");
+        std::fprintf(stderr, "orilla render: %s: %s\n", o.run.scenePath.c_str(), e.what());
+        std::fprintf(stderr, "orilla render: %ld frames written; the last good snapshot is kept in %s/snapshots\n",
+                     k, out.c_str());
+        exitCode = 3;
+    }
+    if (exitCode == 0) runner.finish();
+    if (video) video->finish();
+    progress(k, true);
+    if (tty && !o.run.quiet) std::fprintf(stderr, "\n");
+
+    Json info;
+    info["gl"] = gl.description();
+    info["interop"] = renderer.usesInterop();
+    if (!renderer.interopNote().empty()) info["interop_note"] = renderer.interopNote();
+    info["size"] = {width, height};
+    info["fps"] = fps;
+    info["frames"] = k;
+    info["color"] = render::colorFieldName(field);
+    info["range"] = {style.rangeMin, style.rangeMax};
+    info["fluid_particles"] = sim.fluidCount();
+    info["boundary_particles"] = sim.boundaryCount();
+    if (!o.video.empty()) info["video"] = {{"file", o.video}, {"codec", videoNote}};
+    for (const auto& [name, v] : timings) info["median"][name] = median(v);
+    writeFileAtomic((fs::path(out) / "render.json").string(), info.dump(2) + "\n");
+    if (o.timing) {
+        std::printf("timings over %ld frames (%d x %d, %d fluid particles, %s, interop %s):\n", k, width,
+                    height, sim.fluidCount(), gl.description().c_str(), renderer.usesInterop() ? "on" : "off");
+        for (const auto& [name, v] : timings) {
+            // The first frame carries shader compilation and first-touch costs.
+            std::vector<double> warm(v.begin() + (v.size() > 1 ? 1 : 0), v.end());
+            std::printf("  %-16s median %9.4f  min %9.4f\n", name.c_str(), median(warm),
+                        *std::min_element(warm.begin(), warm.end()));
+        }
+    }
+    if (!o.run.quiet)
+        std::fprintf(stderr, "rendered %ld frames (%dx%d, %s) in %.1f s -> %s/frames%s%s\n", k, width,
+                     height, render::colorFieldName(field), wallSeconds() - wall0, out.c_str(),
+                     video ? " and " : "", video ? o.video.c_str() : "");
+    if (exitCode) return exitCode;
+    if (differing) {
+        std::fprintf(stderr, "orilla render: %ld of %ld frames differ from %s (see %s/compare)\n",
+                     differing, compared, o.compareDir.c_str(), out.c_str());
+        return 4;
+    }
+    return 0;
+}
+
+}  // namespace orilla::app

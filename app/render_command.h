@@ -1,0 +1,33 @@
+// `orilla render SCENE`: simulate like `orilla run` (same options, same outputs) and render frames
+// at a fixed rate into DIR/frames (PNG), optionally an MP4, optionally compared with golden frames.
+// Thin wiring: the frame loop over app::Runner and render::Renderer.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "app/cli.h"
+#include "render/image.h"
+
+namespace orilla::app {
+
+struct RenderOptions {
+    RunOptions run;
+    std::optional<long> frames;
+    std::optional<int> fps, width, height;  // default: the scene's output section
+    std::optional<std::string> color;       // default: output.color
+    std::optional<float> rangeMin, rangeMax;
+    bool overlay = false;
+    bool colorBar = true;
+    std::string video;       // FILE.mp4
+    std::string compareDir;  // golden frames
+    render::Tolerance tolerance;
+    bool timing = false;
+};
+
+// Parses `orilla render` arguments from argv[2...]; throws Error naming the flag.
+RenderOptions parseRenderOptions(int argc, char** argv);
+// Exit codes: 0 done, 1 error, 3 the simulation diverged, 4 frames differ from the golden ones.
+int renderCommand(const RenderOptions& options);
+
+}  // namespace orilla::app

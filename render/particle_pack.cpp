@@ -1,0 +1,61 @@
+#include "render/particle_pack.h"
+
+#include "sim/core/error.h"
+#include "sim/core/parallel.h"
+
+namespace orilla::render {
+
+ColorField parseColorField(const std::string& name) {
+    if (name == "velocity") return ColorField::Velocity;
+    if (name == "pressure") return ColorField::Pressure;
+    if (name == "density") return ColorField::Density;
+    if (name == "density_error") return ColorField::DensityError;
+    if (name == "boundary") return ColorField::Boundary;
+    throw Error("colour field '" + name +
+                "': expected velocity, pressure, density, density_error or boundary");
+}
+
+const char* colorFieldName(ColorField f) {
+    switch (f) {
+        case ColorField::Velocity: return "velocity";
+        case ColorField::Pressure: return "pressure";
+        case ColorField::Density: return "density";
+        case ColorField::DensityError: return "density_error";
+        case ColorField::Boundary: return "boundary";
+    }
+    return "?";
+}
+
+const char* colorFieldUnit(ColorField f) {
+    switch (f) {
+        case ColorField::Velocity: return "m/s";
+        case ColorField::Pressure: return "Pa";
+        case ColorField::Density: return "kg/m3";
+        case ColorField::DensityError: return "rho/rho0 - 1";
+        case ColorField::Boundary: return "flag";
+    }
+    return "";
+}
+
+void packFluid(Backend backend, const FluidView& f, ColorField field, float restDensity,
+               const float* boundaryFlag, Vec4* dst) {
+    const Vec4* x = f.x;
+    const Vec4* v = f.v;
+    const float* p = f.p;
+    const float* rho = f.rho;
+    const int mode = static_cast<int>(field);
+    const float invRho0 = 1.f / restDensity;
+    parallelFor(backend, "render_pack", f.n, SPH_LAMBDA(int i) {
+        float s = 0.f;
+        switch (mode) {
+            case 0: s = length(xyz(v[i])); break;
+            case 1: s = p[i]; break;
+            case 2: s = rho[i]; break;
+            case 3: s = rho[i] * invRho0 - 1.f; break;
+            default: s = boundaryFlag ? boundaryFlag[i] : 0.f; break;
+        }
+        dst[i] = Vec4{x[i].x, x[i].y, x[i].z, s};
+    });
+}
+
+}  // namespace orilla::render

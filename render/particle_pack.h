@@ -1,0 +1,27 @@
+// Packs the fluid particles into the renderer's vertex layout: one Vec4 per particle, (x, y, z,
+// colour scalar). One kernel source for both backends (sim/core/parallel.h): on the CUDA backend it
+// writes from the simulator's device arrays straight into a mapped GL buffer (CUDA-GL interop, no
+// host copy); on the CPU backend into host memory that is then uploaded. No GL here.
+#pragma once
+
+#include <string>
+
+#include "sim/core/backend.h"
+#include "sim/fluid.h"
+
+namespace orilla::render {
+
+enum class ColorField { Velocity, Pressure, Density, DensityError, Boundary };
+
+ColorField parseColorField(const std::string& name);  // throws Error listing the names
+const char* colorFieldName(ColorField f);             // as in scene files: "density_error"
+const char* colorFieldUnit(ColorField f);             // "m/s", "Pa", ...
+
+// input:  f.x (positions), f.v, f.p, f.rho on `backend` (any order: the arrays are cell-sorted);
+//         boundaryFlag: per-particle flag of the boundary method (1 = interacting) or null.
+// output: dst[i] = (x_i, scalar_i) for i < f.n, on `backend` (device memory, e.g. a mapped GL
+//         buffer, on CUDA).
+void packFluid(Backend backend, const FluidView& f, ColorField field, float restDensity,
+               const float* boundaryFlag, Vec4* dst);
+
+}  // namespace orilla::render

@@ -1,0 +1,390 @@
+#include "render/renderer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "render/colormap.h"
+#include "render/gl.h"
+#include "render/shader.h"
+#include "sim/core/error.h"
+#include "sim/core/memory.h"
+
+#if defined(ORILLA_WITH_CUDA)
+#include "render/cuda_gl_buffer.h"
+#endif
+
+#include <stb/stb_easy_font.h>
+
+namespace orilla::render {
+
+// [SECTION] helpers ---------------------------------------------------------------------------
+
+namespace {
+
+double nowMs() {
+    using namespace std::chrono;
+    return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
+}
+
+struct ScreenVertex {
+    float x, y;
+    float r, g, b, a;  // a < 0: colour-mapped, r = map coordinate
+};
+
+// Appends `text` at pixel (x, y) (top-left of the text), scaled, as triangles.
+void appendText(std::vector<ScreenVertex>& out, const std::string& text, float x, float y,
+                float scale, float r, float g, float b) {
+    static char buffer[1 << 16];
+    const int quads = stb_easy_font_print(0, 0, const_cast<char*>(text.c_str()), nullptr, buffer,
+                                          sizeof(buffer));
+    struct V { float x, y, z; unsigned char c[4]; };
+    const V* v = reinterpret_cast<const V*>(buffer);
+    for (int q = 0; q < quads; ++q) {
+        const V* c = v + 4 * q;
+        const int order[6] = {0, 1, 2, 0, 2, 3};
+        for (int k : order) out.push_back({x + c[k].x * scale, y + c[k].y * scale, r, g, b, 1.f});
+    }
+}
+
+float textWidth(const std::string& text, float scale) {
+    return stb_easy_font_width(const_cast<char*>(text.c_str())) * scale;
+}
+
+// Text with a one-pixel dark shadow, readable on any background.
+void appendLabel(std::vector<ScreenVertex>& out, const std::string& text, float x, float y, float scale) {
+    appendText(out, text, x + scale, y + scale, scale, 0.f, 0.f, 0.f);
+    appendText(out, text, x, y, scale, 0.95f, 0.95f, 0.95f);
+}
+
+void setColormap(const ShaderProgram& p) {
+    float table[kColormapSize * 3];
+    for (int i = 0; i < kColormapSize; ++i) {
+        table[3 * i] = kViridis[i].x;
+        table[3 * i + 1] = kViridis[i].y;
+        table[3 * i + 2] = kViridis[i].z;
+    }
+    glUniform3fv(p.uniform("uColormap"), kColormapSize, table);
+}
+
+constexpr float kBackground[3] = {0.11f, 0.12f, 0.14f};
+constexpr float kBoundaryGrey[3] = {0.62f, 0.62f, 0.64f};
+
+}  // namespace
+
+ColorBarLayout colorBarLayout(int width, int height, float lo, float hi) {
+    ColorBarLayout l;
+    l.textScale = std::max(1, int(std::lround(height / 360.0)));
+    const int barWidth = 10 * l.textScale + 6;
+    l.x1 = width - 16 * l.textScale;
+    l.x0 = l.x1 - barWidth;
+    l.y0 = int(height * 0.2);
+    l.y1 = int(height * 0.8);
+    constexpr int kTicks = 5;
+    for (int k = 0; k < kTicks; ++k) {
+        const float f = float(k) / (kTicks - 1);
+        ColorBarTick t;
+        t.value = lo + f * (hi - lo);
+        t.y = l.y1 - f * (l.y1 - l.y0);
+        char buf[32];
+        std::snprintf(buf, sizeof(buf), "%.4g", t.value);
+        t.label = buf;
+        l.ticks.push_back(t);
+    }
+    return l;
+}
+
+// [SECTION] set-up ----------------------------------------------------------------------------
+
+#if defined(ORILLA_WITH_CUDA)
+struct Renderer::Interop {
+    CudaGlBuffer buffer;
+    explicit Interop(unsigned vbo) : buffer(vbo) {}
+};
+#else
+struct Renderer::Interop {};
+#endif
+
+Renderer::Renderer(int width, int height) : m_width(width), m_height(height) {
+    GLint maxSize = 0;
+    glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &maxSize);
+    if (width > maxSize || height > maxSize)
+        throw Error("--size " + std::to_string(width) + "x" + std::to_string(height) +
+                    ": larger than this GL device's limit " + std::to_string(maxSize));
+    glGenTextures(1, &m_color);
+    glBindTexture(GL_TEXTURE_2D, m_color);
+    glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, width, height);
+    glGenTextures(1, &m_depth);
+    glBindTexture(GL_TEXTURE_2D, m_depth);
+    glTexStorage2D(GL_TEXTURE_2D, 1, GL_DEPTH_COMPONENT32F, width, height);
+    glGenFramebuffers(1, &m_fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, m_fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, m_color, 0);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, m_depth, 0);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        throw Error("OpenGL: the offscreen framebuffer is incomplete");
+
+    m_impostor = std::make_unique<ShaderProgram>("impostor.vert", "impostor.frag");
+    m_screen = std::make_unique<ShaderProgram>("screen.vert", "screen.frag");
+
+    glGenVertexArrays(1, &m_fluidVao);
+    glGenBuffers(1, &m_fluidVbo);
+    glBindVertexArray(m_fluidVao);
+    glBindBuffer(GL_ARRAY_BUFFER, m_fluidVbo);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, sizeof(Vec4), nullptr);
+    glVertexAttribDivisor(0, 1);
+
+    glGenVertexArrays(1, &m_boundaryVao);
+    glGenBuffers(1, &m_boundaryVbo);
+    glBindVertexArray(m_boundaryVao);
+    glBindBuffer(GL_ARRAY_BUFFER, m_boundaryVbo);
+    for (int a = 0; a < 2; ++a) {
+        glEnableVertexAttribArray(a);
+        glVertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, 2 * sizeof(Vec4),
+                              reinterpret_cast<void*>(a * sizeof(Vec4)));
+        glVertexAttribDivisor(a, 1);
+    }
+
+    glGenVertexArrays(1, &m_screenVao);
+    glGenBuffers(1, &m_screenVbo);
+    glBindVertexArray(m_screenVao);
+    glBindBuffer(GL_ARRAY_BUFFER, m_screenVbo);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, sizeof(ScreenVertex), nullptr);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, sizeof(ScreenVertex),
+                          reinterpret_cast<void*>(2 * sizeof(float)));
+    glBindVertexArray(0);
+    glGenQueries(1, &m_query);
+    glCheck("Renderer set-up");
+}
+
+Renderer::~Renderer() {
+    m_interop.reset();  // unregister before the buffer goes
+    glDeleteQueries(1, &m_query);
+    const GLuint buffers[] = {m_fluidVbo, m_boundaryVbo, m_screenVbo};
+    glDeleteBuffers(3, buffers);
+    const GLuint arrays[] = {m_fluidVao, m_boundaryVao, m_screenVao};
+    glDeleteVertexArrays(3, arrays);
+    glDeleteFramebuffers(1, &m_fbo);
+    const GLuint textures[] = {m_color, m_depth};
+    glDeleteTextures(2, textures);
+}
+
+void Renderer::setBoundary(const std::vector<Vec4>& positions, const std::vector<Vec3>& normals,
+                           float radius) {
+    std::vector<Vec4> interleaved;
+    interleaved.reserve(2 * positions.size());
+    for (size_t i = 0; i < positions.size(); ++i) {
+        interleaved.push_back(positions[i]);
+        interleaved.push_back(i < normals.size() ? toVec4(normals[i], 1.f) : Vec4{});
+    }
+    glBindBuffer(GL_ARRAY_BUFFER, m_boundaryVbo);
+    glBufferData(GL_ARRAY_BUFFER, interleaved.size() * sizeof(Vec4), interleaved.data(), GL_STATIC_DRAW);
+    m_boundaryCount = int(positions.size());
+    m_boundaryRadius = radius;
+    glCheck("boundary upload");
+}
+
+void Renderer::ensureFluidCapacity(int n) {
+    if (n <= m_fluidCapacity) return;
+    m_interop.reset();
+    m_interopTried = false;
+    glBindBuffer(GL_ARRAY_BUFFER, m_fluidVbo);
+    glBufferData(GL_ARRAY_BUFFER, size_t(n) * sizeof(Vec4), nullptr, GL_DYNAMIC_DRAW);
+    m_fluidCapacity = n;
+    glCheck("fluid buffer allocation");
+}
+
+// [SECTION] per frame -------------------------------------------------------------------------
+
+void Renderer::setFluid(Backend backend, const FluidView& fluid, ColorField field,
+                        float restDensity, const float* boundaryFlag, float radius) {
+    ensureFluidCapacity(fluid.n);
+    m_fluidCount = fluid.n;
+    m_fluidRadius = radius;
+    m_timings = FrameTimings{};
+#if defined(ORILLA_WITH_CUDA)
+    if (backend == Backend::Cuda && !m_interopTried) {
+        m_interopTried = true;
+        try {
+            m_interop = std::make_unique<Interop>(m_fluidVbo);
+            m_interopActive = true;
+        } catch (const Error& e) {
+            m_interopActive = false;
+            m_interopNote = e.what();
+        }
+    }
+    if (backend == Backend::Cuda && m_interopActive) {
+        glFinish();  // GL is done with last frame's vertices before CUDA writes them
+        CudaGlBuffer::synchronize();
+        double t = nowMs();
+        Vec4* dst = static_cast<Vec4*>(m_interop->buffer.map());
+        m_timings.mapMs = nowMs() - t;
+        t = nowMs();
+        packFluid(backend, fluid, field, restDensity, boundaryFlag, dst);
+        CudaGlBuffer::synchronize();
+        m_timings.packMs = nowMs() - t;
+        t = nowMs();
+        m_interop->buffer.unmap();
+        m_timings.unmapMs = nowMs() - t;
+        return;
+    }
+#endif
+    double t = nowMs();
+    if (backend == Backend::Cpu) {
+        m_host.resize(fluid.n);
+        packFluid(backend, fluid, field, restDensity, boundaryFlag, m_host.data());
+    } else {
+        // CUDA simulation, GL on another device (e.g. llvmpipe): pack on the device, copy to host.
+        Buffer<Vec4> staging(backend, fluid.n);
+        packFluid(backend, fluid, field, restDensity, boundaryFlag, staging.data());
+        m_host = staging.download();
+    }
+    m_timings.packMs = nowMs() - t;
+    t = nowMs();
+    glBindBuffer(GL_ARRAY_BUFFER, m_fluidVbo);
+    glBufferSubData(GL_ARRAY_BUFFER, 0, size_t(fluid.n) * sizeof(Vec4), m_host.data());
+    m_timings.uploadMs = nowMs() - t;
+}
+
+void Renderer::bindFramebuffer() {
+    glBindFramebuffer(GL_FRAMEBUFFER, m_fbo);
+    glViewport(0, 0, m_width, m_height);
+}
+
+void Renderer::draw(const Camera& camera, const FrameStyle& style) {
+    bindFramebuffer();
+    glClearColor(kBackground[0], kBackground[1], kBackground[2], 1.f);
+    glClearDepth(1.0);
+    glDepthMask(GL_TRUE);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_BLEND);
+    glDisable(GL_CULL_FACE);
+
+    const Mat4 view = camera.view(), proj = camera.projection();
+    const ShaderProgram& p = *m_impostor;
+    glUseProgram(p.id());
+    setColormap(p);
+    glUniformMatrix4fv(p.uniform("uView"), 1, GL_FALSE, view.m.data());
+    glUniformMatrix4fv(p.uniform("uProj"), 1, GL_FALSE, proj.m.data());
+    glUniform3f(p.uniform("uEye"), camera.eye.x, camera.eye.y, camera.eye.z);
+    glUniform2f(p.uniform("uRange"), style.rangeMin,
+                style.rangeMax > style.rangeMin ? style.rangeMax : style.rangeMin + 1.f);
+    glUniform1f(p.uniform("uAmbient"), 0.3f);
+
+    glBeginQuery(GL_TIME_ELAPSED, m_query);
+    if (m_fluidCount > 0) {
+        glUniform1f(p.uniform("uRadius"), m_fluidRadius);
+        glUniform1i(p.uniform("uUniformColor"), style.uniformFluid ? 1 : 0);
+        glUniform3f(p.uniform("uColor"), 0.25f, 0.45f, 0.85f);
+        glBindVertexArray(m_fluidVao);
+        glVertexAttrib4f(1, 0.f, 0.f, 0.f, 0.f);  // no normal: never culled
+        glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_fluidCount);
+    }
+    glEndQuery(GL_TIME_ELAPSED);
+    if (m_boundaryCount > 0) {
+        glUniform1f(p.uniform("uRadius"), m_boundaryRadius);
+        glUniform1i(p.uniform("uUniformColor"), 1);
+        glUniform3f(p.uniform("uColor"), kBoundaryGrey[0], kBoundaryGrey[1], kBoundaryGrey[2]);
+        glBindVertexArray(m_boundaryVao);
+        glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_boundaryCount);
+    }
+    glBindVertexArray(0);
+    drawScreen(camera, style);
+    GLuint64 ns = 0;
+    glGetQueryObjectui64v(m_query, GL_QUERY_RESULT, &ns);
+    m_timings.impostorMs = ns * 1e-6;
+    glCheck("Renderer::draw");
+}
+
+void Renderer::drawScreen(const Camera&, const FrameStyle& style) {
+    std::vector<ScreenVertex> v;
+    if (style.colorBar) {
+        const ColorBarLayout l = colorBarLayout(m_width, m_height, style.rangeMin, style.rangeMax);
+        const float s = float(l.textScale);
+        // A dark frame, then the bar: map coordinate 1 at the top, 0 at the bottom.
+        const float fx0 = l.x0 - s, fy0 = l.y0 - s, fx1 = l.x1 + s, fy1 = l.y1 + s;
+        for (auto [x, y] : {std::pair{fx0, fy0}, {fx1, fy0}, {fx1, fy1}, {fx0, fy0}, {fx1, fy1}, {fx0, fy1}})
+            v.push_back({x, y, 0.f, 0.f, 0.f, 1.f});
+        const float x0 = float(l.x0), x1 = float(l.x1), y0 = float(l.y0), y1 = float(l.y1);
+        if (style.uniformFluid) {
+            for (auto [x, y] : {std::pair{x0, y0}, {x1, y0}, {x1, y1}, {x0, y0}, {x1, y1}, {x0, y1}})
+                v.push_back({x, y, 0.25f, 0.45f, 0.85f, 1.f});
+        } else {
+            const ScreenVertex quad[6] = {{x0, y0, 1, 0, 0, -1}, {x1, y0, 1, 0, 0, -1},
+                                          {x1, y1, 0, 0, 0, -1}, {x0, y0, 1, 0, 0, -1},
+                                          {x1, y1, 0, 0, 0, -1}, {x0, y1, 0, 0, 0, -1}};
+            v.insert(v.end(), quad, quad + 6);
+            for (const ColorBarTick& t : l.ticks) {
+                // Tick mark, and the label right-aligned to its left (glyphs are ~7 px tall).
+                for (auto [x, y] : {std::pair{x0 - 4 * s, t.y - 0.5f * s}, {x0, t.y - 0.5f * s},
+                                    {x0, t.y + 0.5f * s}, {x0 - 4 * s, t.y - 0.5f * s},
+                                    {x0, t.y + 0.5f * s}, {x0 - 4 * s, t.y + 0.5f * s}})
+                    v.push_back({x, y, 0.95f, 0.95f, 0.95f, 1.f});
+                appendLabel(v, t.label, x0 - 6 * s - textWidth(t.label, s), t.y - 3.5f * s, s);
+            }
+        }
+        const float tw = textWidth(style.barTitle, s);
+        appendLabel(v, style.barTitle, std::min(x1 - tw, m_width - tw - 2 * s), y0 - 14 * s, s);
+    }
+    const float s = float(std::max(1, int(std::lround(m_height / 360.0))));
+    float y = 8 * s;
+    for (const std::string& line : style.textLines) {
+        appendLabel(v, line, 8 * s, y, s);
+        y += 11 * s;
+    }
+    if (v.empty()) return;
+    glDisable(GL_DEPTH_TEST);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    const ShaderProgram& p = *m_screen;
+    glUseProgram(p.id());
+    setColormap(p);
+    glUniform2f(p.uniform("uViewport"), float(m_width), float(m_height));
+    glBindVertexArray(m_screenVao);
+    glBindBuffer(GL_ARRAY_BUFFER, m_screenVbo);
+    glBufferData(GL_ARRAY_BUFFER, v.size() * sizeof(ScreenVertex), v.data(), GL_STREAM_DRAW);
+    glDrawArrays(GL_TRIANGLES, 0, GLsizei(v.size()));
+    glBindVertexArray(0);
+    glDisable(GL_BLEND);
+}
+
+Image Renderer::readColor() {
+    const double t = nowMs();
+    glBindFramebuffer(GL_FRAMEBUFFER, m_fbo);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    Image img;
+    img.width = m_width;
+    img.height = m_height;
+    std::vector<uint8_t> raw(size_t(m_width) * m_height * 4);
+    glReadPixels(0, 0, m_width, m_height, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
+    glCheck("glReadPixels");
+    img.rgba.resize(raw.size());
+    const size_t row = size_t(m_width) * 4;
+    for (int y = 0; y < m_height; ++y)  // GL rows run bottom-up
+        std::memcpy(&img.rgba[y * row], &raw[(m_height - 1 - y) * row], row);
+    // Frames are opaque whatever blending did to the alpha channel (the ImGui backend's included).
+    for (size_t i = 3; i < img.rgba.size(); i += 4) img.rgba[i] = 255;
+    m_timings.readbackMs = nowMs() - t;
+    return img;
+}
+
+std::vector<float> Renderer::readDepth() {
+    glBindFramebuffer(GL_FRAMEBUFFER, m_fbo);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    std::vector<float> raw(size_t(m_width) * m_height), out(raw.size());
+    glReadPixels(0, 0, m_width, m_height, GL_DEPTH_COMPONENT, GL_FLOAT, raw.data());
+    glCheck("glReadPixels(depth)");
+    for (int y = 0; y < m_height; ++y)
+        std::memcpy(&out[size_t(y) * m_width], &raw[size_t(m_height - 1 - y) * m_width],
+                    m_width * sizeof(float));
+    return out;
+}
+
+}  // namespace orilla::render

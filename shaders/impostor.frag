@@ -1,0 +1,32 @@
+// Ray-sphere intersection per fragment: exact silhouette, normal and depth. The eye ray through the
+// fragment, t d with |d| = 1, meets |t d - C| = r at t = d.C - sqrt((d.C)^2 - |C|^2 + r^2).
+// gl_FragDepth is the projected depth of that point, never nearer than the quad (depth_greater:
+// early depth rejection stays on).
+uniform mat4 uProj;
+uniform float uRadius;
+uniform float uAmbient;
+
+in vec3 vViewPos;
+flat in vec3 vCentre;
+flat in vec3 vColor;
+
+layout(depth_greater) out float gl_FragDepth;
+layout(location = 0) out vec4 outColor;
+
+void main() {
+    vec3 d = normalize(vViewPos);
+    float b = dot(d, vCentre);
+    float disc = b * b - dot(vCentre, vCentre) + uRadius * uRadius;
+    if (disc < 0.0) discard;
+    float t = b - sqrt(disc);
+    vec3 p = t * d;
+    vec3 n = (p - vCentre) / uRadius;
+    vec4 clip = uProj * vec4(p, 1.0);
+    gl_FragDepth = clamp(clip.z / clip.w * 0.5 + 0.5, 0.0, 1.0);
+    // Blinn-Phong with a key light from the upper left behind the eye (view space).
+    vec3 l = normalize(vec3(-0.4, 0.6, 1.0));
+    vec3 h = normalize(l - d);
+    float diffuse = max(dot(n, l), 0.0);
+    float specular = pow(max(dot(n, h), 0.0), 48.0) * 0.35;
+    outColor = vec4(vColor * (uAmbient + (1.0 - uAmbient) * diffuse) + vec3(specular), 1.0);
+}

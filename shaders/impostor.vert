@@ -1,0 +1,40 @@
+// Sphere impostors: each instance is one particle (xyz, colour scalar) drawn as a 4-vertex strip.
+// The quad faces the eye and sits at the sphere's nearest distance D - r, sized to the tangent
+// cone there, (D - r) r / sqrt(D^2 - r^2): it covers the silhouette exactly under perspective and
+// every point of the sphere lies behind it (which the fragment shader's depth_greater relies on).
+layout(location = 0) in vec4 aParticle;  // xyz world position, w colour scalar
+layout(location = 1) in vec4 aNormal;    // boundary samples: fluid-side normal, w = 1; fluid: w = 0
+
+uniform mat4 uView, uProj;
+uniform float uRadius;
+uniform vec2 uRange;       // colour scalar at 0 and 1 of the map
+uniform vec3 uEye;         // world
+uniform int uUniformColor; // 1: draw every particle in uColor (boundary context, no field)
+uniform vec3 uColor;
+
+out vec3 vViewPos;
+flat out vec3 vCentre;
+flat out vec3 vColor;
+
+void main() {
+    vec2 corner = vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1)) * 2.0 - 1.0;
+    vec3 c = (uView * vec4(aParticle.xyz, 1.0)).xyz;
+    float d = length(c);
+    // Walls between the eye and the fluid are not drawn: only samples whose fluid side faces the eye.
+    bool hidden = aNormal.w > 0.5 && dot(aNormal.xyz, uEye - aParticle.xyz) <= 0.0;
+    if (d <= uRadius * 1.001 || hidden) {
+        gl_Position = vec4(2.0, 2.0, 2.0, 1.0);  // outside the clip volume: dropped
+        return;
+    }
+    vec3 w = c / d;
+    vec3 helper = abs(w.y) < 0.99 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0);
+    vec3 u = normalize(cross(helper, w));
+    vec3 v = cross(w, u);
+    float near = d - uRadius;
+    float halfSize = near * uRadius / sqrt(d * d - uRadius * uRadius);
+    vViewPos = w * near + (u * corner.x + v * corner.y) * halfSize;
+    vCentre = c;
+    vColor = uUniformColor == 1 ? uColor
+                                : colormap((aParticle.w - uRange.x) / (uRange.y - uRange.x));
+    gl_Position = uProj * vec4(vViewPos, 1.0);
+}

@@ -1,0 +1,259 @@
+// The renderer against what a golden image cannot check: one impostor's pixel radius and depth
+// values against the projection maths, the colour bar's colours and labels; image comparison;
+// `orilla render` end to end (a golden frame from a stored snapshot, rendered by whatever GL the
+// machine has: llvmpipe in CI), its bad-input handling and its video.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+
+#include "render/camera.h"
+#include "render/colormap.h"
+#include "render/egl_context.h"
+#include "render/image.h"
+#include "render/renderer.h"
+#include "render/video_writer.h"
+#include "tests/support/test_support.h"
+
+namespace fs = std::filesystem;
+using namespace orilla;
+using namespace orilla::render;
+
+namespace {
+
+EglContext& context() {
+    static std::unique_ptr<EglContext> ctx = std::make_unique<EglContext>();
+    return *ctx;
+}
+
+// One particle on the host, drawn alone (no boundary, no colour bar).
+struct OneParticle {
+    std::vector<Vec4> x, v;
+    std::vector<float> p, rho;
+    FluidView view() {
+        FluidView f;
+        f.n = int(x.size());
+        f.x = x.data();
+        f.v = v.data();
+        f.p = p.data();
+        f.rho = rho.data();
+        return f;
+    }
+};
+
+// Ray-sphere intersection of the eye ray through pixel centre (px, py): the expected depth value.
+bool expectedDepth(const Camera& c, Vec3 centre, float r, int w, int h, int px, int py, float* depth) {
+    const Vec3 f = (c.target - c.eye) / length(c.target - c.eye);
+    const Vec3 s = cross(f, c.up) / length(cross(f, c.up));
+    const Vec3 u = cross(s, f);
+    const float t = std::tan(0.5f * c.fovY);
+    const float ndcX = (px + 0.5f) / w * 2.f - 1.f, ndcY = 1.f - (py + 0.5f) / h * 2.f;
+    Vec3 d = f + s * (ndcX * t * c.aspect) + u * (ndcY * t);
+    d = d / length(d);
+    const Vec3 oc = c.eye - centre;
+    const float b = dot(d, oc), disc = b * b - (dot(oc, oc) - r * r);
+    if (disc < 0) return false;
+    *depth = project(c, c.eye + d * (-b - std::sqrt(disc)), w, h).depth;
+    return true;
+}
+
+}  // namespace
+
+TEST(Render, ContextIsGl43Core) {
+    EXPECT_NE(context().description().find("OpenGL"), std::string::npos) << context().description();
+}
+
+TEST(Render, ImpostorRadiusAndDepthMatchTheProjection) {
+    context();
+    constexpr int W = 256, H = 192;
+    Renderer renderer(W, H);
+    CameraDesc desc;
+    desc.target = makeVec3(0.f, 0.f, 0.f);
+    desc.distance = 2.f;
+    desc.azimuth = 30.f;
+    desc.elevation = 20.f;
+    desc.fov = 40.f;
+    const Camera cam = Camera::orbit(desc, float(W) / H);
+    const float r = 0.15f;
+    FrameStyle style;
+    style.colorBar = false;
+
+    // On the axis: the silhouette is a circle of radius f r / sqrt(D^2 - r^2) pixels, with
+    // f = (H / 2) / tan(fov / 2) (a tangent cone of half-angle asin(r / D)).
+    {
+        OneParticle one{{Vec4{0, 0, 0, 0}}, {Vec4{}}, {0.f}, {1000.f}};
+        renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, nullptr, r);
+        renderer.draw(cam, style);
+        const std::vector<float> depth = renderer.readDepth();
+        const float focal = 0.5f * H / std::tan(0.5f * cam.fovY);
+        const float radiusPx = focal * r / std::sqrt(desc.distance * desc.distance - r * r);
+        int row = 0, col = 0;
+        for (int x = 0; x < W; ++x) row += depth[(H / 2) * W + x] < 1.f;
+        for (int y = 0; y < H; ++y) col += depth[y * W + W / 2] < 1.f;
+        EXPECT_NEAR(row, 2 * radiusPx, 1.5) << "expected radius " << radiusPx << " px";
+        EXPECT_NEAR(col, 2 * radiusPx, 1.5);
+        // The nearest point of the sphere, D - r from the eye, at the centre pixel.
+        const float dNear = project(cam, cam.eye + (cam.target - cam.eye) * ((desc.distance - r) / desc.distance), W, H).depth;
+        EXPECT_NEAR(depth[(H / 2) * W + W / 2], dNear, 1e-5f);  // ~1 mm at this depth
+    }
+    // Off the axis: every pixel's coverage and depth against the ray-sphere intersection.
+    {
+        const Vec3 c = makeVec3(0.3f, -0.25f, 0.2f);
+        OneParticle one{{toVec4(c)}, {Vec4{}}, {0.f}, {1000.f}};
+        renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, nullptr, r);
+        renderer.draw(cam, style);
+        const std::vector<float> depth = renderer.readDepth();
+        int covered = 0, expected = 0, mismatched = 0;
+        float maxErr = 0;
+        for (int y = 0; y < H; ++y)
+            for (int x = 0; x < W; ++x) {
+                float e = 0;
+                const bool hit = expectedDepth(cam, c, r, W, H, x, y, &e);
+                const bool drawn = depth[y * W + x] < 1.f;
+                covered += drawn;
+                expected += hit;
+                mismatched += hit != drawn;
+                if (hit && drawn) maxErr = std::max(maxErr, std::fabs(depth[y * W + x] - e));
+            }
+        EXPECT_GT(expected, 500);
+        EXPECT_LE(mismatched, 6) << covered << " drawn, " << expected << " expected";  // rim pixels
+        EXPECT_LT(maxErr, 1e-5f);  // d(depth)/dz ~ n / z^2 = 0.01 per metre here: ~1 mm
+    }
+}
+
+TEST(Render, ColorBarShowsTheMapAndLabelsItsValues) {
+    context();
+    constexpr int W = 320, H = 240;
+    Renderer renderer(W, H);
+    const Camera cam = Camera::orbit(CameraDesc{}, float(W) / H);
+    FrameStyle style;
+    style.rangeMin = 2.f;
+    style.rangeMax = 7.f;
+    style.barTitle = "pressure [Pa]";
+    renderer.draw(cam, style);
+    const Image img = renderer.readColor();
+    const ColorBarLayout l = colorBarLayout(W, H, 2.f, 7.f);
+    ASSERT_EQ(l.ticks.size(), 5u);
+    const char* labels[5] = {"2", "3.25", "4.5", "5.75", "7"};
+    for (int k = 0; k < 5; ++k) {
+        EXPECT_EQ(l.ticks[k].label, labels[k]);
+        EXPECT_FLOAT_EQ(l.ticks[k].value, 2.f + 1.25f * k);
+    }
+    EXPECT_FLOAT_EQ(l.ticks.front().y, float(l.y1));  // minimum at the bottom
+    EXPECT_FLOAT_EQ(l.ticks.back().y, float(l.y0));
+    const int xm = (l.x0 + l.x1) / 2;
+    for (int y = l.y0 + 1; y < l.y1 - 1; y += 7) {
+        const float f = (l.y1 - (y + 0.5f)) / float(l.y1 - l.y0);
+        const Vec3 e = colormap(f) * 255.f;
+        const uint8_t* p = img.pixel(xm, y);
+        EXPECT_NEAR(p[0], e.x, 3) << "row " << y;
+        EXPECT_NEAR(p[1], e.y, 3) << "row " << y;
+        EXPECT_NEAR(p[2], e.z, 3) << "row " << y;
+    }
+    // Each label is drawn left of its tick: bright text pixels in a box there.
+    for (const ColorBarTick& t : l.ticks) {
+        int bright = 0;
+        for (int y = int(t.y) - 4 * l.textScale; y <= int(t.y) + 4 * l.textScale; ++y)
+            for (int x = l.x0 - 40 * l.textScale; x < l.x0 - 5 * l.textScale; ++x)
+                bright += img.pixel(x, y)[0] > 200;
+        EXPECT_GT(bright, 3) << t.label;
+    }
+}
+
+TEST(Render, ImageComparisonCountsBadPixels) {
+    Image a;
+    a.width = a.height = 100;
+    a.rgba.assign(100 * 100 * 4, 50);
+    Image b = a;
+    const Tolerance tol{10, 0.005};
+    EXPECT_TRUE(compareImages(a, b, tol).passed);
+    b.pixel(3, 4)[1] = 200;  // one bad pixel: 1e-4 of the image
+    Comparison c = compareImages(a, b, tol);
+    EXPECT_TRUE(c.passed);
+    EXPECT_EQ(c.badPixels, 1);
+    EXPECT_EQ(c.maxChannelDiff, 150);
+    EXPECT_EQ(c.diff.pixel(3, 4)[0], 255);
+    EXPECT_EQ(c.diff.pixel(3, 4)[1], 0);
+    for (int x = 0; x < 100; ++x) b.pixel(x, 50)[2] = 61;  // 100 more, by 11 > 10
+    c = compareImages(a, b, tol);
+    EXPECT_FALSE(c.passed);
+    EXPECT_EQ(c.badPixels, 101);
+    EXPECT_TRUE(compareImages(a, b, Tolerance{11, 0.005}).passed);
+    Image small = a;
+    small.width = 50;
+    EXPECT_FALSE(compareImages(small, a, tol).passed);
+}
+
+TEST(RenderCli, GoldenFrameFromAStoredSnapshot) {
+    const std::string golden = test::sourcePath("tests/golden/dam_break_small");
+    const std::string out = test::tempDir("render_golden");
+    const std::string base = "render " + golden + "/scene.json --resume " + golden +
+                             " --frames 1 --size 320x180 --backend cpu --quiet --out " + out;
+    std::string log;
+    ASSERT_EQ(test::runOrilla(base + " --compare " + golden, &log), 0) << log;
+    EXPECT_NE(log.find("compare frame_000000.png: ok"), std::string::npos) << log;
+    EXPECT_TRUE(fs::exists(out + "/frames/frame_000000.png"));
+    EXPECT_TRUE(fs::exists(out + "/params.json"));
+    EXPECT_TRUE(fs::exists(out + "/render.json"));
+    EXPECT_FALSE(fs::exists(out + "/compare"));
+    // The same state coloured by pressure is a different image: exit 4 and the three images.
+    ASSERT_EQ(test::runOrilla(base + " --color pressure --compare " + golden, &log), 4) << log;
+    EXPECT_NE(log.find("DIFFERS"), std::string::npos) << log;
+    for (const char* f : {"actual", "expected", "diff"})
+        EXPECT_TRUE(fs::exists(out + "/compare/frame_000000_" + std::string(f) + ".png")) << f;
+    // A missing golden frame is a difference too, not a pass.
+    const std::string empty = test::tempDir("render_empty_golden");
+    EXPECT_EQ(test::runOrilla(base + " --compare " + empty, &log), 4) << log;
+    EXPECT_NE(log.find("no golden frame"), std::string::npos) << log;
+}
+
+TEST(RenderCli, FramesAtTheFrameRateAndBadInput) {
+    const std::string out = test::tempDir("render_frames");
+    std::string log;
+    const std::string scene = test::presetPath("dam_break");
+    ASSERT_EQ(test::runOrilla("render " + scene + " --set fluid.spacing=0.04 --time 0.05 --fps 40"
+                              " --size 64x48 --overlay --backend cpu --quiet --out " + out, &log), 0) << log;
+    // t = 0, 0.025, 0.05: three frames, and nothing half-written.
+    int frames = 0;
+    for (const auto& e : fs::directory_iterator(out + "/frames")) {
+        EXPECT_EQ(e.path().extension(), ".png") << e.path();
+        ++frames;
+    }
+    EXPECT_EQ(frames, 3);
+    const Image img = readPng(out + "/frames/frame_000002.png");
+    EXPECT_EQ(img.width, 64);
+    EXPECT_EQ(img.height, 48);
+
+    const std::string bad = test::tempDir("render_bad");
+    EXPECT_EQ(test::runOrilla("render " + scene + " --size 10x10 --out " + bad + "/a", &log), 1);
+    EXPECT_NE(log.find("--size: expected WxH"), std::string::npos) << log;
+    EXPECT_EQ(test::runOrilla("render " + scene + " --color vorticity --out " + bad + "/a", &log), 1);
+    EXPECT_NE(log.find("colour field 'vorticity'"), std::string::npos) << log;
+    EXPECT_EQ(test::runOrilla("render " + scene + " --set output.color=speed --out " + bad + "/a", &log), 1);
+    EXPECT_NE(log.find("/output/color"), std::string::npos) << log;
+    EXPECT_EQ(test::runOrilla("render " + scene + " --compare " + bad + "/nope --out " + bad + "/a", &log), 1);
+    EXPECT_NE(log.find("not a folder of golden frames"), std::string::npos) << log;
+    EXPECT_EQ(test::runOrilla("render " + scene + " --frames 2 --time 1 --out " + bad + "/a", &log), 1);
+    EXPECT_EQ(test::runOrilla("render " + scene + " --tolerance 300 --out " + bad + "/a", &log), 1);
+    EXPECT_FALSE(fs::exists(bad + "/a"));
+}
+
+TEST(RenderCli, VideoIsAnMp4OrAClearNote) {
+    const std::string out = test::tempDir("render_video");
+    std::string log;
+    ASSERT_EQ(test::runOrilla("render " + test::presetPath("dam_break") +
+                              " --set fluid.spacing=0.04 --frames 4 --size 64x48 --backend cpu --quiet"
+                              " --video " + out + "/v.mp4 --out " + out, &log), 0) << log;
+    if (!VideoWriter::available()) {
+        EXPECT_NE(log.find("built without FFmpeg"), std::string::npos) << log;
+        EXPECT_FALSE(fs::exists(out + "/v.mp4"));
+        return;
+    }
+    const std::string mp4 = test::readText(out + "/v.mp4");
+    ASSERT_GT(mp4.size(), 100u);
+    EXPECT_EQ(mp4.substr(4, 4), "ftyp");  // an ISO media file ...
+    EXPECT_NE(mp4.find("moov"), std::string::npos);  // ... that was finished (index written)
+    EXPECT_NE(mp4.find("avc1"), std::string::npos) << "not H.264";
+    EXPECT_FALSE(fs::exists(out + "/v.mp4.tmp"));
+}
