@@ -4,7 +4,11 @@ set -euo pipefail
 ORILLA_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 ORILLA_BUILD=${ORILLA_BUILD:-$ORILLA_ROOT/build}
 ORILLA_PACKAGES=(cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev libgtest-dev libgmock-dev
-                 libbenchmark-dev)
+                 libbenchmark-dev
+                 # renderer: EGL + GL 4.3 (glvnd), Mesa's llvmpipe for machines without a GPU,
+                 # Dear ImGui, stb, and FFmpeg's libraries for MP4 output
+                 libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libimgui-dev libstb-dev
+                 libavcodec-dev libavformat-dev libswscale-dev libavutil-dev)
 
 orilla_install_packages() {
   local missing=()
