@@ -32,6 +32,7 @@ const char* kUsage =
     "      --compare GOLDEN_DIR    compare each frame with GOLDEN_DIR/frame_*.png; exit 4 if any differs\n"
     "      --tolerance C[,F]       a pixel differs when a channel differs by > C (24); fail above\n"
     "                              a fraction F of such pixels (0.005)\n"
+    "      --surface               screen-space fluid surface (smoothed depth, thickness, refraction)\n"
     "      --no-colorbar  --timing (median times of pack, interop map/unmap, impostor pass...)\n"
     "  bench         time the dam break per pass\n"
     "      --particles 10000,100000  --support 2,2.4  --steps 20  --warmup 5\n"

@@ -178,6 +178,8 @@ RenderOptions parseRenderOptions(int argc, char** argv) {
             o.rangeMax = hi;
         } else if (a == "--overlay") {
             o.overlay = true;
+        } else if (a == "--surface") {
+            o.surface = true;
         } else if (a == "--no-colorbar") {
             o.colorBar = false;
         } else if (a == "--video") {
@@ -242,7 +244,8 @@ int renderCommand(const RenderOptions& o) {
     style.field = field;
     style.rangeMin = o.rangeMin.value_or(def.lo);
     style.rangeMax = o.rangeMax.value_or(def.hi);
-    style.colorBar = o.colorBar;
+    style.surface = o.surface;
+    style.colorBar = o.colorBar && !o.surface;  // the surface shows no field
     style.barTitle = std::string(render::colorFieldName(field)) + " [" + render::colorFieldUnit(field) + "]";
     if (field == render::ColorField::Boundary) {
         // The boundary-interaction flag is a per-particle array of the boundary method (issue 5);

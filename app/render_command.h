@@ -19,6 +19,7 @@ struct RenderOptions {
     std::optional<float> rangeMin, rangeMax;
     bool overlay = false;
     bool colorBar = true;
+    bool surface = false;  // screen-space fluid surface
     std::string video;       // FILE.mp4
     std::string compareDir;  // golden frames
     render::Tolerance tolerance;

@@ -164,6 +164,12 @@ Renderer::Renderer(int width, int height) : m_width(width), m_height(height) {
 
 Renderer::~Renderer() {
     m_interop.reset();  // unregister before the buffer goes
+    for (Target* t : {&m_scene, &m_fluidDepth, &m_thickness, &m_smoothed[0], &m_smoothed[1]}) {
+        if (t->fbo) glDeleteFramebuffers(1, &t->fbo);
+        const GLuint tex[] = {t->color, t->depth};
+        glDeleteTextures(2, tex);
+    }
+    if (m_emptyVao) glDeleteVertexArrays(1, &m_emptyVao);
     glDeleteQueries(1, &m_query);
     const GLuint buffers[] = {m_fluidVbo, m_boundaryVbo, m_screenVbo};
     glDeleteBuffers(3, buffers);
@@ -256,17 +262,31 @@ void Renderer::bindFramebuffer() {
     glViewport(0, 0, m_width, m_height);
 }
 
-void Renderer::draw(const Camera& camera, const FrameStyle& style) {
-    bindFramebuffer();
-    glClearColor(kBackground[0], kBackground[1], kBackground[2], 1.f);
-    glClearDepth(1.0);
-    glDepthMask(GL_TRUE);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
-    glDisable(GL_BLEND);
-    glDisable(GL_CULL_FACE);
+Renderer::Target Renderer::makeTarget(unsigned colorFormat, bool depth) {
+    Target t;
+    glGenTextures(1, &t.color);
+    glBindTexture(GL_TEXTURE_2D, t.color);
+    glTexStorage2D(GL_TEXTURE_2D, 1, colorFormat, m_width, m_height);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    if (depth) {
+        glGenTextures(1, &t.depth);
+        glBindTexture(GL_TEXTURE_2D, t.depth);
+        glTexStorage2D(GL_TEXTURE_2D, 1, GL_DEPTH_COMPONENT32F, m_width, m_height);
+    }
+    glGenFramebuffers(1, &t.fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, t.fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, t.color, 0);
+    if (depth) glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, t.depth, 0);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        throw Error("OpenGL: a surface-mode framebuffer is incomplete");
+    return t;
+}
 
+// output: 0 shaded colour, 1 eye depth, 2 thickness (impostor.frag's uOutput).
+void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int output, bool boundary) {
     const Mat4 view = camera.view(), proj = camera.projection();
     const ShaderProgram& p = *m_impostor;
     glUseProgram(p.id());
@@ -277,9 +297,8 @@ void Renderer::draw(const Camera& camera, const FrameStyle& style) {
     glUniform2f(p.uniform("uRange"), style.rangeMin,
                 style.rangeMax > style.rangeMin ? style.rangeMax : style.rangeMin + 1.f);
     glUniform1f(p.uniform("uAmbient"), 0.3f);
-
-    glBeginQuery(GL_TIME_ELAPSED, m_query);
-    if (m_fluidCount > 0) {
+    glUniform1i(p.uniform("uOutput"), output);
+    if (!boundary && m_fluidCount > 0) {
         glUniform1f(p.uniform("uRadius"), m_fluidRadius);
         glUniform1i(p.uniform("uUniformColor"), style.uniformFluid ? 1 : 0);
         glUniform3f(p.uniform("uColor"), 0.25f, 0.45f, 0.85f);
@@ -287,8 +306,7 @@ void Renderer::draw(const Camera& camera, const FrameStyle& style) {
         glVertexAttrib4f(1, 0.f, 0.f, 0.f, 0.f);  // no normal: never culled
         glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_fluidCount);
     }
-    glEndQuery(GL_TIME_ELAPSED);
-    if (m_boundaryCount > 0) {
+    if (boundary && m_boundaryCount > 0) {
         glUniform1f(p.uniform("uRadius"), m_boundaryRadius);
         glUniform1i(p.uniform("uUniformColor"), 1);
         glUniform3f(p.uniform("uColor"), kBoundaryGrey[0], kBoundaryGrey[1], kBoundaryGrey[2]);
@@ -296,11 +314,121 @@ void Renderer::draw(const Camera& camera, const FrameStyle& style) {
         glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_boundaryCount);
     }
     glBindVertexArray(0);
+}
+
+void Renderer::draw(const Camera& camera, const FrameStyle& style) {
+    if (style.surface) {
+        drawSurface(camera, style);
+        return;
+    }
+    bindFramebuffer();
+    glClearColor(kBackground[0], kBackground[1], kBackground[2], 1.f);
+    glClearDepth(1.0);
+    glDepthMask(GL_TRUE);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_BLEND);
+    glDisable(GL_CULL_FACE);
+    glBeginQuery(GL_TIME_ELAPSED, m_query);
+    drawParticles(camera, style, 0, false);
+    glEndQuery(GL_TIME_ELAPSED);
+    drawParticles(camera, style, 0, true);
     drawScreen(camera, style);
     GLuint64 ns = 0;
     glGetQueryObjectui64v(m_query, GL_QUERY_RESULT, &ns);
     m_timings.impostorMs = ns * 1e-6;
     glCheck("Renderer::draw");
+}
+
+// Screen-space fluid surface [van der Laan et al. 2009; Green 2010]: the fluid's eye depth and
+// thickness from the impostors, the depth smoothed by a bilateral filter, then shaded as a
+// refracting, absorbing, reflecting surface over the scene drawn without the fluid.
+void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
+    if (!m_scene.fbo) {
+        m_scene = makeTarget(GL_RGBA8, true);
+        m_fluidDepth = makeTarget(GL_R32F, true);
+        m_thickness = makeTarget(GL_R16F, false);
+        m_smoothed[0] = makeTarget(GL_R32F, false);
+        m_smoothed[1] = makeTarget(GL_R32F, false);
+        m_smooth = std::make_unique<ShaderProgram>("fullscreen.vert", "surface_smooth.frag");
+        m_composite = std::make_unique<ShaderProgram>("fullscreen.vert", "surface_composite.frag");
+        glGenVertexArrays(1, &m_emptyVao);
+    }
+    glViewport(0, 0, m_width, m_height);
+    glDisable(GL_CULL_FACE);
+    glDepthMask(GL_TRUE);
+    // 1. The scene without the fluid.
+    glBindFramebuffer(GL_FRAMEBUFFER, m_scene.fbo);
+    glClearColor(kBackground[0], kBackground[1], kBackground[2], 1.f);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_BLEND);
+    drawParticles(camera, style, 0, true);
+    // 2. Fluid eye depth (nearest sphere surface per pixel), 0 where there is none.
+    glBindFramebuffer(GL_FRAMEBUFFER, m_fluidDepth.fbo);
+    glClearColor(0.f, 0.f, 0.f, 0.f);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glBeginQuery(GL_TIME_ELAPSED, m_query);
+    drawParticles(camera, style, 1, false);
+    glEndQuery(GL_TIME_ELAPSED);
+    // 3. Thickness: chord lengths summed over all spheres.
+    glBindFramebuffer(GL_FRAMEBUFFER, m_thickness.fbo);
+    glClear(GL_COLOR_BUFFER_BIT);
+    glDisable(GL_DEPTH_TEST);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE);
+    drawParticles(camera, style, 2, false);
+    glDisable(GL_BLEND);
+    // 4. Bilateral smoothing, three times horizontal + vertical; the kernel spans about three particle
+    //    radii on screen at the camera's target distance.
+    const float focal = 0.5f * m_height / std::tan(0.5f * camera.fovY);
+    const float distance = length(camera.target - camera.eye);
+    const int radius = std::clamp(int(std::lround(3.f * focal * m_fluidRadius / distance)), 1, 32);
+    glUseProgram(m_smooth->id());
+    glUniform1i(m_smooth->uniform("uDepth"), 0);
+    glUniform1i(m_smooth->uniform("uRadius"), radius);
+    glUniform1f(m_smooth->uniform("uDepthFalloff"), 1.f / (2.f * m_fluidRadius));
+    glBindVertexArray(m_emptyVao);
+    glActiveTexture(GL_TEXTURE0);
+    unsigned source = m_fluidDepth.color;
+    for (int pass = 0; pass < 6; ++pass) {
+        const Target& dst = m_smoothed[pass % 2];
+        glBindFramebuffer(GL_FRAMEBUFFER, dst.fbo);
+        glBindTexture(GL_TEXTURE_2D, source);
+        glUniform2i(m_smooth->uniform("uDirection"), pass % 2 == 0 ? 1 : 0, pass % 2 == 0 ? 0 : 1);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+        source = dst.color;
+    }
+    // 5. The scene into the output, then the surface over it (depth-tested against the walls).
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, m_scene.fbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, m_fbo);
+    glBlitFramebuffer(0, 0, m_width, m_height, 0, 0, m_width, m_height,
+                      GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+    bindFramebuffer();
+    glEnable(GL_DEPTH_TEST);
+    const ShaderProgram& c = *m_composite;
+    glUseProgram(c.id());
+    const Mat4 proj = camera.projection();
+    glUniformMatrix4fv(c.uniform("uProj"), 1, GL_FALSE, proj.m.data());
+    glUniform3f(c.uniform("uAbsorption"), 14.0f, 5.0f, 2.5f);
+    glUniform1f(c.uniform("uRefraction"), 0.08f);
+    const unsigned textures[3] = {source, m_thickness.color, m_scene.color};
+    const char* names[3] = {"uDepth", "uThickness", "uScene"};
+    for (int i = 0; i < 3; ++i) {
+        glActiveTexture(GL_TEXTURE0 + i);
+        glBindTexture(GL_TEXTURE_2D, textures[i]);
+        glUniform1i(c.uniform(names[i]), i);
+    }
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glActiveTexture(GL_TEXTURE0);
+    glBindVertexArray(0);
+    drawScreen(camera, style);
+    GLuint64 ns = 0;
+    glGetQueryObjectui64v(m_query, GL_QUERY_RESULT, &ns);
+    m_timings.impostorMs = ns * 1e-6;
+    glCheck("Renderer::drawSurface");
 }
 
 void Renderer::drawScreen(const Camera&, const FrameStyle& style) {

@@ -23,6 +23,7 @@ struct FrameStyle {
     bool colorBar = true;
     bool uniformFluid = false;             // the field is unavailable: one colour, barTitle says why
     std::vector<std::string> textLines;    // top left (the plain overlay without ImGui)
+    bool surface = false;  // screen-space fluid surface instead of coloured spheres (no field)
 };
 
 // Wall time of the parts of the last frame [ms]. impostorMs is GPU time (timer query).
@@ -73,6 +74,8 @@ public:
 private:
     void ensureFluidCapacity(int n);
     void drawScreen(const Camera& camera, const FrameStyle& style);
+    void drawParticles(const Camera& camera, const FrameStyle& style, int output, bool boundary);
+    void drawSurface(const Camera& camera, const FrameStyle& style);
 
     int m_width, m_height;
     unsigned m_fbo = 0, m_color = 0, m_depth = 0;
@@ -80,7 +83,15 @@ private:
     unsigned m_screenVao = 0, m_screenVbo = 0, m_query = 0;
     int m_fluidCount = 0, m_fluidCapacity = 0, m_boundaryCount = 0;
     float m_fluidRadius = 0, m_boundaryRadius = 0;
-    std::unique_ptr<class ShaderProgram> m_impostor, m_screen;
+    std::unique_ptr<class ShaderProgram> m_impostor, m_screen, m_smooth, m_composite;
+    // Screen-space surface targets (created on first use): scene without fluid, fluid eye depth,
+    // thickness, two smoothing buffers.
+    struct Target {
+        unsigned fbo = 0, color = 0, depth = 0;
+    };
+    Target m_scene, m_fluidDepth, m_thickness, m_smoothed[2];
+    unsigned m_emptyVao = 0;
+    Target makeTarget(unsigned colorFormat, bool depth);
     std::vector<Vec4> m_host;
     FrameTimings m_timings;
     struct Interop;

@@ -5,6 +5,7 @@
 uniform mat4 uProj;
 uniform float uRadius;
 uniform float uAmbient;
+uniform int uOutput;  // 0 shaded colour; surface mode: 1 eye distance along -z, 2 thickness (additive)
 
 in vec3 vViewPos;
 flat in vec3 vCentre;
@@ -23,6 +24,14 @@ void main() {
     vec3 n = (p - vCentre) / uRadius;
     vec4 clip = uProj * vec4(p, 1.0);
     gl_FragDepth = clamp(clip.z / clip.w * 0.5 + 0.5, 0.0, 1.0);
+    if (uOutput == 1) {
+        outColor = vec4(-p.z, 0.0, 0.0, 1.0);
+        return;
+    }
+    if (uOutput == 2) {
+        outColor = vec4(2.0 * sqrt(disc), 0.0, 0.0, 1.0);  // chord length through the sphere
+        return;
+    }
     // Blinn-Phong with a key light from the upper left behind the eye (view space).
     vec3 l = normalize(vec3(-0.4, 0.6, 1.0));
     vec3 h = normalize(l - d);

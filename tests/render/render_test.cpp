@@ -208,6 +208,42 @@ TEST(RenderCli, GoldenFrameFromAStoredSnapshot) {
     EXPECT_NE(log.find("no golden frame"), std::string::npos) << log;
 }
 
+TEST(RenderCli, SurfaceModeDrawsWater) {
+    // The screen-space surface over the stored snapshot: a body of blue (absorbing) water where the
+    // spheres mode draws viridis colours, and a sane frame (no NaN-black holes in the fluid).
+    const std::string golden = test::sourcePath("tests/golden/dam_break_small");
+    const std::string out = test::tempDir("render_surface");
+    std::string log;
+    ASSERT_EQ(test::runOrilla("render " + golden + "/scene.json --resume " + golden +
+                              " --frames 1 --size 320x180 --backend cpu --quiet --surface --out " + out, &log), 0) << log;
+    // Pixels that lie on the colour map (lit spheres are the map times a lighting factor, so
+    // compare chromaticity: the colour's direction).
+    auto onColormap = [](const uint8_t* p) {
+        const Vec3 c = makeVec3(p[0], p[1], p[2]);
+        if (length(c) < 60) return false;
+        for (int k = 0; k <= 64; ++k) {
+            const Vec3 m = colormap(k / 64.f);
+            if (dot(c, m) / (length(c) * length(m)) > 0.9995f) return true;
+        }
+        return false;
+    };
+    auto count = [&](const Image& img, long* water, long* mapped) {
+        *water = *mapped = 0;
+        for (int y = 0; y < img.height; ++y)
+            for (int x = 0; x < img.width; ++x) {
+                const uint8_t* p = img.pixel(x, y);
+                *water += p[2] > p[0] + 40 && p[2] > 90;
+                *mapped += onColormap(p);
+            }
+    };
+    long water = 0, mapped = 0;
+    count(readPng(golden + "/frame_000000.png"), &water, &mapped);
+    EXPECT_GT(mapped, 4000) << "the spheres frame is coloured by the map";
+    count(readPng(out + "/frames/frame_000000.png"), &water, &mapped);
+    EXPECT_GT(water, 1500) << "water pixels";
+    EXPECT_LT(mapped, 2000) << "the surface frame is not coloured by the map";
+}
+
 TEST(RenderCli, FramesAtTheFrameRateAndBadInput) {
     const std::string out = test::tempDir("render_frames");
     std::string log;

@@ -1,0 +1,51 @@
+// Screen-space fluid surface, step 3: shade the smoothed depth as a water surface. Normals from
+// the reconstructed eye positions (the smaller one-sided difference, so edges do not bleed);
+// refraction of the scene behind (offset by the normal, more through thicker fluid); Beer-Lambert
+// absorption exp(-k T) over the thickness T; Schlick's Fresnel reflection of a sky gradient
+// (Schlick 1994, F0 = 0.02 for water); a specular highlight. Writes the surface's depth.
+uniform sampler2D uDepth;      // smoothed eye depth, 0 = no fluid
+uniform sampler2D uThickness;  // summed chord lengths [m]
+uniform sampler2D uScene;      // the scene without the fluid
+uniform mat4 uProj;
+uniform vec3 uAbsorption;      // [1/m] per channel
+uniform float uRefraction;     // screen offset per metre of thickness
+in vec2 vUv;
+layout(location = 0) out vec4 outColor;
+
+vec3 eyePos(ivec2 p) {
+    float d = texelFetch(uDepth, p, 0).r;
+    vec2 ndc = (vec2(p) + 0.5) / vec2(textureSize(uDepth, 0)) * 2.0 - 1.0;
+    return vec3(ndc.x * d / uProj[0][0], ndc.y * d / uProj[1][1], -d);
+}
+
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    float d = texelFetch(uDepth, p, 0).r;
+    if (d <= 0.0) discard;
+    vec3 P = eyePos(p);
+    vec3 dx1 = eyePos(p + ivec2(1, 0)) - P, dx0 = P - eyePos(p - ivec2(1, 0));
+    vec3 dy1 = eyePos(p + ivec2(0, 1)) - P, dy0 = P - eyePos(p - ivec2(0, 1));
+    // A neighbour without fluid reconstructs at depth 0: never the smaller difference there.
+    if (texelFetch(uDepth, p + ivec2(1, 0), 0).r <= 0.0) dx1 = dx0;
+    if (texelFetch(uDepth, p - ivec2(1, 0), 0).r <= 0.0) dx0 = dx1;
+    if (texelFetch(uDepth, p + ivec2(0, 1), 0).r <= 0.0) dy1 = dy0;
+    if (texelFetch(uDepth, p - ivec2(0, 1), 0).r <= 0.0) dy0 = dy1;
+    vec3 ddx = abs(dx1.z) < abs(dx0.z) ? dx1 : dx0;
+    vec3 ddy = abs(dy1.z) < abs(dy0.z) ? dy1 : dy0;
+    vec3 n = normalize(cross(ddx, ddy));
+    vec3 v = normalize(-P);
+    if (dot(n, v) < 0.0) n = -n;
+
+    float t = texelFetch(uThickness, p, 0).r;
+    vec2 uv = vUv + n.xy * uRefraction * min(t, 0.2);
+    vec3 behind = texture(uScene, uv).rgb;
+    vec3 transmitted = behind * exp(-uAbsorption * t) + vec3(0.05, 0.25, 0.45) * (1.0 - exp(-8.0 * t));
+    vec3 r = reflect(-v, n);
+    vec3 sky = mix(vec3(0.20, 0.22, 0.26), vec3(0.75, 0.85, 0.95), clamp(r.y * 0.5 + 0.5, 0.0, 1.0));
+    float fresnel = 0.02 + 0.98 * pow(1.0 - max(dot(n, v), 0.0), 5.0);
+    vec3 l = normalize(vec3(-0.4, 0.6, 1.0));
+    float spec = pow(max(dot(n, normalize(l + v)), 0.0), 40.0);
+    outColor = vec4(mix(transmitted, sky, fresnel) + vec3(0.5 * spec), 1.0);
+    vec4 clip = uProj * vec4(P, 1.0);
+    gl_FragDepth = clamp(clip.z / clip.w * 0.5 + 0.5, 0.0, 1.0);
+}
