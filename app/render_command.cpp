@@ -225,6 +225,22 @@ int renderCommand(const RenderOptions& o) {
     render::EglContext gl;
     render::Renderer renderer(width, height);  // shaders compile before any output exists
 
+    std::unique_ptr<render::VideoWriter> video;
+    std::string videoNote;
+    if (!o.video.empty()) {
+        if (render::VideoWriter::available()) {
+            video = std::make_unique<render::VideoWriter>(o.video, width, height, fps);
+            videoNote = video->codec();
+            if (videoNote.rfind("libx264", 0) != 0)
+                std::fprintf(stderr, "orilla render: note: %s\n", videoNote.c_str());
+        } else {
+            videoNote = "not written: built without FFmpeg's libraries";
+            std::fprintf(stderr, "orilla render: --video %s: this orilla was built without FFmpeg's "
+                                 "libraries (libavcodec-dev libavformat-dev libswscale-dev): frames only\n",
+                         o.video.c_str());
+        }
+    }
+
     RunOptions runOpt = o.run;
     runOpt.quiet = true;    // the render loop prints its own progress
     runOpt.steps.reset();   // the loop below decides when to stop
@@ -260,22 +276,6 @@ int renderCommand(const RenderOptions& o) {
         imgui = std::make_unique<render::Overlay>(std::max(1, int(std::lround(height / 540.0))));
     else if (o.overlay)
         std::fprintf(stderr, "orilla render: built without Dear ImGui: the overlay is plain text\n");
-
-    std::unique_ptr<render::VideoWriter> video;
-    std::string videoNote;
-    if (!o.video.empty()) {
-        if (render::VideoWriter::available()) {
-            video = std::make_unique<render::VideoWriter>(o.video, width, height, fps);
-            videoNote = video->codec();
-            if (videoNote.rfind("libx264", 0) != 0)
-                std::fprintf(stderr, "orilla render: note: %s\n", videoNote.c_str());
-        } else {
-            videoNote = "not written: built without FFmpeg's libraries";
-            std::fprintf(stderr, "orilla render: --video %s: this orilla was built without FFmpeg's "
-                                 "libraries (libavcodec-dev libavformat-dev libswscale-dev): frames only\n",
-                         o.video.c_str());
-        }
-    }
 
     // Which frames: --frames N from now, else every 1/fps up to --time / the scene's duration, or
     // up to --steps (absolute, as in `orilla run`) plus the final state.
@@ -398,6 +398,9 @@ int renderCommand(const RenderOptions& o) {
         exitCode = 3;
     }
     if (exitCode == 0) runner.finish();
+    if (sim.backend() == Backend::Cuda && !renderer.usesInterop())
+        std::fprintf(stderr, "orilla render: note: no CUDA-GL interop (%s): particles went through the host\n",
+                     renderer.interopNote().c_str());
     if (video) video->finish();
     progress(k, true);
     if (tty && !o.run.quiet) std::fprintf(stderr, "\n");
