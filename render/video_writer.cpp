@@ -74,6 +74,8 @@ VideoWriter::VideoWriter(const std::string& path, int width, int height, int fps
     if (width % 2 || height % 2)
         throw Error(path + ": the video needs an even width and height (4:2:0), got " +
                     std::to_string(width) + "x" + std::to_string(height));
+    const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+    if (!parent.empty()) std::filesystem::create_directories(parent);
     if (avformat_alloc_output_context2(&v.fmt, nullptr, "mp4", v.tmp.c_str()) < 0 || !v.fmt)
         throw Error(path + ": FFmpeg has no MP4 muxer");
     const AVCodec* codec = avcodec_find_encoder_by_name("libx264");

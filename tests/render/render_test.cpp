@@ -14,6 +14,7 @@
 #include "render/image.h"
 #include "render/renderer.h"
 #include "render/video_writer.h"
+#include "sim/core/backend.h"
 #include "tests/support/test_support.h"
 
 namespace fs = std::filesystem;
@@ -206,6 +207,24 @@ TEST(RenderCli, GoldenFrameFromAStoredSnapshot) {
     const std::string empty = test::tempDir("render_empty_golden");
     EXPECT_EQ(test::runOrilla(base + " --compare " + empty, &log), 4) << log;
     EXPECT_NE(log.find("no golden frame"), std::string::npos) << log;
+}
+
+TEST(RenderCli, CudaBackendRendersThroughInterop) {
+    // GPU nodes only: the stored snapshot on the CUDA backend. With the GL device being the CUDA
+    // device the vertex buffer is written by the pack kernel through CUDA-GL interop, and the frame
+    // matches the golden one (rendered by llvmpipe from the CPU path).
+    if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
+    const std::string golden = test::sourcePath("tests/golden/dam_break_small");
+    const std::string out = test::tempDir("render_interop");
+    std::string log;
+    ASSERT_EQ(test::runOrilla("render " + golden + "/scene.json --resume " + golden +
+                              " --frames 1 --size 320x180 --backend cuda --quiet --out " + out +
+                              " --compare " + golden, &log), 0) << log;
+    const std::string info = test::readText(out + "/render.json");
+    if (context().software())
+        EXPECT_NE(info.find("\"interop\": false"), std::string::npos) << info;
+    else
+        EXPECT_NE(info.find("\"interop\": true"), std::string::npos) << info;
 }
 
 TEST(RenderCli, SurfaceModeDrawsWater) {
