@@ -62,8 +62,19 @@ EglContext::EglContext() {
         throw Error("EGL: no EGL device found (no GPU driver and no Mesa software device)");
     std::vector<EGLDeviceEXT> devices(count);
     queryDevices(count, devices.data(), &count);
+    auto queryDeviceAttrib = reinterpret_cast<PFNEGLQUERYDEVICEATTRIBEXTPROC>(
+        eglGetProcAddress("eglQueryDeviceAttribEXT"));
     auto isSoftware = [&](EGLDeviceEXT d) {
         return hasExtension(queryDeviceString(d, EGL_EXTENSIONS), "EGL_MESA_device_software");
+    };
+    // The CUDA device behind an NVIDIA EGL device (EGL_NV_device_cuda), -1 if none: interop needs
+    // the GL context on the device the simulation runs on (the CUDA runtime's device 0).
+    auto cudaDevice = [&](EGLDeviceEXT d) {
+        EGLAttrib v = -1;
+        if (queryDeviceAttrib && hasExtension(queryDeviceString(d, EGL_EXTENSIONS), "EGL_NV_device_cuda") &&
+            queryDeviceAttrib(d, EGL_CUDA_DEVICE_NV, &v))
+            return int(v);
+        return -1;
     };
     int pick = -1;
     if (const char* env = std::getenv("ORILLA_EGL_DEVICE"); env && *env) {
@@ -73,10 +84,13 @@ EglContext::EglContext() {
                         std::to_string(count) + " EGL devices");
     } else {
         for (int i = 0; i < count && pick < 0; ++i)
+            if (cudaDevice(devices[i]) == 0) pick = i;
+        for (int i = 0; i < count && pick < 0; ++i)
             if (!isSoftware(devices[i])) pick = i;
         if (pick < 0) pick = 0;
     }
     m_software = isSoftware(devices[pick]);
+    const int cuda = cudaDevice(devices[pick]);
 
     EGLDisplay display = getPlatformDisplay(EGL_PLATFORM_DEVICE_EXT, devices[pick], nullptr);
     EGLint major = 0, minor = 0;
@@ -121,7 +135,8 @@ EglContext::EglContext() {
     const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
     const char* version = reinterpret_cast<const char*>(glGetString(GL_VERSION));
     m_description = std::string(renderer ? renderer : "?") + " (OpenGL " + (version ? version : "?") +
-                    ", EGL device " + std::to_string(pick) + " of " + std::to_string(count) + ")";
+                    ", EGL device " + std::to_string(pick) + " of " + std::to_string(count) +
+                    (cuda >= 0 ? ", CUDA device " + std::to_string(cuda) : std::string()) + ")";
 }
 
 EglContext::~EglContext() {

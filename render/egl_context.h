@@ -9,7 +9,8 @@ namespace orilla::render {
 
 class EglContext {
 public:
-    // Picks the first hardware device (or ORILLA_EGL_DEVICE=<index>), else a software one; makes
+    // Picks the EGL device of CUDA device 0 (EGL_NV_device_cuda), else the first hardware device,
+    // else a software one (ORILLA_EGL_DEVICE=<index> overrides); makes
     // the context current on this thread. Throws Error with what is missing.
     EglContext();
     ~EglContext();
