@@ -33,6 +33,7 @@ const char* kUsage =
     "      --tolerance C[,F]       a pixel differs when a channel differs by > C (24); fail above\n"
     "                              a fraction F of such pixels (0.005)\n"
     "      --surface               screen-space fluid surface (smoothed depth, thickness, refraction)\n"
+    "      --supersample N         render at N times the size and filter down (anti-aliasing, 1..4)\n"
     "      --no-colorbar  --timing (median times of pack, interop map/unmap, impostor pass...)\n"
     "  bench         time the dam break per pass\n"
     "      --particles 10000,100000  --support 2,2.4  --steps 20  --warmup 5\n"

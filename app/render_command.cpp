@@ -178,6 +178,9 @@ RenderOptions parseRenderOptions(int argc, char** argv) {
             o.rangeMax = hi;
         } else if (a == "--overlay") {
             o.overlay = true;
+        } else if (a == "--supersample") {
+            o.supersample = int(args.integer("--supersample", 1));
+            if (o.supersample > 4) throw Error("--supersample: at most 4");
         } else if (a == "--surface") {
             o.surface = true;
         } else if (a == "--no-colorbar") {
@@ -223,7 +226,8 @@ int renderCommand(const RenderOptions& o) {
     const int height = o.height.value_or(scene.output.height);
     const int fps = o.fps.value_or(scene.output.fps);
     render::EglContext gl;
-    render::Renderer renderer(width, height);  // shaders compile before any output exists
+    const int ss = o.supersample;
+    render::Renderer renderer(width * ss, height * ss);  // shaders compile before any output exists
 
     std::unique_ptr<render::VideoWriter> video;
     std::string videoNote;
@@ -255,6 +259,8 @@ int renderCommand(const RenderOptions& o) {
 
     uploadBoundary(renderer, sim);
     const render::Camera camera = render::Camera::orbit(scene.camera, float(width) / height);
+    // Text and the colour bar scale with the framebuffer's height: supersampling keeps the layout
+    // (up to the rounding of the text scale).
     const Range def = defaultRange(field, sim);
     render::FrameStyle style;
     style.field = field;
@@ -273,7 +279,7 @@ int renderCommand(const RenderOptions& o) {
     }
     std::unique_ptr<render::Overlay> imgui;
     if (o.overlay && render::Overlay::available())
-        imgui = std::make_unique<render::Overlay>(std::max(1, int(std::lround(height / 540.0))));
+        imgui = std::make_unique<render::Overlay>(std::max(1, int(std::lround(height * ss / 540.0))));
     else if (o.overlay)
         std::fprintf(stderr, "orilla render: built without Dear ImGui: the overlay is plain text\n");
 
@@ -304,8 +310,8 @@ int renderCommand(const RenderOptions& o) {
                 style.textLines.push_back(key + ": " + value);
         }
         renderer.draw(camera, style);
-        if (imgui) imgui->draw(width, height, 1.f / fps, "orilla " + scene.name, overlayRows(sim, gl.description()));
-        const render::Image img = renderer.readColor();
+        if (imgui) imgui->draw(width * ss, height * ss, 1.f / fps, "orilla " + scene.name, overlayRows(sim, gl.description()));
+        const render::Image img = render::downsample(renderer.readColor(), ss);
         const double w0 = wallSeconds();
         render::writePng((framesDir / frameName(k)).string(), img);
         if (video) video->add(img);

@@ -20,6 +20,7 @@ struct RenderOptions {
     bool overlay = false;
     bool colorBar = true;
     bool surface = false;  // screen-space fluid surface
+    int supersample = 1;   // render at N x the size, box-filter down (anti-aliasing)
     std::string video;       // FILE.mp4
     std::string compareDir;  // golden frames
     render::Tolerance tolerance;

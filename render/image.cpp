@@ -13,6 +13,9 @@
 namespace orilla::render {
 
 void writePng(const std::string& path, const Image& image) {
+    // zlib level 4 instead of stb's 8: about half the encoding time for files ~10 % larger
+    // (encoding dominates a frame on the CPU machine).
+    stbi_write_png_compression_level = 4;
     std::string bytes;
     auto sink = [](void* ctx, void* data, int size) {
         static_cast<std::string*>(ctx)->append(static_cast<const char*>(data), size);
@@ -33,6 +36,25 @@ Image readPng(const std::string& path) {
     img.rgba.assign(data, data + size_t(w) * h * 4);
     stbi_image_free(data);
     return img;
+}
+
+Image downsample(const Image& image, int factor) {
+    if (factor <= 1) return image;
+    Image out;
+    out.width = image.width / factor;
+    out.height = image.height / factor;
+    out.rgba.resize(size_t(out.width) * out.height * 4);
+    const int n = factor * factor;
+    for (int y = 0; y < out.height; ++y)
+        for (int x = 0; x < out.width; ++x)
+            for (int c = 0; c < 4; ++c) {
+                int sum = 0;
+                for (int j = 0; j < factor; ++j)
+                    for (int i = 0; i < factor; ++i)
+                        sum += image.pixel(x * factor + i, y * factor + j)[c];
+                out.pixel(x, y)[c] = uint8_t((sum + n / 2) / n);
+            }
+    return out;
 }
 
 Comparison compareImages(const Image& actual, const Image& expected, const Tolerance& tol) {

@@ -19,6 +19,9 @@ struct Image {
 void writePng(const std::string& path, const Image& image);  // throws Error
 Image readPng(const std::string& path);                       // throws Error naming the file
 
+// Box filter by an integer factor (supersampling: render at factor x the size, then this).
+Image downsample(const Image& image, int factor);
+
 struct Tolerance {
     int channel = 24;          // a pixel differs when a channel differs by more than this (0..255)
     double fraction = 0.005;   // the images differ when more than this fraction of pixels differ

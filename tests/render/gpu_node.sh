@@ -21,10 +21,10 @@ export ORILLA_SOURCE_DIR=$PWD ORILLA_BINARY=$bundle/bin/orilla
   orilla_tests --gtest_filter='Render*:RenderCli*:Parity*' 2>&1 | tail -25
   echo "== dam break, spheres + overlay, through interop"
   orilla render assets/scenes/dam_break.json --backend cuda --time 0.5 --fps 30 --size 1920x1080 \
-    --overlay --timing --quiet --out "$out/dam_spheres"
+    --overlay --supersample 2 --timing --quiet --out "$out/dam_spheres"
   echo "== dam break, screen-space surface"
   orilla render assets/scenes/dam_break.json --backend cuda --time 0.5 --fps 30 --size 1920x1080 \
-    --surface --timing --quiet --out "$out/dam_surface"
+    --surface --supersample 2 --timing --quiet --out "$out/dam_surface"
   echo "== 1M particles, 1920x1080 (about one step per 10 frames: the timings are the renderer's)"
   orilla render assets/scenes/dam_break.json --backend cuda --set fluid.spacing=0.0039 --frames 20 \
     --fps 10000 --size 1920x1080 --timing --quiet --out "$out/bench_1m"

@@ -186,6 +186,22 @@ TEST(Render, ImageComparisonCountsBadPixels) {
     EXPECT_FALSE(compareImages(small, a, tol).passed);
 }
 
+TEST(Render, DownsampleAveragesBlocks) {
+    Image a;
+    a.width = 4;
+    a.height = 2;
+    a.rgba.assign(4 * 2 * 4, 0);
+    a.pixel(0, 0)[0] = 100;  // left block: (100 + 0 + 0 + 1) / 4 rounds to 25
+    a.pixel(1, 1)[0] = 1;
+    a.pixel(2, 0)[1] = a.pixel(3, 0)[1] = a.pixel(2, 1)[1] = a.pixel(3, 1)[1] = 200;
+    const Image d = downsample(a, 2);
+    ASSERT_EQ(d.width, 2);
+    ASSERT_EQ(d.height, 1);
+    EXPECT_EQ(d.pixel(0, 0)[0], 25);
+    EXPECT_EQ(d.pixel(1, 0)[1], 200);
+    EXPECT_EQ(d.pixel(1, 0)[0], 0);
+}
+
 TEST(RenderCli, GoldenFrameFromAStoredSnapshot) {
     const std::string golden = test::sourcePath("tests/golden/dam_break_small");
     const std::string out = test::tempDir("render_golden");
