@@ -6,6 +6,7 @@
 #include "app/bench.h"
 #include "app/cli.h"
 #include "app/mesh_info.h"
+#include "app/render_command.h"
 #include "app/runner.h"
 #include "sim/core/error.h"
 
@@ -23,14 +24,29 @@ const char* kUsage =
     "      --resume DIR            continue from the latest snapshot in DIR/snapshots\n"
     "      --quiet                 no progress line\n"
     "      --no-cache              recompute mesh samples (no read or write of ~/.cache/orilla)\n"
+    "  render SCENE  simulate and render frames (PNG) and a video: the run options, plus\n"
+    "      --frames N | --time T   frames from now, or up to simulated time T (default: duration)\n"
+    "      --fps F  --size WxH     frame rate and size (default: the scene's output section)\n"
+    "      --color FIELD           velocity|pressure|density|density_error|boundary\n"
+    "      --range MIN,MAX         colour-map range (default: from the scene's hydrostatic scales)\n"
+    "      --overlay               ImGui panel: time, step, particles, ms/step, density error, method\n"
+    "      --video FILE.mp4        H.264 through FFmpeg's libraries (when built with them)\n"
+    "      --compare GOLDEN_DIR    compare each frame with GOLDEN_DIR/frame_*.png; exit 4 if any differs\n"
+    "      --tolerance C[,F]       a pixel differs when a channel differs by > C (24); fail above\n"
+    "                              a fraction F of such pixels (0.005)\n"
+    "      --surface               screen-space fluid surface (smoothed depth, thickness, refraction)\n"
+    "      --supersample N         render at N times the size and filter down (anti-aliasing, 1..4)\n"
+    "      --no-colorbar  --timing (median times of pack, interop map/unmap, impostor pass...)\n"
     "  bench         time the dam break per pass\n"
     "      --particles 10000,100000  --support 2,2.4  --steps 20  --warmup 5\n"
     "      --iterations 3 | --eta 0.01   --cell-size auto|support|half_support|double_support   --prune   --backend ...\n"
+    "      --method akinci2012|perea_cordero (the boundary model)\n"
     "      --json FILE\n"
     "  mesh-info FILE  import a mesh (any assimp format), check it, sample it, report coverage\n"
     "      --spacing S   --write-samples OUT.ply (samples in the mesh's coordinates)   --no-cache\n"
     "\n"
-    "exit codes: 0 success, 1 bad input or error, 2 usage, 3 the simulation diverged\n";
+    "exit codes: 0 success, 1 bad input or error, 2 usage, 3 the simulation diverged,\n"
+    "            4 rendered frames differ from the golden ones\n";
 
 int runMain(int argc, char** argv) {
     orilla::app::Args args(argc, argv, 2);
@@ -56,6 +72,8 @@ int main(int argc, char** argv) {
     const std::string command = argv[1];
     try {
         if (command == "run") return runMain(argc, argv);
+        if (command == "render")
+            return orilla::app::renderCommand(orilla::app::parseRenderOptions(argc, argv));
         if (command == "bench") return orilla::app::benchCommand(argc, argv);
         if (command == "mesh-info") return orilla::app::meshInfoCommand(argc, argv);
         std::fprintf(stderr, "orilla: unknown command '%s'\n\n%s", command.c_str(), kUsage);
