@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# The GPU measurements of docs/BENCHMARKS.md and docs/method.md in one call on a bare GPU node
+# (../shared/gpu/README.md). On the development machine:
+#   cmake -S . -B build-gpu -DCMAKE_BUILD_TYPE=Release -DCMAKE_CUDA_ARCHITECTURES=90 \
+#         -DORILLA_WITH_CUDA=ON -DORILLA_WITH_VIDEO=OFF && cmake --build build-gpu -j2
+#   ../shared/gpu/bundle.sh build-gpu/bundle build-gpu/app/orilla build-gpu/tests/orilla_tests \
+#         build-gpu/tests/orilla_copy_bandwidth
+# then on the node, carrying build-gpu/bundle:  scripts/gpu_benchmarks.sh build-gpu/bundle "$OUT"
+# Writes: gpu.txt, copy.json, tests.txt, cells_*.json, table_*.json, runs/*/{metrics.csv,run.json},
+# runs.md (the boundary-method comparison), ncu.txt when Nsight Compute is there.
+set -uo pipefail
+bundle=${1:-build-gpu/bundle}
+out=${2:-${OUT:-out/gpu}}
+mkdir -p "$out/runs"
+# shellcheck disable=SC1091
+. "$bundle/env.sh"
+export ORILLA_SOURCE_DIR=$PWD ORILLA_BINARY=$bundle/bin/orilla
+nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm,clocks.max.mem --format=csv \
+  > "$out/gpu.txt" 2>&1
+orilla_copy_bandwidth > "$out/copy.json" 2>&1
+
+# Parity (CPU vs CUDA) and the determinism / Perea-Cordero unit tests on this machine.
+orilla_tests --gtest_filter='Parity*:Determinism*:PereaCordero.*:NeighborGrid*' > "$out/tests.txt" 2>&1
+
+# Neighbour-search variants at 1M particles, support 2, three fixed PCISPH iterations.
+for cells in support half_support double_support; do
+  orilla bench --backend cuda --particles 1000000 --support 2 --iterations 3 --cell-size $cells \
+    --steps 20 --warmup 5 --json "$out/cells_$cells.json" >> "$out/bench.md" 2>&1
+done
+orilla bench --backend cuda --particles 1000000 --support 2 --iterations 3 --cell-size support \
+  --prune --steps 20 --warmup 5 --json "$out/cells_support_pruned.json" >> "$out/bench.md" 2>&1
+
+# The issue-3 table: PCISPH eta = 1 %, fixed dt, search every step, per boundary model.
+for method in akinci2012 perea_cordero; do
+  orilla bench --backend cuda --method $method --particles 100000,1000000,4000000 --support 2,2.4 \
+    --eta 0.01 --steps 20 --warmup 10 --json "$out/table_$method.json" >> "$out/bench.md" 2>&1
+done
+
+# Boundary methods side by side on the paper's set-up (3-D) and the dam break, CUDA.
+run() {  # name, scene, overrides...
+  local name=$1 scene=$2
+  shift 2
+  local sets=()
+  for s in "$@"; do sets+=(--set "$s"); done
+  orilla run "$scene" --backend cuda --quiet --out "$out/runs/$name" "${sets[@]}" \
+    --set output.snapshot_every=0 > "$out/runs/$name.log" 2>&1
+  echo "$name exit $?" >> "$out/runs/exits.txt"
+  rm -rf "$out/runs/$name/snapshots"
+}
+run paper_akinci_cfl assets/scenes/paper.json time.step=cfl
+run paper_akinci_dt025 assets/scenes/paper.json
+run paper_pc_dt025 assets/scenes/paper.json boundary.method=perea_cordero
+run paper_pc_cfl assets/scenes/paper.json boundary.method=perea_cordero time.step=cfl
+run paper_literal_dt025 assets/scenes/paper.json boundary.method=perea_cordero boundary.reading=paper_literal
+run paper_literal_cfl assets/scenes/paper.json boundary.method=perea_cordero boundary.reading=paper_literal time.step=cfl
+run dam_akinci assets/scenes/dam_break.json
+run dam_pc assets/scenes/dam_break.json boundary.method=perea_cordero
+run hydro3d_akinci assets/scenes/hydrostatic_3d.json
+run hydro3d_pc assets/scenes/hydrostatic_3d.json boundary.method=perea_cordero
+args=()
+for d in "$out"/runs/*/; do n=$(basename "$d"); args+=("$n=$d"); done
+python3 scripts/summarize_runs.py "${args[@]}" > "$out/runs.md" 2>&1
+
+# Achieved DRAM bandwidth of the heaviest kernels (when Nsight Compute is installed and allowed).
+if command -v ncu > /dev/null; then
+  ncu --metrics dram__bytes_read.sum,dram__bytes_write.sum,gpu__time_duration.sum \
+    --kernel-name regex:parallelForKernel --launch-skip 200 --launch-count 40 \
+    orilla bench --backend cuda --particles 1000000 --support 2 --iterations 3 --steps 3 --warmup 2 \
+    > "$out/ncu.txt" 2>&1
+else
+  echo "ncu: not installed" > "$out/ncu.txt"
+fi
