@@ -269,9 +269,9 @@ int renderCommand(const RenderOptions& o) {
     style.surface = o.surface;
     style.colorBar = o.colorBar && !o.surface;  // the surface shows no field
     style.barTitle = std::string(render::colorFieldName(field)) + " [" + render::colorFieldUnit(field) + "]";
-    if (field == render::ColorField::Boundary) {
-        // The boundary-interaction flag is a per-particle array of the boundary method (issue 5);
-        // no method provides one yet.
+    if (field == render::ColorField::Boundary && !sim.fluidView().wallFlags) {
+        // The boundary-interaction flag is the restricting model's (perea_cordero); Akinci's
+        // wall acts through forces and flags nothing.
         style.uniformFluid = true;
         style.barTitle = std::string("boundary flag: not provided by ") + sim.boundaryModelName();
         std::fprintf(stderr, "orilla render: --color boundary: %s has no per-particle interaction "
@@ -302,7 +302,7 @@ int renderCommand(const RenderOptions& o) {
 
     auto renderFrame = [&](long k) {
         const double f0 = wallSeconds();
-        renderer.setFluid(sim.backend(), sim.fluidView(), field, scene.fluid.restDensity, nullptr,
+        renderer.setFluid(sim.backend(), sim.fluidView(), field, scene.fluid.restDensity,
                           sim.derived().particleRadius);
         if (o.overlay && !imgui) {
             style.textLines.clear();

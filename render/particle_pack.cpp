@@ -38,13 +38,14 @@ const char* colorFieldUnit(ColorField f) {
 }
 
 void packFluid(Backend backend, const FluidView& f, ColorField field, float restDensity,
-               const float* boundaryFlag, Vec4* dst) {
+               Vec4* dst) {
     const Vec4* x = f.x;
     const Vec4* v = f.v;
     const float* p = f.p;
     const float* rho = f.rho;
     const int mode = static_cast<int>(field);
     const float invRho0 = 1.f / restDensity;
+    const uint32_t* wall = f.wallFlags;  // the boundary model's per-particle flags, or null
     parallelFor(backend, "render_pack", f.n, SPH_LAMBDA(int i) {
         float s = 0.f;
         switch (mode) {
@@ -52,7 +53,8 @@ void packFluid(Backend backend, const FluidView& f, ColorField field, float rest
             case 1: s = p[i]; break;
             case 2: s = rho[i]; break;
             case 3: s = rho[i] * invRho0 - 1.f; break;
-            default: s = boundaryFlag ? boundaryFlag[i] : 0.f; break;
+            // 1: restricted by the wall this step (interaction test or collision pass).
+            default: s = wall && (wall[i] & 3u) ? 1.f : 0.f; break;
         }
         dst[i] = Vec4{x[i].x, x[i].y, x[i].z, s};
     });

@@ -18,10 +18,10 @@ const char* colorFieldName(ColorField f);             // as in scene files: "den
 const char* colorFieldUnit(ColorField f);             // "m/s", "Pa", ...
 
 // input:  f.x (positions), f.v, f.p, f.rho on `backend` (any order: the arrays are cell-sorted);
-//         boundaryFlag: per-particle flag of the boundary method (1 = interacting) or null.
+//         f.wallFlags: the boundary model's per-particle flags (Perea-Cordero), or null.
 // output: dst[i] = (x_i, scalar_i) for i < f.n, on `backend` (device memory, e.g. a mapped GL
 //         buffer, on CUDA).
 void packFluid(Backend backend, const FluidView& f, ColorField field, float restDensity,
-               const float* boundaryFlag, Vec4* dst);
+               Vec4* dst);
 
 }  // namespace orilla::render

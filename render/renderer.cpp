@@ -208,7 +208,7 @@ void Renderer::ensureFluidCapacity(int n) {
 // [SECTION] per frame -------------------------------------------------------------------------
 
 void Renderer::setFluid(Backend backend, const FluidView& fluid, ColorField field,
-                        float restDensity, const float* boundaryFlag, float radius) {
+                        float restDensity, float radius) {
     ensureFluidCapacity(fluid.n);
     m_fluidCount = fluid.n;
     m_fluidRadius = radius;
@@ -231,7 +231,7 @@ void Renderer::setFluid(Backend backend, const FluidView& fluid, ColorField fiel
         Vec4* dst = static_cast<Vec4*>(m_interop->buffer.map());
         m_timings.mapMs = nowMs() - t;
         t = nowMs();
-        packFluid(backend, fluid, field, restDensity, boundaryFlag, dst);
+        packFluid(backend, fluid, field, restDensity, dst);
         CudaGlBuffer::synchronize();
         m_timings.packMs = nowMs() - t;
         t = nowMs();
@@ -243,11 +243,11 @@ void Renderer::setFluid(Backend backend, const FluidView& fluid, ColorField fiel
     double t = nowMs();
     if (backend == Backend::Cpu) {
         m_host.resize(fluid.n);
-        packFluid(backend, fluid, field, restDensity, boundaryFlag, m_host.data());
+        packFluid(backend, fluid, field, restDensity, m_host.data());
     } else {
         // CUDA simulation, GL on another device (e.g. llvmpipe): pack on the device, copy to host.
         Buffer<Vec4> staging(backend, fluid.n);
-        packFluid(backend, fluid, field, restDensity, boundaryFlag, staging.data());
+        packFluid(backend, fluid, field, restDensity, staging.data());
         m_host = staging.download();
     }
     m_timings.packMs = nowMs() - t;

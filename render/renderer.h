@@ -59,7 +59,7 @@ public:
     // Packs this frame's fluid particles (positions + field) into the vertex buffer: through
     // CUDA-GL interop on the CUDA backend when the GL device is the CUDA device, else a host copy.
     void setFluid(Backend backend, const FluidView& fluid, ColorField field, float restDensity,
-                  const float* boundaryFlag, float radius);
+                  float radius);
     // Draws into the framebuffer; overlay callbacks may draw after it (same framebuffer bound).
     void draw(const Camera& camera, const FrameStyle& style);
     Image readColor();

@@ -84,7 +84,7 @@ TEST(Render, ImpostorRadiusAndDepthMatchTheProjection) {
     // f = (H / 2) / tan(fov / 2) (a tangent cone of half-angle asin(r / D)).
     {
         OneParticle one{{Vec4{0, 0, 0, 0}}, {Vec4{}}, {0.f}, {1000.f}};
-        renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, nullptr, r);
+        renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, r);
         renderer.draw(cam, style);
         const std::vector<float> depth = renderer.readDepth();
         const float focal = 0.5f * H / std::tan(0.5f * cam.fovY);
@@ -102,7 +102,7 @@ TEST(Render, ImpostorRadiusAndDepthMatchTheProjection) {
     {
         const Vec3 c = makeVec3(0.3f, -0.25f, 0.2f);
         OneParticle one{{toVec4(c)}, {Vec4{}}, {0.f}, {1000.f}};
-        renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, nullptr, r);
+        renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, r);
         renderer.draw(cam, style);
         const std::vector<float> depth = renderer.readDepth();
         int covered = 0, expected = 0, mismatched = 0;
