@@ -1,7 +1,7 @@
 // A dam break around imported mesh obstacles (an upright cylinder and a rotated cube, written
 // as STL and OBJ and loaded through the scene file): no fluid particle behind any surface, by the
 // meshes' signed distance to their triangles, at any step. Parameterised over the boundary
-// methods (perea_cordero joins the list when it lands).
+// methods.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -57,6 +57,6 @@ TEST_P(MeshDamBreak, NoPenetrationAroundMeshObstacles) {
     EXPECT_GT(reached, 0.45);  // the front passed both obstacles
 }
 
-INSTANTIATE_TEST_SUITE_P(Methods, MeshDamBreak, ::testing::Values("akinci2012"));
+INSTANTIATE_TEST_SUITE_P(Methods, MeshDamBreak, ::testing::Values("akinci2012", "perea_cordero"));
 
 }  // namespace
