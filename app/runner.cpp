@@ -146,6 +146,8 @@ void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
                       {"domain_min", {d.domain.min.x, d.domain.min.y, d.domain.min.z}},
                       {"domain_max", {d.domain.max.x, d.domain.max.y, d.domain.max.z}}};
     if (resuming) run["resumed_from_step"] = resumeStep;
+    run["status"] = "running";
+    m_runInfo = run.dump();
     writeFileAtomic((fs::path(m_out) / "run.json").string(), run.dump(2) + "\n");
 
     const fs::path metricsPath = fs::path(m_out) / "metrics.csv";
@@ -164,7 +166,7 @@ void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
     if (!append) {
         std::fprintf(m_metrics,
                      "step,time,dt,ms_step,density_error_mean,density_error_max,iterations,"
-                     "converged,kinetic_energy,cfl_max,penetrating,lost");
+                     "converged,kinetic_energy,cfl_max,penetrating,lost,overlapping,first_layer_gap");
         for (const auto& n : m_sim->modelMetricNames()) std::fprintf(m_metrics, ",%s", n.c_str());
         std::fprintf(m_metrics, "\n");
     }
@@ -186,9 +188,10 @@ bool Runner::finished() const {
 }
 
 void Runner::writeMetricsRow(const StepStats& s) {
-    std::fprintf(m_metrics, "%ld,%.9g,%.6g,%.4g,%.6g,%.6g,%d,%d,%.9g,%.5g,%ld,%ld", s.step, s.time,
-                 s.dt, s.msStep, s.densityErrorMean, s.densityErrorMax, s.iterations,
-                 s.converged ? 1 : 0, s.kineticEnergy, s.cflMax, s.penetrating, s.lost);
+    std::fprintf(m_metrics, "%ld,%.9g,%.6g,%.4g,%.6g,%.6g,%d,%d,%.9g,%.5g,%ld,%ld,%ld,%.4g", s.step,
+                 s.time, s.dt, s.msStep, s.densityErrorMean, s.densityErrorMax, s.iterations,
+                 s.converged ? 1 : 0, s.kineticEnergy, s.cflMax, s.penetrating, s.lost,
+                 s.overlapping, s.firstLayerGap);
     for (double v : s.modelMetrics) std::fprintf(m_metrics, ",%.6g", v);
     std::fprintf(m_metrics, "\n");
 }
@@ -247,8 +250,20 @@ bool Runner::advance() {
     return !finished();
 }
 
+// run.json says how the run ended: completed (with the steps and time reached) or diverged (with
+// the message), so that an output folder describes itself.
+void Runner::writeStatus(const std::string& status, const std::string& message) {
+    Json run = Json::parse(m_runInfo);
+    run["status"] = status;
+    if (!message.empty()) run["message"] = message;
+    run["steps"] = m_sim->stepIndex();
+    run["time"] = m_sim->time();
+    writeFileAtomic((fs::path(m_out) / "run.json").string(), run.dump(2) + "\n");
+}
+
 void Runner::finish() {
     writeSnapshot();
+    writeStatus("completed", "");
     std::fflush(m_metrics);
     if (!m_opt.quiet) {
         progress(true);
@@ -274,6 +289,7 @@ int Runner::run() {
         std::fprintf(stderr, "orilla run: %s: %s\n", m_opt.scenePath.c_str(), e.what());
         std::fprintf(stderr, "orilla run: the last good snapshot is kept in %s/snapshots\n",
                      m_out.c_str());
+        writeStatus("diverged", e.what());
         return 3;
     }
     finish();

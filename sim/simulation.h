@@ -31,6 +31,8 @@ struct StepStats {
     double cflMax = 0;       // max |v| dt / h_M
     long penetrating = 0;    // fluid particles with phi < 0 (behind a boundary surface)
     long lost = 0;           // fluid particles outside the domain box
+    long overlapping = 0;    // fluid particles with phi < R_f (closer than their radius)
+    double firstLayerGap = 0;  // mean phi / R_f of the first layer: 0 <= phi < min phi + R_f
     std::vector<double> modelMetrics;
 };
 
@@ -42,6 +44,9 @@ struct SimState {
     std::vector<Vec4> x, v, a;
     std::vector<float> p;
     std::vector<uint32_t> id;
+    // The wall fields of a restricting boundary model (P', rho'), empty for the others: the next
+    // step may read them (docs/method.md, Perea-Cordero consumers).
+    std::vector<float> pWall, rhoWall;
 };
 
 // Parameters derived from a scene (written to run.json).

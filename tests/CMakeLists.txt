@@ -1,5 +1,6 @@
 # orilla_tests: unit tests (kernel, grid, loader, boundaries), physics tests (hydrostatic tank,
-# Martin & Moyce, determinism, state round trip) and command-line tests, all run by ctest.
+# Martin & Moyce, determinism, state round trip), command-line tests and renderer tests (EGL: llvmpipe
+# without a GPU), all run by ctest.
 find_package(GTest REQUIRED)
 add_executable(orilla_tests
   support/test_support.cpp
@@ -7,6 +8,7 @@ add_executable(orilla_tests
   unit/grid_test.cpp
   unit/scene_loader_test.cpp
   unit/boundary_test.cpp
+  unit/perea_cordero_test.cpp
   unit/mesh_test.cpp
   physics/mesh_dam_break_test.cpp
   physics/hydrostatic_test.cpp
@@ -14,6 +16,8 @@ add_executable(orilla_tests
   physics/determinism_test.cpp
   app/cli_test.cpp
   physics/parity_test.cpp
+  physics/perea_cordero_physics_test.cpp
+  render/render_test.cpp
 )
 target_link_libraries(orilla_tests PRIVATE orilla_app GTest::gtest GTest::gtest_main)
 target_compile_definitions(orilla_tests PRIVATE
@@ -29,3 +33,9 @@ gtest_discover_tests(orilla_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 find_package(benchmark REQUIRED)
 add_executable(orilla_microbench bench/micro_benchmarks.cpp)
 target_link_libraries(orilla_microbench PRIVATE orilla_sim benchmark::benchmark)
+
+# The card's copy bandwidth, the reference of the DRAM-bandwidth analysis (docs/BENCHMARKS.md).
+if(ORILLA_CUDA_ENABLED)
+  add_executable(orilla_copy_bandwidth bench/copy_bandwidth.cu)
+  target_link_libraries(orilla_copy_bandwidth PRIVATE CUDA::cudart)
+endif()

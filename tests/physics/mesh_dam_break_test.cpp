@@ -1,9 +1,9 @@
 // A dam break around imported mesh obstacles (an upright cylinder and a cube, written as STL and
 // OBJ, scaled and placed by the scene's transforms): no fluid particle behind any surface, by the
-// meshes' signed distance to their triangles, at any step. (Akinci 2012 at this resolution does
-// leak single particles in other placements — a rotated cube, a ramp, even the box floor beside
-// them: docs/meshes.md, "Known limits".) Parameterised over the boundary
-// methods (perea_cordero joins the list when it lands).
+// meshes' signed distance to their triangles, at any step. Parameterised over the boundary
+// methods, the backends and two placements of the cube: axis-aligned for every method, rotated
+// 45° (the flow wraps round a vertical edge) for perea_cordero — Akinci 2012 at this resolution
+// leaks single particles there and in other placements (docs/meshes.md, "Known limits").
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -20,14 +20,16 @@ using namespace orilla;
 
 namespace {
 
-// (boundary method, backend)
-class MeshDamBreak : public ::testing::TestWithParam<std::tuple<const char*, const char*>> {};
+// (boundary method, backend, rotation of the cube about z in degrees)
+class MeshDamBreak : public ::testing::TestWithParam<std::tuple<const char*, const char*, int>> {};
 
 TEST_P(MeshDamBreak, NoPenetrationAroundMeshObstacles) {
     const char* method = std::get<0>(GetParam());
     const Backend backend = std::string(std::get<1>(GetParam())) == "cuda" ? Backend::Cuda : Backend::Cpu;
     if (backend == Backend::Cuda && !cudaAvailable()) GTEST_SKIP() << "no CUDA device";
-    const std::string dir = test::tempDir(std::string("mesh_dam_break_") + method + std::get<1>(GetParam()));
+    const int rotation = std::get<2>(GetParam());
+    const std::string dir = test::tempDir(std::string("mesh_dam_break_") + method +
+                                          std::get<1>(GetParam()) + std::to_string(rotation));
     mesh::writeStl(mesh::makeCylinder(0.5f, 1.f, 48), dir + "/cylinder.stl");
     mesh::writeObj(mesh::makeBox(Vec3{0, 0, 0}, Vec3{1, 1, 1}), dir + "/cube.obj");
     const std::string path = dir + "/scene.json";
@@ -40,7 +42,8 @@ TEST_P(MeshDamBreak, NoPenetrationAroundMeshObstacles) {
         {"name": "post", "type": "mesh", "mesh": "cylinder.stl", "orientation": "outside",
          "transform": {"scale": [0.08, 0.08, 0.2], "translation": [0.32, 0.08, 0]}},
         {"name": "block", "type": "mesh", "mesh": "cube.obj", "orientation": "outside",
-         "transform": {"scale": [0.08, 0.08, 0.08], "translation": [0.42, 0.12, 0]}}]})";
+         "transform": {"scale": [0.08, 0.08, 0.08], "rotation": [0, 0, )" << rotation << R"(],
+                       "translation": [)" << (rotation ? 0.45 : 0.42) << R"(, 0.12, 0]}}]})";
     const SceneDesc scene = loadScene(path);
     Simulation sim(scene, backend);
     ASSERT_GT(sim.fluidCount(), 900);
@@ -80,7 +83,12 @@ TEST_P(MeshDamBreak, NoPenetrationAroundMeshObstacles) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, MeshDamBreak,
-                         ::testing::Combine(::testing::Values("akinci2012"),
-                                            ::testing::Values("cpu", "cuda")));
+                         ::testing::Combine(::testing::Values("akinci2012", "perea_cordero"),
+                                            ::testing::Values("cpu", "cuda"),
+                                            ::testing::Values(0)));
+INSTANTIATE_TEST_SUITE_P(RotatedCube, MeshDamBreak,
+                         ::testing::Combine(::testing::Values("perea_cordero"),
+                                            ::testing::Values("cpu", "cuda"),
+                                            ::testing::Values(45)));
 
 }  // namespace
