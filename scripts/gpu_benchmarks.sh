@@ -64,8 +64,8 @@ python3 scripts/summarize_runs.py "${args[@]}" > "$out/runs.md" 2>&1
 # Achieved DRAM bandwidth of the heaviest kernels (when Nsight Compute is installed and allowed).
 if command -v ncu > /dev/null; then
   ncu --metrics dram__bytes_read.sum,dram__bytes_write.sum,gpu__time_duration.sum \
-    --kernel-name regex:parallelForKernel --launch-skip 200 --launch-count 40 \
-    orilla bench --backend cuda --particles 1000000 --support 2 --iterations 3 --steps 3 --warmup 2 \
+    --kernel-name regex:parallelForKernel --launch-skip 120 --launch-count 60 \
+    orilla bench --backend cuda --particles 1000000 --support 2 --iterations 3 --steps 4 --warmup 4 \
     > "$out/ncu.txt" 2>&1
 else
   echo "ncu: not installed" > "$out/ncu.txt"

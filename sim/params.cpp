@@ -229,7 +229,7 @@ ParamTable makeSceneTable() {
     b.choice("search.cell_size", ACCESS(SceneDesc, search.cellSize),
              {"auto", "support", "half_support", "double_support"},
              "grid cell edge: the support radius (27-cell walk), half of it (125-cell walk) or "
-             "twice it (8-cell block); auto: half on the CPU, the support on CUDA");
+             "twice it (8-cell block); auto: half (the fastest on the CPU and the H100)");
     b.flag("search.prune", ACCESS(SceneDesc, search.prune),
            "skip the grid cells beyond the support radius (pruned walk)");
 

@@ -40,7 +40,7 @@ struct SolverParams {
 // Neighbour search (sim/grid.h). Defaults: the fastest on the 2-core CPU (docs/BENCHMARKS.md).
 struct SearchParams {
     // auto | support (27 cells) | half_support (125) | double_support (8). auto: the fastest
-    // measured per backend — half_support on the CPU, support on CUDA (docs/BENCHMARKS.md).
+    // measured, half_support on the CPU and on CUDA (docs/BENCHMARKS.md).
     std::string cellSize = "auto";
     bool prune = false;       // skip the cells beyond the support ([PC17]'s pruned walk)
 };

@@ -60,9 +60,10 @@ GridGeometry::CellSize cellSizeOf(const SearchParams& s, Backend backend) {
     if (s.cellSize == "support") return GridGeometry::CellSize::Support;
     if (s.cellSize == "double_support") return GridGeometry::CellSize::DoubleSupport;
     if (s.cellSize == "half_support") return GridGeometry::CellSize::HalfSupport;
-    // auto: the fastest measured per backend (docs/BENCHMARKS.md).
-    return backend == Backend::Cuda ? GridGeometry::CellSize::Support
-                                    : GridGeometry::CellSize::HalfSupport;
+    // auto: the fastest measured — half-support cells on the 2-core CPU and on the H100 (1M
+    // particles: 2.95 against 3.85 ms/step for the 27-cell walk, docs/BENCHMARKS.md).
+    (void)backend;
+    return GridGeometry::CellSize::HalfSupport;
 }
 
 DerivedParams deriveParams(const SceneDesc& s) {
