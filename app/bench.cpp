@@ -67,11 +67,6 @@ struct Result {
     std::vector<std::pair<std::string, double>> passMs;
 };
 
-double now() {
-    using namespace std::chrono;
-    return duration<double>(steady_clock::now().time_since_epoch()).count();
-}
-
 }  // namespace
 
 int benchCommand(int argc, char** argv) {
@@ -123,14 +118,14 @@ int benchCommand(int argc, char** argv) {
             for (long i = 0; i < warmup; ++i) sim.step();
             memory::synchronize(backend);
             double iters = 0, pairs = 0;
-            const double t0 = now();
+            const double t0 = wallSeconds();
             for (long i = 0; i < steps; ++i) {
                 sim.step();
                 iters += sim.stats().iterations;
                 pairs += double(sim.lastPairCount());
             }
             memory::synchronize(backend);
-            const double wall = now() - t0;
+            const double wall = wallSeconds() - t0;
             sim.setProfiling(true);
             for (long i = 0; i < steps; ++i) sim.step();
             Result r;

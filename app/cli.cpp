@@ -1,5 +1,6 @@
 #include "app/cli.h"
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
@@ -8,6 +9,11 @@
 #include "sim/mesh/mesh_cache.h"
 
 namespace orilla::app {
+
+double wallSeconds() {
+    using namespace std::chrono;
+    return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
 
 Args::Args(int argc, char** argv, int first) {
     for (int i = first; i < argc; ++i) m_args.emplace_back(argv[i]);

@@ -40,4 +40,7 @@ struct RunOptions {
 bool parseRunOption(Args& args, RunOptions& o);
 std::vector<double> parseList(const std::string& flag, const std::string& text);
 
+// Seconds on a steady clock (progress lines, ETA, benchmark timing).
+double wallSeconds();
+
 }  // namespace orilla::app

@@ -26,11 +26,6 @@ namespace orilla::app {
 
 namespace {
 
-double wallSeconds() {
-    using namespace std::chrono;
-    return duration<double>(steady_clock::now().time_since_epoch()).count();
-}
-
 std::string frameName(long k) {
     char buf[32];
     std::snprintf(buf, sizeof(buf), "frame_%06ld.png", k);

@@ -19,11 +19,6 @@ namespace orilla::app {
 
 namespace {
 
-double wallSeconds() {
-    using namespace std::chrono;
-    return duration<double>(steady_clock::now().time_since_epoch()).count();
-}
-
 std::string snapshotName(long step) {
     char buf[64];
     std::snprintf(buf, sizeof(buf), "step_%09ld.bin", step);
