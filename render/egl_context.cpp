@@ -47,12 +47,20 @@ void glCheck(const char* what) {
 }
 
 EglContext::EglContext() {
+    // The device platform: EGL_EXT_device_enumeration (or EGL_EXT_device_base, which includes it)
+    // and EGL_EXT_platform_device. A client-extension string that omits them while the entry
+    // points resolve is accepted too: the entry points are what the code below needs.
     const char* clientExt = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
-    if (!hasExtension(clientExt, "EGL_EXT_device_enumeration") ||
-        !hasExtension(clientExt, "EGL_EXT_platform_device"))
-        throw Error(
-            "EGL: no device platform (EGL_EXT_device_enumeration / EGL_EXT_platform_device "
-            "missing): install an EGL driver (NVIDIA, or Mesa's libegl-mesa0)");
+    const bool listed = (hasExtension(clientExt, "EGL_EXT_device_enumeration") ||
+                         hasExtension(clientExt, "EGL_EXT_device_base")) &&
+                        hasExtension(clientExt, "EGL_EXT_platform_device");
+    const bool resolvable = eglGetProcAddress("eglQueryDevicesEXT") &&
+                            eglGetProcAddress("eglGetPlatformDisplayEXT");
+    if (!listed && !resolvable)
+        throw Error(std::string("EGL: no device platform (EGL_EXT_device_enumeration / "
+                                "EGL_EXT_platform_device missing; client extensions: ") +
+                    (clientExt ? clientExt : "none") +
+                    "): install an EGL driver (NVIDIA, or Mesa's libegl-mesa0)");
     auto queryDevices = proc<PFNEGLQUERYDEVICESEXTPROC>("eglQueryDevicesEXT");
     auto queryDeviceString = proc<PFNEGLQUERYDEVICESTRINGEXTPROC>("eglQueryDeviceStringEXT");
     auto getPlatformDisplay = proc<PFNEGLGETPLATFORMDISPLAYEXTPROC>("eglGetPlatformDisplayEXT");
