@@ -302,21 +302,16 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
         glUniform1f(p.uniform("uRadius"), m_fluidRadius);
         glUniform1i(p.uniform("uUniformColor"), style.uniformFluid ? 1 : 0);
         glUniform3f(p.uniform("uColor"), 0.25f, 0.45f, 0.85f);
-        // The vertex shader pulls the particles from the buffer (6 vertices each, impostor.vert);
-        // a VAO is bound because the core profile draws with one.
         glBindVertexArray(m_fluidVao);
-        glUniform1i(p.uniform("uStride"), 1);
-        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, m_fluidVbo);
-        glDrawArrays(GL_TRIANGLES, 0, 6 * m_fluidCount);
+        glVertexAttrib4f(1, 0.f, 0.f, 0.f, 0.f);  // no normal: never culled
+        glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_fluidCount);
     }
     if (boundary && m_boundaryCount > 0) {
         glUniform1f(p.uniform("uRadius"), m_boundaryRadius);
         glUniform1i(p.uniform("uUniformColor"), 1);
         glUniform3f(p.uniform("uColor"), kBoundaryGrey[0], kBoundaryGrey[1], kBoundaryGrey[2]);
         glBindVertexArray(m_boundaryVao);
-        glUniform1i(p.uniform("uStride"), 2);
-        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, m_boundaryVbo);
-        glDrawArrays(GL_TRIANGLES, 0, 6 * m_boundaryCount);
+        glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_boundaryCount);
     }
     glBindVertexArray(0);
 }

@@ -1,13 +1,9 @@
-// Sphere impostors: each particle (xyz, colour scalar) is a quad of two triangles, 6 vertices that
-// pull the particle from a storage buffer by gl_VertexID (non-instanced: on the NVIDIA driver an
-// instanced 4-vertex strip per particle made the 1M-particle pass geometry-bound, 8.5 ms).
+// Sphere impostors: each instance is one particle (xyz, colour scalar) drawn as a 4-vertex strip.
 // The quad faces the eye and sits at the sphere's nearest distance D - r, sized to the tangent
 // cone there, (D - r) r / sqrt(D^2 - r^2): it covers the silhouette exactly under perspective and
 // every point of the sphere lies behind it (which the fragment shader's depth_greater relies on).
-// Fluid: one vec4 per particle (xyz world position, w colour scalar); boundary samples: two, the
-// second their fluid-side normal with w = 1 (uStride = 2).
-layout(std430, binding = 0) readonly buffer Particles { vec4 particles[]; };
-uniform int uStride;
+layout(location = 0) in vec4 aParticle;  // xyz world position, w colour scalar
+layout(location = 1) in vec4 aNormal;    // boundary samples: fluid-side normal, w = 1; fluid: w = 0
 
 uniform mat4 uView, uProj;
 uniform float uRadius;
@@ -20,14 +16,8 @@ out vec3 vViewPos;
 flat out vec3 vCentre;
 flat out vec3 vColor;
 
-const int kCornerOf[6] = int[6](0, 1, 2, 2, 1, 3);  // the strip 0 1 2 3 as two triangles
-
 void main() {
-    int particle = gl_VertexID / 6;
-    int cornerIndex = kCornerOf[gl_VertexID - 6 * particle];
-    vec4 aParticle = particles[particle * uStride];
-    vec4 aNormal = uStride == 2 ? particles[particle * uStride + 1] : vec4(0.0);
-    vec2 corner = vec2(float(cornerIndex & 1), float(cornerIndex >> 1)) * 2.0 - 1.0;
+    vec2 corner = vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1)) * 2.0 - 1.0;
     vec3 c = (uView * vec4(aParticle.xyz, 1.0)).xyz;
     float d = length(c);
     // Walls between the eye and the fluid are not drawn: only samples whose fluid side faces the eye.
