@@ -156,6 +156,17 @@ struct Builder {
     ParamInfo& vec3(std::string key, Access a, std::string unit, std::string help) {
         return entry(std::move(key), ParamKind::Vector3, a, std::move(help), std::move(unit));
     }
+    // The transform.* keys of a mesh (boundaries and fluid blocks alike).
+    template <class Access>
+    void meshTransform(Access transform) {
+        vec3("transform.scale", [transform](Obj& o) -> auto& { return transform(o).scale; }, "",
+             "mesh scale per axis");
+        vec3("transform.rotation", [transform](Obj& o) -> auto& { return transform(o).rotation; },
+             "deg", "mesh rotation about x, then y, then z");
+        vec3("transform.translation",
+             [transform](Obj& o) -> auto& { return transform(o).translation; }, "m",
+             "mesh translation (applied last)");
+    }
     // A number, or a keyword standing for "not set" (an unset std::optional<float>).
     template <class Access>
     ParamInfo& numberOr(std::string key, Access access, std::string word, double lo, double hi,
@@ -352,11 +363,7 @@ ParamTable makeFluidBlockTable() {
     // --- mesh fluid blocks (issue 6, docs/meshes.md) ---
     b.text("mesh", ACCESS(FluidBlock, mesh),
            "fill this closed mesh instead of min/max (relative to the scene file)");
-    b.vec3("transform.scale", ACCESS(FluidBlock, transform.scale), "", "mesh scale per axis");
-    b.vec3("transform.rotation", ACCESS(FluidBlock, transform.rotation), "deg",
-           "mesh rotation about x, then y, then z");
-    b.vec3("transform.translation", ACCESS(FluidBlock, transform.translation), "m",
-           "mesh translation (applied last)");
+    b.meshTransform(ACCESS(FluidBlock, transform));
     return t;
 }
 
@@ -383,11 +390,7 @@ ParamTable makeBoundaryTable() {
     // --- mesh boundaries (issue 6, docs/meshes.md) ---
     b.text("mesh", ACCESS(BoundaryDesc, mesh),
            "type mesh: any file assimp reads (relative to the scene file)");
-    b.vec3("transform.scale", ACCESS(BoundaryDesc, transform.scale), "", "mesh scale per axis");
-    b.vec3("transform.rotation", ACCESS(BoundaryDesc, transform.rotation), "deg",
-           "mesh rotation about x, then y, then z");
-    b.vec3("transform.translation", ACCESS(BoundaryDesc, transform.translation), "m",
-           "mesh translation (applied last)");
+    b.meshTransform(ACCESS(BoundaryDesc, transform));
     b.choice("sides", ACCESS(BoundaryDesc, sides), {"auto", "one", "two"},
              "two: an open sheet, sampled with offset 0, penetration = crossing it; auto: two "
              "for an open mesh, one for a closed one");

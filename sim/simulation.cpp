@@ -56,13 +56,12 @@ float pcisphDeltaFactor(const CubicSpline& k, float spacing, int dimension, floa
 }
 }  // namespace
 
-GridGeometry::CellSize cellSizeOf(const SearchParams& s, Backend backend) {
+GridGeometry::CellSize cellSizeOf(const SearchParams& s) {
     if (s.cellSize == "support") return GridGeometry::CellSize::Support;
     if (s.cellSize == "double_support") return GridGeometry::CellSize::DoubleSupport;
     if (s.cellSize == "half_support") return GridGeometry::CellSize::HalfSupport;
     // auto: the fastest measured — half-support cells on the 2-core CPU and on the H100 (1M
     // particles: 2.95 against 3.85 ms/step for the 27-cell walk, docs/BENCHMARKS.md).
-    (void)backend;
     return GridGeometry::CellSize::HalfSupport;
 }
 
@@ -132,7 +131,7 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend)
 
     const Box& dom = m_derived.domain;
     GridGeometry geometry = GridGeometry::make(dom.min, dom.max, m_derived.supportRadius,
-                                               scene.dimension, cellSizeOf(scene.search, backend));
+                                               scene.dimension, cellSizeOf(scene.search));
     geometry.prune = scene.search.prune;
     m_grid = NeighborGrid(backend, geometry);
     m_boundary.build(scene, backend, geometry, m_derived.boundarySpacing,
@@ -549,6 +548,9 @@ void Simulation::computeStats(float dt) {
     const SurfaceList surfaces = m_boundary.surfaces();
     const Box dom = m_derived.domain;
     const bool flat = m_scene.dimension == 2;
+    // phi of every particle, kept for the first-layer pass below (a mesh's distance is a BVH
+    // query: evaluate it once). scratch1 is free between the sorts.
+    float* phiOf = m_fluid.scratch1.data();
     const StatsSum acc = reduce(
         m_backend, "stats", f.n, StatsSum{},
         SPH_LAMBDA(int i) {
@@ -563,6 +565,7 @@ void Simulation::computeStats(float dt) {
             if (!isFinite(x) || !isFinite(v)) a.nonFinite = 1;
             if (surfaces.count) {
                 const float phi = surfaces.signedDistance(x);
+                phiOf[i] = phi;
                 if (phi < 0.f) a.penetrating = 1;
                 if (phi < rf) a.overlapping = 1;
                 if (phi >= 0.f) a.minPhi = phi;
@@ -602,7 +605,7 @@ void Simulation::computeStats(float dt) {
         const LayerSum layer = reduce(
             m_backend, "stats.first_layer", f.n, LayerSum{},
             SPH_LAMBDA(int i) {
-                const float phi = surfaces.signedDistance(xyz(f.x[i]));
+                const float phi = phiOf[i];
                 LayerSum l;
                 if (phi >= 0.f && phi < upTo) l.count = 1, l.phi = phi / rf;
                 return l;

@@ -58,7 +58,7 @@ struct DerivedParams {
     Box domain;
 };
 
-GridGeometry::CellSize cellSizeOf(const SearchParams& search, Backend backend);
+GridGeometry::CellSize cellSizeOf(const SearchParams& search);
 // Everything but the sample offset, which the boundary model sets.
 DerivedParams deriveParams(const SceneDesc& scene);
 // The fluid particles of the scene's blocks: a lattice at the spacing with each block's velocity,

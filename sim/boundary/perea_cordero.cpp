@@ -12,12 +12,12 @@ namespace orilla {
 // The counters of the metrics (a reduction over the per-particle flags). At namespace scope: nvcc's
 // extended lambdas may not use a function-local type in their signatures.
 struct WallCounts {
-    long long c[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    long long c[kWallFlagCount] = {};
 };
 
 namespace {
 
-const char* const kMetricNames[10] = {
+const char* const kMetricNames[kWallFlagCount] = {
     "pc_interacting", "pc_collision_hits", "pc_guard_slow", "pc_guard_isolated",
     "pc_guard_gradient", "pc_guard_alpha", "pc_alpha_clamped", "pc_density_clamped",
     "pc_projected", "pc_pressure_restricted"};
@@ -64,7 +64,8 @@ ContourConfig makeConfig(const SceneDesc& s, float particleRadius) {
 
 class PereaCorderoModel : public BoundaryModel {
 public:
-    explicit PereaCorderoModel(const SceneDesc& s) : m_scene(s) {}
+    explicit PereaCorderoModel(const SceneDesc& s)
+        : m_scene(s), m_config(makeConfig(s, 0.5f * s.fluid.spacing)) {}
     const char* name() const override { return "perea_cordero"; }
     // Centres R_c + delta behind the surface: a particle in contact (lambda from a centre) touches
     // the surface and the first layer sits about R_f from it (method.md, "Where the samples lie").
@@ -83,14 +84,13 @@ public:
         if (conds.empty()) conds.push_back(WallCondition{});
         m_conditions.setBackend(backend);
         m_conditions.upload(conds);
-        m_backend = backend;
     }
     BoundaryTerms terms(const BoundaryView&, const CubicSpline&) const override {
         return PereaCorderoTerms{};
     }
     bool restricts() const override { return true; }
     WallCoupling coupling() const override {
-        const ContourConfig c = makeConfig(m_scene, 0.5f * m_scene.fluid.spacing);
+        const ContourConfig& c = m_config;
         WallCoupling w;
         w.usesWallFields = true;
         w.pressure = c.pressure == PressureConsumer::Neighbours ? WallCoupling::Pressure::Neighbours
@@ -105,14 +105,14 @@ public:
     void finish(StepContext& ctx) override;
 
     std::vector<std::string> metricNames() const override {
-        return std::vector<std::string>(kMetricNames, kMetricNames + 10);
+        return std::vector<std::string>(kMetricNames, kMetricNames + kWallFlagCount);
     }
     std::vector<double> metrics() const override { return m_metrics; }
 
 private:
     ContourKernel kernelFor(const StepContext& ctx) const {
         ContourKernel k;
-        k.cfg = makeConfig(m_scene, 0.5f * m_scene.fluid.spacing);
+        k.cfg = m_config;
         k.wall = ctx.boundary;
         k.conditions = m_conditions.data();
         k.kernel = ctx.kernel;
@@ -124,9 +124,9 @@ private:
     }
 
     SceneDesc m_scene;
-    Backend m_backend = Backend::Cpu;
+    ContourConfig m_config;  // the scene's switches, resolved once
     Buffer<WallCondition> m_conditions;
-    std::vector<double> m_metrics = std::vector<double>(10, 0.0);
+    std::vector<double> m_metrics = std::vector<double>(kWallFlagCount, 0.0);
 };
 
 }  // namespace
@@ -386,14 +386,14 @@ void PereaCorderoModel::finish(StepContext& ctx) {
         SPH_LAMBDA(int i) {
             WallCounts w;
             const uint32_t fl = flagsArray[i];
-            for (int b = 0; b < 10; ++b) w.c[b] = (fl >> b) & 1u;
+            for (int b = 0; b < kWallFlagCount; ++b) w.c[b] = (fl >> b) & 1u;
             return w;
         },
         SPH_LAMBDA(WallCounts a, WallCounts b) {
-            for (int k = 0; k < 10; ++k) a.c[k] += b.c[k];
+            for (int k = 0; k < kWallFlagCount; ++k) a.c[k] += b.c[k];
             return a;
         });
-    for (int b = 0; b < 10; ++b) m_metrics[b] = static_cast<double>(counts.c[b]);
+    for (int b = 0; b < kWallFlagCount; ++b) m_metrics[b] = static_cast<double>(counts.c[b]);
 }
 
 std::unique_ptr<BoundaryModel> makePereaCordero(const SceneDesc& scene, float) {

@@ -43,6 +43,7 @@ enum WallFlag : uint32_t {
     kWallProjected = 1u << 8,     // the contact projection moved the particle
     kWallPressure = 1u << 9,      // P' computed
 };
+constexpr int kWallFlagCount = 10;  // bits 0..9 above, one metrics.csv column each
 
 enum class SlipForm : int { MeanNormal, PerK, AsPrinted };
 enum class VelocityEstimate : int { Free, Shepard, AsPrinted };

@@ -87,8 +87,8 @@ TEST_P(Consumers, FreeSlipSliderKeepsItsSpeedAtContact) {
     // and the speed loss grows with the distance slid (1.4 % per metre, measured).
     SceneDesc s = baseScene(2.5e-4f);
     s.boundary.pereaCordero.pressureRestriction = GetParam();
-    s.fluidBlocks.push_back(FluidBlock{Box{Vec3{0.f, 0.f, 0.f}, Vec3{6 * kSpacing, 0.f, kSpacing}},
-                                       Vec3{1.f, 0.f, 0.f}});
+    s.fluidBlocks.push_back(test::boxBlock(Box{Vec3{0.f, 0.f, 0.f}, Vec3{6 * kSpacing, 0.f, kSpacing}},
+                                       Vec3{1.f, 0.f, 0.f}));
     s.boundaries.push_back(boxWall("floor", Box{Vec3{-0.1f, 0.f, 0.f}, Vec3{1.4f, 0.f, 0.5f}}, {"-z"}));
     Simulation sim(s, Backend::Cpu);
     const int n = sim.fluidCount();
@@ -127,7 +127,7 @@ TEST_P(Consumers, CornerBoxStaysStable) {
     // 400 — the column's initial collapse — and the energy at the end is below that peak).
     SceneDesc s = baseScene(1e-3f);
     s.boundary.pereaCordero.pressureRestriction = GetParam();
-    s.fluidBlocks.push_back(FluidBlock{Box{Vec3{0.f, 0.f, 0.f}, Vec3{0.2f, 0.f, 0.2f}}, Vec3{}});
+    s.fluidBlocks.push_back(test::boxBlock(Box{Vec3{0.f, 0.f, 0.f}, Vec3{0.2f, 0.f, 0.2f}}, Vec3{}));
     s.boundaries.push_back(boxWall("tank", Box{Vec3{0.f, 0.f, 0.f}, Vec3{0.4f, 0.f, 0.4f}},
                                    {"-x", "+x", "-z", "+z"}));
     Simulation sim(s, Backend::Cpu);
@@ -167,12 +167,12 @@ TEST(PereaCorderoShots, ParticleAndBlobAtThreeSupportsPerStepDoNotTunnel) {
             const int side = 3;
             const Vec3 lo{0.f, 0.f, 0.15f};
             const Vec3 hi = lo + Vec3{side * kSpacing, dim == 3 ? side * kSpacing : 0.f, side * kSpacing};
-            s.fluidBlocks.push_back(FluidBlock{Box{lo, hi}, v});
+            s.fluidBlocks.push_back(test::boxBlock(Box{lo, hi}, v));
             // A lone particle starting one step above 1.1 supports from the samples: its next
             // step starts out of reach of the interaction stage and ends behind the wall.
             const float z = worstStartHeight(speed * std::cos(a) * s.time.dt);
-            s.fluidBlocks.push_back(FluidBlock{Box{Vec3{-0.3f, 0.f, z - kRf},
-                                                   Vec3{-0.3f + kSpacing, dim == 3 ? kSpacing : 0.f, z + kRf}}, v});
+            s.fluidBlocks.push_back(test::boxBlock(Box{Vec3{-0.3f, 0.f, z - kRf},
+                                                   Vec3{-0.3f + kSpacing, dim == 3 ? kSpacing : 0.f, z + kRf}}, v));
             s.boundaries.push_back(boxWall("floor", Box{Vec3{-1.f, -1.f, 0.f}, Vec3{1.f, 1.f, 1.f}}, {"-z"}));
             s.domain = Box{Vec3{-1.1f, -1.1f, -0.5f}, Vec3{1.1f, 1.1f, 1.1f}};
             Simulation sim(s, Backend::Cpu);
@@ -199,8 +199,8 @@ TEST(PereaCorderoShots, WithoutTheCollisionPassAFastParticleTunnels) {
     s.boundary.pereaCordero.collisionPass = false;
     const float speed = 3.f * 2.4f * kSpacing / s.time.dt;
     const float z = worstStartHeight(speed * s.time.dt);
-    s.fluidBlocks.push_back(FluidBlock{Box{Vec3{0.f, 0.f, z - kRf}, Vec3{kSpacing, 0.f, z + kRf}},
-                                       Vec3{0.f, 0.f, -speed}});
+    s.fluidBlocks.push_back(test::boxBlock(Box{Vec3{0.f, 0.f, z - kRf}, Vec3{kSpacing, 0.f, z + kRf}},
+                                       Vec3{0.f, 0.f, -speed}));
     s.boundaries.push_back(boxWall("floor", Box{Vec3{-1.f, 0.f, 0.f}, Vec3{1.f, 0.f, 1.f}}, {"-z"}));
     s.domain = Box{Vec3{-1.1f, 0.f, -1.5f}, Vec3{1.1f, 0.f, 1.1f}};
     Simulation sim(s, Backend::Cpu);
@@ -213,7 +213,7 @@ TEST(PereaCorderoWalls, InflowWallImposesItsNormalVelocity) {
     // raised): a slab arriving at 0.2 m/s leaves the wall at 0.5 m/s.
     SceneDesc s = baseScene(2e-3f, false);
     s.boundary.pereaCordero.alphaMax = 100.f;
-    s.fluidBlocks.push_back(FluidBlock{Box{Vec3{0.f, 0.f, 0.f}, Vec3{0.2f, 0.f, 0.04f}}, Vec3{0.f, 0.f, -0.2f}});
+    s.fluidBlocks.push_back(test::boxBlock(Box{Vec3{0.f, 0.f, 0.f}, Vec3{0.2f, 0.f, 0.04f}}, Vec3{0.f, 0.f, -0.2f}));
     BoundaryDesc floor = boxWall("inflow", Box{Vec3{-0.5f, 0.f, 0.f}, Vec3{0.7f, 0.f, 1.f}}, {"-z"});
     floor.bc.value = 0.5f;
     s.boundaries.push_back(floor);
@@ -237,7 +237,7 @@ TEST(PereaCorderoWalls, MovingPistonPushesThroughTheRelativeVelocity) {
     // none ends up inside it.
     SceneDesc s = baseScene(1e-3f, false);
     const float U = 0.5f;
-    s.fluidBlocks.push_back(FluidBlock{Box{Vec3{0.1f, 0.f, 0.f}, Vec3{0.3f, 0.f, 0.1f}}, Vec3{}});
+    s.fluidBlocks.push_back(test::boxBlock(Box{Vec3{0.1f, 0.f, 0.f}, Vec3{0.3f, 0.f, 0.1f}}, Vec3{}));
     BoundaryDesc piston = boxWall("piston", Box{Vec3{0.f, 0.f, -0.05f}, Vec3{0.1f - 2 * kRf, 0.f, 0.15f}},
                                   {"-x", "+x", "-z", "+z"}, "outside");
     piston.velocity = Vec3{U, 0.f, 0.f};
@@ -261,7 +261,7 @@ TEST(PereaCorderoWalls, NoSlipCouettePlateDragsItsFirstLayer) {
     // A floor moving at 1 m/s along itself with beta = 0 (no slip): in the plate's frame the first
     // layer's tangential velocity is removed, so it moves with the plate: v_x = 1 m/s.
     SceneDesc s = baseScene(2e-3f);
-    s.fluidBlocks.push_back(FluidBlock{Box{Vec3{0.f, 0.f, 0.f}, Vec3{0.2f, 0.f, 0.06f}}, Vec3{}});
+    s.fluidBlocks.push_back(test::boxBlock(Box{Vec3{0.f, 0.f, 0.f}, Vec3{0.2f, 0.f, 0.06f}}, Vec3{}));
     BoundaryDesc plate = boxWall("plate", Box{Vec3{-0.3f, 0.f, 0.f}, Vec3{0.5f, 0.f, 1.f}}, {"-z"});
     plate.velocity = Vec3{1.f, 0.f, 0.f};
     plate.beta = 0.f;

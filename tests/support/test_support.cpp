@@ -62,4 +62,11 @@ int runOrilla(const std::string& args, std::string* output, const std::string& e
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+FluidBlock boxBlock(const Box& box, Vec3 velocity) {
+    FluidBlock b;
+    b.box = box;
+    b.velocity = velocity;
+    return b;
+}
+
 }  // namespace orilla::test

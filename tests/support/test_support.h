@@ -16,5 +16,7 @@ std::string readText(const std::string& path);
 // Runs `orilla ARGS` (with optional environment assignments before it); returns the exit code,
 // stdout+stderr in `output`.
 int runOrilla(const std::string& args, std::string* output = nullptr, const std::string& env = "");
+// A box fluid block with an initial velocity (no mesh).
+FluidBlock boxBlock(const Box& box, Vec3 velocity = Vec3{});
 
 }  // namespace orilla::test

@@ -43,7 +43,7 @@ SceneDesc wallScene(int dimension, Vec3 blockMin, Vec3 blockMax, Vec3 velocity, 
     floor.faces = {"-z"};
     s.boundaries.push_back(floor);
     s.domain = Box{Vec3{-0.35f, -0.35f, -0.1f}, Vec3{0.35f, 0.35f, 0.6f}};
-    s.fluidBlocks.push_back(FluidBlock{Box{blockMin, blockMax}, velocity});
+    s.fluidBlocks.push_back(test::boxBlock(Box{blockMin, blockMax}, velocity));
     return s;
 }
 
@@ -140,8 +140,9 @@ TEST(PereaCordero, FlatWallRestrictedVelocityMatchesTheExactNormal) {
                 const double e = flatWallError(3, deg, ox * cell, oy * cell, &z);
                 worst3 = std::max(worst3, e);
                 const bool symmetric = (ox == 0.f || ox == 0.5f) && (oy == 0.f || oy == 0.5f);
-                if (symmetric)
+                if (symmetric) {
                     EXPECT_LT(e, 2e-3) << "3-D, " << deg << " deg, offset (" << ox << ", " << oy << ")";
+                }
                 EXPECT_GE(z, -1e-6f);
             }
     }
