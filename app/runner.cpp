@@ -106,6 +106,7 @@ Runner::~Runner() {
     if (m_metrics) std::fclose(m_metrics);
     for (std::FILE* f : m_probeFiles)
         if (f) std::fclose(f);
+    if (m_profiles) std::fclose(m_profiles);
 }
 
 void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
@@ -154,6 +155,9 @@ void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
             lastProbe = std::max(lastProbe, truncateCsv(fs::path(m_out) / "probes" / (p.name + ".csv"),
                                                         [&](double t) { return t < resumeTime; }));
         m_nextProbe = lastProbe < 0 ? 0 : lastProbe + m_scene.output.probeInterval;
+        const double lastProfile = truncateCsv(fs::path(m_out) / "profiles.csv",
+                                               [&](double t) { return t < resumeTime; });
+        m_nextProfile = lastProfile < 0 ? 0 : lastProfile + m_scene.output.profileInterval;
     }
     const bool append = resuming && sameFolder && fs::exists(metricsPath);
     m_metrics = std::fopen(metricsPath.string().c_str(), append ? "a" : "w");
@@ -163,9 +167,23 @@ void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
                      "step,time,dt,ms_step,density_error_mean,density_error_max,iterations,"
                      "converged,kinetic_energy,cfl_max,penetrating,lost,overlapping,first_layer_gap");
         for (const auto& n : m_sim->modelMetricNames()) std::fprintf(m_metrics, ",%s", n.c_str());
+        for (const auto& n : m_probes->profileMetricNames()) std::fprintf(m_metrics, ",%s", n.c_str());
         std::fprintf(m_metrics, "\n");
     }
+    if (!m_probes->profileProbes().empty()) {
+        const fs::path path = fs::path(m_out) / "profiles.csv";
+        const bool app = append && fs::exists(path);
+        m_profiles = std::fopen(path.string().c_str(), app ? "a" : "w");
+        if (!m_profiles) throw Error(path.string() + ": cannot write");
+        if (!app)
+            std::fprintf(m_profiles, "time,profile,d_lo_dp,d_hi_dp,density_ratio,pressure,"
+                                     "hydrostatic,pressure_ratio\n");
+    }
     for (const auto& p : probes) {
+        if (p.type == "wall_profile") {
+            m_probeFiles.push_back(nullptr);
+            continue;
+        }
         const fs::path path = fs::path(m_out) / "probes" / (p.name + ".csv");
         const bool app = append && fs::exists(path);
         std::FILE* f = std::fopen(path.string().c_str(), app ? "a" : "w");
@@ -188,6 +206,25 @@ void Runner::writeMetricsRow(const StepStats& s) {
                  s.converged ? 1 : 0, s.kineticEnergy, s.cflMax, s.penetrating, s.lost,
                  s.overlapping, s.firstLayerGap);
     for (double v : s.modelMetrics) std::fprintf(m_metrics, ",%.6g", v);
+    if (!m_probes->profileProbes().empty()) {
+        // Profiles at the evaluation state of the step, every step (metrics.csv) and every
+        // output.profile_interval (profiles.csv).
+        const std::vector<WallProfile> profiles = m_probes->profiles(*m_sim);
+        for (double v : ProbeSet::profileMetrics(profiles)) std::fprintf(m_metrics, ",%.6g", v);
+        const double t = m_sim->evalTime();
+        if (t >= m_nextProfile - 1e-12) {
+            const auto& names = m_probes->profileProbes();
+            for (size_t q = 0; q < profiles.size(); ++q) {
+                const WallProfile& p = profiles[q];
+                for (size_t b = 0; b < p.density.size(); ++b)
+                    std::fprintf(m_profiles, "%.9g,%s,%.4g,%.4g,%.6g,%.6g,%.6g,%.6g\n", t,
+                                 names[q].name.c_str(), b * WallProfile::kBin,
+                                 (b + 1) * WallProfile::kBin, p.density[b], p.pressure[b],
+                                 p.hydrostatic[b], p.pressure[b] / p.hydrostatic[b]);
+            }
+            m_nextProfile = t + m_scene.output.profileInterval;
+        }
+    }
     std::fprintf(m_metrics, "\n");
 }
 
@@ -197,7 +234,7 @@ void Runner::sampleProbes() {
     if (t < m_nextProbe - 1e-12) return;
     const std::vector<double> values = m_probes->sample(*m_sim);
     for (size_t i = 0; i < values.size(); ++i)
-        std::fprintf(m_probeFiles[i], "%.9g,%.9g\n", t, values[i]);
+        if (m_probeFiles[i]) std::fprintf(m_probeFiles[i], "%.9g,%.9g\n", t, values[i]);
     m_nextProbe = t + m_scene.output.probeInterval;
 }
 
@@ -207,7 +244,9 @@ void Runner::writeSnapshot() {
     orilla::writeSnapshot(path, m_sim->state());
     // Outputs on disk agree with the snapshot: a resume continues them.
     std::fflush(m_metrics);
-    for (std::FILE* f : m_probeFiles) std::fflush(f);
+    for (std::FILE* f : m_probeFiles)
+        if (f) std::fflush(f);
+    if (m_profiles) std::fflush(m_profiles);
 }
 
 void Runner::progress(bool force) {

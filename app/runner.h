@@ -45,7 +45,9 @@ private:
     std::string m_runInfo;  // run.json as written at the start; its status is updated at the end
     void writeStatus(const std::string& status, const std::string& message);
     std::FILE* m_metrics = nullptr;
-    std::vector<std::FILE*> m_probeFiles;
+    std::vector<std::FILE*> m_probeFiles;  // one per probe in scene order (null: wall_profile)
+    std::FILE* m_profiles = nullptr;       // profiles.csv (wall_profile probes)
+    double m_nextProfile = 0;
     long m_targetSteps = -1;
     double m_targetTime = 0;
     double m_nextProbe = 0, m_nextSnapshot = 0;

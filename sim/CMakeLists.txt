@@ -16,6 +16,7 @@ set(ORILLA_HOST_SOURCES
   scene_loader.cpp
   state_io.cpp
   boundary/boundary_model.cpp
+  boundary/wall_fraction.cpp
   mesh/mesh.cpp
   mesh/mesh_distance.cpp
   mesh/mesh_sampler.cpp

@@ -329,6 +329,15 @@ ParamTable makeSceneTable() {
     b.flag("boundary.perea_cordero.collision_pass", PC(collisionPass), "Algorithm 3 segment test");
     b.integer("boundary.perea_cordero.corner_passes", PC(cornerPasses), 1, 3,
               "normal removals per step (passes 2-3 handle corners)");
+    b.choice("boundary.perea_cordero.wall_density", PC(wallDensity),
+             {"kernel_fraction", "calibrated_fraction", "renormalise", "sample_volume", "none"},
+             "near-wall density: the wall's share of the kernel as rho0 (1 - gamma) from the exact "
+             "geometry, the fluid sum over gamma, the samples' volumes, or none (the paper)");
+    b.flag("boundary.perea_cordero.solver_contact", PC(solverContact),
+           "the PCISPH prediction keeps particles at contact distance from the walls");
+    b.choice("boundary.perea_cordero.wall_force", PC(wallForce), {"none", "mirrored", "hydrostatic"},
+             "pressure force of the wall's share of the kernel: none (the wall acts through the "
+             "restriction only), a virtual fluid at p_i, or at its hydrostatic continuation");
 #undef PC
 
     b.vec3("camera.target", ACCESS(SceneDesc, camera.target), "m", "orbit centre");
@@ -341,6 +350,8 @@ ParamTable makeSceneTable() {
              "snapshot interval of simulated time (0 = only at the end)");
     b.number("output.probe_interval", ACCESS(SceneDesc, output.probeInterval), 0, kInf, "s",
              "probe sampling interval (0 = every step)");
+    b.number("output.profile_interval", ACCESS(SceneDesc, output.profileInterval), 0, kInf, "s",
+             "interval of the near-wall profile rows of profiles.csv (0 = every step)");
     b.integer("output.fps", ACCESS(SceneDesc, output.fps), 1, 1000, "rendered frames per second");
     b.integer("output.width", ACCESS(SceneDesc, output.width), 16, 16384, "frame width [px]");
     b.integer("output.height", ACCESS(SceneDesc, output.height), 16, 16384, "frame height [px]");
@@ -401,12 +412,19 @@ ParamTable makeProbeTable() {
     ParamTable t;
     Builder<ProbeDesc> b{t};
     b.text("name", ACCESS(ProbeDesc, name), "file name under probes/");
-    b.choice("type", ACCESS(ProbeDesc, type), {"pressure", "height", "surge_front"}, "probe kind");
+    b.choice("type", ACCESS(ProbeDesc, type),
+             {"pressure", "height", "surge_front", "wall_pressure", "wall_profile"}, "probe kind");
     b.vec3("position", ACCESS(ProbeDesc, position), "m",
            "pressure: the point; height: x, y of the gauge line");
     b.number("origin", ACCESS(ProbeDesc, origin), -kInf, kInf, "m",
              "surge_front: x of the back wall");
     b.number("floor", ACCESS(ProbeDesc, floor), -kInf, kInf, "m", "surge_front: z of the floor");
+    b.vec3("normal", ACCESS(ProbeDesc, normal), "",
+           "wall_pressure, wall_profile: the wall normal into the fluid ([0,0,0] = from the surface)");
+    b.number("half_width", ACCESS(ProbeDesc, halfWidth), 0, kInf, "m",
+             "wall_profile: lateral half-width of the wall patch");
+    b.number("depth", ACCESS(ProbeDesc, depth), 0, kInf, "m",
+             "wall_profile: distance from the wall covered (0 = 8 spacings)");
     return t;
 }
 

@@ -1,7 +1,9 @@
 #include "sim/probes.h"
 
+#include <algorithm>
 #include <cmath>
 
+#include "sim/core/error.h"
 #include "sim/core/parallel.h"
 #include "sim/simulation.h"
 
@@ -9,15 +11,46 @@ namespace orilla {
 
 namespace {
 
+enum PointKind : int { kPointPressure = 0, kPointHeight = 1, kPointWall = 2 };
+
 struct PointProbe {
     Vec3 position;
-    int height = 0;  // 0: pressure at the point, 1: height gauge along z
+    int kind = kPointPressure;
 };
+
+bool isPoint(const ProbeDesc& p) { return p.type != "surge_front" && p.type != "wall_profile"; }
+
+// The wall normal into the fluid at a wall point: the probe's own, or the gradient of the signed
+// distance just in front of the point (central differences on the host surfaces).
+Vec3 wallNormal(const ProbeDesc& p, const std::vector<Surface>& surfaces, float spacing, int dim) {
+    if (length2(p.normal) > 0.f) return p.normal / length(p.normal);
+    const SurfaceList list{surfaces.data(), static_cast<int>(surfaces.size())};
+    const float e = 0.05f * spacing;
+    auto phi = [&](Vec3 x) { return list.signedDistance(x); };
+    // Step off the wall along the gradient once, so that a corner point sees one face.
+    Vec3 x = p.position, n;
+    for (int it = 0; it < 2; ++it) {
+        n = Vec3{phi(x + Vec3{e, 0, 0}) - phi(x - Vec3{e, 0, 0}),
+                 dim == 3 ? phi(x + Vec3{0, e, 0}) - phi(x - Vec3{0, e, 0}) : 0.f,
+                 phi(x + Vec3{0, 0, e}) - phi(x - Vec3{0, 0, e})};
+        if (!(length(n) > 0.f)) break;
+        n = n / length(n);
+        x = p.position + n * (0.25f * spacing);
+    }
+    if (!(length(n) > 0.f))
+        throw Error("probe '" + p.name + "': no wall surface near its position; give its normal");
+    return n;
+}
 
 }  // namespace
 
+ProbeSet::ProbeSet(const SceneDesc& scene) : m_probes(scene.probes) {
+    for (const auto& p : m_probes)
+        if (p.type == "wall_profile") m_profiles.push_back(p);
+}
+
 const char* ProbeSet::columnName(const std::string& type) {
-    if (type == "pressure") return "pressure";
+    if (type == "pressure" || type == "wall_pressure") return "pressure";
     if (type == "height") return "height";
     return "front";
 }
@@ -32,12 +65,16 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
     const bool flat = sim.scene().dimension == 2;
     const Box dom = sim.derived().domain;
 
+    const Vec3 gravity = flat ? Vec3{sim.scene().fluid.gravity.x, 0.f, sim.scene().fluid.gravity.z}
+                              : sim.scene().fluid.gravity;
     std::vector<PointProbe> points;
     for (const auto& p : m_probes)
-        if (p.type != "surge_front") {
+        if (isPoint(p)) {
             Vec3 at = p.position;
             if (flat) at.y = 0;
-            points.push_back(PointProbe{at, p.type == "height"});
+            const int kind = p.type == "height" ? kPointHeight : p.type == "wall_pressure" ? kPointWall
+                                                                                        : kPointPressure;
+            points.push_back(PointProbe{at, kind});
         }
     if (!points.empty()) {
         Buffer<PointProbe> in(sim.backend(), points.size());
@@ -58,7 +95,21 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
             };
             const PointProbe pr = pin[q];
             float colour, pressure;
-            if (!pr.height) {
+            if (pr.kind == kPointWall) {
+                // Adami et al. 2012, eq. 27 with a_w = 0.
+                float sumW = 0, sumP = 0, colourW = 0;
+                Vec3 sumRho;
+                grid.forEachNeighbor(pr.position, k.supportRadius2, [&](int j, Vec3 rwj, float r2) {
+                    const float w = k.W(sqrtf(r2));
+                    sumW += w;
+                    sumP += f.p[j] * w;
+                    sumRho += rwj * (f.rho[j] * w);  // rwj = x_w - x_j
+                    colourW += m / f.rho[j] * w;
+                });
+                pout[q] = colourW >= 0.1f ? (sumP + dot(gravity, sumRho)) / sumW : nanf("");
+                return;
+            }
+            if (pr.kind == kPointPressure) {
                 field(pr.position, colour, pressure);
                 pout[q] = colour >= 0.5f ? pressure / colour : nanf("");
                 return;
@@ -80,7 +131,7 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
         const std::vector<float> v = values.download();
         size_t q = 0;
         for (size_t i = 0; i < m_probes.size(); ++i)
-            if (m_probes[i].type != "surge_front") out[i] = v[q++];
+            if (isPoint(m_probes[i])) out[i] = v[q++];
     }
     for (size_t i = 0; i < m_probes.size(); ++i) {
         if (m_probes[i].type != "surge_front") continue;
@@ -95,6 +146,104 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
         out[i] = front > -1e38f ? front + 0.5 * spacing - m_probes[i].origin : std::nan("");
     }
     return out;
+}
+
+// wall_profile: per particle, its distance d from the wall plane along the normal when it lies
+// in the patch (NaN otherwise), its pressure, its height against gravity, and that height again
+// for the free-surface estimate when it has at least 5 neighbours (-inf otherwise); the host
+// bins them. One read-back of n float4 per profile and sample.
+std::vector<WallProfile> ProbeSet::profiles(Simulation& sim) const {
+    std::vector<WallProfile> out;
+    if (m_profiles.empty()) return out;
+    const FluidView f = sim.fluidView();
+    const SceneDesc& scene = sim.scene();
+    const float spacing = scene.fluid.spacing, rf = 0.5f * spacing;
+    const int dim = scene.dimension;
+    const float g = length(scene.fluid.gravity), rho0 = scene.fluid.restDensity;
+    const Vec3 up = g > 0.f ? scene.fluid.gravity / -g : Vec3{0.f, 0.f, 1.f};
+    const std::vector<Surface> surfaces = sim.hostSurfaces();
+    Buffer<Vec4> perParticle(sim.backend(), static_cast<size_t>(f.n));
+    Vec4* pp = perParticle.data();
+    for (const ProbeDesc& pr : m_profiles) {
+        const Vec3 c = dim == 2 ? Vec3{pr.position.x, 0.f, pr.position.z} : pr.position;
+        const Vec3 n = wallNormal(pr, surfaces, spacing, dim);
+        const float depth = pr.depth > 0.f ? pr.depth : 8.f * spacing, w = pr.halfWidth;
+        parallelFor(sim.backend(), "probes.wall_profile", f.n, SPH_LAMBDA(int i) {
+            const Vec3 x = xyz(f.xEval[i]);
+            const Vec3 rel = x - c;
+            const float d = dot(rel, n);
+            const float lateral = length(rel - n * d);
+            const bool in = d < depth && lateral <= w;
+            const float z = dot(x, up);
+            pp[i] = Vec4{in ? d : nanf(""), f.p[i], z, f.neighbours[i] >= 5 ? z : -3.4e38f};
+        });
+        const std::vector<Vec4> v = perParticle.download();
+        WallProfile prof;
+        float top = -3.4e38f;
+        for (const Vec4& e : v) top = std::max(top, e.w);
+        prof.surface = top + rf;
+        const int bins = std::max(1, static_cast<int>(std::ceil(depth / (WallProfile::kBin * spacing))));
+        std::vector<double> count(bins, 0), psum(bins, 0), hsum(bins, 0);
+        std::vector<float> ds;
+        long within[WallProfile::kCounts] = {};
+        for (const Vec4& e : v) {
+            if (!std::isfinite(e.x)) continue;
+            ds.push_back(e.x);
+            const int b = std::clamp(static_cast<int>(std::floor(e.x / (WallProfile::kBin * spacing))), 0,
+                                     bins - 1);
+            count[b] += 1;
+            psum[b] += e.y;
+            hsum[b] += rho0 * g * (prof.surface - e.z);
+            for (int k = 0; k < WallProfile::kCounts; ++k)
+                if (e.x < (k + 1) * spacing) ++within[k];
+        }
+        // Particles per unit of wall area and of distance at the rest number density 1/s^D.
+        const double area = dim == 3 ? M_PI * double(w) * w : 2.0 * w;
+        const double perLength = area / std::pow(double(spacing), dim);
+        for (int b = 0; b < bins; ++b) {
+            prof.density.push_back(count[b] / (perLength * WallProfile::kBin * spacing));
+            prof.pressure.push_back(count[b] > 0 ? psum[b] / count[b] : std::nan(""));
+            prof.hydrostatic.push_back(count[b] > 0 ? hsum[b] / count[b] : std::nan(""));
+        }
+        for (int k = 0; k < WallProfile::kCounts; ++k)
+            prof.count[k] = within[k] / (perLength * (k + 1) * spacing);
+        // Layers: the first is every particle within half a spacing of the closest one; the second
+        // every particle from half a spacing to 1.5 spacings beyond the first's mean.
+        prof.layerSpacing = prof.firstLayer = std::nan("");
+        if (!ds.empty()) {
+            const float dmin = *std::min_element(ds.begin(), ds.end());
+            double s1 = 0, s2 = 0;
+            long n1 = 0, n2 = 0;
+            for (float d : ds)
+                if (d < dmin + 0.5f * spacing) s1 += d, ++n1;
+            const double d1 = s1 / n1;
+            for (float d : ds)
+                if (d >= d1 + 0.5 * spacing && d < d1 + 1.5 * spacing) s2 += d, ++n2;
+            prof.firstLayer = d1 / spacing;
+            if (n2 > 0) prof.layerSpacing = (s2 / n2 - d1) / spacing;
+        }
+        out.push_back(std::move(prof));
+    }
+    return out;
+}
+
+std::vector<std::string> ProbeSet::profileMetricNames() const {
+    std::vector<std::string> names;
+    for (const ProbeDesc& p : m_profiles) {
+        for (int k = 1; k <= WallProfile::kCounts; ++k)
+            names.push_back(p.name + "_count_" + std::to_string(k) + "dp");
+        names.push_back(p.name + "_layer_spacing");
+    }
+    return names;
+}
+
+std::vector<double> ProbeSet::profileMetrics(const std::vector<WallProfile>& profiles) {
+    std::vector<double> v;
+    for (const WallProfile& p : profiles) {
+        for (int k = 0; k < WallProfile::kCounts; ++k) v.push_back(p.count[k]);
+        v.push_back(p.layerSpacing);
+    }
+    return v;
 }
 
 }  // namespace orilla

@@ -5,7 +5,17 @@
 //  - height: the free surface above (x, y): the highest z where the colour field sum_j V_j W
 //    reaches 0.5, scanned downwards in steps of spacing/4 and interpolated.
 //  - surge_front: the largest x (+ half a spacing) of particles within 2 spacings of the floor
-//    that have at least 5 fluid neighbours, minus `origin` (../shared/data/validation/README.md).
+//    that have at least 5 fluid neighbours, minus `origin`.
+//  - wall_pressure: the pressure a membrane at the wall point would read, extrapolated from the
+//    fluid along gravity [Adami, Hu & Adams 2012, J. Comput. Phys. 231:7057, eq. 27]:
+//    p_w = (sum_f p_f W_wf + g . sum_f rho_f (x_w - x_f) W_wf) / sum_f W_wf (a static wall, a_w = 0);
+//    the fluid only, so it reads every boundary method alike, at a flat wall and in a corner.
+//    NaN where the point is dry (sum_f V_f W_wf < 0.1).
+//  - wall_profile: the near-wall structure over a wall patch (a disc of radius half_width in
+//    3-D, a segment in 2-D) — number density n(d)/n0 and mean pressure against hydrostatic in
+//    bins of 0.25 spacings of distance d from the wall, the count within k spacings against
+//    k spacings' worth of the rest number density n0 = 1/s^D (k = 1..6), and the spacing of the
+//    first two layers (WallProfile below; docs/method.md, "Near-wall profiles").
 #pragma once
 
 #include <string>
@@ -17,16 +27,35 @@ namespace orilla {
 
 class Simulation;
 
+// One sample of a wall_profile probe.
+struct WallProfile {
+    static constexpr int kCounts = 6;      // integrated counts within k = 1..6 spacings
+    static constexpr float kBin = 0.25f;   // bin width [spacings]
+    std::vector<double> density;      // per bin: n(d) / n0
+    std::vector<double> pressure;     // per bin: mean solver pressure [Pa] (NaN where empty)
+    std::vector<double> hydrostatic;  // per bin: mean rho0 |g| (z_s - z) of the same particles [Pa]
+    double count[kCounts] = {};       // particles within k spacings / (k spacings' worth of n0)
+    double layerSpacing = 0;          // mean d of the second layer minus the first [spacings]
+    double firstLayer = 0;            // mean d of the first layer [spacings]
+    double surface = 0;               // z_s: the highest fluid particle with >= 5 neighbours + R_f
+};
+
 class ProbeSet {
 public:
-    explicit ProbeSet(const SceneDesc& scene) : m_probes(scene.probes) {}
+    explicit ProbeSet(const SceneDesc& scene);
     const std::vector<ProbeDesc>& probes() const { return m_probes; }
-    // One value per probe, in scene order.
+    const std::vector<ProbeDesc>& profileProbes() const { return m_profiles; }
+    // One value per probe, in scene order (NaN for a wall_profile: see profiles()).
     std::vector<double> sample(Simulation& sim) const;
+    // One profile per wall_profile probe, in the order of profileProbes().
+    std::vector<WallProfile> profiles(Simulation& sim) const;
     static const char* columnName(const std::string& type);
+    // The metrics.csv columns of the profiles (k = 1..6 counts, layer spacing) and their values.
+    std::vector<std::string> profileMetricNames() const;
+    static std::vector<double> profileMetrics(const std::vector<WallProfile>& profiles);
 
 private:
-    std::vector<ProbeDesc> m_probes;
+    std::vector<ProbeDesc> m_probes, m_profiles;
 };
 
 }  // namespace orilla

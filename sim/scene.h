@@ -89,6 +89,11 @@ struct PereaCorderoParams {
     std::string densityRestriction = "output_only";  // | carry | off
     bool collisionPass = true;      // Algorithm 3
     int cornerPasses = 3;           // normal removals per step (1 = no corner passes)
+    // Near-wall density (docs/method.md, "Near-wall density"; none = the paper, fluid sum only):
+    // calibrated_fraction | kernel_fraction | renormalise | sample_volume | none
+    std::string wallDensity = "calibrated_fraction";
+    bool solverContact = true;      // the PCISPH prediction keeps particles at contact
+    std::string wallForce = "hydrostatic";  // | mirrored | none: the wall region's pressure force
 };
 
 struct BoundaryMethodParams {
@@ -140,10 +145,14 @@ struct FluidBlock {
 
 struct ProbeDesc {
     std::string name;
-    std::string type;  // pressure | height | surge_front
-    Vec3 position;     // pressure: the point; height: x, y of the vertical line
+    // pressure | height | surge_front | wall_pressure | wall_profile (sim/probes.h)
+    std::string type;
+    Vec3 position;     // pressure: the point; height: x, y of the vertical line; wall_*: a wall point
     float origin = 0.f;    // surge_front: x of the back wall (front = x_max - origin)
     float floor = 0.f;     // surge_front: z of the floor
+    Vec3 normal;           // wall_*: the wall's normal into the fluid; zero = from the surface
+    float halfWidth = 0.f; // wall_profile: lateral half-width of the patch [m] (required)
+    float depth = 0.f;     // wall_profile: how far from the wall [m]; 0 = 8 spacings
 };
 
 struct CameraDesc {
@@ -154,6 +163,7 @@ struct CameraDesc {
 struct OutputDesc {
     double snapshotEvery = 0.0;  // [s] of simulated time; 0 = only at the end
     double probeInterval = 0.0;  // [s]; 0 = every step
+    double profileInterval = 0.1;  // [s] between rows of profiles.csv (wall_profile probes)
     int fps = 30;
     int width = 1280, height = 720;
     std::string color = "velocity";

@@ -347,7 +347,7 @@ void Simulation::solve(const Terms& terms, float dt) {
                 sum += k.W(sqrtf(r2));
                 ++count;
             });
-            f.rho[i] = terms.density(xi, m * sum);
+            f.rho[i] = terms.density(i, xi, m * sum);
             f.neighbours[i] = count - 1;  // without i itself
         });
     });
@@ -399,7 +399,7 @@ void Simulation::solve(const Terms& terms, float dt) {
                 const float fj = pj / (rhoj * rhoj);
                 acc -= k.gradW(rij, sqrtf(r2)) * (m * (fi + fj));
             });
-            acc += terms.pressureAccel(xi, pi, rhoi);
+            acc += terms.pressureAccel(i, xi, pi, rhoi);
             f.aPressure[i] = toVec4(acc);
         });
     };
@@ -449,9 +449,9 @@ void Simulation::solve(const Terms& terms, float dt) {
             for (iterations = 1; iterations <= maxIt; ++iterations) {
                 const bool first = iterations == 1;
                 parallelFor(m_backend, "pcisph.predict", n, SPH_LAMBDA(int i) {
-                    f.xPred[i] = toVec4(integ.endPosition(xyz(f.x[i]), xyz(f.v[i]),
-                                                          integ.alpha(xyz(f.aOther[i])),
-                                                          integ.alpha(xyz(f.aPressure[i]))));
+                    f.xPred[i] = toVec4(terms.predictedPosition(
+                        i, integ.endPosition(xyz(f.x[i]), xyz(f.v[i]), integ.alpha(xyz(f.aOther[i])),
+                                             integ.alpha(xyz(f.aPressure[i])))));
                 });
                 parallelFor(m_backend, "pcisph.density", n, SPH_LAMBDA(int i) {
                     const Vec3 xp = xyz(f.xPred[i]);
@@ -463,7 +463,7 @@ void Simulation::solve(const Terms& terms, float dt) {
                             if (r2 < k.supportRadius2) sum += k.W(sqrtf(r2));
                         }
                     });
-                    float rhoStar = terms.density(xp, m * sum);
+                    float rhoStar = terms.density(i, xp, m * sum);
                     // density_restriction carry: rho' starts the first error evaluation.
                     if (carriedDensity && first && carriedDensity[i] > 0.f) rhoStar = carriedDensity[i];
                     f.rhoPred[i] = rhoStar;
@@ -638,6 +638,7 @@ void Simulation::step() {
     const float dt = chooseDt();
     m_evalTime = m_time;
     sortAndEvaluate(dt);
+    timed("boundary_prepare", [&] { m_model->prepare(m_backend, fluidView(), m_boundary.view()); });
     const BoundaryTerms terms = m_model->terms(m_boundary.view(), m_kernel);
     std::visit([&](const auto& t) { solve(t, dt); }, terms);
 

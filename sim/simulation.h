@@ -92,6 +92,8 @@ public:
     FluidView fluidView() { return m_fluid.view(m_derived.mass); }
     GridView fluidGrid() const { return m_grid.view(m_fluid.xEval.data()); }
     BoundaryView boundaryView() const { return m_boundary.view(); }
+    // The geometric surfaces on the host (probes find wall normals from them).
+    std::vector<Surface> hostSurfaces() const { return m_boundary.hostSurfaces(); }
     double evalTime() const { return m_evalTime; }
     const CubicSpline& kernel() const { return m_kernel; }
 

@@ -19,20 +19,8 @@ public:
     // Samples on the surface, as in SPlisHSPlasH.
     float defaultSampleOffset(float) const override { return 0.f; }
 
-    // V_k = 1 / sum_l W(x_k - x_l) over all boundary samples, k included   [Akinci 2012, eq. 2]
     void initialize(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) override {
-        const BoundaryView wall = boundary.view();
-        const CubicSpline k = kernel;
-        Buffer<float> volume(backend, wall.n);
-        float* vol = volume.data();
-        parallelFor(backend, "akinci.volume", wall.n, SPH_LAMBDA(int i) {
-            float sum = 0;
-            wall.grid.forEachNeighbor(xyz(wall.x[i]), k.supportRadius2,
-                                      [&](int, Vec3, float r2) { sum += k.W(sqrtf(r2)); });
-            vol[i] = 1.f / sum;
-        });
-        Vec4* x = boundary.positions().data();
-        parallelFor(backend, "akinci.store_volume", wall.n, SPH_LAMBDA(int i) { x[i].w = vol[i]; });
+        storeSampleVolumes(backend, boundary, kernel);
     }
 
     // Solves F_1 + B(d) = F_bulk for d by bisection, on the initial lattice and a flat sheet of
@@ -79,6 +67,21 @@ private:
 };
 
 }  // namespace
+
+void storeSampleVolumes(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) {
+    const BoundaryView wall = boundary.view();
+    const CubicSpline k = kernel;
+    Buffer<float> volume(backend, wall.n);
+    float* vol = volume.data();
+    parallelFor(backend, "akinci.volume", wall.n, SPH_LAMBDA(int i) {
+        float sum = 0;
+        wall.grid.forEachNeighbor(xyz(wall.x[i]), k.supportRadius2,
+                                  [&](int, Vec3, float r2) { sum += k.W(sqrtf(r2)); });
+        vol[i] = 1.f / sum;
+    });
+    Vec4* x = boundary.positions().data();
+    parallelFor(backend, "akinci.store_volume", wall.n, SPH_LAMBDA(int i) { x[i].w = vol[i]; });
+}
 
 std::unique_ptr<BoundaryModel> makeAkinci2012(const SceneDesc& scene, float soundSpeed) {
     return std::make_unique<Akinci2012Model>(scene.boundary.akinci2012, scene.fluid.restDensity,

@@ -18,7 +18,7 @@ struct Akinci2012Terms {
     float pressureFactor = 2;  // 2: mirrored p_k = p_i in the symmetric term; 1: the single term
 
     // rho_i = sum_j m_j W_ij + sum_k rho0 V_k W_ik   [Akinci 2012, eq. 4]
-    SPH_HOST_DEVICE float density(Vec3 xi, float fluidSum) const {
+    SPH_HOST_DEVICE float density(int, Vec3 xi, float fluidSum) const {
         float sum = 0;
         wall.grid.forEachNeighbor(xi, kernel.supportRadius2, [&](int k, Vec3, float r2) {
             sum += wall.x[k].w * kernel.W(sqrtf(r2));
@@ -26,11 +26,14 @@ struct Akinci2012Terms {
         return fluidSum + restDensity * sum;
     }
 
+    // The walls' own pressure terms keep the PCISPH prediction in front of them.
+    SPH_HOST_DEVICE Vec3 predictedPosition(int, Vec3 xp) const { return xp; }
+
     // Pressure mirroring [Akinci 2012, eq. 10]: the symmetric SPH pressure term
     // -sum_k rho0 V_k (p_i/rho_i^2 + p_k/rho_k^2) grad W_ik with p_k = p_i, rho_k = rho_i, i.e.
     // factor 2 (default, `mirrored`); `single` keeps one p_i/rho_i^2 as baselines.md prints it.
     // docs/method.md gives the measured difference (floor-zone pressure 36 % high with `single`).
-    SPH_HOST_DEVICE Vec3 pressureAccel(Vec3 xi, float pi, float rhoi) const {
+    SPH_HOST_DEVICE Vec3 pressureAccel(int, Vec3 xi, float pi, float rhoi) const {
         Vec3 a;
         const float f = -pressureFactor * restDensity * pi / (rhoi * rhoi);
         wall.grid.forEachNeighbor(xi, kernel.supportRadius2, [&](int k, Vec3 rik, float r2) {
@@ -56,5 +59,9 @@ struct Akinci2012Terms {
         return a;
     }
 };
+
+// V_k = 1 / sum_l W(x_k - x_l) over all samples, k included [Akinci 2012, eq. 2], stored in the
+// samples' w (BoundaryView::x[k].w).
+void storeSampleVolumes(Backend backend, BoundarySet& boundary, const CubicSpline& kernel);
 
 }  // namespace orilla

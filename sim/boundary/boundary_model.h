@@ -2,10 +2,12 @@
 // need (docs/method.md, "Boundary models"), so that a model plugs in without touching the solvers.
 //
 //   kernel terms (inlined into the solver's passes through BoundaryTerms, no virtual calls):
-//     density(xi, fluidSum)               -> rho_i      density pass and PCISPH predicted density
-//     pressureAccel(xi, pi, rhoi)         -> a_i        inside every pressure-solver iteration
+//     density(i, xi, fluidSum)            -> rho_i      density pass and PCISPH predicted density
+//     predictedPosition(i, xp)            -> xp'        PCISPH prediction (a wall that holds it)
+//     pressureAccel(i, xi, pi, rhoi)      -> a_i        inside every pressure-solver iteration
 //     viscosityAccel(xi, vi, rhoi)        -> a_i        with the non-pressure forces
 //   host hooks (each launches its own passes):
+//     prepare(...)      per-particle data of the kernel terms, on the evaluation state
 //     restrict(ctx)     post-solve restriction (v*, r*) -> (v', r') into ctx.vOut / ctx.xOut,
 //                       reading the walls at t_n                        Perea-Cordero, Becker
 //     finish(ctx)       after the walls moved to t_{n+1}: projection, accelerations
@@ -76,7 +78,10 @@ public:
     }
     // Once, after the samples exist (e.g. Akinci's per-sample volumes).
     virtual void initialize(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) = 0;
-    // The kernel terms the solvers inline into their passes.
+    // After the sort, before the solve: per-particle data the kernel terms read (arrays in the
+    // sorted order of the evaluation state).
+    virtual void prepare(Backend, const FluidView&, const BoundaryView&) {}
+    // The kernel terms the solvers inline into their passes (after prepare).
     virtual BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const = 0;
     // Post-solve restriction of (v*, r*): restricts() says whether the model writes v', r'.
     virtual bool restricts() const { return false; }

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "sim/boundary/boundary_model.h"
+#include "sim/boundary/wall_fraction.h"
 #include "sim/core/error.h"
 #include "sim/core/parallel.h"
 
@@ -57,6 +58,16 @@ ContourConfig makeConfig(const SceneDesc& s, float particleRadius) {
     // change dv of the end velocity moves the end position by dt dv / 2.
     c.positionGain = s.integrator.type == "modak_sotelino" ? 0.5f : 1.f;
     c.eta = s.solver.eta;
+    c.wallDensity = p.wallDensity == "renormalise"     ? WallDensity::Renormalise
+                    : p.wallDensity == "calibrated_fraction" ? WallDensity::CalibratedFraction
+                    : p.wallDensity == "sample_volume" ? WallDensity::SampleVolume
+                    : p.wallDensity == "none"          ? WallDensity::None
+                                                       : WallDensity::KernelFraction;
+    c.wallForce = p.wallForce == "mirrored"      ? WallForce::Mirrored
+                  : p.wallForce == "hydrostatic" ? WallForce::Hydrostatic
+                                                 : WallForce::None;
+    // The prediction only matters to PCISPH; WCSPH has none.
+    c.solverContact = p.solverContact && s.solver.type == "pcisph";
     for (const BoundaryDesc& b : s.boundaries)
         if (length2(b.velocity) > 0.f) c.movingWalls = true;
     return c;
@@ -77,7 +88,15 @@ public:
         const float rf = 0.5f * spacing;
         return rf * (1.f + m_scene.boundary.radiusFactor + m_scene.boundary.pereaCordero.delta);
     }
-    void initialize(Backend backend, BoundarySet&, const CubicSpline&) override {
+    void initialize(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) override {
+        m_backend = backend;
+        m_kernel = kernel;
+        m_fractionTable = WallFraction::make(kernel, m_scene.dimension, m_scene.fluid.spacing);
+        // A particle at contact lies lambda from a sample centre, the centres `offset` behind
+        // the surface.
+        m_contact = m_config.lambda - boundary.offset();
+        if (m_config.wallDensity == WallDensity::SampleVolume)
+            storeSampleVolumes(backend, boundary, kernel);
         std::vector<WallCondition> conds;
         for (const BoundaryDesc& b : m_scene.boundaries)
             conds.push_back(WallCondition{b.bc.gamma, b.bc.sigma, b.bc.value, b.beta});
@@ -85,8 +104,30 @@ public:
         m_conditions.setBackend(backend);
         m_conditions.upload(conds);
     }
-    BoundaryTerms terms(const BoundaryView&, const CubicSpline&) const override {
-        return PereaCorderoTerms{};
+    void prepare(Backend backend, const FluidView& f, const BoundaryView& wall) override;
+    BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const override {
+        PereaCorderoTerms t;
+        t.mode = m_config.wallDensity;
+        t.force = m_config.wallForce;
+        t.table = m_fractionTable;
+        t.gravity = m_scene.dimension == 2 ? Vec3{m_scene.fluid.gravity.x, 0.f, m_scene.fluid.gravity.z}
+                                           : m_scene.fluid.gravity;
+        t.solverContact = m_config.solverContact;
+        t.restDensity = m_scene.fluid.restDensity;
+        t.contact = m_contact;
+        t.farFromWalls = kernel.supportRadius;
+        t.xEval = m_xEval;
+        t.fraction = m_fraction.data();
+        t.plane = m_plane.data();
+        t.wall = wall;
+        t.kernel = kernel;
+        return t;
+    }
+    bool needsGeometry() const {
+        return m_config.solverContact || m_config.wallDensity == WallDensity::KernelFraction ||
+               m_config.wallDensity == WallDensity::CalibratedFraction ||
+               m_config.wallDensity == WallDensity::Renormalise ||
+               m_config.wallForce != WallForce::None;
     }
     bool restricts() const override { return true; }
     WallCoupling coupling() const override {
@@ -125,11 +166,58 @@ private:
 
     SceneDesc m_scene;
     ContourConfig m_config;  // the scene's switches, resolved once
+    Backend m_backend = Backend::Cpu;
+    CubicSpline m_kernel;
+    WallFraction m_fractionTable;
+    float m_contact = 0;
+    // Per particle at the evaluation state (prepare): (grad gamma, gamma) and (grad phi, phi).
+    Buffer<Vec4> m_fraction, m_plane;
+    const Vec4* m_xEval = nullptr;
     Buffer<WallCondition> m_conditions;
     std::vector<double> m_metrics = std::vector<double>(kWallFlagCount, 0.0);
 };
 
 }  // namespace
+
+// The wall geometry of every particle at its evaluation point: the fluid fraction gamma of its
+// kernel with its gradient, and the nearest surface's distance phi with its normal grad phi
+// (central differences of the exact signed distance). Only particles within the support of a
+// wall are evaluated; the others get gamma = 1 and phi = "far".
+void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const BoundaryView& wall) {
+    m_xEval = f.xEval;
+    if (!needsGeometry()) return;
+    if (m_fraction.size() != static_cast<size_t>(f.n)) {
+        for (Buffer<Vec4>* b : {&m_fraction, &m_plane}) {
+            b->setBackend(backend);
+            b->resize(f.n);
+        }
+    }
+    const WallFraction table = m_fractionTable;
+    const SurfaceList surfaces = wall.surfaces;
+    const float far = m_kernel.supportRadius, e = 1e-3f * m_kernel.supportRadius;
+    const bool flat = m_scene.dimension == 2;
+    Vec4* fraction = m_fraction.data();
+    Vec4* plane = m_plane.data();
+    const Vec4* xEval = f.xEval;
+    parallelFor(backend, "perea_cordero.wall_geometry", f.n, SPH_LAMBDA(int i) {
+        const Vec3 x = xyz(xEval[i]);
+        const float phi = surfaces.count ? surfaces.signedDistance(x) : 3.4e38f;
+        if (!(phi < far)) {
+            fraction[i] = Vec4{0.f, 0.f, 0.f, 1.f};
+            plane[i] = Vec4{0.f, 0.f, 0.f, 3.4e38f};
+            return;
+        }
+        const FractionAndGradient g = table.fraction(surfaces, x);
+        fraction[i] = Vec4{g.gradient.x, g.gradient.y, g.gradient.z, g.value};
+        auto diff = [&](Vec3 d) {
+            return surfaces.signedDistance(x + d) - surfaces.signedDistance(x - d);
+        };
+        Vec3 n{diff(Vec3{e, 0.f, 0.f}), flat ? 0.f : diff(Vec3{0.f, e, 0.f}), diff(Vec3{0.f, 0.f, e})};
+        const float len = length(n);
+        n = len > 0.f ? n / len : Vec3{};
+        plane[i] = Vec4{n.x, n.y, n.z, phi};
+    });
+}
 
 // Stage 3 of a step (method.md, "One time step"): every particle at once, Jacobi style — it reads
 // the free state (x = r*, v = v*, xStart = r^n, vStart = v^n, rho, p) and writes v', r', P', rho'

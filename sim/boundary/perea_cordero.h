@@ -16,17 +16,99 @@
 #include <cstdint>
 
 #include "sim/boundary/boundary_set.h"
+#include "sim/boundary/wall_fraction.h"
 #include "sim/fluid.h"
 #include "sim/grid.h"
 #include "sim/kernel.h"
 
 namespace orilla {
 
-// No fluid-sum terms: "no es necesario utilizar [la densidad del contorno] en nuestra propuesta"
-// (paper §4). The wall acts only through the restriction.
+// The near-wall density treatment (docs/method.md, "Near-wall density"): the paper's samples
+// enter no fluid sum ("no es necesario utilizar [la densidad del contorno] en nuestra propuesta",
+// paper §4), so a particle next to a wall misses the wall's share of its kernel and the solver
+// packs the first layer against the wall until the truncated sum reaches rho0 (issue 10: a film
+// of 1.6 rows, an empty strip behind it). Our correction gives the wall that share back in the
+// density only; the wall still acts on velocities and positions through the restriction alone.
+enum class WallDensity : int {
+    None,            // the paper: fluid sum only
+    KernelFraction,  // rho = sum_j m W_ij + rho0 (1 - gamma), gamma from the exact geometry
+    CalibratedFraction,  // the same with the lattice calibration of WallFraction
+    Renormalise,     // rho = sum_j m W_ij / gamma
+    SampleVolume,    // rho = sum_j m W_ij + rho0 sum_k V_k W_ik over the contour samples
+};
+
+// The kernel terms: no wall force ("the wall acts kinematically"); the density gets the wall's
+// share (WallDensity); the PCISPH prediction keeps particles at contact (solverContact), as the
+// restriction will: without it the prediction lets a first-layer particle sink into the wall
+// under its own pressure and its predicted density falls, so the solver never loads it.
+enum class WallForce : int { None, Mirrored, Hydrostatic };
+
 struct PereaCorderoTerms {
-    SPH_HOST_DEVICE float density(Vec3, float fluidSum) const { return fluidSum; }
-    SPH_HOST_DEVICE Vec3 pressureAccel(Vec3, float, float) const { return Vec3{}; }
+    WallDensity mode = WallDensity::None;
+    WallForce force = WallForce::None;
+    WallFraction table;             // hydrostatic wall force moments
+    Vec3 gravity;
+    bool solverContact = false;
+    float restDensity = 1000;
+    float contact = 0;              // distance from the surface of a particle at contact
+    float farFromWalls = 0;         // phi beyond which nothing is cached (the support radius)
+    const Vec4* xEval = nullptr;
+    const Vec4* fraction = nullptr; // per particle at xEval: (grad gamma, gamma)
+    const Vec4* plane = nullptr;    // per particle at xEval: (grad phi, phi) of the nearest surface
+    BoundaryView wall;              // sample_volume: samples with V_k in x.w
+    CubicSpline kernel;
+
+    // gamma at x, linearised about the particle's evaluation point (exact there).
+    SPH_HOST_DEVICE float gammaAt(int i, Vec3 x) const {
+        const Vec4 g = fraction[i];
+        const float v = g.w + dot(xyz(g), x - xyz(xEval[i]));
+        return v < 0.f ? 0.f : (v > 1.f ? 1.f : v);
+    }
+    SPH_HOST_DEVICE float density(int i, Vec3 x, float fluidSum) const {
+        switch (mode) {
+            case WallDensity::KernelFraction: return fluidSum + restDensity * (1.f - gammaAt(i, x));
+            case WallDensity::CalibratedFraction: {
+                const float phi = plane[i].w;
+                const float corr = phi < farFromWalls ? table.lookup(table.latticeCorrection, phi) : 0.f;
+                return fluidSum + restDensity * (1.f - gammaAt(i, x) + corr);
+            }
+            case WallDensity::Renormalise: {
+                // Floor of gamma: a particle deep in a 3-D corner (gamma ~ 1/8) stays bounded.
+                const float g = gammaAt(i, x);
+                return fluidSum / (g > 0.1f ? g : 0.1f);
+            }
+            case WallDensity::SampleVolume: {
+                float sum = 0;
+                wall.grid.forEachNeighbor(x, kernel.supportRadius2, [&](int k, Vec3, float r2) {
+                    sum += wall.x[k].w * kernel.W(sqrtf(r2));
+                });
+                return fluidSum + restDensity * sum;
+            }
+            default: return fluidSum;
+        }
+    }
+    // The predicted end position, kept at contact distance from the nearest surface (its plane
+    // at the evaluation point).
+    SPH_HOST_DEVICE Vec3 predictedPosition(int i, Vec3 xp) const {
+        if (!solverContact) return xp;
+        const Vec4 pl = plane[i];
+        if (!(pl.w < farFromWalls)) return xp;
+        const Vec3 n = xyz(pl);
+        const float phi = pl.w + dot(n, xp - xyz(xEval[i]));
+        return phi < contact ? xp + n * (contact - phi) : xp;
+    }
+    // The wall region's share of the pressure force (wall_force): the symmetric SPH term over a
+    // virtual fluid behind the wall at p_i (mirrored: (2 p_i rho0 / rho_i^2) grad gamma) or at
+    // the hydrostatic continuation p_i + rho0 g.u (hydrostatic: plus the moments' term).
+    SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3, float pi, float rhoi) const {
+        if (force == WallForce::None) return Vec3{};
+        Vec3 a = xyz(fraction[i]) * (2.f * pi * restDensity / (rhoi * rhoi));
+        if (force == WallForce::Hydrostatic) {
+            const Vec4 pl = plane[i];
+            if (pl.w < farFromWalls) a += table.hydrostaticWallAccel(gravity, xyz(pl), pl.w);
+        }
+        return a;
+    }
     SPH_HOST_DEVICE Vec3 viscosityAccel(Vec3, Vec3, float) const { return Vec3{}; }
 };
 
@@ -78,6 +160,9 @@ struct ContourConfig {
     float positionGain = 1;     // d r_{n+1} / d (dt v_{n+1}): 1 symplectic Euler, 1/2 Modak-Sotelino
     float eta = 0.01f;          // PCISPH target (rho' clamp)
     bool movingWalls = false;   // some boundary has a rigid velocity
+    WallDensity wallDensity = WallDensity::KernelFraction;
+    WallForce wallForce = WallForce::None;
+    bool solverContact = true;
 };
 
 struct ContourKernel {
