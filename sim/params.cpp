@@ -257,6 +257,16 @@ ParamTable makeSceneTable() {
     b.positive("time.dt", ACCESS(SceneDesc, time.dt), "s", "the fixed step, or the largest step");
     b.number("time.cfl", ACCESS(SceneDesc, time.cfl), 0, 2, "", "CFL factor", true);
     b.positive("time.duration", ACCESS(SceneDesc, time.duration), "s", "simulated time");
+    b.choice("time.rejection", ACCESS(SceneDesc, time.rejection), {"auto", "on", "off"},
+             "redo a failing step at half the step (auto: on for cfl steps, off for fixed)");
+    b.integer("time.max_rejections", ACCESS(SceneDesc, time.maxRejections), 0, 20,
+              "halvings allowed per step (the smallest step is dt / 2^N)");
+    b.positive("time.cfl_max", ACCESS(SceneDesc, time.cflMax), "",
+               "rejection guard: max |v| dt / h_M at the end of the step");
+    b.positive("time.max_density_error", ACCESS(SceneDesc, time.maxDensityError), "",
+               "rejection guard: max rho / rho0 - 1 of the pressure solve");
+    b.number("time.growth", ACCESS(SceneDesc, time.growth), 1, 10, "",
+             "step growth per accepted step after a rejection");
 
     b.number("damping.until", ACCESS(SceneDesc, damping.until), 0, kInf, "s",
              "damped settling phase ends at this time (0 = none)");

@@ -55,6 +55,16 @@ struct TimeParams {
     float dt = 1e-3f;          // the fixed step, or the largest step in cfl mode [s]
     float cfl = 0.4f;          // factor of the CFL limit
     double duration = 1.0;     // simulated time [s]
+    // Step rejection (docs/method.md, "Step rejection"): a step whose pressure solve did not
+    // converge, whose density error exploded or whose end velocity breaks the CFL or speed guard
+    // is redone at half the step, up to maxRejections times; the step then grows back by
+    // `growth` per accepted step. auto: on for cfl steps, off for fixed ones (a fixed step is a
+    // measurement at that step).
+    std::string rejection = "auto";  // auto | on | off
+    int maxRejections = 6;           // the smallest step is dt / 2^maxRejections
+    float cflMax = 1.f;              // guard: max |v_{n+1}| dt / h_M
+    float maxDensityError = 0.3f;    // guard: max (rho / rho0 - 1) of the solve
+    float growth = 1.25f;            // step-scale growth per accepted step after a rejection
 };
 
 // Optional damped settling phase (hydrostatic tanks): v <- v exp(-dt / timeScale) while t < until.
@@ -89,11 +99,12 @@ struct PereaCorderoParams {
     std::string densityRestriction = "output_only";  // | carry | off
     bool collisionPass = true;      // Algorithm 3
     int cornerPasses = 3;           // normal removals per step (1 = no corner passes)
-    // Near-wall density (docs/method.md, "Near-wall density"; none = the paper, fluid sum only):
-    // calibrated_fraction | kernel_fraction | renormalise | sample_volume | none
-    std::string wallDensity = "calibrated_fraction";
-    bool solverContact = true;      // the PCISPH prediction keeps particles at contact
-    std::string wallForce = "hydrostatic";  // | mirrored | none: the wall region's pressure force
+    // Near-wall treatment (docs/method.md, "Near-wall density"). The defaults are the paper's
+    // (fluid sum only, no wall force, free prediction) until a candidate keeps every guarantee of
+    // the method: the measured ones that fix the wall film break others (docs/method.md).
+    std::string wallDensity = "none";  // | kernel_fraction | calibrated_fraction | renormalise | sample_volume
+    bool solverContact = false;        // the PCISPH prediction keeps particles at contact
+    std::string wallForce = "none";    // | hydrostatic | mirrored: the wall region's pressure force
 };
 
 struct BoundaryMethodParams {

@@ -193,6 +193,7 @@ SimState Simulation::state() const {
         s.pWall = m_fluid.pWall.download();
         s.rhoWall = m_fluid.rhoWall.download();
     }
+    s.dtScale = m_dtScale;
     return s;
 }
 
@@ -206,6 +207,7 @@ void Simulation::setState(const SimState& s) {
                     "scene makes " + std::to_string(n));
     m_step = s.step;
     m_time = s.time;
+    m_dtScale = s.dtScale;
     m_fluid.x.upload(s.x);
     m_fluid.v.upload(s.v);
     m_fluid.a.upload(s.a);
@@ -329,7 +331,7 @@ void Simulation::sortAndEvaluate(float dt) {
 }
 
 template <class Terms>
-void Simulation::solve(const Terms& terms, float dt) {
+bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
     const Integrator integ = makeIntegrator(m_scene, dt);
     const FluidView f = fluidView();
     const GridView grid = fluidGrid();
@@ -414,6 +416,7 @@ void Simulation::solve(const Terms& terms, float dt) {
     const float* carriedDensity = coupling.carryDensity ? f.rhoWall : nullptr;
     int iterations = 1;
     bool converged = true;
+    float solveMaxError = 0;  // max rho / rho0 - 1 of the solve (the guard)
     if (m_scene.solver.type == "wcsph") {
         const float gamma = m_scene.solver.gamma, B = c0 * c0 * rho0 / gamma;
         timed("pressure", [&] {
@@ -483,6 +486,7 @@ void Simulation::solve(const Terms& terms, float dt) {
                     });
                 pressureForces(nullptr);
                 const ErrorSum err = pendingError.get();
+                solveMaxError = err.maxError;
                 if (iterations >= minIt && err.positiveSum / n < eta) {
                     converged = true;
                     break;
@@ -498,6 +502,37 @@ void Simulation::solve(const Terms& terms, float dt) {
     const float damp = m_time < m_scene.damping.until
                            ? std::exp(-dt / static_cast<float>(m_scene.damping.timeScale))
                            : 1.f;
+
+    // Rejection guards (docs/method.md, "Step rejection"), before anything is written: the solve
+    // converged, its density error did not explode, and the end velocity keeps the CFL number
+    // and the speed below their limits.
+    if (guarded) {
+        if (m_scene.solver.type == "wcsph")
+            solveMaxError = reduce(
+                m_backend, "guard.density", n, -3.4e38f,
+                SPH_LAMBDA(int i) { return f.rho[i] / rho0 - 1.f; },
+                SPH_LAMBDA(float a, float b) { return fmaxf(a, b); });
+        const float vmax = reduce(
+            m_backend, "guard.speed", n, 0.f,
+            SPH_LAMBDA(int i) {
+                const Vec3 acc = integ.alpha(xyz(f.aOther[i])) + integ.alpha(xyz(f.aPressure[i]));
+                return length(integ.endVelocity(xyz(f.v[i]), acc) * damp);
+            },
+            SPH_LAMBDA(float a, float b) { return fmaxf(a, b); });
+        std::ostringstream why;
+        const float cfl = vmax * dt / k.smoothingLength;
+        if (!converged) why << "PCISPH did not converge in " << iterations << " iterations";
+        else if (!(solveMaxError <= m_scene.time.maxDensityError))
+            why << "density error " << solveMaxError << " above time.max_density_error";
+        else if (!(cfl <= m_scene.time.cflMax))
+            why << "CFL number " << cfl << " above time.cfl_max";
+        else if (!(vmax <= m_scene.limits.maxSpeedFactor * m_derived.soundSpeed))
+            why << "speed " << vmax << " m/s above limits.max_speed_factor c0";
+        if (!why.str().empty()) {
+            m_stats.rejectReason = why.str();
+            return false;
+        }
+    }
     const bool flat = m_scene.dimension == 2;
     // A restricting model needs the start state: r^n into xPred, v^n into aPressure (both free
     // once read here; StepContext::xStart / vStart).
@@ -539,6 +574,7 @@ void Simulation::solve(const Terms& terms, float dt) {
             m_fluid.v.swap(m_fluid.scratch4);
         });
     }
+    return true;
 }
 
 void Simulation::computeStats(float dt) {
@@ -635,12 +671,30 @@ void Simulation::computeStats(float dt) {
 
 void Simulation::step() {
     const auto t0 = std::chrono::steady_clock::now();
-    const float dt = chooseDt();
+    // Step rejection: a failing attempt is redone at half the step (nothing of it was written
+    // but the pressure, which the next attempt recomputes); the smallest step is accepted as it
+    // is, and the divergence check below decides about it.
+    const TimeParams& tp = m_scene.time;
+    const bool rejection = tp.rejection == "on" || (tp.rejection == "auto" && tp.step == "cfl");
+    const float dtFull = chooseDt();
+    float dt = dtFull;
+    m_stats.rejected = 0;
+    m_stats.rejectReason.clear();
     m_evalTime = m_time;
-    sortAndEvaluate(dt);
-    timed("boundary_prepare", [&] { m_model->prepare(m_backend, fluidView(), m_boundary.view()); });
-    const BoundaryTerms terms = m_model->terms(m_boundary.view(), m_kernel);
-    std::visit([&](const auto& t) { solve(t, dt); }, terms);
+    const float minScale = std::ldexp(1.f, -tp.maxRejections);
+    for (;;) {
+        const bool last = !rejection || m_dtScale <= minScale;
+        dt = dtFull * (rejection ? m_dtScale : 1.f);
+        sortAndEvaluate(dt);
+        timed("boundary_prepare",
+              [&] { m_model->prepare(m_backend, fluidView(), m_boundary.view()); });
+        const BoundaryTerms terms = m_model->terms(m_boundary.view(), m_kernel);
+        const bool accepted = std::visit([&](const auto& t) { return solve(t, dt, !last); }, terms);
+        if (accepted) break;
+        ++m_stats.rejected;
+        m_dtScale = std::max(minScale, 0.5f * m_dtScale);
+    }
+    if (rejection) m_dtScale = std::min(1.f, m_dtScale * tp.growth);
 
     // The boundary model's restriction of the free end state (walls at t_n), the walls' motion to
     // t_{n+1}, then the model's projection onto them (docs/method.md, "Time step").

@@ -33,6 +33,8 @@ struct StepStats {
     long lost = 0;           // fluid particles outside the domain box
     long overlapping = 0;    // fluid particles with phi < R_f (closer than their radius)
     double firstLayerGap = 0;  // mean phi / R_f of the first layer: 0 <= phi < min phi + R_f
+    int rejected = 0;          // attempts of this step rejected (and redone at half the step)
+    std::string rejectReason;  // why the last rejected attempt failed
     std::vector<double> modelMetrics;
 };
 
@@ -47,6 +49,7 @@ struct SimState {
     // The wall fields of a restricting boundary model (P', rho'), empty for the others: the next
     // step may read them (docs/method.md, Perea-Cordero consumers).
     std::vector<float> pWall, rhoWall;
+    float dtScale = 1.f;  // step rejection: the fraction of chooseDt() the next step starts from
 };
 
 // Parameters derived from a scene (written to run.json).
@@ -111,8 +114,9 @@ public:
 
     // The passes of step(). Public only because nvcc's extended (__host__ __device__) lambdas
     // may not be defined inside private member functions.
+    // Returns false when the step fails a rejection guard (nothing integrated: redo it).
     template <class Terms>
-    void solve(const Terms& terms, float dt);
+    bool solve(const Terms& terms, float dt, bool guarded);
     float chooseDt() const;
     void sortAndEvaluate(float dt);
     void computeStats(float dt);
@@ -133,6 +137,7 @@ private:
     double m_time = 0, m_evalTime = 0;
     long m_step = 0;
     float m_speedMax = 0;  // of the current velocities (CFL step)
+    float m_dtScale = 1;   // step rejection: the step is chooseDt() * m_dtScale
     long long m_pairCount = 0;
     bool m_profiling = false;
     std::map<std::string, double> m_passTimes;

@@ -14,6 +14,7 @@ constexpr char kMagic[8] = {'O', 'R', 'I', 'L', 'L', 'A', 'S', 'N'};
 constexpr uint32_t kFormat = 1;
 // Optional trailing section of format 1: the wall fields (SimState::pWall, rhoWall).
 constexpr char kWallSection[4] = {'W', 'A', 'L', 'L'};
+constexpr char kStepSection[4] = {'S', 'T', 'E', 'P'};  // optional: the step-rejection scale
 
 template <class T>
 void put(std::ostream& o, const T& v) {
@@ -68,6 +69,10 @@ void writeSnapshot(const std::string& path, const SimState& s) {
             putArray(o, s.pWall);
             putArray(o, s.rhoWall);
         }
+        if (s.dtScale != 1.f) {  // step rejection in progress: the scale the next step starts from
+            o.write(kStepSection, sizeof(kStepSection));
+            put(o, s.dtScale);
+        }
         if (!o.flush()) throw Error(path + ": snapshot write failed");
     }
     std::filesystem::rename(tmp, path);
@@ -101,11 +106,15 @@ SimState readSnapshot(const std::string& path) {
     getArray(in, s.p, n, path);
     getArray(in, s.id, n, path);
     char section[4];
-    if (in.read(section, sizeof(section))) {
-        if (std::memcmp(section, kWallSection, sizeof(section)) != 0)
+    while (in.read(section, sizeof(section))) {
+        if (std::memcmp(section, kWallSection, sizeof(section)) == 0) {
+            getArray(in, s.pWall, n, path);
+            getArray(in, s.rhoWall, n, path);
+        } else if (std::memcmp(section, kStepSection, sizeof(section)) == 0) {
+            get(in, s.dtScale, path);
+        } else {
             throw Error(path + ": corrupt snapshot (unknown section after the particle arrays)");
-        getArray(in, s.pWall, n, path);
-        getArray(in, s.rhoWall, n, path);
+        }
     }
     return s;
 }

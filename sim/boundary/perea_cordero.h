@@ -160,9 +160,9 @@ struct ContourConfig {
     float positionGain = 1;     // d r_{n+1} / d (dt v_{n+1}): 1 symplectic Euler, 1/2 Modak-Sotelino
     float eta = 0.01f;          // PCISPH target (rho' clamp)
     bool movingWalls = false;   // some boundary has a rigid velocity
-    WallDensity wallDensity = WallDensity::KernelFraction;
+    WallDensity wallDensity = WallDensity::None;
     WallForce wallForce = WallForce::None;
-    bool solverContact = true;
+    bool solverContact = false;
 };
 
 struct ContourKernel {

@@ -22,7 +22,8 @@ TEST(Cli, RunWritesEveryOutput) {
     EXPECT_NE(log.find("done: 12 steps"), std::string::npos) << log;
     const std::string metrics = test::readText(out + "/metrics.csv");
     EXPECT_EQ(metrics.rfind("step,time,dt,ms_step,density_error_mean,density_error_max,iterations,"
-                            "converged,kinetic_energy,cfl_max,penetrating,lost,overlapping,first_layer_gap\n", 0), 0u);
+                            "converged,kinetic_energy,cfl_max,penetrating,lost,overlapping,first_layer_gap,"
+                            "rejected\n", 0), 0u);
     size_t rows = 0;
     for (char c : metrics) rows += c == '\n';
     EXPECT_EQ(rows, 13u);
