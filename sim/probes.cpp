@@ -25,14 +25,10 @@ bool isPoint(const ProbeDesc& p) { return p.type != "surge_front" && p.type != "
 Vec3 wallNormal(const ProbeDesc& p, const std::vector<Surface>& surfaces, float spacing, int dim) {
     if (length2(p.normal) > 0.f) return p.normal / length(p.normal);
     const SurfaceList list{surfaces.data(), static_cast<int>(surfaces.size())};
-    const float e = 0.05f * spacing;
-    auto phi = [&](Vec3 x) { return list.signedDistance(x); };
     // Step off the wall along the gradient once, so that a corner point sees one face.
     Vec3 x = p.position, n;
     for (int it = 0; it < 2; ++it) {
-        n = Vec3{phi(x + Vec3{e, 0, 0}) - phi(x - Vec3{e, 0, 0}),
-                 dim == 3 ? phi(x + Vec3{0, e, 0}) - phi(x - Vec3{0, e, 0}) : 0.f,
-                 phi(x + Vec3{0, 0, e}) - phi(x - Vec3{0, 0, e})};
+        n = list.gradient(x, 0.05f * spacing, dim != 3);
         if (!(length(n) > 0.f)) break;
         n = n / length(n);
         x = p.position + n * (0.25f * spacing);

@@ -209,10 +209,7 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const Bound
         }
         const FractionAndGradient g = table.fraction(surfaces, x);
         fraction[i] = Vec4{g.gradient.x, g.gradient.y, g.gradient.z, g.value};
-        auto diff = [&](Vec3 d) {
-            return surfaces.signedDistance(x + d) - surfaces.signedDistance(x - d);
-        };
-        Vec3 n{diff(Vec3{e, 0.f, 0.f}), flat ? 0.f : diff(Vec3{0.f, e, 0.f}), diff(Vec3{0.f, 0.f, e})};
+        Vec3 n = surfaces.gradient(x, e, flat);
         const float len = length(n);
         n = len > 0.f ? n / len : Vec3{};
         plane[i] = Vec4{n.x, n.y, n.z, phi};

@@ -44,6 +44,13 @@ struct Surface {
         const float ox = fmaxf(qx, 0.f), oy = fmaxf(qy, 0.f), oz = fmaxf(qz, 0.f);
         return sqrtf(ox * ox + oy * oy + oz * oz) + fminf(fmaxf(qx, fmaxf(qy, qz)), 0.f);
     }
+    // grad phi by central differences of step e (y skipped in 2-D), not normalised.
+    SPH_HOST_DEVICE Vec3 gradient(Vec3 p, float e, bool flat) const {
+        const Vec3 ex{e, 0.f, 0.f}, ey{0.f, e, 0.f}, ez{0.f, 0.f, e};
+        return Vec3{signedDistance(p + ex) - signedDistance(p - ex),
+                    flat ? 0.f : signedDistance(p + ey) - signedDistance(p - ey),
+                    signedDistance(p + ez) - signedDistance(p - ez)} / (2.f * e);
+    }
 };
 
 struct SurfaceList {
@@ -54,6 +61,13 @@ struct SurfaceList {
         float d = 3.4e38f;
         for (int s = 0; s < count; ++s) d = fminf(d, items[s].signedDistance(p));
         return d;
+    }
+    // grad phi by central differences of step e (y skipped in 2-D), not normalised.
+    SPH_HOST_DEVICE Vec3 gradient(Vec3 p, float e, bool flat) const {
+        const Vec3 ex{e, 0.f, 0.f}, ey{0.f, e, 0.f}, ez{0.f, 0.f, e};
+        return Vec3{signedDistance(p + ex) - signedDistance(p - ex),
+                    flat ? 0.f : signedDistance(p + ey) - signedDistance(p - ey),
+                    signedDistance(p + ez) - signedDistance(p - ez)} / (2.f * e);
     }
 };
 

@@ -103,13 +103,7 @@ struct WallFraction {
             if (s.mesh.twoSided) return out;  // a sheet: fluid on both sides, nothing missing
             const float phi = s.signedDistance(x);
             if (!(phi < supportRadius)) return out;
-            const float e = 1e-3f * supportRadius;
-            Vec3 g{(s.signedDistance(x + Vec3{e, 0.f, 0.f}) - s.signedDistance(x - Vec3{e, 0.f, 0.f})),
-                   s.dimension == 3 ? (s.signedDistance(x + Vec3{0.f, e, 0.f}) -
-                                       s.signedDistance(x - Vec3{0.f, e, 0.f}))
-                                    : 0.f,
-                   (s.signedDistance(x + Vec3{0.f, 0.f, e}) - s.signedDistance(x - Vec3{0.f, 0.f, e}))};
-            g = g / (2.f * e);
+            const Vec3 g = s.gradient(x, 1e-3f * supportRadius, s.dimension != 3);
             out.value = F(phi);
             out.gradient = g * f(phi);
             return out;
