@@ -308,6 +308,9 @@ ParamTable makeSceneTable() {
              "cos theta_min of eq. 1 (theta_only, K'_i, corner passes)");
     b.number("boundary.perea_cordero.delta", PC(delta), 0, 1, "R_f",
              "contact thickness; lambda = R_f + R_c + delta");
+    b.number("boundary.perea_cordero.contact_band", PC(contactBand), 0, 2, "R_f",
+             "contact layer beyond lambda whose particles get the wall's tangential condition "
+             "(beta) without reaching contact: the wall force holds the first layer just off it");
     b.choice("boundary.perea_cordero.slip_form", PC(slipForm), {"mean_normal", "per_k", "as_printed"},
              "eqs. 2-9: one normal from the boundary neighbours, per-sample projections (eq. 8), "
              "or eq. 8 with its printed prefactor");
@@ -348,6 +351,9 @@ ParamTable makeSceneTable() {
     b.choice("boundary.perea_cordero.wall_force", PC(wallForce), {"none", "mirrored", "hydrostatic"},
              "pressure force of the wall's share of the kernel: none (the wall acts through the "
              "restriction only), a virtual fluid at p_i, or at its hydrostatic continuation");
+    b.number("boundary.perea_cordero.wall_force_ramp", PC(wallForceRamp), 0, 4, "dp",
+             "distance beyond contact over which the wall force fades in (0: full force at "
+             "contact); the restriction alone holds the first layer at contact");
 #undef PC
 
     b.vec3("camera.target", ACCESS(SceneDesc, camera.target), "m", "orbit centre");

@@ -85,6 +85,7 @@ struct PereaCorderoParams {
     float thetaContact = 0.f;       // cos of the widest approach angle of the contact test
     float thetaMin = 0.866f;        // cos 30 deg: theta_only, K'_i and the corner passes
     float delta = 0.05f;            // contact thickness [R_f]; lambda = R_f + R_c + delta
+    float contactBand = 0.5f;       // [R_f] beyond lambda: the contact layer (tangential condition)
     std::string slipForm = "mean_normal";  // | per_k | as_printed (eq. 8)
     std::string slipSet = "all";           // | interacting (K'_i)
     std::string velocityEstimate = "free";  // | shepard | as_printed (eq. 6)
@@ -99,12 +100,13 @@ struct PereaCorderoParams {
     std::string densityRestriction = "output_only";  // | carry | off
     bool collisionPass = true;      // Algorithm 3
     int cornerPasses = 3;           // normal removals per step (1 = no corner passes)
-    // Near-wall treatment (docs/method.md, "Near-wall density"). The defaults are the paper's
-    // (fluid sum only, no wall force, free prediction) until a candidate keeps every guarantee of
-    // the method: the measured ones that fix the wall film break others (docs/method.md).
-    std::string wallDensity = "none";  // | kernel_fraction | calibrated_fraction | renormalise | sample_volume
-    bool solverContact = false;        // the PCISPH prediction keeps particles at contact
-    std::string wallForce = "none";    // | hydrostatic | mirrored: the wall region's pressure force
+    // Near-wall treatment (docs/method.md, "Near-wall density"): our correction of the paper, chosen
+    // by measurement (the wall's share of the kernel in the density, its pressure force, the
+    // prediction at contact, the contact layer); paper_literal and `none` keep the paper's.
+    std::string wallDensity = "kernel_fraction";  // | kernel_fraction | calibrated_fraction | renormalise | sample_volume
+    bool solverContact = true;         // the PCISPH prediction keeps particles at contact
+    std::string wallForce = "hydrostatic";  // | hydrostatic | mirrored: the wall region's pressure force
+    float wallForceRamp = 0.f;         // [dp] beyond contact over which the wall force fades in
 };
 
 struct BoundaryMethodParams {

@@ -171,6 +171,7 @@ void applyPaperLiteralReading(BoundaryMethodParams& b) {
     p.wallDensity = "none";
     p.solverContact = false;
     p.wallForce = "none";
+    p.contactBand = 0.f;
     b.sampleOffset = 0.f;
 }
 

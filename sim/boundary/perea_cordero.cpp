@@ -21,7 +21,7 @@ namespace {
 const char* const kMetricNames[kWallFlagCount] = {
     "pc_interacting", "pc_collision_hits", "pc_guard_slow", "pc_guard_isolated",
     "pc_guard_gradient", "pc_guard_alpha", "pc_alpha_clamped", "pc_density_clamped",
-    "pc_projected", "pc_pressure_restricted"};
+    "pc_projected", "pc_pressure_restricted", "pc_contact_layer"};
 
 ContourConfig makeConfig(const SceneDesc& s, float particleRadius) {
     const PereaCorderoParams& p = s.boundary.pereaCordero;
@@ -31,6 +31,7 @@ ContourConfig makeConfig(const SceneDesc& s, float particleRadius) {
     c.thetaMin = p.thetaMin;
     const float rc = s.boundary.radiusFactor * particleRadius, delta = p.delta * particleRadius;
     c.lambda = particleRadius + rc + delta;
+    c.contactBand = p.contactBand * particleRadius;
     c.hitRadius = p.collisionRadius == "lambda" ? c.lambda : rc + delta;
     c.slip = p.slipForm == "per_k" ? SlipForm::PerK
              : p.slipForm == "as_printed" ? SlipForm::AsPrinted : SlipForm::MeanNormal;
@@ -66,6 +67,7 @@ ContourConfig makeConfig(const SceneDesc& s, float particleRadius) {
     c.wallForce = p.wallForce == "mirrored"      ? WallForce::Mirrored
                   : p.wallForce == "hydrostatic" ? WallForce::Hydrostatic
                                                  : WallForce::None;
+    c.wallForceRamp = p.wallForceRamp * s.fluid.spacing;
     // The prediction only matters to PCISPH; WCSPH has none.
     c.solverContact = p.solverContact && s.solver.type == "pcisph";
     for (const BoundaryDesc& b : s.boundaries)
@@ -116,6 +118,7 @@ public:
         t.restDensity = m_scene.fluid.restDensity;
         t.contact = m_contact;
         t.farFromWalls = kernel.supportRadius;
+        t.forceRamp = m_config.wallForceRamp;
         t.xEval = m_xEval;
         t.fraction = m_fraction.data();
         t.plane = m_plane.data();
@@ -127,7 +130,7 @@ public:
         return m_config.solverContact || m_config.wallDensity == WallDensity::KernelFraction ||
                m_config.wallDensity == WallDensity::CalibratedFraction ||
                m_config.wallDensity == WallDensity::Renormalise ||
-               m_config.wallForce != WallForce::None;
+               m_config.wallForce != WallForce::None || m_config.contactBand > 0.f;
     }
     bool restricts() const override { return true; }
     WallCoupling coupling() const override {
@@ -161,6 +164,10 @@ private:
         k.mass = ctx.fluid.mass;
         k.restDensity = ctx.restDensity;
         k.gravity = ctx.gravity;
+        if (m_config.contactBand > 0.f) {
+            k.plane = m_plane.data();
+            k.contactLayer = m_contact + m_config.contactBand;
+        }
         return k;
     }
 
@@ -272,6 +279,31 @@ void PereaCorderoModel::restrict(StepContext& ctx) {
                             ? K.estimateVelocity(fluid, f.xEval, f.v, f.rho, xe, rhoi, ub, w)
                             : w;
 
+        // eqs. 10-15: alpha of the Robin condition on the normal component zeta = v.n of u:
+        // A = |value| / |gamma d_n zeta + sigma zeta|, d_n zeta = sum_j V_j (zeta_j - zeta_i) grad W_ij . n.
+        auto robinAlpha = [&](Vec3 u, Vec3 n) {
+            if (!c.alphaRobin) return c.alphaConstant;
+            const float zeta = dot(u, n);
+            float dnZeta = 0.f;
+            if (cond.gamma != 0.f)
+                fluid.forEachNeighbor(xe, h2, [&](int j, Vec3 rij, float r2) {
+                    const float zj = dot(xyz(f.v[j]) - ub, n);
+                    dnZeta += m / f.rho[j] * (zj - zeta) * dot(W.gradW(-rij, sqrtf(r2)), n);
+                });
+            const float denom = fabsf(cond.gamma * dnZeta + cond.sigma * zeta);
+            // eps_A in the denominator's units: a velocity (Dirichlet) or a rate (Neumann, Robin).
+            const float epsA = 1e-6f * length(u) / (cond.gamma != 0.f ? W.supportRadius : 1.f);
+            float a;
+            if (denom < epsA) {
+                a = cond.value == 0.f ? 0.f : c.alphaMax;
+                flags |= kWallGuardAlpha;
+            } else {
+                a = fabsf(cond.value) / denom;
+            }
+            if (a > c.alphaMax) a = c.alphaMax, flags |= kWallAlphaClamped;
+            return a;
+        };
+
         // eqs. 2-9: the restricted velocity, with alpha from eqs. 10-15.
         Vec3 wr = w;
         float alpha = c.alphaRobin ? 0.f : c.alphaConstant;
@@ -282,29 +314,7 @@ void PereaCorderoModel::restrict(StepContext& ctx) {
                 return !c.slipInteracting || K.aligned(ve, velen, d, dlen);
             };
             normal = K.meanNormal(x0, inSlipSet);
-            if (c.alphaRobin) {
-                // Robin on the normal component zeta = v.n: A = |value| / |gamma d_n zeta + sigma zeta|
-                // with d_n zeta = sum_j V_j (zeta_j - zeta_i) grad W_ij . n (eqs. 13-15).
-                const float zeta = dot(ve, normal);
-                float dnZeta = 0.f;
-                if (cond.gamma != 0.f)
-                    fluid.forEachNeighbor(xe, h2, [&](int j, Vec3 rij, float r2) {
-                        const float zj = dot(xyz(f.v[j]) - ub, normal);
-                        dnZeta += m / f.rho[j] * (zj - zeta) * dot(W.gradW(-rij, sqrtf(r2)), normal);
-                    });
-                const float denom = fabsf(cond.gamma * dnZeta + cond.sigma * zeta);
-                // eps_A in the denominator's units: a velocity (Dirichlet) or a rate (Neumann, Robin).
-                const float epsA = 1e-6f * velen / (cond.gamma != 0.f ? W.supportRadius : 1.f);
-                if (denom < epsA) {
-                    alpha = cond.value == 0.f ? 0.f : c.alphaMax;
-                    flags |= kWallGuardAlpha;
-                } else {
-                    alpha = fabsf(cond.value) / denom;
-                }
-                if (alpha > c.alphaMax) alpha = c.alphaMax, flags |= kWallAlphaClamped;
-            } else {
-                alpha = c.alphaConstant;
-            }
+            alpha = robinAlpha(ve, normal);
             if (c.slip == SlipForm::MeanNormal) {
                 wr = ContourKernel::applyNormal(ve, normal, alpha, beta);
             } else {
@@ -314,6 +324,23 @@ void PereaCorderoModel::restrict(StepContext& ctx) {
             }
             wr = K.cornerPasses(x0, wr, alpha, dt);
             flags |= kWallInteracting;
+        } else if (K.plane && K.plane[i].w < K.contactLayer && !slow) {
+            // The contact layer (contact_band; docs/method.md, "Near-wall density"): the wall
+            // force holds a resting first layer just off contact, so the eq. 1 test no longer
+            // sees it; it still gets the wall's conditions, in the exact surface normal.
+            // Tangential: beta (no slip drags it along a moving plate). Normal: a solid wall
+            // (value 0) is one-sided, so a particle not reaching it keeps its normal velocity; an
+            // inflow wall (value != 0) gives it the normal speed of eq. 9 off the wall,
+            // alpha |v_n|, approaching or not.
+            if (beta != 1.f || cond.value != 0.f) {
+                normal = -xyz(K.plane[i]);  // into the wall
+                const float zeta = dot(w, normal);
+                const Vec3 wt = w - normal * zeta;
+                const Vec3 wn = cond.value == 0.f ? normal * zeta
+                                                  : normal * (-robinAlpha(w, normal) * fabsf(zeta));
+                wr = wn + wt * beta;
+            }
+            flags |= kWallContactLayer;
         }
         Vec3 v1 = ub + wr;
         if (flat) v1.y = 0.f;

@@ -52,6 +52,7 @@ struct PereaCorderoTerms {
     float restDensity = 1000;
     float contact = 0;              // distance from the surface of a particle at contact
     float farFromWalls = 0;         // phi beyond which nothing is cached (the support radius)
+    float forceRamp = 0;            // distance beyond contact over which the wall force fades in
     const Vec4* xEval = nullptr;
     const Vec4* fraction = nullptr; // per particle at xEval: (grad gamma, gamma)
     const Vec4* plane = nullptr;    // per particle at xEval: (grad phi, phi) of the nearest surface
@@ -100,14 +101,24 @@ struct PereaCorderoTerms {
     // The wall region's share of the pressure force (wall_force): the symmetric SPH term over a
     // virtual fluid behind the wall at p_i (mirrored: (2 p_i rho0 / rho_i^2) grad gamma) or at
     // the hydrostatic continuation p_i + rho0 g.u (hydrostatic: plus the moments' term).
-    SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3, float pi, float rhoi) const {
+    // With a ramp the force fades in over forceRamp beyond contact (smoothstep of the distance
+    // at x): a particle at contact is held by the restriction alone, as in the paper, so the
+    // velocity conditions keep reaching the first layer (docs/method.md, "Near-wall density").
+    SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3 x, float pi, float rhoi) const {
         if (force == WallForce::None) return Vec3{};
-        Vec3 a = xyz(fraction[i]) * (2.f * pi * restDensity / (rhoi * rhoi));
-        if (force == WallForce::Hydrostatic) {
-            const Vec4 pl = plane[i];
-            if (pl.w < farFromWalls) a += table.hydrostaticWallAccel(gravity, xyz(pl), pl.w);
+        const Vec4 pl = plane[i];
+        float w = 1.f;
+        if (forceRamp > 0.f) {
+            if (!(pl.w < farFromWalls)) return Vec3{};  // gamma = 1 there: no wall share
+            const float phi = pl.w + dot(xyz(pl), x - xyz(xEval[i]));
+            const float t = (phi - contact) / forceRamp;
+            if (t <= 0.f) return Vec3{};
+            if (t < 1.f) w = t * t * (3.f - 2.f * t);
         }
-        return a;
+        Vec3 a = xyz(fraction[i]) * (2.f * pi * restDensity / (rhoi * rhoi));
+        if (force == WallForce::Hydrostatic && pl.w < farFromWalls)
+            a += table.hydrostaticWallAccel(gravity, xyz(pl), pl.w);
+        return a * w;
     }
     SPH_HOST_DEVICE Vec3 viscosityAccel(Vec3, Vec3, float) const { return Vec3{}; }
 };
@@ -124,8 +135,9 @@ enum WallFlag : uint32_t {
     kWallDensityClamped = 1u << 7,  // rho' clamped to rho0 (1 +- 5 eta)
     kWallProjected = 1u << 8,     // the contact projection moved the particle
     kWallPressure = 1u << 9,      // P' computed
+    kWallContactLayer = 1u << 10, // in the contact band, not approaching: tangential condition only
 };
-constexpr int kWallFlagCount = 10;  // bits 0..9 above, one metrics.csv column each
+constexpr int kWallFlagCount = 11;  // bits 0..10 above, one metrics.csv column each
 
 enum class SlipForm : int { MeanNormal, PerK, AsPrinted };
 enum class VelocityEstimate : int { Free, Shepard, AsPrinted };
@@ -143,6 +155,7 @@ struct ContourConfig {
     bool thetaOnly = false;     // interaction_test theta_only
     float thetaContact = 0.f, thetaMin = 0.866f;
     float lambda = 0;           // contact distance R_f + R_c + delta from a sample centre
+    float contactBand = 0;      // the contact layer: lambda + band from a sample (tangential condition)
     float hitRadius = 0;        // Algorithm 3: R_c + delta (body) or lambda
     SlipForm slip = SlipForm::MeanNormal;
     bool slipInteracting = false;  // slip_set interacting (K'_i)
@@ -162,6 +175,7 @@ struct ContourConfig {
     bool movingWalls = false;   // some boundary has a rigid velocity
     WallDensity wallDensity = WallDensity::None;
     WallForce wallForce = WallForce::None;
+    float wallForceRamp = 0;    // [m]
     bool solverContact = false;
 };
 
@@ -172,6 +186,10 @@ struct ContourKernel {
     CubicSpline kernel;
     float dt = 0, mass = 0, restDensity = 1000;
     Vec3 gravity;
+    // The contact layer (contact_band > 0): per particle at xEval (grad phi, phi) of the nearest
+    // surface, and the layer's extent in phi (contact distance + band).
+    const Vec4* plane = nullptr;
+    float contactLayer = 0;
 
     // Contact within the step (eq. 1 with the proximity test of method.md): sample k at d from the
     // particle is approached (theta_k > theta_contact) and reached: |d| - lambda <= dt v.d^.

@@ -223,7 +223,7 @@ TEST(PereaCorderoWalls, InflowWallImposesItsNormalVelocity) {
         sim.step();
         const FluidView f = sim.fluidView();
         for (int i = 0; i < f.n; ++i)
-            if (f.wallFlags[i] & kWallInteracting) {
+            if (f.wallFlags[i] & (kWallInteracting | kWallContactLayer)) {
                 EXPECT_NEAR(f.v[i].z, 0.5f, 5e-3f) << "step " << step + 1;
                 ++checked;
             }
@@ -233,8 +233,10 @@ TEST(PereaCorderoWalls, InflowWallImposesItsNormalVelocity) {
 
 TEST(PereaCorderoWalls, MovingPistonPushesThroughTheRelativeVelocity) {
     // A piston (an obstacle box) moving at +0.5 m/s into a resting slab without gravity: in its
-    // frame the wall is a static no-penetration wall, so the particles it touches move with it and
-    // none ends up inside it.
+    // frame the wall is a static no-penetration wall, so the particles it touches (the eq. 1 test)
+    // move with it and none ends up inside it. The contact layer beside them, pushed by the wall
+    // force, lags while the pressure wave crosses the slab (measured: 0.44 m/s on average over
+    // steps 51-100); it is printed, and must at least move with 80 % of U.
     SceneDesc s = baseScene(1e-3f, false);
     const float U = 0.5f;
     s.fluidBlocks.push_back(test::boxBlock(Box{Vec3{0.1f, 0.f, 0.f}, Vec3{0.3f, 0.f, 0.1f}}, Vec3{}));
@@ -244,17 +246,28 @@ TEST(PereaCorderoWalls, MovingPistonPushesThroughTheRelativeVelocity) {
     s.boundaries.push_back(piston);
     s.domain = Box{Vec3{-0.1f, 0.f, -0.2f}, Vec3{0.8f, 0.f, 0.3f}};
     Simulation sim(s, Backend::Cpu);
-    const RunSummary r = runSteps(sim, 100);
-    EXPECT_EQ(r.maxPenetrating, 0);
-    const FluidView f = sim.fluidView();
-    double sum = 0;
-    int touching = 0;
-    for (int i = 0; i < f.n; ++i)
-        if (f.wallFlags[i] & kWallInteracting) sum += f.v[i].x, ++touching;
+    long penetrating = 0;
+    double sumTouching = 0, sumLayer = 0;
+    int touching = 0, layer = 0;
+    for (int step = 1; step <= 100; ++step) {  // the piston reaches the slab at step ~40
+        sim.step();
+        penetrating = std::max(penetrating, sim.stats().penetrating);
+        if (step <= 50) continue;
+        const FluidView f = sim.fluidView();
+        for (int i = 0; i < f.n; ++i) {
+            if (f.wallFlags[i] & kWallInteracting) sumTouching += f.v[i].x, ++touching;
+            if (f.wallFlags[i] & kWallContactLayer) sumLayer += f.v[i].x, ++layer;
+        }
+    }
+    EXPECT_EQ(penetrating, 0);
     ASSERT_GE(touching, 3);
-    std::printf("  %d particles touch the piston, mean v_x %.4f m/s (piston %.2f)\n", touching,
-                sum / touching, U);
-    EXPECT_GE(sum / touching, U * (1 - 1e-3));
+    std::printf("  steps 51-100: %d particle-steps touch the piston, mean v_x %.4f m/s; contact "
+                "layer %d, mean v_x %.4f m/s (piston %.2f)\n",
+                touching, sumTouching / touching, layer, layer ? sumLayer / layer : 0.0, U);
+    EXPECT_GE(sumTouching / touching, U * (1 - 1e-3));
+    if (layer > 0) {
+        EXPECT_GE(sumLayer / layer, 0.8 * U);
+    }
 }
 
 TEST(PereaCorderoWalls, NoSlipCouettePlateDragsItsFirstLayer) {
@@ -271,7 +284,7 @@ TEST(PereaCorderoWalls, NoSlipCouettePlateDragsItsFirstLayer) {
     const FluidView f = sim.fluidView();
     int touching = 0;
     for (int i = 0; i < f.n; ++i)
-        if (f.wallFlags[i] & kWallInteracting) {
+        if (f.wallFlags[i] & (kWallInteracting | kWallContactLayer)) {
             EXPECT_NEAR(f.v[i].x, 1.f, 1e-4f);
             ++touching;
         }

@@ -200,6 +200,11 @@ TEST(PereaCordero, WallPressureOfEq20AndItsTimeStepFactor) {
     auto run = [&](float dt, bool withDt, double* expected) {
         SceneDesc s = wallScene(2, Vec3{-0.1f, 0.f, 0.f}, Vec3{0.1f, 0.f, 0.08f}, Vec3{0, 0, vz}, dt);
         s.boundary.pereaCordero.eq20Dt = withDt;
+        // eq. 20 alone, on the paper's near-wall reading: the wall's share of the density and
+        // its force would change v* before the restriction, so |dv| != 0.5.
+        s.boundary.pereaCordero.wallForce = "none";
+        s.boundary.pereaCordero.wallDensity = "none";
+        s.boundary.pereaCordero.solverContact = false;
         Simulation sim(s, Backend::Cpu);
         const SimState st = sim.state();
         sim.step();
