@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The GPU measurements of docs/BENCHMARKS.md and docs/method.md in one call on a bare GPU node
-# (../shared/gpu/README.md). On the development machine:
+# (docs/rendering.md, "On a GPU node"). On the development machine:
 #   cmake -S . -B build-gpu -DCMAKE_BUILD_TYPE=Release -DCMAKE_CUDA_ARCHITECTURES=90 \
 #         -DORILLA_WITH_CUDA=ON -DORILLA_WITH_VIDEO=OFF && cmake --build build-gpu -j2
-#   ../shared/gpu/bundle.sh build-gpu/bundle build-gpu/app/orilla build-gpu/tests/orilla_tests \
+#   scripts/gpu_bundle.sh build-gpu/bundle build-gpu/app/orilla build-gpu/tests/orilla_tests \
 #         build-gpu/tests/orilla_copy_bandwidth
 # then on the node, carrying build-gpu/bundle:  scripts/gpu_benchmarks.sh build-gpu/bundle "$OUT"
 # Writes: gpu.txt, copy.json, tests.txt, cells_*.json, table_*.json, runs/*/{metrics.csv,run.json},

@@ -20,7 +20,8 @@ struct GridGeometry {
     int reach = 1;       // cells walked on each side (0: the 8-cell block); cell = support / reach
     bool prune = false;  // forEachNeighbor skips the cells beyond the radius (pruned walk)
 
-    // The three cell sizes of [PC17]'s readings (../shared/spec/baselines.md §2.1):
+    // The three cell sizes of [PC17]'s readings (Perea & Cordero, "An Improved Parallel Technique
+    // for Neighbour Search on CUDA", CEIG 2017; docs/method.md, "Neighbour search"):
     //  Support:       cells of the support radius, the classic 27-cell walk;
     //  HalfSupport:   cells of half of it, a 5x5x5 walk over 42 % less volume (the pruning trims
     //                 it to about a third of the 27-cell candidates);
@@ -70,7 +71,7 @@ struct GridView {
 
     // Calls visit(begin, end) for the contiguous index ranges of the cells around p: the cells of
     // an x-row are adjacent in the sorted order, so a row is one range. With pruneRadius2 > 0
-    // (the pruned walk of [PC17], ../shared/spec/baselines.md §2.1) a row whose nearest point is
+    // (the pruned walk of [PC17], docs/method.md, "Neighbour search") a row whose nearest point is
     // at least that far from p is skipped and the others are trimmed to the cells that the
     // sphere's chord through the row reaches — exact for neighbours of p itself within that
     // radius (grown by a hair against rounding).

@@ -1,7 +1,8 @@
 // Time integrators, as the four formulas a step needs. One force evaluation per step:
 //  - symplectic Euler: forces at (x_n, v_n); v_{n+1} = v_n + dt a, x_{n+1} = x_n + dt v_{n+1}.
-//  - Modak & Sotelino 2002, "the generalized method" (../shared/spec/baselines.md §2.2): forces at
-//    the beta-weighted predicted state x~ = x_n + b1 dt v_n + b2 dt^2/2 a_n, v~ = v_n + b1 dt a_n
+//  - Modak & Sotelino 2002, "the generalized method" (Adv. Eng. Software 33:565; docs/method.md,
+//    "Time integration"): forces at the beta-weighted predicted state
+//    x~ = x_n + b1 dt v_n + b2 dt^2/2 a_n, v~ = v_n + b1 dt a_n
 //    (a_n = the previous step's acceleration), alpha = F(x~, v~) / (b0 m), then
 //    v_{n+1} = v_n + dt alpha, x_{n+1} = x_n + dt v_n + dt^2/2 alpha. For linear problems this is
 //    Newmark with gamma = b1, beta_N = b2/2: first order, dissipative (docs/method.md).

@@ -277,7 +277,7 @@ ParamTable makeSceneTable() {
              "boundary model (oger2006 and becker2009 come in their own issues)");
     b.choice("boundary.reading", ACCESS(SceneDesc, boundary.reading), {"default", "paper_literal"},
              "reading of the method's paper: default (the stable reading of "
-             "../shared/spec/method.md) or paper_literal (perea_cordero: the switches as printed)");
+             "docs/method.md) or paper_literal (perea_cordero: the switches as printed)");
     b.positive("boundary.spacing", ACCESS(SceneDesc, boundary.spacing), "R_f",
                "boundary sample spacing in units of R_f (printed: 1.9)");
     b.positive("boundary.radius_factor", ACCESS(SceneDesc, boundary.radiusFactor), "R_f",
@@ -297,7 +297,7 @@ ParamTable makeSceneTable() {
              "single: p_i/rho_i^2 as baselines.md prints it; mirrored: p_k = p_i in the symmetric "
              "term (2 p_i/rho_i^2)");
 
-    // Perea-Cordero switches (../shared/spec/method.md, "Switches"; docs/method.md).
+    // Perea-Cordero switches (docs/scene-format.md, "boundary.perea_cordero"; docs/method.md).
 #define PC(field) ACCESS(SceneDesc, boundary.pereaCordero.field)
     b.choice("boundary.perea_cordero.interaction_test", PC(interactionTest),
              {"contact_within_step", "theta_only"},

@@ -78,8 +78,9 @@ struct Akinci2012Params {
     std::string pressure = "single";  // single (p_i/rho_i^2, baselines.md) | mirrored (2 p_i/rho_i^2)
 };
 
-// The switches of the Perea-Cordero contour-particle method (../shared/spec/method.md, "Switches";
-// docs/method.md gives each reading and its measurements). Defaults: the stable reading.
+// The switches of the Perea-Cordero contour-particle method (docs/scene-format.md,
+// "boundary.perea_cordero"; docs/method.md gives each reading and its measurements). Defaults: the
+// stable reading.
 struct PereaCorderoParams {
     std::string interactionTest = "contact_within_step";  // | theta_only (paper-literal)
     float thetaContact = 0.f;       // cos of the widest approach angle of the contact test

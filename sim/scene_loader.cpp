@@ -155,7 +155,8 @@ void resolveMeshes(SceneDesc& s, const Json& doc, const std::string& src) {
 
 }  // namespace
 
-// The paper as printed (../shared/spec/method.md, "Switches": boundary.reading=paper_literal).
+// The paper as printed (boundary.reading=paper_literal: the paper_literal column of
+// docs/scene-format.md, "boundary.perea_cordero").
 void applyPaperLiteralReading(BoundaryMethodParams& b) {
     PereaCorderoParams& p = b.pereaCordero;
     p.interactionTest = "theta_only";

@@ -1,5 +1,5 @@
 // Akinci et al. 2012, "Versatile rigid-fluid coupling for incompressible SPH" (ACM TOG 31(4):62),
-// as checked against SPlisHSPlasH (../shared/spec/baselines.md §1.3): one layer of samples with
+// as checked against SPlisHSPlasH (docs/method.md, "Akinci 2012"): one layer of samples with
 // volume V_k = 1 / sum_l W_kl, density rho0 V_k W_ik, pressure force with the mirrored pressure
 // p_i, and the artificial-viscosity boundary friction sigma.
 #pragma once

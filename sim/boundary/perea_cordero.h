@@ -1,7 +1,8 @@
-// Perea & Cordero, "Modelling the Fluid-Boundary Interaction in SPH" (../shared/paper/): contour
-// particles that enter no fluid sum and restrict the free velocity and position of the fluid
-// particles that reach them, as restated in ../shared/spec/method.md (the equations below cite the
-// paper's numbers; docs/method.md, "Perea-Cordero", says how each printed formula was read).
+// Perea & Cordero, "Modelling the Fluid-Boundary Interaction in SPH" (University of Seville, in
+// Spanish): contour particles that enter no fluid sum and restrict the free velocity and position
+// of the fluid particles that reach them (the equations below cite the paper's numbers;
+// docs/method.md, "Perea-Cordero", restates the method and says how each printed formula was
+// read).
 //
 // The kernels of one step (PereaCorderoModel::restrict, perea_cordero.cpp):
 //   1. restriction (Jacobi: reads v*, r*, rho, P of the free dynamics, writes v', r', P', rho'):

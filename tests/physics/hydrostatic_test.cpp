@@ -2,8 +2,9 @@
 // phase, then t >= 10 sqrt(H/g) — and its time-averaged (>= 0.5 s) probe pressure satisfies
 // |p - rho0 g (H_s - z)| <= 3 % of rho0 g H_s from 2 spacings above the floor to 3 below the
 // surface (H_s: the settled surface from the height gauge), with no particle behind a wall and the
-// mass conserved. The band is the measured one of ../shared/data/validation/README.md §3; the floor
-// zone is printed, not asserted. docs/validation.md records the values.
+// mass conserved. The band is the usual hydrostatic-tank criterion of the SPH literature
+// (docs/validation.md, "Hydrostatic tank, 2-D"); the floor zone is printed, not asserted.
+// docs/validation.md records the values.
 //
 // Known deviation, reported rather than hidden: with Akinci's single-term wall (the default of
 // baselines.md §1.3) the first fluid layer carries a pressure 37 % above hydrostatic and the
@@ -125,7 +126,8 @@ TEST(Hydrostatic, PcisphTankHoldsHydrostaticPressure) {
     const TankResult r = runTank({});
     checkBand(r, 0.03, 0.01f);
     checkContained(r);
-    // ../shared/data/validation/README.md §3 criterion 2: v_rms < 5e-3 sqrt(g H) after settling.
+    // The tank's settling criterion (docs/validation.md, "Hydrostatic tank, 2-D"): v_rms <
+    // 5e-3 sqrt(g H) after settling.
     EXPECT_LT(r.rmsVelocity, 5e-3 * std::sqrt(9.81 * 0.3));
 }
 

@@ -3,7 +3,7 @@
 # development machine (docs/rendering.md, "On a GPU node"):
 #   cmake -S . -B build-gpu -DCMAKE_BUILD_TYPE=Release -DCMAKE_CUDA_ARCHITECTURES=90 \
 #         -DORILLA_WITH_CUDA=ON -DORILLA_WITH_VIDEO=OFF && cmake --build build-gpu -j2
-#   ../shared/gpu/bundle.sh build-gpu/bundle build-gpu/app/orilla build-gpu/tests/orilla_tests
+#   scripts/gpu_bundle.sh build-gpu/bundle build-gpu/app/orilla build-gpu/tests/orilla_tests
 # then on the node (carrying build-gpu/bundle):  tests/render/gpu_node.sh build-gpu/bundle "$OUT"
 # It runs the renderer and parity tests on the NVIDIA EGL device, renders the dam break through
 # CUDA-GL interop (spheres with the overlay, and the surface mode) and times the impostor pass at

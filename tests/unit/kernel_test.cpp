@@ -1,6 +1,7 @@
-// The cubic spline's properties (../shared/data/validation/README.md, "Kernel sanity"): unit
-// integral, zero summed gradient, W >= 0, compact support, gradient antisymmetry, and dW/dr equal
-// to the finite difference of W — in 2-D and 3-D, at both support factors the project uses.
+// The cubic spline's properties (the criterion of SPlisHSPlasH's kernel tests,
+// Tests/Kernel/KernelTests.cpp): unit integral, zero summed gradient, W >= 0, compact support,
+// gradient antisymmetry, and dW/dr equal to the finite difference of W — in 2-D and 3-D, at both
+// support factors the project uses.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,5 +1,5 @@
 // Unit tests of the Perea-Cordero restriction (sim/boundary/perea_cordero.*), each able to fail on
-// a wrong implementation (../shared/spec/method.md, "Tests that must be able to fail"):
+// a wrong implementation (docs/method.md, "Perea–Cordero", the measured results):
 //  - the velocity estimates on linear fields (Shepard exact, printed eq. 6 ~ 0 on a uniform flow);
 //  - one particle at contact with a flat wall of samples at 1.9 R_f, incidence 0/30/60 deg, any
 //    lateral offset: v' = -alpha v_n + beta v_t of the exact wall normal (mean_normal), and the
