@@ -294,7 +294,7 @@ ParamTable makeSceneTable() {
              10, "", "Akinci boundary friction sigma (0 = free slip)");
     b.choice("boundary.akinci2012.pressure", ACCESS(SceneDesc, boundary.akinci2012.pressure),
              {"single", "mirrored"},
-             "single: p_i/rho_i^2 as baselines.md prints it; mirrored: p_k = p_i in the symmetric "
+             "single: p_i/rho_i^2 as Akinci et al. 2012 print it; mirrored: p_k = p_i in the symmetric "
              "term (2 p_i/rho_i^2)");
 
     // Perea-Cordero switches (docs/scene-format.md, "boundary.perea_cordero"; docs/method.md).

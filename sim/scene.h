@@ -75,7 +75,7 @@ struct DampingParams {
 
 struct Akinci2012Params {
     float viscosity = 0.f;  // boundary friction sigma (0 = free slip)
-    std::string pressure = "single";  // single (p_i/rho_i^2, baselines.md) | mirrored (2 p_i/rho_i^2)
+    std::string pressure = "single";  // single (p_i/rho_i^2, as Akinci et al. 2012 print it) | mirrored (2 p_i/rho_i^2)
 };
 
 // The switches of the Perea-Cordero contour-particle method (docs/scene-format.md,

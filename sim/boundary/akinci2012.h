@@ -31,7 +31,7 @@ struct Akinci2012Terms {
 
     // Pressure mirroring [Akinci 2012, eq. 10]: the symmetric SPH pressure term
     // -sum_k rho0 V_k (p_i/rho_i^2 + p_k/rho_k^2) grad W_ik with p_k = p_i, rho_k = rho_i, i.e.
-    // factor 2 (default, `mirrored`); `single` keeps one p_i/rho_i^2 as baselines.md prints it.
+    // factor 2 (default, `mirrored`); `single` keeps one p_i/rho_i^2 as Akinci et al. 2012 print it.
     // docs/method.md gives the measured difference (floor-zone pressure 36 % high with `single`).
     SPH_HOST_DEVICE Vec3 pressureAccel(int, Vec3 xi, float pi, float rhoi) const {
         Vec3 a;

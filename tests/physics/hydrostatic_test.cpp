@@ -7,7 +7,7 @@
 // docs/validation.md records the values.
 //
 // Known deviation, reported rather than hidden: with Akinci's single-term wall (the default of
-// baselines.md §1.3) the first fluid layer carries a pressure 37 % above hydrostatic and the
+// Akinci et al. 2012 as printed) the first fluid layer carries a pressure 37 % above hydrostatic and the
 // second one 16 % below (an odd-even pattern at the wall, the prototype's "37-38 % for Akinci"
 // floor zone). The probe exactly 2 spacings above the floor interpolates over that first layer
 // (it lies 0.9 spacings below the probe, inside the support) and reads 7-9 % high (PCISPH) or
