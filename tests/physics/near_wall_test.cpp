@@ -72,41 +72,50 @@ struct TankProfile {
     double count[WallProfile::kCounts] = {};
     double layer = 0, first = 0, surface = 0, wallFloor = 0;
     double vrmsWall = 0, vrmsBulk = 0;  // rms speed within 2 dp of the floor and above [m/s]
+    double sideCount[WallProfile::kCounts] = {}, sideLayer = 0;  // the -x side wall
     std::vector<double> density;       // time-averaged n(d)/n0 per 0.25 dp bin
+    std::vector<double> pressureError; // time-averaged (p - rho0 g (z_s - z)) per bin [Pa]
+    std::vector<int> pressureSamples;
     std::map<float, double> pressure;  // probe z -> time-averaged pressure
 };
 
 // The hydrostatic preset at H/dp = 40 with interior probes from 1 dp to H - 3 dp, a floor wall
 // sensor and the floor profile over the central half of the tank.
-TankProfile runTank(const std::vector<std::string>& overrides) {
-    std::vector<std::string> o = {"fluid.spacing=0.0075", "boundary.method=perea_cordero"};
+TankProfile runTank(const std::vector<std::string>& overrides, const std::string& preset = "hydrostatic",
+                    float dp = 0.0075f) {
+    std::vector<std::string> o = {"fluid.spacing=" + std::to_string(dp), "boundary.method=perea_cordero"};
     o.insert(o.end(), overrides.begin(), overrides.end());
-    SceneDesc scene = test::loadPreset("hydrostatic", o);
-    const float dp = 0.0075f, H = 0.3f;
+    SceneDesc scene = test::loadPreset(preset, o);
+    const float H = 0.3f, yc = scene.dimension == 3 ? 0.05f : 0.f;
     scene.probes.clear();
     for (float z : {dp, 2 * dp, 0.03f, 0.06f, 0.09f, 0.12f, 0.15f, 0.18f, 0.21f, 0.24f, 0.27f, H - 3 * dp}) {
         ProbeDesc p;
         p.name = "p" + std::to_string(z);
         p.type = "pressure";
-        p.position = Vec3{0.3f, 0.f, z};
+        p.position = Vec3{0.3f, yc, z};
         scene.probes.push_back(p);
     }
     ProbeDesc wall;
     wall.name = "wall_floor";
     wall.type = "wall_pressure";
-    wall.position = Vec3{0.3f, 0.f, 0.f};
+    wall.position = Vec3{0.3f, yc, 0.f};
     scene.probes.push_back(wall);
     ProbeDesc gauge;
     gauge.name = "surface";
     gauge.type = "height";
-    gauge.position = Vec3{0.3f, 0.f, 0.f};
+    gauge.position = Vec3{0.3f, yc, 0.f};
     scene.probes.push_back(gauge);
     ProbeDesc floor;
     floor.name = "floor";
     floor.type = "wall_profile";
-    floor.position = Vec3{0.3f, 0.f, 0.f};
+    floor.position = Vec3{0.3f, yc, 0.f};
     floor.halfWidth = 0.15f;
     scene.probes.push_back(floor);
+    ProbeDesc side = floor;  // the -x side wall, central half of the fluid's height
+    side.name = "side";
+    side.position = Vec3{0.f, yc, 0.15f};
+    side.halfWidth = 0.075f;
+    scene.probes.push_back(side);
 
     Simulation sim(scene, Backend::Cpu);
     const ProbeSet probes(scene);
@@ -121,6 +130,8 @@ TankProfile runTank(const std::vector<std::string>& overrides) {
         const std::vector<WallProfile> prof = probes.profiles(sim);
         for (int k = 0; k < WallProfile::kCounts; ++k) r.count[k] += prof[0].count[k];
         r.layer += prof[0].layerSpacing;
+        for (int k = 0; k < WallProfile::kCounts; ++k) r.sideCount[k] += prof[1].count[k];
+        r.sideLayer += prof[1].layerSpacing;
         r.first += prof[0].firstLayer;
         {
             const FluidView f = sim.fluidView();
@@ -136,6 +147,11 @@ TankProfile runTank(const std::vector<std::string>& overrides) {
         }
         r.density.resize(prof[0].density.size());
         for (size_t b = 0; b < r.density.size(); ++b) r.density[b] += prof[0].density[b];
+        r.pressureError.resize(prof[0].pressure.size());
+        r.pressureSamples.resize(prof[0].pressure.size());
+        for (size_t b = 0; b < r.pressureError.size(); ++b)
+            if (std::isfinite(prof[0].pressure[b]))
+                r.pressureError[b] += prof[0].pressure[b] - prof[0].hydrostatic[b], ++r.pressureSamples[b];
         const std::vector<double> v = probes.sample(sim);
         for (size_t i = 0; i < v.size(); ++i) {
             const ProbeDesc& p = scene.probes[i];
@@ -147,6 +163,8 @@ TankProfile runTank(const std::vector<std::string>& overrides) {
     }
     for (double& c : r.count) c /= samples;
     r.layer /= samples;
+    for (double& c : r.sideCount) c /= samples;
+    r.sideLayer /= samples;
     r.first /= samples;
     r.vrmsWall = std::sqrt(r.vrmsWall / samples);
     r.vrmsBulk = std::sqrt(r.vrmsBulk / samples);
@@ -163,9 +181,16 @@ double report(const char* label, const TankProfile& r) {
     std::printf("  %s: count within k dp / bulk:", label);
     for (double c : r.count) std::printf(" %+.1f%%", 100 * (c - 1));
     std::printf("; layer spacing %.2f dp; wall sensor %+.1f%%\n", r.layer, 100 * (r.wallFloor / ref - 1));
+    std::printf("    side wall: count within k dp / bulk:");
+    for (double c : r.sideCount) std::printf(" %+.1f%%", 100 * (c - 1));
+    std::printf("; layer spacing %.2f dp\n", r.sideLayer);
     std::printf("    v_rms within 2 dp %.2e m/s, above %.2e m/s\n", r.vrmsWall, r.vrmsBulk);
     std::printf("    first layer at %.3f dp; n(d)/n0 per 0.25 dp:", r.first);
     for (size_t b = 0; b < r.density.size() && b < 16; ++b) std::printf(" %.2f", r.density[b]);
+    std::printf("\n    (p - hydrostatic) / rho0 g H_s per 0.25 dp (occupied bins):");
+    for (size_t b = 0; b < r.pressureError.size() && b < 16; ++b)
+        if (r.pressureSamples[b] > 0)
+            std::printf(" %zu:%+.1f%%", b, 100 * r.pressureError[b] / r.pressureSamples[b] / ref);
     std::printf("\n");
     double worst = 0;
     for (const auto& [z, p] : r.pressure) {
@@ -280,8 +305,10 @@ TEST(NearWall, DISABLED_Measure) {
         std::istringstream in(env);
         for (std::string a; in >> a;) o.push_back(a);
     }
+    const char* preset = std::getenv("ORILLA_NEARWALL_PRESET");  // e.g. hydrostatic_3d
+    const char* spacing = std::getenv("ORILLA_NEARWALL_SPACING");
     const double worst = report(std::getenv("ORILLA_NEARWALL_SET") ? std::getenv("ORILLA_NEARWALL_SET") : "defaults",
-                                runTank(o));
+                                runTank(o, preset ? preset : "hydrostatic", spacing ? std::stof(spacing) : 0.0075f));
     std::printf("  worst interior pressure error %+.2f %%\n", 100 * worst);
     if (std::getenv("ORILLA_NEARWALL_COLUMN")) runColumn(o);
 }
