@@ -112,8 +112,7 @@ public:
         t.mode = m_config.wallDensity;
         t.force = m_config.wallForce;
         t.table = m_fractionTable;
-        t.gravity = m_scene.dimension == 2 ? Vec3{m_scene.fluid.gravity.x, 0.f, m_scene.fluid.gravity.z}
-                                           : m_scene.fluid.gravity;
+        t.hydrostatic = m_hydrostatic.data();
         t.solverContact = m_config.solverContact;
         t.restDensity = m_scene.fluid.restDensity;
         t.contact = m_contact;
@@ -125,6 +124,10 @@ public:
         t.wall = wall;
         t.kernel = kernel;
         return t;
+    }
+    Vec3 wallGravity() const {
+        return m_scene.dimension == 2 ? Vec3{m_scene.fluid.gravity.x, 0.f, m_scene.fluid.gravity.z}
+                                      : m_scene.fluid.gravity;
     }
     bool needsGeometry() const {
         return m_config.solverContact || m_config.wallDensity == WallDensity::KernelFraction ||
@@ -179,6 +182,7 @@ private:
     float m_contact = 0;
     // Per particle at the evaluation state (prepare): (grad gamma, gamma) and (grad phi, phi).
     Buffer<Vec4> m_fraction, m_plane;
+    Buffer<Vec4> m_hydrostatic;  // hydrostatic wall force: the wall regions' gravity term at xEval
     const Vec4* m_xEval = nullptr;
     Buffer<WallCondition> m_conditions;
     std::vector<double> m_metrics = std::vector<double>(kWallFlagCount, 0.0);
@@ -194,7 +198,7 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const Bound
     m_xEval = f.xEval;
     if (!needsGeometry()) return;
     if (m_fraction.size() != static_cast<size_t>(f.n)) {
-        for (Buffer<Vec4>* b : {&m_fraction, &m_plane}) {
+        for (Buffer<Vec4>* b : {&m_fraction, &m_plane, &m_hydrostatic}) {
             b->setBackend(backend);
             b->resize(f.n);
         }
@@ -205,10 +209,14 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const Bound
     const bool flat = m_scene.dimension == 2;
     Vec4* fraction = m_fraction.data();
     Vec4* plane = m_plane.data();
+    Vec4* hydrostatic = m_hydrostatic.data();
+    const bool withHydrostatic = m_config.wallForce == WallForce::Hydrostatic;
+    const Vec3 gravity = wallGravity();
     const Vec4* xEval = f.xEval;
     parallelFor(backend, "perea_cordero.wall_geometry", f.n, SPH_LAMBDA(int i) {
         const Vec3 x = xyz(xEval[i]);
         const float phi = surfaces.count ? surfaces.signedDistance(x) : 3.4e38f;
+        hydrostatic[i] = Vec4{};
         if (!(phi < far)) {
             fraction[i] = Vec4{0.f, 0.f, 0.f, 1.f};
             plane[i] = Vec4{0.f, 0.f, 0.f, 3.4e38f};
@@ -220,6 +228,7 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const Bound
         const float len = length(n);
         n = len > 0.f ? n / len : Vec3{};
         plane[i] = Vec4{n.x, n.y, n.z, phi};
+        if (withHydrostatic) hydrostatic[i] = toVec4(table.hydrostaticWallAccel(gravity, surfaces, x, flat));
     });
 }
 

@@ -47,8 +47,7 @@ enum class WallForce : int { None, Mirrored, Hydrostatic };
 struct PereaCorderoTerms {
     WallDensity mode = WallDensity::None;
     WallForce force = WallForce::None;
-    WallFraction table;             // hydrostatic wall force moments
-    Vec3 gravity;
+    WallFraction table;             // calibrated_fraction: the lattice correction
     bool solverContact = false;
     float restDensity = 1000;
     float contact = 0;              // distance from the surface of a particle at contact
@@ -57,6 +56,7 @@ struct PereaCorderoTerms {
     const Vec4* xEval = nullptr;
     const Vec4* fraction = nullptr; // per particle at xEval: (grad gamma, gamma)
     const Vec4* plane = nullptr;    // per particle at xEval: (grad phi, phi) of the nearest surface
+    const Vec4* hydrostatic = nullptr;  // per particle at xEval: the wall regions' gravity term
     BoundaryView wall;              // sample_volume: samples with V_k in x.w
     CubicSpline kernel;
 
@@ -117,8 +117,7 @@ struct PereaCorderoTerms {
             if (t < 1.f) w = t * t * (3.f - 2.f * t);
         }
         Vec3 a = xyz(fraction[i]) * (2.f * pi * restDensity / (rhoi * rhoi));
-        if (force == WallForce::Hydrostatic && pl.w < farFromWalls)
-            a += table.hydrostaticWallAccel(gravity, xyz(pl), pl.w);
+        if (force == WallForce::Hydrostatic) a += xyz(hydrostatic[i]);
         return a * w;
     }
     SPH_HOST_DEVICE Vec3 viscosityAccel(Vec3, Vec3, float) const { return Vec3{}; }

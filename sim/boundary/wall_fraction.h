@@ -121,6 +121,39 @@ struct WallFraction {
         return FractionAndGradient{1.f - prod, grad * -1.f};  // an obstacle: the fluid is outside
     }
 
+    // The hydrostatic part of the wall regions' pressure force at x: a container box face by face
+    // (each present face a flat wall at its own distance: continuous along edges and corners,
+    // where the nearest face alone would switch from one face's term to the other's), a mesh or
+    // an obstacle as the plane at its signed distance; a two-sided sheet has no wall region.
+    SPH_HOST_DEVICE Vec3 hydrostaticWallAccel(Vec3 gravity, const Surface& s, Vec3 x, bool flat) const {
+        Vec3 a;
+        if (s.kind == 0 && s.inside) {
+            auto face = [&](unsigned bit, float phi, Vec3 n) {
+                if ((s.faces & bit) && phi < supportRadius) a += hydrostaticWallAccel(gravity, n, phi);
+            };
+            face(kFaceMinusX, x.x - s.min.x, Vec3{1.f, 0.f, 0.f});
+            face(kFacePlusX, s.max.x - x.x, Vec3{-1.f, 0.f, 0.f});
+            if (!flat) {
+                face(kFaceMinusY, x.y - s.min.y, Vec3{0.f, 1.f, 0.f});
+                face(kFacePlusY, s.max.y - x.y, Vec3{0.f, -1.f, 0.f});
+            }
+            face(kFaceMinusZ, x.z - s.min.z, Vec3{0.f, 0.f, 1.f});
+            face(kFacePlusZ, s.max.z - x.z, Vec3{0.f, 0.f, -1.f});
+            return a;
+        }
+        if (s.kind == 1 && s.mesh.twoSided) return a;
+        const float phi = s.signedDistance(x);
+        if (!(phi < supportRadius)) return a;
+        Vec3 n = s.gradient(x, 1e-3f * supportRadius, flat);
+        const float len = length(n);
+        return len > 0.f ? hydrostaticWallAccel(gravity, n / len, phi) : a;
+    }
+    SPH_HOST_DEVICE Vec3 hydrostaticWallAccel(Vec3 gravity, const SurfaceList& list, Vec3 x, bool flat) const {
+        Vec3 a;
+        for (int s = 0; s < list.count; ++s) a += hydrostaticWallAccel(gravity, list.items[s], x, flat);
+        return a;
+    }
+
     // gamma of all surfaces (the product: independent walls).
     SPH_HOST_DEVICE FractionAndGradient fraction(const SurfaceList& list, Vec3 x) const {
         FractionAndGradient out;

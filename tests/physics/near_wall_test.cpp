@@ -10,9 +10,10 @@
 // strip falls within 20 % of the bulk's speed with its density within 10 % of rho0. The paper's
 // reading misses them (the film: +58-65 % at k = 1); the tests assert that the metrics see that
 // film, so they cannot silently stop measuring it. The default meets the count, layer and
-// interior-pressure bands on PCISPH (asserted); its wall sensor (-6.8 %) misses and is printed.
+// interior-pressure bands on PCISPH (asserted); its wall sensor (-8.6 %) misses and is printed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -109,12 +110,15 @@ TankProfile runTank(const std::vector<std::string>& overrides, const std::string
     floor.name = "floor";
     floor.type = "wall_profile";
     floor.position = Vec3{0.3f, yc, 0.f};
-    floor.halfWidth = 0.15f;
+    // In 3-D the slab is 10 dp deep: the patch keeps 2 dp from its y walls, so that the
+    // profile's n0 normalisation (a full patch) holds.
+    const float patch = scene.dimension == 3 ? 0.05f - 2 * dp : 0.15f;
+    floor.halfWidth = patch;
     scene.probes.push_back(floor);
     ProbeDesc side = floor;  // the -x side wall, central half of the fluid's height
     side.name = "side";
     side.position = Vec3{0.f, yc, 0.15f};
-    side.halfWidth = 0.075f;
+    side.halfWidth = std::min(patch, 0.075f);
     scene.probes.push_back(side);
 
     Simulation sim(scene, Backend::Cpu);
@@ -270,8 +274,8 @@ TEST(NearWall, ProfileSeesThePapersWallFilm) {
 
 TEST(NearWall, DefaultReadingMeetsTheBandsOnPcisph) {
     // The default near-wall treatment (kernel_fraction + hydrostatic wall force + solver_contact +
-    // contact layer). Measured: -2.5, -1.3, 0.0, 0.0, +0.2, +0.4 %; layer spacing 0.99 dp; worst
-    // interior pressure -2.8 % (at 1 dp); the wall sensor -6.8 % (band 3 %: missed, reported).
+    // contact layer). Measured: -2.5, -1.3, -0.6, 0.0, 0.0, 0.0 %; layer spacing 1.01 dp; worst
+    // interior pressure -2.3 %; the wall sensor -8.6 % (band 3 %: missed, reported).
     const TankProfile r = runTank({});
     const double worst = report("default near-wall treatment", r);
     for (int k = 0; k < WallProfile::kCounts; ++k)
