@@ -289,7 +289,7 @@ TEST(NearWall, CollapsingColumnWallStripFallsWithTheBulk) {
     // issue 10: within 1 dp of the back wall the particles fall with the bulk (mean vertical
     // speed within 20 % of the bulk's at the same heights) and the density stays within 10 % of
     // rho0. Measured: the paper's reading 0.71 x the bulk's speed, 1.59 n0 (the film); the
-    // default 0.85 x, solver density 1.010 rho0, number density 1.11 n0 (reported: 1 % outside
+    // default 0.84 x, solver density 1.010 rho0, number density 1.11 n0 (reported: 1 % outside
     // the 10 % band, docs/method.md).
     const ColumnLayer paper = runColumn(kPaperNearWall);
     EXPECT_LT(paper.speedRatio, 0.8);  // the metric sees the paper's film
