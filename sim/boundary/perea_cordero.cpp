@@ -342,11 +342,10 @@ void PereaCorderoModel::restrict(StepContext& ctx) {
             // inflow wall (value != 0) gives it the normal speed of eq. 9 off the wall,
             // alpha |v_n|, approaching or not.
             if (beta != 1.f || cond.value != 0.f) {
-                normal = -xyz(K.plane[i]);  // into the wall
-                const float zeta = dot(w, normal);
-                const Vec3 wt = w - normal * zeta;
-                const Vec3 wn = cond.value == 0.f ? normal * zeta
-                                                  : normal * (-robinAlpha(w, normal) * fabsf(zeta));
+                const Vec3 n = -xyz(K.plane[i]);  // into the wall
+                const float zeta = dot(w, n);
+                const Vec3 wt = w - n * zeta;
+                const Vec3 wn = cond.value == 0.f ? n * zeta : n * (-robinAlpha(w, n) * fabsf(zeta));
                 wr = wn + wt * beta;
             }
             flags |= kWallContactLayer;

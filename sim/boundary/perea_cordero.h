@@ -135,7 +135,7 @@ enum WallFlag : uint32_t {
     kWallDensityClamped = 1u << 7,  // rho' clamped to rho0 (1 +- 5 eta)
     kWallProjected = 1u << 8,     // the contact projection moved the particle
     kWallPressure = 1u << 9,      // P' computed
-    kWallContactLayer = 1u << 10, // in the contact band, not approaching: tangential condition only
+    kWallContactLayer = 1u << 10, // in the contact layer, not marked by eq. 1: beta, inflow speed
 };
 constexpr int kWallFlagCount = 11;  // bits 0..10 above, one metrics.csv column each
 
@@ -155,7 +155,7 @@ struct ContourConfig {
     bool thetaOnly = false;     // interaction_test theta_only
     float thetaContact = 0.f, thetaMin = 0.866f;
     float lambda = 0;           // contact distance R_f + R_c + delta from a sample centre
-    float contactBand = 0;      // the contact layer: lambda + band from a sample (tangential condition)
+    float contactBand = 0;      // the contact layer: phi < contact distance + band (exact surface)
     float hitRadius = 0;        // Algorithm 3: R_c + delta (body) or lambda
     SlipForm slip = SlipForm::MeanNormal;
     bool slipInteracting = false;  // slip_set interacting (K'_i)

@@ -22,19 +22,26 @@ struct Surface {
     MeshField mesh;          // kind 1: the mesh's signed distance (sim/mesh/mesh_field.h)
     Vec3 displacement;       // kind 1: how far the rigid mesh moved since its field was built
 
+    // A container box (kind 0, inside): visit(phi, n) for each present wall face, phi the
+    // distance of p from its plane and n its unit normal into the fluid (y faces only in 3-D).
+    template <class Visit>
+    SPH_HOST_DEVICE void forEachWallFace(Vec3 p, Visit&& visit) const {
+        if (faces & kFaceMinusX) visit(p.x - min.x, Vec3{1.f, 0.f, 0.f});
+        if (faces & kFacePlusX) visit(max.x - p.x, Vec3{-1.f, 0.f, 0.f});
+        if (dimension == 3) {
+            if (faces & kFaceMinusY) visit(p.y - min.y, Vec3{0.f, 1.f, 0.f});
+            if (faces & kFacePlusY) visit(max.y - p.y, Vec3{0.f, -1.f, 0.f});
+        }
+        if (faces & kFaceMinusZ) visit(p.z - min.z, Vec3{0.f, 0.f, 1.f});
+        if (faces & kFacePlusZ) visit(max.z - p.z, Vec3{0.f, 0.f, -1.f});
+    }
+
     // Signed distance to the walls, positive on the fluid side.
     SPH_HOST_DEVICE float signedDistance(Vec3 p) const {
         if (kind == 1) return mesh.signedDistance(p - displacement);
         if (inside) {
             float d = 3.4e38f;
-            if (faces & kFaceMinusX) d = fminf(d, p.x - min.x);
-            if (faces & kFacePlusX) d = fminf(d, max.x - p.x);
-            if (dimension == 3) {
-                if (faces & kFaceMinusY) d = fminf(d, p.y - min.y);
-                if (faces & kFacePlusY) d = fminf(d, max.y - p.y);
-            }
-            if (faces & kFaceMinusZ) d = fminf(d, p.z - min.z);
-            if (faces & kFacePlusZ) d = fminf(d, max.z - p.z);
+            forEachWallFace(p, [&](float phi, Vec3) { d = fminf(d, phi); });
             return d;
         }
         // Obstacle: the exact box distance, negative inside the solid.

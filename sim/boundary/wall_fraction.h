@@ -128,17 +128,9 @@ struct WallFraction {
     SPH_HOST_DEVICE Vec3 hydrostaticWallAccel(Vec3 gravity, const Surface& s, Vec3 x, bool flat) const {
         Vec3 a;
         if (s.kind == 0 && s.inside) {
-            auto face = [&](unsigned bit, float phi, Vec3 n) {
-                if ((s.faces & bit) && phi < supportRadius) a += hydrostaticWallAccel(gravity, n, phi);
-            };
-            face(kFaceMinusX, x.x - s.min.x, Vec3{1.f, 0.f, 0.f});
-            face(kFacePlusX, s.max.x - x.x, Vec3{-1.f, 0.f, 0.f});
-            if (!flat) {
-                face(kFaceMinusY, x.y - s.min.y, Vec3{0.f, 1.f, 0.f});
-                face(kFacePlusY, s.max.y - x.y, Vec3{0.f, -1.f, 0.f});
-            }
-            face(kFaceMinusZ, x.z - s.min.z, Vec3{0.f, 0.f, 1.f});
-            face(kFacePlusZ, s.max.z - x.z, Vec3{0.f, 0.f, -1.f});
+            s.forEachWallFace(x, [&](float phi, Vec3 n) {
+                if (phi < supportRadius) a += hydrostaticWallAccel(gravity, n, phi);
+            });
             return a;
         }
         if (s.kind == 1 && s.mesh.twoSided) return a;
