@@ -327,6 +327,10 @@ ParamTable makeSceneTable() {
     b.choice("boundary.perea_cordero.position_form", PC(positionForm),
              {"contact_projection", "advance_rate", "off"},
              "restricted position: projection to lambda, eqs. 16-17, or none");
+    b.choice("boundary.perea_cordero.contact_surface", PC(contactSurface), {"exact", "samples"},
+             "contact projection: onto the contact distance from the exact surface (flat, as the "
+             "wall force assumes), or to lambda from every sample (the spheres' egg-crate envelope, "
+             "printed)");
     b.flag("boundary.perea_cordero.eq20_dt", PC(eq20Dt), "eq. 20 with the 1/dt it drops as printed");
     b.choice("boundary.perea_cordero.eq20_form", PC(eq20Form), {"along_gradient", "magnitude"},
              "eq. 20 matches |dv| (printed: magnitude) or the part of dv along sum grad W, the only "
@@ -343,14 +347,17 @@ ParamTable makeSceneTable() {
     b.integer("boundary.perea_cordero.corner_passes", PC(cornerPasses), 1, 3,
               "normal removals per step (passes 2-3 handle corners)");
     b.choice("boundary.perea_cordero.wall_density", PC(wallDensity),
-             {"kernel_fraction", "calibrated_fraction", "renormalise", "sample_volume", "none"},
+             {"kernel_fraction", "calibrated_fraction", "renormalise", "sample_volume", "ghost", "none"},
              "near-wall density: the wall's share of the kernel as rho0 (1 - gamma) from the exact "
-             "geometry, the fluid sum over gamma, the samples' volumes, or none (the paper)");
+             "geometry, the fluid sum over gamma, the samples' volumes, the fluid mirrored across "
+             "the wall planes, or none (the paper)");
     b.flag("boundary.perea_cordero.solver_contact", PC(solverContact),
            "the PCISPH prediction keeps particles at contact distance from the walls");
-    b.choice("boundary.perea_cordero.wall_force", PC(wallForce), {"none", "mirrored", "hydrostatic"},
+    b.choice("boundary.perea_cordero.wall_force", PC(wallForce),
+             {"none", "mirrored", "hydrostatic", "ghost"},
              "pressure force of the wall's share of the kernel: none (the wall acts through the "
-             "restriction only), a virtual fluid at p_i, or at its hydrostatic continuation");
+             "restriction only), a virtual fluid at p_i, or at its hydrostatic continuation, or the "
+             "fluid mirrored across the wall planes with hydrostatic ghost pressures");
     b.number("boundary.perea_cordero.wall_force_ramp", PC(wallForceRamp), 0, 4, "dp",
              "distance beyond contact over which the wall force fades in (0: full force at "
              "contact); the restriction alone holds the first layer at contact");

@@ -94,6 +94,7 @@ struct PereaCorderoParams {
     float alphaMax = 1.f;
     std::optional<float> beta;      // unset = each boundary's beta
     std::string positionForm = "contact_projection";  // | advance_rate (eqs. 16-17) | off
+    std::string contactSurface = "exact";  // | samples: what the contact projection keeps lambda from
     bool eq20Dt = true;             // eq. 20 with the 1/dt it drops as printed
     std::string eq20Form = "along_gradient";  // | magnitude (printed): which part of dv P' produces
     std::string pressureRestriction = "off";  // | neighbours | increment | replace
@@ -104,9 +105,9 @@ struct PereaCorderoParams {
     // Near-wall treatment (docs/method.md, "Near-wall density"): our correction of the paper, chosen
     // by measurement (the wall's share of the kernel in the density, its pressure force, the
     // prediction at contact, the contact layer); paper_literal and `none` keep the paper's.
-    std::string wallDensity = "kernel_fraction";  // | kernel_fraction | calibrated_fraction | renormalise | sample_volume
+    std::string wallDensity = "ghost";  // | kernel_fraction | calibrated_fraction | renormalise | sample_volume | none
     bool solverContact = true;         // the PCISPH prediction keeps particles at contact
-    std::string wallForce = "hydrostatic";  // | hydrostatic | mirrored: the wall region's pressure force
+    std::string wallForce = "ghost";  // | hydrostatic | mirrored | none: the wall region's pressure force
     float wallForceRamp = 0.f;         // [dp] beyond contact over which the wall force fades in
 };
 

@@ -173,6 +173,7 @@ void applyPaperLiteralReading(BoundaryMethodParams& b) {
     p.solverContact = false;
     p.wallForce = "none";
     p.contactBand = 0.f;
+    p.contactSurface = "samples";
     b.sampleOffset = 0.f;
 }
 

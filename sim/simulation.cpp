@@ -349,7 +349,7 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
                 sum += k.W(sqrtf(r2));
                 ++count;
             });
-            f.rho[i] = terms.density(i, xi, m * sum);
+            f.rho[i] = terms.density(i, xi, m * sum, f.xEval);
             f.neighbours[i] = count - 1;  // without i itself
         });
     });
@@ -401,7 +401,7 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
                 const float fj = pj / (rhoj * rhoj);
                 acc -= k.gradW(rij, sqrtf(r2)) * (m * (fi + fj));
             });
-            acc += terms.pressureAccel(i, xi, pi, rhoi);
+            acc += terms.pressureAccel(i, xi, pi, rhoi, dens);
             f.aPressure[i] = toVec4(acc);
         });
     };
@@ -466,7 +466,7 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
                             if (r2 < k.supportRadius2) sum += k.W(sqrtf(r2));
                         }
                     });
-                    float rhoStar = terms.density(i, xp, m * sum);
+                    float rhoStar = terms.density(i, xp, m * sum, f.xPred);
                     // density_restriction carry: rho' starts the first error evaluation.
                     if (carriedDensity && first && carriedDensity[i] > 0.f) rhoStar = carriedDensity[i];
                     f.rhoPred[i] = rhoStar;
@@ -687,7 +687,7 @@ void Simulation::step() {
         dt = dtFull * (rejection ? m_dtScale : 1.f);
         sortAndEvaluate(dt);
         timed("boundary_prepare",
-              [&] { m_model->prepare(m_backend, fluidView(), m_boundary.view()); });
+              [&] { m_model->prepare(m_backend, fluidView(), fluidGrid(), m_boundary.view()); });
         const BoundaryTerms terms = m_model->terms(m_boundary.view(), m_kernel);
         const bool accepted = std::visit([&](const auto& t) { return solve(t, dt, !last); }, terms);
         if (accepted) break;

@@ -18,7 +18,7 @@ struct Akinci2012Terms {
     float pressureFactor = 2;  // 2: mirrored p_k = p_i in the symmetric term; 1: the single term
 
     // rho_i = sum_j m_j W_ij + sum_k rho0 V_k W_ik   [Akinci 2012, eq. 4]
-    SPH_HOST_DEVICE float density(int, Vec3 xi, float fluidSum) const {
+    SPH_HOST_DEVICE float density(int, Vec3 xi, float fluidSum, const Vec4*) const {
         float sum = 0;
         wall.grid.forEachNeighbor(xi, kernel.supportRadius2, [&](int k, Vec3, float r2) {
             sum += wall.x[k].w * kernel.W(sqrtf(r2));
@@ -33,7 +33,7 @@ struct Akinci2012Terms {
     // -sum_k rho0 V_k (p_i/rho_i^2 + p_k/rho_k^2) grad W_ik with p_k = p_i, rho_k = rho_i, i.e.
     // factor 2 (default, `mirrored`); `single` keeps one p_i/rho_i^2 as Akinci et al. 2012 print it.
     // docs/method.md gives the measured difference (floor-zone pressure 36 % high with `single`).
-    SPH_HOST_DEVICE Vec3 pressureAccel(int, Vec3 xi, float pi, float rhoi) const {
+    SPH_HOST_DEVICE Vec3 pressureAccel(int, Vec3 xi, float pi, float rhoi, const float*) const {
         Vec3 a;
         const float f = -pressureFactor * restDensity * pi / (rhoi * rhoi);
         wall.grid.forEachNeighbor(xi, kernel.supportRadius2, [&](int k, Vec3 rik, float r2) {

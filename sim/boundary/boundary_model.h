@@ -2,9 +2,11 @@
 // need (docs/method.md, "Boundary models"), so that a model plugs in without touching the solvers.
 //
 //   kernel terms (inlined into the solver's passes through BoundaryTerms, no virtual calls):
-//     density(i, xi, fluidSum)            -> rho_i      density pass and PCISPH predicted density
+//     density(i, xi, fluidSum, at)        -> rho_i      density pass and PCISPH predicted density
+//                                                       (at: the fluid positions xi belongs to)
 //     predictedPosition(i, xp)            -> xp'        PCISPH prediction (a wall that holds it)
-//     pressureAccel(i, xi, pi, rhoi)      -> a_i        inside every pressure-solver iteration
+//     pressureAccel(i, xi, pi, rhoi, dens) -> a_i       inside every pressure-solver iteration
+//                                                       (dens: the densities, null = rho0)
 //     viscosityAccel(xi, vi, rhoi)        -> a_i        with the non-pressure forces
 //   host hooks (each launches its own passes):
 //     prepare(...)      per-particle data of the kernel terms, on the evaluation state
@@ -80,7 +82,7 @@ public:
     virtual void initialize(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) = 0;
     // After the sort, before the solve: per-particle data the kernel terms read (arrays in the
     // sorted order of the evaluation state).
-    virtual void prepare(Backend, const FluidView&, const BoundaryView&) {}
+    virtual void prepare(Backend, const FluidView&, const GridView& /*fluidGrid*/, const BoundaryView&) {}
     // The kernel terms the solvers inline into their passes (after prepare).
     virtual BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const = 0;
     // Post-solve restriction of (v*, r*): restricts() says whether the model writes v', r'.

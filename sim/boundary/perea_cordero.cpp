@@ -45,6 +45,7 @@ ContourConfig makeConfig(const SceneDesc& s, float particleRadius) {
     c.betaOverride = p.beta.value_or(-1.f);
     c.position = p.positionForm == "advance_rate" ? PositionForm::AdvanceRate
                  : p.positionForm == "off" ? PositionForm::Off : PositionForm::ContactProjection;
+    c.exactContact = p.contactSurface == "exact";
     c.eq20Dt = p.eq20Dt;
     c.eq20AlongGradient = p.eq20Form == "along_gradient";
     c.pressure = p.pressureRestriction == "neighbours" ? PressureConsumer::Neighbours
@@ -63,9 +64,11 @@ ContourConfig makeConfig(const SceneDesc& s, float particleRadius) {
                     : p.wallDensity == "calibrated_fraction" ? WallDensity::CalibratedFraction
                     : p.wallDensity == "sample_volume" ? WallDensity::SampleVolume
                     : p.wallDensity == "none"          ? WallDensity::None
+                    : p.wallDensity == "ghost"         ? WallDensity::Ghost
                                                        : WallDensity::KernelFraction;
     c.wallForce = p.wallForce == "mirrored"      ? WallForce::Mirrored
                   : p.wallForce == "hydrostatic" ? WallForce::Hydrostatic
+                  : p.wallForce == "ghost"       ? WallForce::Ghost
                                                  : WallForce::None;
     c.wallForceRamp = p.wallForceRamp * s.fluid.spacing;
     // The prediction only matters to PCISPH; WCSPH has none.
@@ -106,7 +109,8 @@ public:
         m_conditions.setBackend(backend);
         m_conditions.upload(conds);
     }
-    void prepare(Backend backend, const FluidView& f, const BoundaryView& wall) override;
+    void prepare(Backend backend, const FluidView& f, const GridView& fluidGrid,
+                 const BoundaryView& wall) override;
     BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const override {
         PereaCorderoTerms t;
         t.mode = m_config.wallDensity;
@@ -123,6 +127,11 @@ public:
         t.plane = m_plane.data();
         t.wall = wall;
         t.kernel = kernel;
+        t.fluidGrid = m_fluidGrid;
+        t.p = m_fluid.p;
+        t.rho = m_fluid.rho;
+        t.mass = m_fluid.mass;
+        t.gravity = wallGravity();
         return t;
     }
     Vec3 wallGravity() const {
@@ -133,6 +142,7 @@ public:
         return m_config.solverContact || m_config.wallDensity == WallDensity::KernelFraction ||
                m_config.wallDensity == WallDensity::CalibratedFraction ||
                m_config.wallDensity == WallDensity::Renormalise ||
+               m_config.wallDensity == WallDensity::Ghost ||
                m_config.wallForce != WallForce::None || m_config.contactBand > 0.f;
     }
     bool restricts() const override { return true; }
@@ -184,6 +194,8 @@ private:
     Buffer<Vec4> m_fraction, m_plane;
     Buffer<Vec4> m_hydrostatic;  // hydrostatic wall force: the wall regions' gravity term at xEval
     const Vec4* m_xEval = nullptr;
+    FluidView m_fluid;      // the evaluation state's arrays (the ghost fluid reads p, rho)
+    GridView m_fluidGrid;   // on xEval
     Buffer<WallCondition> m_conditions;
     std::vector<double> m_metrics = std::vector<double>(kWallFlagCount, 0.0);
 };
@@ -194,8 +206,11 @@ private:
 // kernel with its gradient, and the nearest surface's distance phi with its normal grad phi
 // (central differences of the exact signed distance). Only particles within the support of a
 // wall are evaluated; the others get gamma = 1 and phi = "far".
-void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const BoundaryView& wall) {
+void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridView& fluidGrid,
+                                const BoundaryView& wall) {
     m_xEval = f.xEval;
+    m_fluid = f;
+    m_fluidGrid = fluidGrid;
     if (!needsGeometry()) return;
     if (m_fraction.size() != static_cast<size_t>(f.n)) {
         for (Buffer<Vec4>* b : {&m_fraction, &m_plane, &m_hydrostatic}) {
@@ -459,23 +474,51 @@ void PereaCorderoModel::restrict(StepContext& ctx) {
     });
 }
 
-// Stage 4-5: the contact projection against the walls at t_{n+1} (every particle, up to three
-// sweeps: r <- r_ck + lambda (r - r_ck)/|r - r_ck| for every sample closer than lambda), then
-// a = (v' - v^n)/dt for the restricted particles.
+// Stage 4-5: the contact projection against the walls at t_{n+1}, then a = (v' - v^n)/dt for the
+// particles whose velocity the wall changed. contact_surface samples (printed): up to three sweeps
+// r <- r_ck + lambda (r - r_ck)/|r - r_ck| for every sample closer than lambda, the spheres'
+// envelope. exact (default): up to three sweeps (a corner) onto the contact distance from the
+// nearest exact surface, the flat wall the wall force and the solver's contact assume, and an
+// approaching normal velocity there is removed (a solid wall's Robin alpha is 0) — docs/method.md,
+// "The contact surface".
 void PereaCorderoModel::finish(StepContext& ctx) {
     const ContourKernel K = kernelFor(ctx);
     const ContourConfig c = K.cfg;
     const FluidView f = ctx.fluid;
     Vec4* xOut = ctx.xOut;
-    const Vec4* vOut = ctx.vOut;
+    Vec4* vOut = ctx.vOut;
     const Vec4* vStart = ctx.vStart;
-    const float lambda2 = c.lambda * c.lambda, dt = K.dt;
+    const float lambda2 = c.lambda * c.lambda, dt = K.dt, contact = m_contact;
     const bool project = c.position == PositionForm::ContactProjection;
+    const bool exact = project && c.exactContact && K.wall.surfaces.count > 0;
     const bool flat = ctx.dimension == 2;
+    const float eps = 1e-3f * K.kernel.supportRadius;
     parallelFor(ctx.backend, "perea_cordero.project", f.n, SPH_LAMBDA(int i) {
         uint32_t flags = f.wallFlags[i];
         Vec3 r = xyz(xOut[i]);
-        if (project) {
+        bool velocityChanged = (flags & (kWallInteracting | kWallCollision)) != 0;
+        if (exact) {
+            const SurfaceList surfaces = K.wall.surfaces;
+            for (int sweep = 0; sweep < 3; ++sweep) {
+                float phi;
+                const int s = surfaces.nearest(r, &phi);
+                if (s < 0 || !(phi < contact)) break;
+                Vec3 n = surfaces.items[s].gradient(r, eps, flat);  // into the fluid
+                const float len = length(n);
+                if (!(len > 0.f)) break;
+                n = n / len;
+                r += n * (contact - phi);
+                const Vec3 ub = surfaces.items[s].velocity;
+                Vec3 v = xyz(vOut[i]);
+                const float vn = dot(v - ub, n);
+                if (vn < 0.f) {
+                    v -= n * vn;
+                    vOut[i] = toVec4(v);
+                    velocityChanged = true;
+                }
+                flags |= kWallProjected;
+            }
+        } else if (project) {
             for (int sweep = 0; sweep < 3; ++sweep) {
                 bool moved = false;
                 const Vec3 at = r;
@@ -492,11 +535,12 @@ void PereaCorderoModel::finish(StepContext& ctx) {
                 if (!moved) break;
                 flags |= kWallProjected;
             }
+        }
+        if (project) {
             if (flat) r.y = 0.f;
             xOut[i] = toVec4(r);
         }
-        if ((flags & (kWallInteracting | kWallCollision)) && vStart)
-            f.a[i] = toVec4((xyz(vOut[i]) - xyz(vStart[i])) / dt);
+        if (velocityChanged && vStart) f.a[i] = toVec4((xyz(vOut[i]) - xyz(vStart[i])) / dt);
         f.wallFlags[i] = flags;
     });
 

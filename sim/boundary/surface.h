@@ -69,6 +69,16 @@ struct SurfaceList {
         for (int s = 0; s < count; ++s) d = fminf(d, items[s].signedDistance(p));
         return d;
     }
+    // The surface nearest to p (-1 when there is none), its signed distance into *phi.
+    SPH_HOST_DEVICE int nearest(Vec3 p, float* phi) const {
+        int best = -1;
+        *phi = 3.4e38f;
+        for (int s = 0; s < count; ++s) {
+            const float d = items[s].signedDistance(p);
+            if (d < *phi) *phi = d, best = s;
+        }
+        return best;
+    }
     // grad phi by central differences of step e (y skipped in 2-D), not normalised.
     SPH_HOST_DEVICE Vec3 gradient(Vec3 p, float e, bool flat) const {
         const Vec3 ex{e, 0.f, 0.f}, ey{0.f, e, 0.f}, ez{0.f, 0.f, e};

@@ -179,6 +179,13 @@ TankProfile runTank(const std::vector<std::string>& overrides, const std::string
     return r;
 }
 
+// A resting tank is chaotic at the particle level: the same scene at time.cfl 0.39 and 0.41
+// instead of 0.4 settles into a different arrangement of its first layers (docs/method.md, "How
+// far these numbers can be trusted"). The ensemble of the three, averaged field by field, is the
+// measurement the bands are checked on; each member is printed.
+TankProfile runTankEnsemble(const std::vector<std::string>& overrides,
+                            const std::string& preset = "hydrostatic", float dp = 0.0075f);
+
 // Prints the profile and returns the worst interior pressure error [fraction of rho0 g H_s].
 double report(const char* label, const TankProfile& r) {
     const double g = 9.81, ref = 1000 * g * r.surface;
@@ -203,6 +210,33 @@ double report(const char* label, const TankProfile& r) {
         if (std::fabs(e) > std::fabs(worst)) worst = e;
     }
     return worst;
+}
+
+TankProfile runTankEnsemble(const std::vector<std::string>& overrides, const std::string& preset,
+                            float dp) {
+    TankProfile sum;
+    const char* const steps[] = {"time.cfl=0.39", "time.cfl=0.4", "time.cfl=0.41"};
+    for (const char* step : steps) {
+        std::vector<std::string> o = overrides;
+        o.push_back(step);
+        const TankProfile r = runTank(o, preset, dp);
+        report(step, r);
+        for (int k = 0; k < WallProfile::kCounts; ++k)
+            sum.count[k] += r.count[k] / 3, sum.sideCount[k] += r.sideCount[k] / 3;
+        sum.layer += r.layer / 3, sum.first += r.first / 3, sum.surface += r.surface / 3;
+        sum.wallFloor += r.wallFloor / 3, sum.sideLayer += r.sideLayer / 3;
+        // rms over the ensemble: the members' mean squares averaged
+        sum.vrmsWall += r.vrmsWall * r.vrmsWall / 3, sum.vrmsBulk += r.vrmsBulk * r.vrmsBulk / 3;
+        sum.density.resize(r.density.size());
+        for (size_t b = 0; b < r.density.size(); ++b) sum.density[b] += r.density[b] / 3;
+        sum.pressureError.resize(r.pressureError.size());
+        sum.pressureSamples.resize(r.pressureSamples.size());
+        for (size_t b = 0; b < r.pressureError.size(); ++b)
+            sum.pressureError[b] += r.pressureError[b], sum.pressureSamples[b] += r.pressureSamples[b];
+        for (const auto& [z, p] : r.pressure) sum.pressure[z] += p / 3;
+    }
+    sum.vrmsWall = std::sqrt(sum.vrmsWall), sum.vrmsBulk = std::sqrt(sum.vrmsBulk);
+    return sum;
 }
 
 // The paper's reading of the near wall: fluid sum only, no wall force, free prediction.
@@ -273,11 +307,13 @@ TEST(NearWall, ProfileSeesThePapersWallFilm) {
 }
 
 TEST(NearWall, DefaultReadingMeetsTheBandsOnPcisph) {
-    // The default near-wall treatment (kernel_fraction + hydrostatic wall force + solver_contact +
-    // contact layer). Measured: -2.5, -1.3, -0.6, 0.0, 0.0, 0.0 %; layer spacing 1.01 dp; worst
-    // interior pressure -2.3 %; the wall sensor -8.6 % (band 3 %: missed, reported).
-    const TankProfile r = runTank({});
-    const double worst = report("default near-wall treatment", r);
+    // The default near-wall treatment (ghost fluid density and pressure force, contact on the
+    // exact surface, solver_contact, contact layer), the ensemble of three perturbed steps.
+    // Measured (CPU): counts +1.7, +0.8, +0.3, -0.2, -0.2, -0.2 %; layer spacing 0.98 dp; worst
+    // interior pressure -2.5 % (members -3.75 / -2.8 / -2.8 %); the wall sensor -5.6 %
+    // (members -2.4 / -7.2 / -7.3 %; band 3 %: missed, reported).
+    const TankProfile r = runTankEnsemble({});
+    const double worst = report("default near-wall treatment (ensemble)", r);
     for (int k = 0; k < WallProfile::kCounts; ++k)
         EXPECT_NEAR(r.count[k], 1.0, 0.10) << "k = " << k + 1;
     EXPECT_GE(r.layer, 0.8);
@@ -288,9 +324,9 @@ TEST(NearWall, DefaultReadingMeetsTheBandsOnPcisph) {
 TEST(NearWall, CollapsingColumnWallStripFallsWithTheBulk) {
     // issue 10: within 1 dp of the back wall the particles fall with the bulk (mean vertical
     // speed within 20 % of the bulk's at the same heights) and the density stays within 10 % of
-    // rho0. Measured: the paper's reading 0.71 x the bulk's speed, 1.59 n0 (the film); the
-    // default 0.84 x, solver density 1.010 rho0, number density 1.11 n0 (reported: 1 % outside
-    // the 10 % band, docs/method.md).
+    // rho0. Measured: the paper's reading 0.77 x the bulk's speed, 1.57 n0 (the film); the
+    // default (ghost fluid) 0.96 x, solver density 1.013 rho0, number density 1.26 n0 (reported:
+    // outside the 10 % band, docs/method.md; kernel_fraction + hydrostatic gave 0.84 x, 1.11 n0).
     const ColumnLayer paper = runColumn(kPaperNearWall);
     EXPECT_LT(paper.speedRatio, 0.8);  // the metric sees the paper's film
     EXPECT_GT(paper.numberDensity, 1.3);
@@ -301,7 +337,8 @@ TEST(NearWall, CollapsingColumnWallStripFallsWithTheBulk) {
 }
 
 // A measurement tool, not a test: the tank with the overrides in ORILLA_NEARWALL_SET
-// (space-separated key=value), printed as the table rows of docs/method.md. Run with
+// (space-separated key=value), printed as the table rows of docs/method.md (ORILLA_NEARWALL_ENSEMBLE
+// set: the ensemble of three perturbed steps). Run with
 //   orilla_tests --gtest_also_run_disabled_tests --gtest_filter=NearWall.DISABLED_Measure
 TEST(NearWall, DISABLED_Measure) {
     std::vector<std::string> o;
@@ -311,8 +348,11 @@ TEST(NearWall, DISABLED_Measure) {
     }
     const char* preset = std::getenv("ORILLA_NEARWALL_PRESET");  // e.g. hydrostatic_3d
     const char* spacing = std::getenv("ORILLA_NEARWALL_SPACING");
+    const std::string p = preset ? preset : "hydrostatic";
+    const float dp = spacing ? std::stof(spacing) : 0.0075f;
     const double worst = report(std::getenv("ORILLA_NEARWALL_SET") ? std::getenv("ORILLA_NEARWALL_SET") : "defaults",
-                                runTank(o, preset ? preset : "hydrostatic", spacing ? std::stof(spacing) : 0.0075f));
+                                std::getenv("ORILLA_NEARWALL_ENSEMBLE") ? runTankEnsemble(o, p, dp)
+                                                                        : runTank(o, p, dp));
     std::printf("  worst interior pressure error %+.2f %%\n", 100 * worst);
     if (std::getenv("ORILLA_NEARWALL_COLUMN")) runColumn(o);
 }

@@ -192,20 +192,27 @@ TEST(PereaCorderoShots, ParticleAndBlobAtThreeSupportsPerStepDoNotTunnel) {
 
 TEST(PereaCorderoShots, WithoutTheCollisionPassAFastParticleTunnels) {
     // The control of the test above: the same shot with collision_pass off goes through the floor
-    // (method.md: "Without this pass a particle moving 3 h per step tunnels").
-    SceneDesc s = baseScene(1e-3f, false);
-    s.limits.maxSpeedFactor = 100.f;
-    s.limits.maxLostFraction = 1.f;
-    s.boundary.pereaCordero.collisionPass = false;
-    const float speed = 3.f * 2.4f * kSpacing / s.time.dt;
-    const float z = worstStartHeight(speed * s.time.dt);
-    s.fluidBlocks.push_back(test::boxBlock(Box{Vec3{0.f, 0.f, z - kRf}, Vec3{kSpacing, 0.f, z + kRf}},
-                                       Vec3{0.f, 0.f, -speed}));
-    s.boundaries.push_back(boxWall("floor", Box{Vec3{-1.f, 0.f, 0.f}, Vec3{1.f, 0.f, 1.f}}, {"-z"}));
-    s.domain = Box{Vec3{-1.1f, 0.f, -1.5f}, Vec3{1.1f, 0.f, 1.1f}};
-    Simulation sim(s, Backend::Cpu);
-    const RunSummary r = runSteps(sim, 12);
-    EXPECT_GT(r.maxPenetrating, 0);
+    // when the contact projection keeps lambda from the samples (contact_surface samples, as
+    // printed; method.md: "Without this pass a particle moving 3 h per step tunnels"). The
+    // exact-surface projection (the default) sees a particle behind a box face (phi < 0) and
+    // brings it back even without the pass.
+    for (const char* contact : {"samples", "exact"}) {
+        SceneDesc s = baseScene(1e-3f, false);
+        s.limits.maxSpeedFactor = 100.f;
+        s.limits.maxLostFraction = 1.f;
+        s.boundary.pereaCordero.collisionPass = false;
+        s.boundary.pereaCordero.contactSurface = contact;
+        const float speed = 3.f * 2.4f * kSpacing / s.time.dt;
+        const float z = worstStartHeight(speed * s.time.dt);
+        s.fluidBlocks.push_back(test::boxBlock(
+            Box{Vec3{0.f, 0.f, z - kRf}, Vec3{kSpacing, 0.f, z + kRf}}, Vec3{0.f, 0.f, -speed}));
+        s.boundaries.push_back(boxWall("floor", Box{Vec3{-1.f, 0.f, 0.f}, Vec3{1.f, 0.f, 1.f}}, {"-z"}));
+        s.domain = Box{Vec3{-1.1f, 0.f, -1.5f}, Vec3{1.1f, 0.f, 1.1f}};
+        Simulation sim(s, Backend::Cpu);
+        const RunSummary r = runSteps(sim, 12);
+        if (std::string(contact) == "samples") EXPECT_GT(r.maxPenetrating, 0);
+        else EXPECT_EQ(r.maxPenetrating, 0);
+    }
 }
 
 TEST(PereaCorderoWalls, InflowWallImposesItsNormalVelocity) {
