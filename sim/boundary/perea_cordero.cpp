@@ -127,11 +127,15 @@ public:
         t.plane = m_plane.data();
         t.wall = wall;
         t.kernel = kernel;
-        t.fluidGrid = m_fluidGrid;
-        t.p = m_fluid.p;
-        t.rho = m_fluid.rho;
-        t.mass = m_fluid.mass;
-        t.gravity = wallGravity();
+        t.ghosts.surfaces = wall.surfaces;
+        t.ghosts.grid = m_fluidGrid;
+        t.ghosts.xEval = m_xEval;
+        t.ghosts.plane = m_plane.data();
+        t.ghosts.p = m_fluid.p;
+        t.ghosts.mass = m_fluid.mass;
+        t.ghosts.restDensity = m_scene.fluid.restDensity;
+        t.ghosts.gravity = wallGravity();
+        t.ghosts.kernel = kernel;
         return t;
     }
     Vec3 wallGravity() const {

@@ -17,6 +17,7 @@
 #include <cstdint>
 
 #include "sim/boundary/boundary_set.h"
+#include "sim/boundary/ghost_fluid.h"
 #include "sim/boundary/wall_fraction.h"
 #include "sim/fluid.h"
 #include "sim/grid.h"
@@ -45,41 +46,6 @@ enum class WallDensity : int {
 // under its own pressure and its predicted density falls, so the solver never loads it.
 enum class WallForce : int { None, Mirrored, Hydrostatic, Ghost };
 
-// The wall planes within the support of a particle, for the ghost fluid: phi_a(x) = n_a . x - c_a,
-// n_a into the fluid.
-struct WallPlanes {
-    int count = 0;
-    Vec3 n[3];
-    float c[3] = {0, 0, 0};
-    SPH_HOST_DEVICE void add(Vec3 normal, Vec3 x, float phi) {
-        if (count == 3) return;
-        n[count] = normal;
-        c[count] = dot(normal, x) - phi;
-        ++count;
-    }
-    // The image of y under the reflections of the planes in `mask` (a subset of mutually
-    // orthogonal planes: their reflections commute and the image is an involution).
-    SPH_HOST_DEVICE Vec3 reflect(Vec3 y, int mask) const {
-        for (int a = 0; a < count; ++a)
-            if (mask & (1 << a)) y -= n[a] * (2.f * (dot(n[a], y) - c[a]));
-        return y;
-    }
-    SPH_HOST_DEVICE bool inFront(Vec3 y, int mask) const {
-        for (int a = 0; a < count; ++a)
-            if ((mask & (1 << a)) && dot(n[a], y) - c[a] < 0.f) return false;
-        return true;
-    }
-    // Corner ghosts only across orthogonal planes (box faces); a mesh plane meeting a face at
-    // another angle gets its single images.
-    SPH_HOST_DEVICE bool orthogonal(int mask) const {
-        for (int a = 0; a < count; ++a)
-            for (int b = a + 1; b < count; ++b)
-                if ((mask & (1 << a)) && (mask & (1 << b)) && fabsf(dot(n[a], n[b])) > 1e-3f)
-                    return false;
-        return true;
-    }
-};
-
 struct PereaCorderoTerms {
     WallDensity mode = WallDensity::None;
     WallForce force = WallForce::None;
@@ -95,56 +61,7 @@ struct PereaCorderoTerms {
     const Vec4* hydrostatic = nullptr;  // per particle at xEval: the wall regions' gravity term
     BoundaryView wall;              // sample_volume: samples with V_k in x.w
     CubicSpline kernel;
-    // The ghost fluid (wall_density / wall_force ghost): the fluid's grid on xEval, its pressure
-    // and density, the particle mass and the gravity of the hydrostatic continuation.
-    GridView fluidGrid;
-    const float* p = nullptr;
-    const float* rho = nullptr;
-    float mass = 0;
-    Vec3 gravity;
-
-    // The planes of the walls within the support of particle i at its evaluation point: the
-    // faces of a container box, and the nearest plane of a mesh or obstacle.
-    SPH_HOST_DEVICE WallPlanes planesNear(int i) const {
-        WallPlanes w;
-        if (!(plane[i].w < farFromWalls)) return w;
-        const Vec3 xe = xyz(xEval[i]);
-        const SurfaceList& surfaces = wall.surfaces;
-        float nearestPhi;
-        const int nearest = surfaces.nearest(xe, &nearestPhi);
-        for (int s = 0; s < surfaces.count; ++s) {
-            const Surface& S = surfaces.items[s];
-            if (S.kind == 0 && S.inside) {
-                S.forEachWallFace(xe, [&](float phi, Vec3 n) {
-                    if (phi < farFromWalls) w.add(n, xe, phi);
-                });
-            } else if (s == nearest) {
-                w.add(xyz(plane[i]), xe, plane[i].w);
-            }
-        }
-        return w;
-    }
-    // visit(ghost position, j, image mask) for every ghost of fluid particle j within the support
-    // of x (particle i's position at `at`: xEval or the PCISPH prediction, candidates from the
-    // evaluation-state grid around the image of i's evaluation point).
-    template <class Visit>
-    SPH_HOST_DEVICE void forEachGhost(int i, Vec3 x, const Vec4* at, Visit&& visit) const {
-        const WallPlanes w = planesNear(i);
-        const Vec3 xe = xyz(xEval[i]);
-        for (int mask = 1; mask < (1 << w.count); ++mask) {
-            if (!w.orthogonal(mask)) continue;
-            fluidGrid.forEachCandidateRange(w.reflect(xe, mask), [&](int b, int e) {
-                for (int j = b; j < e; ++j) {
-                    // Only fluid in front of the planes is mirrored: beyond a convex edge of a
-                    // mesh, fluid behind the nearest face's plane would be mirrored into the fluid.
-                    if (!w.inFront(xyz(at[j]), mask)) continue;
-                    const Vec3 g = w.reflect(xyz(at[j]), mask);
-                    const float r2 = length2(x - g);
-                    if (r2 < kernel.supportRadius2) visit(g, j, r2);
-                }
-            });
-        }
-    }
+    GhostFluid ghosts;              // wall_density / wall_force ghost (ghost_fluid.h)
 
     // gamma at x, linearised about the particle's evaluation point (exact there).
     SPH_HOST_DEVICE float gammaAt(int i, Vec3 x) const {
@@ -154,11 +71,7 @@ struct PereaCorderoTerms {
     }
     SPH_HOST_DEVICE float density(int i, Vec3 x, float fluidSum, const Vec4* at) const {
         switch (mode) {
-            case WallDensity::Ghost: {
-                float sum = 0;
-                forEachGhost(i, x, at, [&](Vec3, int, float r2) { sum += kernel.W(sqrtf(r2)); });
-                return fluidSum + mass * sum;
-            }
+            case WallDensity::Ghost: return fluidSum + ghosts.density(i, x, at);
             case WallDensity::KernelFraction: return fluidSum + restDensity * (1.f - gammaAt(i, x));
             case WallDensity::CalibratedFraction: {
                 const float phi = plane[i].w;
@@ -198,19 +111,7 @@ struct PereaCorderoTerms {
     // velocity conditions keep reaching the first layer (docs/method.md, "Near-wall density").
     SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3 x, float pi, float rhoi, const float* dens) const {
         if (force == WallForce::None) return Vec3{};
-        if (force == WallForce::Ghost) {
-            // The symmetric term over the ghosts: a ghost of j carries rho_j and the hydrostatic
-            // continuation of p_j to its position, p_j + rho0 g.(x_g - x_j) [after Oger et al.
-            // 2006's mirrored values with the hydrostatic correction of Adami et al. 2012].
-            Vec3 a;
-            const float fi = pi / (rhoi * rhoi);
-            forEachGhost(i, x, xEval, [&](Vec3 g, int j, float r2) {
-                const float rhoj = dens ? dens[j] : restDensity;
-                const float pg = p[j] + restDensity * dot(gravity, g - xyz(xEval[j]));
-                a -= kernel.gradW(x - g, sqrtf(r2)) * (mass * (fi + pg / (rhoj * rhoj)));
-            });
-            return a;
-        }
+        if (force == WallForce::Ghost) return ghosts.pressureAccel(i, x, pi, rhoi, dens);
         const Vec4 pl = plane[i];
         float w = 1.f;
         if (forceRamp > 0.f) {

@@ -1,0 +1,137 @@
+// The ghost fluid: the fluid itself mirrored across the wall planes within the support of a
+// particle, built on the fly inside the neighbour loop (no ghost buffer). Oger et al. 2006's ghost
+// particles (after Colagrossi & Landrini 2003), with the hydrostatic correction of the ghost
+// pressure [Adami, Hu & Adams 2012]. Used by Oger 2006 (oger2006.h) and as the near-wall
+// correction of Perea-Cordero (wall_density / wall_force ghost; docs/method.md, "The ghost fluid").
+#pragma once
+
+#include "sim/boundary/surface.h"
+#include "sim/grid.h"
+#include "sim/kernel.h"
+
+namespace orilla {
+
+// The wall planes within the support of a particle: phi_a(x) = n_a . x - c_a, n_a into the fluid,
+// u_a the wall's velocity.
+struct WallPlanes {
+    int count = 0;
+    Vec3 n[3], u[3];
+    float c[3] = {0, 0, 0};
+    SPH_HOST_DEVICE void add(Vec3 normal, Vec3 x, float phi, Vec3 velocity) {
+        if (count == 3) return;
+        n[count] = normal;
+        u[count] = velocity;
+        c[count] = dot(normal, x) - phi;
+        ++count;
+    }
+    // The image of y under the reflections of the planes in `mask` (a subset of mutually
+    // orthogonal planes: their reflections commute and the image is an involution).
+    SPH_HOST_DEVICE Vec3 reflect(Vec3 y, int mask) const {
+        for (int a = 0; a < count; ++a)
+            if (mask & (1 << a)) y -= n[a] * (2.f * (dot(n[a], y) - c[a]));
+        return y;
+    }
+    // Free slip: the normal part of the velocity relative to each wall reflected; no slip:
+    // u_G = 2 U_w - u_j (one reflection, corner ghosts included: composing two would give +u_j).
+    SPH_HOST_DEVICE Vec3 reflectVelocity(Vec3 v, int mask, bool noSlip) const {
+        for (int a = 0; a < count; ++a) {
+            if (!(mask & (1 << a))) continue;
+            if (noSlip) return u[a] * 2.f - v;
+            v -= n[a] * (2.f * dot(v - u[a], n[a]));
+        }
+        return v;
+    }
+    SPH_HOST_DEVICE bool inFront(Vec3 y, int mask) const {
+        for (int a = 0; a < count; ++a)
+            if ((mask & (1 << a)) && dot(n[a], y) - c[a] < 0.f) return false;
+        return true;
+    }
+    // Corner ghosts only across orthogonal planes (box faces); a mesh plane meeting a face at
+    // another angle gets its single images.
+    SPH_HOST_DEVICE bool orthogonal(int mask) const {
+        for (int a = 0; a < count; ++a)
+            for (int b = a + 1; b < count; ++b)
+                if ((mask & (1 << a)) && (mask & (1 << b)) && fabsf(dot(n[a], n[b])) > 1e-3f)
+                    return false;
+        return true;
+    }
+};
+
+struct GhostFluid {
+    SurfaceList surfaces;
+    GridView grid;                  // the fluid's, on xEval
+    const Vec4* xEval = nullptr;
+    const Vec4* plane = nullptr;    // per particle at xEval: (grad phi, phi) of the nearest surface
+    const float* p = nullptr;
+    float mass = 0, restDensity = 1000;
+    Vec3 gravity;                   // of the hydrostatic continuation (y dropped in 2-D)
+    CubicSpline kernel;
+
+    // The planes of the walls within the support of particle i at its evaluation point: the
+    // faces of a container box, and the nearest plane of a mesh or obstacle.
+    SPH_HOST_DEVICE WallPlanes planesNear(int i) const {
+        WallPlanes w;
+        const float far = kernel.supportRadius;
+        if (!(plane[i].w < far)) return w;
+        const Vec3 xe = xyz(xEval[i]);
+        float nearestPhi;
+        const int nearest = surfaces.nearest(xe, &nearestPhi);
+        for (int s = 0; s < surfaces.count; ++s) {
+            const Surface& S = surfaces.items[s];
+            if (S.kind == 0 && S.inside) {
+                S.forEachWallFace(xe, [&](float phi, Vec3 n) {
+                    if (phi < far) w.add(n, xe, phi, S.velocity);
+                });
+            } else if (s == nearest) {
+                w.add(xyz(plane[i]), xe, plane[i].w, S.velocity);
+            }
+        }
+        return w;
+    }
+    // visit(ghost position, j, r2, planes, mask) for every ghost of fluid particle j within the
+    // support of x (particle i's position at `at`: xEval or the PCISPH prediction; candidates
+    // from the evaluation-state grid around the image of i's evaluation point). j = i is
+    // included: the self-mirror is a first-layer particle's main wall term.
+    template <class Visit>
+    SPH_HOST_DEVICE void forEachGhost(int i, Vec3 x, const Vec4* at, Visit&& visit) const {
+        const WallPlanes w = planesNear(i);
+        const Vec3 xe = xyz(xEval[i]);
+        for (int mask = 1; mask < (1 << w.count); ++mask) {
+            if (!w.orthogonal(mask)) continue;
+            grid.forEachCandidateRange(w.reflect(xe, mask), [&](int b, int e) {
+                for (int j = b; j < e; ++j) {
+                    // Only fluid in front of the planes is mirrored: beyond a convex edge of a
+                    // mesh, fluid behind the nearest face's plane would be mirrored into the fluid
+                    // (and a particle behind a wall has no ghost: it is counted as penetrating).
+                    if (!w.inFront(xyz(at[j]), mask)) continue;
+                    const Vec3 g = w.reflect(xyz(at[j]), mask);
+                    const float r2 = length2(x - g);
+                    if (r2 < kernel.supportRadius2) visit(g, j, r2, w, mask);
+                }
+            });
+        }
+    }
+    // The ghosts' share of the density sum: sum_G m W_iG.
+    SPH_HOST_DEVICE float density(int i, Vec3 x, const Vec4* at) const {
+        float sum = 0;
+        forEachGhost(i, x, at, [&](Vec3, int, float r2, const WallPlanes&, int) {
+            sum += kernel.W(sqrtf(r2));
+        });
+        return mass * sum;
+    }
+    // The symmetric pressure term over the ghosts: a ghost of j carries rho_j (rho0 where the
+    // solver divides by rho0, PCISPH) and the hydrostatic continuation of p_j to its position,
+    // p_G = p_j + rho0 g.(x_G - x_j).
+    SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3 x, float pi, float rhoi, const float* dens) const {
+        Vec3 a;
+        const float fi = pi / (rhoi * rhoi);
+        forEachGhost(i, x, xEval, [&](Vec3 g, int j, float r2, const WallPlanes&, int) {
+            const float rhoj = dens ? dens[j] : restDensity;
+            const float pg = p[j] + restDensity * dot(gravity, g - xyz(xEval[j]));
+            a -= kernel.gradW(x - g, sqrtf(r2)) * (mass * (fi + pg / (rhoj * rhoj)));
+        });
+        return a;
+    }
+};
+
+}  // namespace orilla
