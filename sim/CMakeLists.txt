@@ -8,6 +8,7 @@ set(ORILLA_KERNEL_SOURCES
   probes.cpp
   boundary/akinci2012.cpp
   boundary/perea_cordero.cpp
+  boundary/oger2006.cpp
   boundary/boundary_set.cpp
 )
 set(ORILLA_HOST_SOURCES

@@ -273,8 +273,9 @@ ParamTable makeSceneTable() {
     b.positive("damping.time_scale", ACCESS(SceneDesc, damping.timeScale), "s",
                "velocity decay time of the settling phase");
 
-    b.choice("boundary.method", ACCESS(SceneDesc, boundary.method), {"akinci2012", "perea_cordero"},
-             "boundary model (oger2006 and becker2009 come in their own issues)");
+    b.choice("boundary.method", ACCESS(SceneDesc, boundary.method), {"akinci2012", "perea_cordero", "oger2006"},
+             "boundary model: Akinci 2012 samples, the Perea-Cordero contour particles, Oger 2006 "
+             "ghost particles (becker2009 comes in its own issue)");
     b.choice("boundary.reading", ACCESS(SceneDesc, boundary.reading), {"default", "paper_literal"},
              "reading of the method's paper: default (the stable reading of "
              "docs/method.md) or paper_literal (perea_cordero: the switches as printed)");
@@ -296,6 +297,14 @@ ParamTable makeSceneTable() {
              {"single", "mirrored"},
              "single: p_i/rho_i^2 as Akinci et al. 2012 print it; mirrored: p_k = p_i in the symmetric "
              "term (2 p_i/rho_i^2)");
+
+    b.choice("boundary.oger2006.slip", ACCESS(SceneDesc, boundary.oger2006.slip),
+             {"free_slip", "no_slip"},
+             "ghost velocity: the normal part mirrored (free slip) or 2 U_w - u_j (no slip)");
+    b.number("boundary.oger2006.alpha", ACCESS(SceneDesc, boundary.oger2006.alpha), 0, 10, "",
+             "Monaghan artificial-viscosity alpha of the fluid-ghost pairs");
+    b.flag("boundary.oger2006.hydrostatic", ACCESS(SceneDesc, boundary.oger2006.hydrostatic),
+           "ghost pressure p_j + rho0 g.(x_G - x_j) (off: p_j)");
 
     // Perea-Cordero switches (docs/scene-format.md, "boundary.perea_cordero"; docs/method.md).
 #define PC(field) ACCESS(SceneDesc, boundary.pereaCordero.field)

@@ -73,6 +73,13 @@ struct DampingParams {
     double timeScale = 0.05;
 };
 
+// Oger 2006 ghost particles (docs/baselines.md, "Oger 2006").
+struct Oger2006Params {
+    std::string slip = "free_slip";  // | no_slip: the ghosts' tangential velocity
+    float alpha = 0.02f;             // Monaghan alpha of the ghost pairs
+    bool hydrostatic = true;         // p_G = p_j + rho0 g.(x_G - x_j) (off: p_G = p_j)
+};
+
 struct Akinci2012Params {
     float viscosity = 0.f;  // boundary friction sigma (0 = free slip)
     std::string pressure = "single";  // single (p_i/rho_i^2, as Akinci et al. 2012 print it) | mirrored (2 p_i/rho_i^2)
@@ -118,6 +125,7 @@ struct BoundaryMethodParams {
     float radiusFactor = 2.f;   // R_c / R_f
     std::optional<float> sampleOffset;  // [R_f] behind the surface; unset = the method's default
     Akinci2012Params akinci2012;
+    Oger2006Params oger2006;
     PereaCorderoParams pereaCordero;
 };
 

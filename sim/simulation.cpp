@@ -376,7 +376,7 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
                     acc -= k.gradW(rij, sqrtf(r2)) * (m * pij);
                 });
             }
-            acc += terms.viscosityAccel(xi, vi, rhoi);
+            acc += terms.viscosityAccel(i, xi, vi, rhoi);
             f.aOther[i] = toVec4(acc);
         });
     });

@@ -44,7 +44,7 @@ struct Akinci2012Terms {
 
     // Boundary friction: Pi_ik = -nu min(v_ik . x_ik, 0) / (|x_ik|^2 + 0.01 h^2),
     // nu = sigma h c_s / (2 rho_i), a_i = -rho0 V_k Pi_ik grad W_ik   [Akinci 2012, eq. 11-12]
-    SPH_HOST_DEVICE Vec3 viscosityAccel(Vec3 xi, Vec3 vi, float rhoi) const {
+    SPH_HOST_DEVICE Vec3 viscosityAccel(int, Vec3 xi, Vec3 vi, float rhoi) const {
         Vec3 a;
         if (friction <= 0.f) return a;
         const float h = kernel.smoothingLength;

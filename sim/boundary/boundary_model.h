@@ -7,7 +7,7 @@
 //     predictedPosition(i, xp)            -> xp'        PCISPH prediction (a wall that holds it)
 //     pressureAccel(i, xi, pi, rhoi, dens) -> a_i       inside every pressure-solver iteration
 //                                                       (dens: the densities, null = rho0)
-//     viscosityAccel(xi, vi, rhoi)        -> a_i        with the non-pressure forces
+//     viscosityAccel(i, xi, vi, rhoi)     -> a_i        with the non-pressure forces
 //   host hooks (each launches its own passes):
 //     prepare(...)      per-particle data of the kernel terms, on the evaluation state
 //     restrict(ctx)     post-solve restriction (v*, r*) -> (v', r') into ctx.vOut / ctx.xOut,
@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "sim/boundary/akinci2012.h"
+#include "sim/boundary/oger2006.h"
 #include "sim/boundary/perea_cordero.h"
 #include "sim/boundary/boundary_set.h"
 #include "sim/fluid.h"
@@ -36,7 +37,7 @@
 namespace orilla {
 
 // The kernel terms of every model; the solvers are instantiated once per alternative.
-using BoundaryTerms = std::variant<Akinci2012Terms, PereaCorderoTerms>;
+using BoundaryTerms = std::variant<Akinci2012Terms, PereaCorderoTerms, Oger2006Terms>;
 
 // What the host hooks see of a step. For a restricting model the simulation saves the start state
 // (xStart = r^n, vStart = v^n) during integration and swaps xOut / vOut in as x / v afterwards.

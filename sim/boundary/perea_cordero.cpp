@@ -234,19 +234,14 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridV
     const Vec4* xEval = f.xEval;
     parallelFor(backend, "perea_cordero.wall_geometry", f.n, SPH_LAMBDA(int i) {
         const Vec3 x = xyz(xEval[i]);
-        const float phi = surfaces.count ? surfaces.signedDistance(x) : 3.4e38f;
+        plane[i] = surfaces.nearestPlane(x, e, flat, far);
         hydrostatic[i] = Vec4{};
-        if (!(phi < far)) {
+        if (!(plane[i].w < far)) {
             fraction[i] = Vec4{0.f, 0.f, 0.f, 1.f};
-            plane[i] = Vec4{0.f, 0.f, 0.f, 3.4e38f};
             return;
         }
         const FractionAndGradient g = table.fraction(surfaces, x);
         fraction[i] = Vec4{g.gradient.x, g.gradient.y, g.gradient.z, g.value};
-        Vec3 n = surfaces.gradient(x, e, flat);
-        const float len = length(n);
-        n = len > 0.f ? n / len : Vec3{};
-        plane[i] = Vec4{n.x, n.y, n.z, phi};
         if (withHydrostatic) hydrostatic[i] = toVec4(table.hydrostaticWallAccel(gravity, surfaces, x, flat));
     });
 }
@@ -507,10 +502,8 @@ void PereaCorderoModel::finish(StepContext& ctx) {
                 float phi;
                 const int s = surfaces.nearest(r, &phi);
                 if (s < 0 || !(phi < contact)) break;
-                Vec3 n = surfaces.items[s].gradient(r, eps, flat);  // into the fluid
-                const float len = length(n);
-                if (!(len > 0.f)) break;
-                n = n / len;
+                const Vec3 n = surfaces.items[s].unitNormal(r, eps, flat);  // into the fluid
+                if (!(length2(n) > 0.f)) break;
                 r += n * (contact - phi);
                 const Vec3 ub = surfaces.items[s].velocity;
                 Vec3 v = xyz(vOut[i]);

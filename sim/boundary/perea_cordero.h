@@ -125,7 +125,7 @@ struct PereaCorderoTerms {
         if (force == WallForce::Hydrostatic) a += xyz(hydrostatic[i]);
         return a * w;
     }
-    SPH_HOST_DEVICE Vec3 viscosityAccel(Vec3, Vec3, float) const { return Vec3{}; }
+    SPH_HOST_DEVICE Vec3 viscosityAccel(int, Vec3, Vec3, float) const { return Vec3{}; }
 };
 
 // Per-particle outcome bits (FluidView::wallFlags; counted into the metrics).

@@ -58,6 +58,12 @@ struct Surface {
                     flat ? 0.f : signedDistance(p + ey) - signedDistance(p - ey),
                     signedDistance(p + ez) - signedDistance(p - ez)} / (2.f * e);
     }
+    // The unit normal into the fluid (grad phi normalised; zero where it vanishes).
+    SPH_HOST_DEVICE Vec3 unitNormal(Vec3 p, float e, bool flat) const {
+        const Vec3 n = gradient(p, e, flat);
+        const float len = length(n);
+        return len > 0.f ? n / len : Vec3{};
+    }
 };
 
 struct SurfaceList {
@@ -85,6 +91,16 @@ struct SurfaceList {
         return Vec3{signedDistance(p + ex) - signedDistance(p - ex),
                     flat ? 0.f : signedDistance(p + ey) - signedDistance(p - ey),
                     signedDistance(p + ez) - signedDistance(p - ez)} / (2.f * e);
+    }
+    // The nearest surface's plane at p: (unit normal into the fluid, phi); (0, 0, 0, 3.4e38)
+    // where no surface lies within `far`.
+    SPH_HOST_DEVICE Vec4 nearestPlane(Vec3 p, float e, bool flat, float far) const {
+        const float phi = count ? signedDistance(p) : 3.4e38f;
+        if (!(phi < far)) return Vec4{0.f, 0.f, 0.f, 3.4e38f};
+        Vec3 n = gradient(p, e, flat);
+        const float len = length(n);
+        n = len > 0.f ? n / len : Vec3{};
+        return Vec4{n.x, n.y, n.z, phi};
     }
 };
 

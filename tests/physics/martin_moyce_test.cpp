@@ -44,8 +44,10 @@ double interpolate(const Curve& c, double T) {
     return NAN;
 }
 
-TEST(MartinMoyce, SurgeFrontWithinTheMeasuredBands) {
-    const SceneDesc scene = test::loadPreset("martin_moyce");
+// The surge front Z(T) against Martin & Moyce within the measured bands; returns the largest
+// number of particles behind a surface.
+long checkSurgeFront(const std::vector<std::string>& overrides) {
+    const SceneDesc scene = test::loadPreset("martin_moyce", overrides);
     Simulation sim(scene, Backend::Cpu);
     const ProbeSet probes(scene);
     const double a = 0.05715, scale = std::sqrt(2 * 9.81 / a);
@@ -59,7 +61,7 @@ TEST(MartinMoyce, SurgeFrontWithinTheMeasuredBands) {
         simulated.emplace_back(sim.evalTime() * scale, probes.sample(sim)[front] / a);
     }
     const Curve ref = readReference();
-    ASSERT_GT(ref.size(), 10u);
+    EXPECT_GT(ref.size(), 10u);
     int checked = 0;
     for (const auto& [T, Z] : ref) {
         if (T < 1.0 || T > 3.0) continue;
@@ -77,7 +79,18 @@ TEST(MartinMoyce, SurgeFrontWithinTheMeasuredBands) {
     const double refSpeed = (interpolate(ref, 2.98) - interpolate(ref, 2.2)) / 0.78;
     std::printf("  front speed dZ/dT over 2.2..3: sim %.3f, MM %.3f\n", simSpeed, refSpeed);
     EXPECT_NEAR(simSpeed / refSpeed, 1.0, 0.10);
-    EXPECT_EQ(maxPenetrating, 0);
+    return maxPenetrating;
+}
+
+TEST(MartinMoyce, SurgeFrontWithinTheMeasuredBands) {
+    EXPECT_EQ(checkSurgeFront({}), 0);
+}
+
+TEST(MartinMoyce, Oger2006SurgeFrontWithinTheMeasuredBands) {
+    // Ghost particles have no safeguard against penetration (docs/baselines.md): the count is
+    // reported, as the paper's "slight penetration", not asserted.
+    const long penetrating = checkSurgeFront({"boundary.method=oger2006"});
+    std::printf("  oger2006: at most %ld particles behind a surface\n", penetrating);
 }
 
 }  // namespace

@@ -1,0 +1,73 @@
+// The Oger 2006 model's host side: per step the nearest wall plane of every particle (the ghosts
+// are built inside the solver's neighbour loops, oger2006.h).
+#include "sim/boundary/oger2006.h"
+
+#include "sim/boundary/boundary_model.h"
+#include "sim/core/parallel.h"
+
+namespace orilla {
+
+namespace {
+
+class Oger2006Model : public BoundaryModel {
+public:
+    Oger2006Model(const SceneDesc& s, float soundSpeed) : m_scene(s), m_soundSpeed(soundSpeed) {}
+    const char* name() const override { return "oger2006"; }
+    // The samples only draw the walls (the ghosts mirror the fluid across the exact planes).
+    float defaultSampleOffset(float) const override { return 0.f; }
+    void initialize(Backend backend, BoundarySet&, const CubicSpline& kernel) override {
+        m_kernel = kernel;
+        m_plane.setBackend(backend);
+    }
+    void prepare(Backend backend, const FluidView& f, const GridView& fluidGrid,
+                 const BoundaryView& wall) override {
+        m_fluid = f;
+        m_grid = fluidGrid;
+        if (m_plane.size() != static_cast<size_t>(f.n)) m_plane.resize(f.n);
+        Vec4* plane = m_plane.data();
+        const Vec4* xEval = f.xEval;
+        const SurfaceList surfaces = wall.surfaces;
+        const float far = m_kernel.supportRadius, e = 1e-3f * far;
+        const bool flat = m_scene.dimension == 2;
+        parallelFor(backend, "oger2006.planes", f.n, SPH_LAMBDA(int i) {
+            plane[i] = surfaces.nearestPlane(xyz(xEval[i]), e, flat, far);
+        });
+    }
+    BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const override {
+        const Oger2006Params& p = m_scene.boundary.oger2006;
+        Oger2006Terms t;
+        t.ghosts.surfaces = wall.surfaces;
+        t.ghosts.grid = m_grid;
+        t.ghosts.xEval = m_fluid.xEval;
+        t.ghosts.plane = m_plane.data();
+        t.ghosts.p = m_fluid.p;
+        t.ghosts.mass = m_fluid.mass;
+        t.ghosts.restDensity = m_scene.fluid.restDensity;
+        const Vec3 g = m_scene.fluid.gravity;
+        t.ghosts.gravity = !p.hydrostatic ? Vec3{}
+                           : m_scene.dimension == 2 ? Vec3{g.x, 0.f, g.z} : g;
+        t.ghosts.kernel = kernel;
+        t.v = m_fluid.v;
+        t.rho = m_fluid.rho;
+        t.noSlip = p.slip == "no_slip";
+        t.alpha = p.alpha;
+        t.soundSpeed = m_soundSpeed;
+        return t;
+    }
+
+private:
+    SceneDesc m_scene;
+    float m_soundSpeed;
+    CubicSpline m_kernel;
+    FluidView m_fluid;
+    GridView m_grid;
+    Buffer<Vec4> m_plane;  // per particle at xEval: (grad phi, phi) of the nearest surface
+};
+
+}  // namespace
+
+std::unique_ptr<BoundaryModel> makeOger2006(const SceneDesc& scene, float soundSpeed) {
+    return std::make_unique<Oger2006Model>(scene, soundSpeed);
+}
+
+}  // namespace orilla
