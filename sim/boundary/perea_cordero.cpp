@@ -83,12 +83,16 @@ public:
     explicit PereaCorderoModel(const SceneDesc& s)
         : m_scene(s), m_config(makeConfig(s, 0.5f * s.fluid.spacing)) {}
     const char* name() const override { return "perea_cordero"; }
-    // Centres R_c + delta behind the surface: a particle in contact (lambda from a centre) touches
-    // the surface and the first layer sits about R_f from it (method.md, "Where the samples lie").
+    // Centres R_c + 2 delta behind the surface: contact (lambda from a centre) lies at R_f - delta
+    // from the surface, delta inside the first layer's resting distance R_f (where the ghost fluid
+    // holds it), so that the restriction and the projection catch a particle that approaches
+    // the wall without ever carrying a resting layer (method.md, "Where the samples lie" and
+    // "The contact distance").
     float defaultSampleOffset(float radiusFactor) const override {
-        return radiusFactor + m_scene.boundary.pereaCordero.delta;
+        return radiusFactor + 2.f * m_scene.boundary.pereaCordero.delta;
     }
-    // The first layer rests at contact, lambda from the sample centres.
+    // Contact, lambda from the sample centres (the fill keeps the first layer at least R_f from
+    // the surface).
     float restDistance(const CubicSpline&, float spacing, int, float) const override {
         const float rf = 0.5f * spacing;
         return rf * (1.f + m_scene.boundary.radiusFactor + m_scene.boundary.pereaCordero.delta);

@@ -308,10 +308,9 @@ TEST(NearWall, ProfileSeesThePapersWallFilm) {
 
 TEST(NearWall, DefaultReadingMeetsTheBandsOnPcisph) {
     // The default near-wall treatment (ghost fluid density and pressure force, contact on the
-    // exact surface, solver_contact, contact layer), the ensemble of three perturbed steps.
-    // Measured (CPU): counts +1.7, +0.8, +0.3, -0.2, -0.2, -0.2 %; layer spacing 0.98 dp; worst
-    // interior pressure -2.5 % (members -3.75 / -2.8 / -2.8 %); the wall sensor -5.6 %
-    // (members -2.4 / -7.2 / -7.3 %; band 3 %: missed, reported).
+    // exact surface R_f - delta from it, solver_contact, contact layer), the ensemble of three
+    // perturbed steps. Measured (CPU): counts +0.8, +0.4, +0.3, +0.2, 0.0, 0.0 %; layer spacing
+    // 0.99 dp; worst interior pressure -2.0 %; the wall sensor -1.9 % (members -1.9, -1.8, -2.0 %).
     const TankProfile r = runTankEnsemble({});
     const double worst = report("default near-wall treatment (ensemble)", r);
     for (int k = 0; k < WallProfile::kCounts; ++k)
@@ -319,13 +318,14 @@ TEST(NearWall, DefaultReadingMeetsTheBandsOnPcisph) {
     EXPECT_GE(r.layer, 0.8);
     EXPECT_LE(r.layer, 1.2);
     EXPECT_LE(std::fabs(worst), 0.03) << "worst interior pressure error";
+    EXPECT_NEAR(r.wallFloor / (1000 * 9.81 * r.surface), 1.0, 0.03) << "wall sensor on the floor";
 }
 
 TEST(NearWall, CollapsingColumnWallStripFallsWithTheBulk) {
     // issue 10: within 1 dp of the back wall the particles fall with the bulk (mean vertical
     // speed within 20 % of the bulk's at the same heights) and the density stays within 10 % of
-    // rho0. Measured: the paper's reading 0.77 x the bulk's speed, 1.57 n0 (the film); the
-    // default (ghost fluid) 0.96 x, solver density 1.013 rho0, number density 1.26 n0 (reported:
+    // rho0. Measured: the paper's reading 0.73 x the bulk's speed, 1.58 n0 (the film); the
+    // default (ghost fluid) 0.96 x, solver density 1.012 rho0, number density 1.24 n0 (reported:
     // outside the 10 % band, docs/method.md; kernel_fraction + hydrostatic gave 0.84 x, 1.11 n0).
     const ColumnLayer paper = runColumn(kPaperNearWall);
     EXPECT_LT(paper.speedRatio, 0.8);  // the metric sees the paper's film
