@@ -220,26 +220,34 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridV
     m_fluid = f;
     m_fluidGrid = fluidGrid;
     if (!needsGeometry()) return;
-    if (m_fraction.size() != static_cast<size_t>(f.n)) {
+    // Only the arrays the configured terms read (the ghost fluid, the default, reads the plane).
+    const bool withFraction = m_config.wallDensity == WallDensity::KernelFraction ||
+                              m_config.wallDensity == WallDensity::CalibratedFraction ||
+                              m_config.wallDensity == WallDensity::Renormalise ||
+                              m_config.wallForce == WallForce::Mirrored ||
+                              m_config.wallForce == WallForce::Hydrostatic;
+    const bool withHydrostatic = m_config.wallForce == WallForce::Hydrostatic;
+    if (m_plane.size() != static_cast<size_t>(f.n)) {
         for (Buffer<Vec4>* b : {&m_fraction, &m_plane, &m_hydrostatic}) {
+            const bool used = b == &m_plane || (b == &m_fraction ? withFraction : withHydrostatic);
             b->setBackend(backend);
-            b->resize(f.n);
+            b->resize(used ? f.n : 0);
         }
     }
     const WallFraction table = m_fractionTable;
     const SurfaceList surfaces = wall.surfaces;
     const float far = m_kernel.supportRadius, e = 1e-3f * m_kernel.supportRadius;
     const bool flat = m_scene.dimension == 2;
-    Vec4* fraction = m_fraction.data();
+    Vec4* fraction = withFraction ? m_fraction.data() : nullptr;
     Vec4* plane = m_plane.data();
-    Vec4* hydrostatic = m_hydrostatic.data();
-    const bool withHydrostatic = m_config.wallForce == WallForce::Hydrostatic;
+    Vec4* hydrostatic = withHydrostatic ? m_hydrostatic.data() : nullptr;
     const Vec3 gravity = wallGravity();
     const Vec4* xEval = f.xEval;
     parallelFor(backend, "perea_cordero.wall_geometry", f.n, SPH_LAMBDA(int i) {
         const Vec3 x = xyz(xEval[i]);
         plane[i] = surfaces.nearestPlane(x, e, flat, far);
-        hydrostatic[i] = Vec4{};
+        if (hydrostatic) hydrostatic[i] = Vec4{};
+        if (!fraction) return;
         if (!(plane[i].w < far)) {
             fraction[i] = Vec4{0.f, 0.f, 0.f, 1.f};
             return;
