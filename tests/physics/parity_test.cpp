@@ -34,12 +34,15 @@ ById byId(const Simulation& sim) {
     return out;
 }
 
-// Every boundary model the parity tests cover.
+// Every boundary model the parity tests cover (the whole-run test leaves out Oger 2006, whose
+// PCISPH dam break diverges at step 217: docs/baselines.md).
 const char* const kMethods[] = {"boundary.method=akinci2012", "boundary.method=perea_cordero"};
+const char* const kStepMethods[] = {"boundary.method=akinci2012", "boundary.method=perea_cordero",
+                                    "boundary.method=oger2006"};
 
 TEST(Parity, ThirtyStepsFromTheSameState) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
-    for (const char* method : kMethods)
+    for (const char* method : kStepMethods)
     for (const char* preset : {"dam_break", "martin_moyce"}) {
         SCOPED_TRACE(std::string(preset) + " " + method);
         const SceneDesc scene = test::loadPreset(preset, {std::string("dam_break") == preset
