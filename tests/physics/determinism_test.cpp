@@ -66,6 +66,16 @@ TEST(Determinism, PereaCorderoBitIdenticalAtAnyThreadCountAndAcrossResume) {
     EXPECT_EQ(test::readText(one), test::readText(out + "/snapshots/step_000000030.bin"));
 }
 
+TEST(Determinism, Oger2006BitIdenticalAtAnyThreadCount) {
+    // The ghosts are built inside each particle's own neighbour loop, in the grid's fixed order.
+    const std::string og = "--set boundary.method=oger2006";
+    const std::string one = runSnapshot("og_threads1", og, "ORILLA_THREADS=1", 30);
+    const std::string three = runSnapshot("og_threads3", og, "ORILLA_THREADS=3", 30);
+    const std::string a = test::readText(one);
+    ASSERT_GT(a.size(), 1000u);
+    EXPECT_EQ(a, test::readText(three));
+}
+
 TEST(Determinism, ResumedRunContinuesBitIdentically) {
     const std::string straight = runSnapshot("straight", "", "", 40);
     const std::string out = test::tempDir("resumed");
