@@ -220,6 +220,11 @@ struct SceneDesc {
     std::string sourcePath;  // the file it was read from (messages)
 };
 
+// The gravity the solvers apply: in 2-D (the x-z plane) without its y component.
+inline Vec3 gravityOf(const SceneDesc& s) {
+    return s.dimension == 2 ? Vec3{s.fluid.gravity.x, 0.f, s.fluid.gravity.z} : s.fluid.gravity;
+}
+
 constexpr int kSceneVersion = 1;
 
 }  // namespace orilla

@@ -257,9 +257,6 @@ float Simulation::chooseDt() const {
 
 namespace {
 
-Vec3 gravityOf(const SceneDesc& s) {
-    return s.dimension == 2 ? Vec3{s.fluid.gravity.x, 0.f, s.fluid.gravity.z} : s.fluid.gravity;
-}
 
 Integrator makeIntegrator(const SceneDesc& s, float dt) {
     const IntegratorParams& p = s.integrator;

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "sim/boundary/surface.h"
+#include "sim/fluid.h"
 #include "sim/grid.h"
 #include "sim/kernel.h"
 
@@ -61,11 +62,21 @@ struct GhostFluid {
     SurfaceList surfaces;
     GridView grid;                  // the fluid's, on xEval
     const Vec4* xEval = nullptr;
-    const Vec4* plane = nullptr;    // per particle at xEval: (grad phi, phi) of the nearest surface
+    // Per particle at xEval, from the model's prepare pass (SurfaceList::nearestPlane): the
+    // nearest surface's (grad phi, phi) and its index (-1 beyond the support).
+    const Vec4* plane = nullptr;
+    const int* nearest = nullptr;
     const float* p = nullptr;
     float mass = 0, restDensity = 1000;
     Vec3 gravity;                   // of the hydrostatic continuation (y dropped in 2-D)
     CubicSpline kernel;
+
+    static GhostFluid make(const SurfaceList& surfaces, const GridView& grid, const FluidView& f,
+                           const Vec4* plane, const int* nearest, float restDensity, Vec3 gravity,
+                           const CubicSpline& kernel) {
+        return GhostFluid{surfaces, grid, f.xEval, plane, nearest, f.p, f.mass, restDensity,
+                          gravity, kernel};
+    }
 
     // The planes of the walls within the support of particle i at its evaluation point: the
     // faces of a container box, and the nearest plane of a mesh or obstacle.
@@ -74,15 +85,13 @@ struct GhostFluid {
         const float far = kernel.supportRadius;
         if (!(plane[i].w < far)) return w;
         const Vec3 xe = xyz(xEval[i]);
-        float nearestPhi;
-        const int nearest = surfaces.nearest(xe, &nearestPhi);
         for (int s = 0; s < surfaces.count; ++s) {
             const Surface& S = surfaces.items[s];
             if (S.kind == 0 && S.inside) {
                 S.forEachWallFace(xe, [&](float phi, Vec3 n) {
                     if (phi < far) w.add(n, xe, phi, S.velocity);
                 });
-            } else if (s == nearest) {
+            } else if (s == nearest[i]) {
                 w.add(xyz(plane[i]), xe, plane[i].w, S.velocity);
             }
         }

@@ -18,35 +18,29 @@ public:
     void initialize(Backend backend, BoundarySet&, const CubicSpline& kernel) override {
         m_kernel = kernel;
         m_plane.setBackend(backend);
+        m_nearest.setBackend(backend);
     }
     void prepare(Backend backend, const FluidView& f, const GridView& fluidGrid,
                  const BoundaryView& wall) override {
         m_fluid = f;
         m_grid = fluidGrid;
-        if (m_plane.size() != static_cast<size_t>(f.n)) m_plane.resize(f.n);
+        if (m_plane.size() != static_cast<size_t>(f.n)) m_plane.resize(f.n), m_nearest.resize(f.n);
         Vec4* plane = m_plane.data();
+        int* nearest = m_nearest.data();
         const Vec4* xEval = f.xEval;
         const SurfaceList surfaces = wall.surfaces;
         const float far = m_kernel.supportRadius, e = 1e-3f * far;
         const bool flat = m_scene.dimension == 2;
         parallelFor(backend, "oger2006.planes", f.n, SPH_LAMBDA(int i) {
-            plane[i] = surfaces.nearestPlane(xyz(xEval[i]), e, flat, far);
+            plane[i] = surfaces.nearestPlane(xyz(xEval[i]), e, flat, far, nearest + i);
         });
     }
     BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const override {
         const Oger2006Params& p = m_scene.boundary.oger2006;
         Oger2006Terms t;
-        t.ghosts.surfaces = wall.surfaces;
-        t.ghosts.grid = m_grid;
-        t.ghosts.xEval = m_fluid.xEval;
-        t.ghosts.plane = m_plane.data();
-        t.ghosts.p = m_fluid.p;
-        t.ghosts.mass = m_fluid.mass;
-        t.ghosts.restDensity = m_scene.fluid.restDensity;
-        const Vec3 g = m_scene.fluid.gravity;
-        t.ghosts.gravity = !p.hydrostatic ? Vec3{}
-                           : m_scene.dimension == 2 ? Vec3{g.x, 0.f, g.z} : g;
-        t.ghosts.kernel = kernel;
+        t.ghosts = GhostFluid::make(wall.surfaces, m_grid, m_fluid, m_plane.data(), m_nearest.data(),
+                                    m_scene.fluid.restDensity,
+                                    p.hydrostatic ? gravityOf(m_scene) : Vec3{}, kernel);
         t.v = m_fluid.v;
         t.rho = m_fluid.rho;
         t.noSlip = p.slip == "no_slip";
@@ -61,7 +55,9 @@ private:
     CubicSpline m_kernel;
     FluidView m_fluid;
     GridView m_grid;
-    Buffer<Vec4> m_plane;  // per particle at xEval: (grad phi, phi) of the nearest surface
+    // Per particle at xEval: (grad phi, phi) of the nearest surface, and its index.
+    Buffer<Vec4> m_plane;
+    Buffer<int> m_nearest;
 };
 
 }  // namespace

@@ -126,25 +126,15 @@ public:
         t.contact = m_contact;
         t.farFromWalls = kernel.supportRadius;
         t.forceRamp = m_config.wallForceRamp;
-        t.xEval = m_xEval;
+        t.xEval = m_fluid.xEval;
         t.fraction = m_fraction.data();
         t.plane = m_plane.data();
         t.wall = wall;
         t.kernel = kernel;
-        t.ghosts.surfaces = wall.surfaces;
-        t.ghosts.grid = m_fluidGrid;
-        t.ghosts.xEval = m_xEval;
-        t.ghosts.plane = m_plane.data();
-        t.ghosts.p = m_fluid.p;
-        t.ghosts.mass = m_fluid.mass;
-        t.ghosts.restDensity = m_scene.fluid.restDensity;
-        t.ghosts.gravity = wallGravity();
-        t.ghosts.kernel = kernel;
+        t.ghosts = GhostFluid::make(wall.surfaces, m_fluidGrid, m_fluid, m_plane.data(),
+                                    m_nearest.data(), m_scene.fluid.restDensity, gravityOf(m_scene),
+                                    kernel);
         return t;
-    }
-    Vec3 wallGravity() const {
-        return m_scene.dimension == 2 ? Vec3{m_scene.fluid.gravity.x, 0.f, m_scene.fluid.gravity.z}
-                                      : m_scene.fluid.gravity;
     }
     bool needsGeometry() const {
         return m_config.solverContact || m_config.wallDensity == WallDensity::KernelFraction ||
@@ -201,8 +191,8 @@ private:
     // Per particle at the evaluation state (prepare): (grad gamma, gamma) and (grad phi, phi).
     Buffer<Vec4> m_fraction, m_plane;
     Buffer<Vec4> m_hydrostatic;  // hydrostatic wall force: the wall regions' gravity term at xEval
-    const Vec4* m_xEval = nullptr;
-    FluidView m_fluid;      // the evaluation state's arrays (the ghost fluid reads p, rho)
+    Buffer<int> m_nearest;       // ghost fluid: the index of the nearest surface at xEval
+    FluidView m_fluid;      // the evaluation state's arrays (xEval; the ghost fluid reads p)
     GridView m_fluidGrid;   // on xEval
     Buffer<WallCondition> m_conditions;
     std::vector<double> m_metrics = std::vector<double>(kWallFlagCount, 0.0);
@@ -216,7 +206,6 @@ private:
 // wall are evaluated; the others get gamma = 1 and phi = "far".
 void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridView& fluidGrid,
                                 const BoundaryView& wall) {
-    m_xEval = f.xEval;
     m_fluid = f;
     m_fluidGrid = fluidGrid;
     if (!needsGeometry()) return;
@@ -227,12 +216,16 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridV
                               m_config.wallForce == WallForce::Mirrored ||
                               m_config.wallForce == WallForce::Hydrostatic;
     const bool withHydrostatic = m_config.wallForce == WallForce::Hydrostatic;
+    const bool withGhosts =
+        m_config.wallDensity == WallDensity::Ghost || m_config.wallForce == WallForce::Ghost;
     if (m_plane.size() != static_cast<size_t>(f.n)) {
         for (Buffer<Vec4>* b : {&m_fraction, &m_plane, &m_hydrostatic}) {
             const bool used = b == &m_plane || (b == &m_fraction ? withFraction : withHydrostatic);
             b->setBackend(backend);
             b->resize(used ? f.n : 0);
         }
+        m_nearest.setBackend(backend);
+        m_nearest.resize(withGhosts ? f.n : 0);
     }
     const WallFraction table = m_fractionTable;
     const SurfaceList surfaces = wall.surfaces;
@@ -241,11 +234,12 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridV
     Vec4* fraction = withFraction ? m_fraction.data() : nullptr;
     Vec4* plane = m_plane.data();
     Vec4* hydrostatic = withHydrostatic ? m_hydrostatic.data() : nullptr;
-    const Vec3 gravity = wallGravity();
+    int* nearest = withGhosts ? m_nearest.data() : nullptr;
+    const Vec3 gravity = gravityOf(m_scene);
     const Vec4* xEval = f.xEval;
     parallelFor(backend, "perea_cordero.wall_geometry", f.n, SPH_LAMBDA(int i) {
         const Vec3 x = xyz(xEval[i]);
-        plane[i] = surfaces.nearestPlane(x, e, flat, far);
+        plane[i] = surfaces.nearestPlane(x, e, flat, far, nearest ? nearest + i : nullptr);
         if (hydrostatic) hydrostatic[i] = Vec4{};
         if (!fraction) return;
         if (!(plane[i].w < far)) {

@@ -12,6 +12,12 @@ enum FaceBit : unsigned {
     kFaceMinusX = 1, kFacePlusX = 2, kFaceMinusY = 4, kFacePlusY = 8, kFaceMinusZ = 16, kFacePlusZ = 32
 };
 
+// n / |n|, or zero where n vanishes (the unit normal of a signed distance's gradient).
+SPH_HOST_DEVICE inline Vec3 unitOrZero(Vec3 n) {
+    const float len = length(n);
+    return len > 0.f ? n / len : Vec3{};
+}
+
 struct Surface {
     Vec3 min, max;
     Vec3 velocity;           // rigid surface velocity
@@ -60,9 +66,7 @@ struct Surface {
     }
     // The unit normal into the fluid (grad phi normalised; zero where it vanishes).
     SPH_HOST_DEVICE Vec3 unitNormal(Vec3 p, float e, bool flat) const {
-        const Vec3 n = gradient(p, e, flat);
-        const float len = length(n);
-        return len > 0.f ? n / len : Vec3{};
+        return unitOrZero(gradient(p, e, flat));
     }
 };
 
@@ -92,14 +96,14 @@ struct SurfaceList {
                     flat ? 0.f : signedDistance(p + ey) - signedDistance(p - ey),
                     signedDistance(p + ez) - signedDistance(p - ez)} / (2.f * e);
     }
-    // The nearest surface's plane at p: (unit normal into the fluid, phi); (0, 0, 0, 3.4e38)
-    // where no surface lies within `far`.
-    SPH_HOST_DEVICE Vec4 nearestPlane(Vec3 p, float e, bool flat, float far) const {
-        const float phi = count ? signedDistance(p) : 3.4e38f;
+    // The nearest surface's plane at p: (unit normal into the fluid, phi), and that surface's
+    // index into *which when given; (0, 0, 0, 3.4e38) and -1 where no surface lies within `far`.
+    SPH_HOST_DEVICE Vec4 nearestPlane(Vec3 p, float e, bool flat, float far, int* which = nullptr) const {
+        float phi;
+        const int s = nearest(p, &phi);
+        if (which) *which = phi < far ? s : -1;
         if (!(phi < far)) return Vec4{0.f, 0.f, 0.f, 3.4e38f};
-        Vec3 n = gradient(p, e, flat);
-        const float len = length(n);
-        n = len > 0.f ? n / len : Vec3{};
+        const Vec3 n = unitOrZero(gradient(p, e, flat));
         return Vec4{n.x, n.y, n.z, phi};
     }
 };

@@ -136,9 +136,8 @@ struct WallFraction {
         if (s.kind == 1 && s.mesh.twoSided) return a;
         const float phi = s.signedDistance(x);
         if (!(phi < supportRadius)) return a;
-        Vec3 n = s.gradient(x, 1e-3f * supportRadius, flat);
-        const float len = length(n);
-        return len > 0.f ? hydrostaticWallAccel(gravity, n / len, phi) : a;
+        const Vec3 n = s.unitNormal(x, 1e-3f * supportRadius, flat);
+        return length2(n) > 0.f ? hydrostaticWallAccel(gravity, n, phi) : a;
     }
     SPH_HOST_DEVICE Vec3 hydrostaticWallAccel(Vec3 gravity, const SurfaceList& list, Vec3 x, bool flat) const {
         Vec3 a;

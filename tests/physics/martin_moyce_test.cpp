@@ -71,7 +71,9 @@ long checkSurgeFront(const std::vector<std::string>& overrides, bool bands = tru
         if (bands) {
             EXPECT_GE(rel, -0.05) << "T = " << T;
             EXPECT_LE(rel, 0.15) << "T = " << T;
-            if (T >= 2.2) EXPECT_LE(std::fabs(rel), 0.10) << "T = " << T;
+            if (T >= 2.2) {
+                EXPECT_LE(std::fabs(rel), 0.10) << "T = " << T;
+            }
         }
         ++checked;
     }
