@@ -40,7 +40,7 @@ const char* kUsage =
     "  bench         time the dam break per pass\n"
     "      --particles 10000,100000  --support 2,2.4  --steps 20  --warmup 5\n"
     "      --iterations 3 | --eta 0.01   --cell-size auto|support|half_support|double_support   --prune   --backend ...\n"
-    "      --method akinci2012|perea_cordero|oger2006 (the boundary model)\n"
+    "      --method akinci2012|perea_cordero|oger2006|becker2009 (the boundary model)\n"
     "      --json FILE\n"
     "  mesh-info FILE  import a mesh (any assimp format), check it, sample it, report coverage\n"
     "      --spacing S   --write-samples OUT.ply (samples in the mesh's coordinates)   --no-cache\n"

@@ -9,6 +9,7 @@ set(ORILLA_KERNEL_SOURCES
   boundary/akinci2012.cpp
   boundary/perea_cordero.cpp
   boundary/oger2006.cpp
+  boundary/becker2009.cpp
   boundary/boundary_set.cpp
 )
 set(ORILLA_HOST_SOURCES

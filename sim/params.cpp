@@ -273,9 +273,9 @@ ParamTable makeSceneTable() {
     b.positive("damping.time_scale", ACCESS(SceneDesc, damping.timeScale), "s",
                "velocity decay time of the settling phase");
 
-    b.choice("boundary.method", ACCESS(SceneDesc, boundary.method), {"akinci2012", "perea_cordero", "oger2006"},
+    b.choice("boundary.method", ACCESS(SceneDesc, boundary.method), {"akinci2012", "perea_cordero", "oger2006", "becker2009"},
              "boundary model: Akinci 2012 samples, the Perea-Cordero contour particles, Oger 2006 "
-             "ghost particles (becker2009 comes in its own issue)");
+             "ghost particles, Becker 2009 direct forcing");
     b.choice("boundary.reading", ACCESS(SceneDesc, boundary.reading), {"default", "paper_literal"},
              "reading of the method's paper: default (the stable reading of "
              "docs/method.md) or paper_literal (perea_cordero: the switches as printed)");
@@ -305,6 +305,19 @@ ParamTable makeSceneTable() {
              "Monaghan artificial-viscosity alpha of the fluid-ghost pairs");
     b.flag("boundary.oger2006.hydrostatic", ACCESS(SceneDesc, boundary.oger2006.hydrostatic),
            "ghost pressure p_j + rho0 g.(x_G - x_j) (off: p_j)");
+
+    b.choice("boundary.becker2009.density", ACCESS(SceneDesc, boundary.becker2009.density),
+             {"kernel_fraction", "shepard"},
+             "near-wall density: the fluid sum over the kernel's fluid fraction, or the published "
+             "Shepard form sum m W / sum (m / rho_j) W");
+    b.number("boundary.becker2009.restitution", ACCESS(SceneDesc, boundary.becker2009.restitution),
+             0, 1, "", "coefficient of restitution eps (0: inelastic)");
+    b.number("boundary.becker2009.slip", ACCESS(SceneDesc, boundary.becker2009.slip), 0, 1, "",
+             "coefficient of slip: the tangential velocity kept at contact (1: free slip)");
+    b.integer("boundary.becker2009.max_iterations", ACCESS(SceneDesc, boundary.becker2009.maxIterations),
+              1, 10, "detection passes of the direct forcing's predictor-corrector");
+    b.flag("boundary.becker2009.solver_contact", ACCESS(SceneDesc, boundary.becker2009.solverContact),
+           "the PCISPH prediction holds particles at the contact distance");
 
     // Perea-Cordero switches (docs/scene-format.md, "boundary.perea_cordero"; docs/method.md).
 #define PC(field) ACCESS(SceneDesc, boundary.pereaCordero.field)

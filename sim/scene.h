@@ -80,6 +80,15 @@ struct Oger2006Params {
     bool hydrostatic = true;         // p_G = p_j + rho0 g.(x_G - x_j) (off: p_G = p_j)
 };
 
+// Becker 2009 direct forcing (docs/baselines.md, "Becker 2009").
+struct Becker2009Params {
+    std::string density = "kernel_fraction";  // | shepard (as published): the near-wall density
+    float restitution = 0.f;  // eps: the approaching normal velocity becomes -eps v_n
+    float slip = 1.f;         // c_slip: the tangential velocity becomes c_slip v_t (1 = free slip)
+    int maxIterations = 2;    // detection passes of the predictor-corrector
+    bool solverContact = true;  // the PCISPH prediction holds particles at contact
+};
+
 struct Akinci2012Params {
     float viscosity = 0.f;  // boundary friction sigma (0 = free slip)
     std::string pressure = "single";  // single (p_i/rho_i^2, as Akinci et al. 2012 print it) | mirrored (2 p_i/rho_i^2)
@@ -126,6 +135,7 @@ struct BoundaryMethodParams {
     std::optional<float> sampleOffset;  // [R_f] behind the surface; unset = the method's default
     Akinci2012Params akinci2012;
     Oger2006Params oger2006;
+    Becker2009Params becker2009;
     PereaCorderoParams pereaCordero;
 };
 

@@ -17,6 +17,7 @@ add_executable(orilla_tests
   app/cli_test.cpp
   physics/parity_test.cpp
   physics/perea_cordero_physics_test.cpp
+  physics/becker2009_test.cpp
   physics/near_wall_test.cpp
   render/render_test.cpp
 )

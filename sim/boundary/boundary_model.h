@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "sim/boundary/akinci2012.h"
+#include "sim/boundary/becker2009.h"
 #include "sim/boundary/oger2006.h"
 #include "sim/boundary/perea_cordero.h"
 #include "sim/boundary/boundary_set.h"
@@ -37,7 +38,8 @@
 namespace orilla {
 
 // The kernel terms of every model; the solvers are instantiated once per alternative.
-using BoundaryTerms = std::variant<Akinci2012Terms, PereaCorderoTerms, Oger2006Terms>;
+using BoundaryTerms =
+    std::variant<Akinci2012Terms, PereaCorderoTerms, Oger2006Terms, Becker2009Terms>;
 
 // What the host hooks see of a step. For a restricting model the simulation saves the start state
 // (xStart = r^n, vStart = v^n) during integration and swaps xOut / vOut in as x / v afterwards.

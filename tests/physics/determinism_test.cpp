@@ -76,6 +76,16 @@ TEST(Determinism, Oger2006BitIdenticalAtAnyThreadCount) {
     EXPECT_EQ(a, test::readText(three));
 }
 
+TEST(Determinism, Becker2009BitIdenticalAtAnyThreadCount) {
+    // The direct forcing touches each particle alone; its force sum is a fixed-order reduction.
+    const std::string bk = "--set boundary.method=becker2009";
+    const std::string one = runSnapshot("bk_threads1", bk, "ORILLA_THREADS=1", 30);
+    const std::string three = runSnapshot("bk_threads3", bk, "ORILLA_THREADS=3", 30);
+    const std::string a = test::readText(one);
+    ASSERT_GT(a.size(), 1000u);
+    EXPECT_EQ(a, test::readText(three));
+}
+
 TEST(Determinism, ResumedRunContinuesBitIdentically) {
     const std::string straight = runSnapshot("straight", "", "", 40);
     const std::string out = test::tempDir("resumed");

@@ -100,4 +100,11 @@ TEST(MartinMoyce, Oger2006SurgeFrontWithinTheMeasuredBands) {
     std::printf("  oger2006: at most %ld particles behind a surface\n", penetrating);
 }
 
+TEST(MartinMoyce, Becker2009SurgeFrontWithinTheMeasuredBands) {
+    // A baseline, run and reported: the direct forcing (PCISPH, the preset's solver) with the
+    // front speed in the 10 % band and no particle behind a surface; the front's bands of the
+    // default are reported, not asserted (docs/baselines.md, "Becker 2009").
+    EXPECT_EQ(checkSurgeFront({"boundary.method=becker2009"}, /*bands=*/false), 0);
+}
+
 }  // namespace

@@ -1,8 +1,9 @@
 // A dam break around imported mesh obstacles (an upright cylinder and a cube, written as STL and
 // OBJ, scaled and placed by the scene's transforms): no fluid particle behind any surface, by the
 // meshes' signed distance to their triangles, at any step. Parameterised over the boundary
-// methods, the backends and two placements of the cube: axis-aligned for every method, rotated
-// 45° (the flow wraps round a vertical edge) for perea_cordero — Akinci 2012 at this resolution
+// methods (Oger 2006 has no safeguard for a fast particle and is left out), the backends and two
+// placements of the cube: axis-aligned for every other method, rotated
+// 45° (the flow wraps round a vertical edge) for perea_cordero and becker2009 — Akinci 2012 at this resolution
 // leaks single particles there and in other placements (docs/meshes.md, "Known limits").
 #include <gtest/gtest.h>
 
@@ -83,11 +84,11 @@ TEST_P(MeshDamBreak, NoPenetrationAroundMeshObstacles) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, MeshDamBreak,
-                         ::testing::Combine(::testing::Values("akinci2012", "perea_cordero"),
+                         ::testing::Combine(::testing::Values("akinci2012", "perea_cordero", "becker2009"),
                                             ::testing::Values("cpu", "cuda"),
                                             ::testing::Values(0)));
 INSTANTIATE_TEST_SUITE_P(RotatedCube, MeshDamBreak,
-                         ::testing::Combine(::testing::Values("perea_cordero"),
+                         ::testing::Combine(::testing::Values("perea_cordero", "becker2009"),
                                             ::testing::Values("cpu", "cuda"),
                                             ::testing::Values(45)));
 

@@ -36,9 +36,10 @@ ById byId(const Simulation& sim) {
 
 // Every boundary model the parity tests cover (the whole-run test leaves out Oger 2006, whose
 // PCISPH dam break diverges at step 217: docs/baselines.md).
-const char* const kMethods[] = {"boundary.method=akinci2012", "boundary.method=perea_cordero"};
+const char* const kMethods[] = {"boundary.method=akinci2012", "boundary.method=perea_cordero",
+                                "boundary.method=becker2009"};
 const char* const kStepMethods[] = {"boundary.method=akinci2012", "boundary.method=perea_cordero",
-                                    "boundary.method=oger2006"};
+                                    "boundary.method=oger2006", "boundary.method=becker2009"};
 
 TEST(Parity, ThirtyStepsFromTheSameState) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
