@@ -130,7 +130,7 @@ TEST(SceneLoader, OverridesAreValidatedLikeTheFile) {
     EXPECT_NE(errorOf(kMinimal, {"boundaries.3.beta=0"}).find("not an index of that array"),
               std::string::npos);
     EXPECT_NE(errorOf(kMinimal, {"noequals"}).find("expected key=value"), std::string::npos);
-    EXPECT_NE(errorOf(kMinimal, {"boundary.method=becker2009"}).find("/boundary/method"),
+    EXPECT_NE(errorOf(kMinimal, {"boundary.method=becker2008"}).find("/boundary/method"),
               std::string::npos);
     const std::string path = test::tempDir("loader_set") + "/scene.json";
     std::ofstream(path) << kMinimal;
