@@ -165,7 +165,8 @@ void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
     if (!append) {
         std::fprintf(m_metrics,
                      "step,time,dt,ms_step,density_error_mean,density_error_max,iterations,"
-                     "converged,kinetic_energy,cfl_max,penetrating,lost,overlapping,first_layer_gap,rejected");
+                     "converged,kinetic_energy,cfl_max,penetrating,lost,overlapping,first_layer_gap,rejected,"
+                     "density_error_max_near_wall,density_error_max_bulk");
         for (const auto& n : m_sim->modelMetricNames()) std::fprintf(m_metrics, ",%s", n.c_str());
         for (const auto& n : m_probes->profileMetricNames()) std::fprintf(m_metrics, ",%s", n.c_str());
         std::fprintf(m_metrics, "\n");
@@ -201,10 +202,11 @@ bool Runner::finished() const {
 }
 
 void Runner::writeMetricsRow(const StepStats& s) {
-    std::fprintf(m_metrics, "%ld,%.9g,%.6g,%.4g,%.6g,%.6g,%d,%d,%.9g,%.5g,%ld,%ld,%ld,%.4g,%d", s.step,
-                 s.time, s.dt, s.msStep, s.densityErrorMean, s.densityErrorMax, s.iterations,
+    std::fprintf(m_metrics, "%ld,%.9g,%.6g,%.4g,%.6g,%.6g,%d,%d,%.9g,%.5g,%ld,%ld,%ld,%.4g,%d,%.6g,%.6g",
+                 s.step, s.time, s.dt, s.msStep, s.densityErrorMean, s.densityErrorMax, s.iterations,
                  s.converged ? 1 : 0, s.kineticEnergy, s.cflMax, s.penetrating, s.lost,
-                 s.overlapping, s.firstLayerGap, s.rejected);
+                 s.overlapping, s.firstLayerGap, s.rejected, s.densityErrorMaxNearWall,
+                 s.densityErrorMaxBulk);
     for (double v : s.modelMetrics) std::fprintf(m_metrics, ",%.6g", v);
     if (!m_probes->profileProbes().empty()) {
         // Profiles at the evaluation state of the step, every step (metrics.csv) and every

@@ -287,6 +287,7 @@ struct ErrorSum {
 struct StatsSum {
     double densityErrorSum = 0, kinetic = 0;
     float densityErrorMax = -3.4e38f, speedMax = 0;
+    float nearWallErrorMax = 0, bulkErrorMax = 0;  // max(rho/rho0 - 1, 0) within / beyond 2 dp of a wall
     long long penetrating = 0, lost = 0, nonFinite = 0, pairs = 0, overlapping = 0;
     float minPhi = 3.4e38f;  // the smallest phi >= 0 (the first layer's distance)
 };
@@ -584,6 +585,7 @@ void Simulation::computeStats(float dt) {
     // phi of every particle, kept for the first-layer pass below (a mesh's distance is a BVH
     // query: evaluate it once). scratch1 is free between the sorts.
     float* phiOf = m_fluid.scratch1.data();
+    const float nearWall = 2.f * m_scene.fluid.spacing;  // the near-wall zone of the issue-10 bands
     const StatsSum acc = reduce(
         m_backend, "stats", f.n, StatsSum{},
         SPH_LAMBDA(int i) {
@@ -602,6 +604,9 @@ void Simulation::computeStats(float dt) {
                 if (phi < 0.f) a.penetrating = 1;
                 if (phi < rf) a.overlapping = 1;
                 if (phi >= 0.f) a.minPhi = phi;
+                const float compression = e > 0.f ? e : 0.f;
+                if (phi < nearWall) a.nearWallErrorMax = compression;
+                else a.bulkErrorMax = compression;
             }
             const bool outside = x.x < dom.min.x || x.x > dom.max.x || x.z < dom.min.z ||
                                  x.z > dom.max.z || (!flat && (x.y < dom.min.y || x.y > dom.max.y));
@@ -614,6 +619,8 @@ void Simulation::computeStats(float dt) {
             c.densityErrorSum = a.densityErrorSum + b.densityErrorSum;
             c.kinetic = a.kinetic + b.kinetic;
             c.densityErrorMax = fmaxf(a.densityErrorMax, b.densityErrorMax);
+            c.nearWallErrorMax = fmaxf(a.nearWallErrorMax, b.nearWallErrorMax);
+            c.bulkErrorMax = fmaxf(a.bulkErrorMax, b.bulkErrorMax);
             c.speedMax = fmaxf(a.speedMax, b.speedMax);
             c.penetrating = a.penetrating + b.penetrating;
             c.overlapping = a.overlapping + b.overlapping;
@@ -625,6 +632,8 @@ void Simulation::computeStats(float dt) {
         });
     m_stats.densityErrorMean = acc.densityErrorSum / f.n;
     m_stats.densityErrorMax = acc.densityErrorMax;
+    m_stats.densityErrorMaxNearWall = acc.nearWallErrorMax;
+    m_stats.densityErrorMaxBulk = acc.bulkErrorMax;
     m_stats.kineticEnergy = acc.kinetic;
     m_stats.speedMax = acc.speedMax;
     m_stats.cflMax = acc.speedMax * dt / h;

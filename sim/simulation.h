@@ -24,6 +24,8 @@ struct StepStats {
     double msStep = 0;       // wall time of the step
     double densityErrorMean = 0;  // mean over particles of max(rho/rho0 - 1, 0)
     double densityErrorMax = 0;   // max of rho/rho0 - 1 (compression)
+    // max of max(rho/rho0 - 1, 0) within 2 spacings of a surface, and beyond (the bulk)
+    double densityErrorMaxNearWall = 0, densityErrorMaxBulk = 0;
     int iterations = 0;      // pressure-solver iterations (1 for WCSPH)
     bool converged = true;   // PCISPH reached eta within max_iterations
     double kineticEnergy = 0;

@@ -23,7 +23,7 @@ TEST(Cli, RunWritesEveryOutput) {
     const std::string metrics = test::readText(out + "/metrics.csv");
     EXPECT_EQ(metrics.rfind("step,time,dt,ms_step,density_error_mean,density_error_max,iterations,"
                             "converged,kinetic_energy,cfl_max,penetrating,lost,overlapping,first_layer_gap,"
-                            "rejected\n", 0), 0u);
+                            "rejected,density_error_max_near_wall,density_error_max_bulk\n", 0), 0u);
     size_t rows = 0;
     for (char c : metrics) rows += c == '\n';
     EXPECT_EQ(rows, 13u);
