@@ -1,5 +1,16 @@
 # The orilla command line: thin wiring over orilla_sim and orilla_render.
-add_library(orilla_app STATIC runner.cpp bench.cpp cli.cpp mesh_info.cpp render_command.cpp)
+# The reference data of assets/data/ is embedded (a bundle copied to a GPU node compares without a
+# path of the build machine).
+set(ORILLA_EMBEDDED_DATA ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp)
+file(GLOB ORILLA_DATA_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/assets/data/*.csv)
+add_custom_command(
+  OUTPUT ${ORILLA_EMBEDDED_DATA}
+  COMMAND ${CMAKE_COMMAND} -DDATA_DIR=${PROJECT_SOURCE_DIR}/assets/data -DOUT=${ORILLA_EMBEDDED_DATA}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_data.cmake
+  DEPENDS ${ORILLA_DATA_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_data.cmake
+  COMMENT "Embedding assets/data/")
+add_library(orilla_app STATIC runner.cpp bench.cpp cli.cpp mesh_info.cpp render_command.cpp
+            render_support.cpp compare.cpp table.cpp ${ORILLA_EMBEDDED_DATA})
 target_link_libraries(orilla_app PUBLIC orilla_sim orilla_render)
 add_executable(orilla main.cpp)
 target_link_libraries(orilla PRIVATE orilla_app)

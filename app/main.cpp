@@ -5,6 +5,7 @@
 
 #include "app/bench.h"
 #include "app/cli.h"
+#include "app/compare.h"
 #include "app/mesh_info.h"
 #include "app/render_command.h"
 #include "app/runner.h"
@@ -42,6 +43,13 @@ const char* kUsage =
     "      --iterations 3 | --eta 0.01   --cell-size auto|support|half_support|double_support   --prune   --backend ...\n"
     "      --method akinci2012|perea_cordero|oger2006|becker2009 (the boundary model)\n"
     "      --json FILE\n"
+    "  compare SCENE  run the boundary methods side by side: a labelled picture with the near-wall\n"
+    "                region magnified, a video in sync, report.md, metrics.csv and plots; the run options, plus\n"
+    "      --methods LIST          default perea_cordero,perea_cordero:paper_literal,oger2006,becker2009,akinci2012\n"
+    "      --size WxH  --fps F  --color FIELD (default pressure)  --range MIN,MAX\n"
+    "      --region X,Y,Z,HALF     the magnified region (default: the tank's floor corner at x min)\n"
+    "      --dt-sweep DT1,DT2,...  the largest stable fixed step (each run --sweep-time S, default 0.25)\n"
+    "      --no-video\n"
     "  mesh-info FILE  import a mesh (any assimp format), check it, sample it, report coverage\n"
     "      --spacing S   --write-samples OUT.ply (samples in the mesh's coordinates)   --no-cache\n"
     "\n"
@@ -75,6 +83,8 @@ int main(int argc, char** argv) {
         if (command == "render")
             return orilla::app::renderCommand(orilla::app::parseRenderOptions(argc, argv));
         if (command == "bench") return orilla::app::benchCommand(argc, argv);
+        if (command == "compare")
+            return orilla::app::compareCommand(orilla::app::parseCompareOptions(argc, argv));
         if (command == "mesh-info") return orilla::app::meshInfoCommand(argc, argv);
         std::fprintf(stderr, "orilla: unknown command '%s'\n\n%s", command.c_str(), kUsage);
         return 2;

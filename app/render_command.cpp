@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <map>
 
+#include "app/render_support.h"
 #include "app/runner.h"
 #include "render/camera.h"
 #include "render/egl_context.h"
@@ -36,62 +37,6 @@ std::string fmt(const char* f, double v) {
     char buf[64];
     std::snprintf(buf, sizeof(buf), f, v);
     return buf;
-}
-
-// Boundary samples on the host with their fluid-side normals (the gradient of the signed distance
-// of their own boundary's surface), for the renderer's wall culling.
-void uploadBoundary(render::Renderer& r, Simulation& sim) {
-    const BoundaryView bv = sim.boundaryView();
-    std::vector<Vec4> x(bv.n);
-    std::vector<int> id(bv.n);
-    if (bv.n) {
-        memory::copyToHost(sim.backend(), x.data(), bv.x, bv.n * sizeof(Vec4));
-        memory::copyToHost(sim.backend(), id.data(), bv.boundaryId, bv.n * sizeof(int));
-    }
-    const SceneDesc& scene = sim.scene();
-    std::vector<Surface> surfaces;
-    for (const BoundaryDesc& d : scene.boundaries) {
-        Surface s;
-        s.min = d.box.min;
-        s.max = d.box.max;
-        s.inside = d.orientation == "inside";
-        s.faces = faceMask(d.faces);
-        s.dimension = scene.dimension;
-        surfaces.push_back(s);
-    }
-    const float h = 0.25f * sim.derived().boundarySpacing;
-    std::vector<Vec3> n(bv.n);
-    for (int i = 0; i < bv.n; ++i) {
-        const Surface& s = surfaces.at(id[i]);
-        const Vec3 p = xyz(x[i]);
-        Vec3 g;
-        for (int a = 0; a < 3; ++a) {
-            Vec3 e;
-            (a == 0 ? e.x : a == 1 ? e.y : e.z) = h;
-            (a == 0 ? g.x : a == 1 ? g.y : g.z) = s.signedDistance(p + e) - s.signedDistance(p - e);
-        }
-        const float len = length(g);
-        n[i] = len > 0 ? g / len : Vec3{};
-    }
-    r.setBoundary(x, n, 0.5f * sim.derived().boundarySpacing);
-}
-
-struct Range {
-    float lo, hi;
-};
-
-// Fixed over the animation (colours compare between frames), from the scene: hydrostatic scales.
-Range defaultRange(render::ColorField f, const Simulation& sim) {
-    const float g = length(sim.scene().fluid.gravity), H = sim.derived().referenceHeight;
-    const float rho0 = sim.scene().fluid.restDensity;
-    switch (f) {
-        case render::ColorField::Velocity: return {0.f, std::sqrt(2.f * g * H)};  // free fall from H
-        case render::ColorField::Pressure: return {0.f, rho0 * g * H};             // hydrostatic at the floor
-        case render::ColorField::Density: return {0.98f * rho0, 1.02f * rho0};
-        case render::ColorField::DensityError: return {-0.02f, 0.02f};
-        case render::ColorField::Boundary: return {0.f, 1.f};
-    }
-    return {0.f, 1.f};
 }
 
 render::OverlayRows overlayRows(const Simulation& sim, const std::string& gl) {
@@ -396,6 +341,7 @@ int renderCommand(const RenderOptions& o) {
         std::fprintf(stderr, "orilla render: %s: %s\n", o.run.scenePath.c_str(), e.what());
         std::fprintf(stderr, "orilla render: %ld frames written; the last good snapshot is kept in %s/snapshots\n",
                      k, out.c_str());
+        runner.markDiverged(e.what());
         exitCode = 3;
     }
     if (exitCode == 0) runner.finish();

@@ -297,6 +297,11 @@ void Runner::writeStatus(const std::string& status, const std::string& message) 
     writeFileAtomic((fs::path(m_out) / "run.json").string(), run.dump(2) + "\n");
 }
 
+void Runner::markDiverged(const std::string& message) {
+    std::fflush(m_metrics);
+    writeStatus("diverged", message);
+}
+
 void Runner::finish() {
     writeSnapshot();
     writeStatus("completed", "");
@@ -320,12 +325,11 @@ int Runner::run() {
         while (advance()) {
         }
     } catch (const DivergenceError& e) {
-        std::fflush(m_metrics);
         if (m_tty && !m_opt.quiet) std::fprintf(stderr, "\n");
         std::fprintf(stderr, "orilla run: %s: %s\n", m_opt.scenePath.c_str(), e.what());
         std::fprintf(stderr, "orilla run: the last good snapshot is kept in %s/snapshots\n",
                      m_out.c_str());
-        writeStatus("diverged", e.what());
+        markDiverged(e.what());
         return 3;
     }
     finish();

@@ -26,6 +26,9 @@ public:
     bool advance();
     bool finished() const;
     void finish();  // final snapshot and summary
+    // After advance() threw a DivergenceError: metrics flushed, run.json says diverged (the last
+    // good snapshot stays).
+    void markDiverged(const std::string& message);
 
     Simulation& simulation() { return *m_sim; }
     const std::string& outDir() const { return m_out; }

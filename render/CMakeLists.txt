@@ -18,8 +18,10 @@ set(ORILLA_RENDER_KERNEL_SOURCES particle_pack.cpp)
 add_library(orilla_render STATIC
   ${ORILLA_RENDER_KERNEL_SOURCES}
   camera.cpp
+  canvas.cpp
   egl_context.cpp
   image.cpp
+  plot.cpp
   renderer.cpp
   shader.cpp
   video_writer.cpp

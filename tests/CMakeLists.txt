@@ -15,11 +15,13 @@ add_executable(orilla_tests
   physics/martin_moyce_test.cpp
   physics/determinism_test.cpp
   app/cli_test.cpp
+  app/compare_test.cpp
   physics/parity_test.cpp
   physics/perea_cordero_physics_test.cpp
   physics/becker2009_test.cpp
   physics/near_wall_test.cpp
   render/render_test.cpp
+  render/plot_test.cpp
 )
 target_link_libraries(orilla_tests PRIVATE orilla_app GTest::gtest GTest::gtest_main)
 target_compile_definitions(orilla_tests PRIVATE

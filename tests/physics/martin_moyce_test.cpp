@@ -1,5 +1,5 @@
 // The martin_moyce preset (2-D, column a x 2a, a = 2.25 in, channel 15a, a/25) against Martin &
-// Moyce 1952 (tests/data/README.md): the surge front Z = x/a against T = t sqrt(2g/a) within
+// Moyce 1952 (assets/data/README.md): the surge front Z = x/a against T = t sqrt(2g/a) within
 // -5 %/+15 % for 1 <= T <= 3 and +-10 % for 2.2 <= T <= 3, and the front speed dZ/dT over
 // 2.2 <= T <= 3 within 10 % — the bands of the data README, kept as measured.
 #include <gtest/gtest.h>
@@ -22,7 +22,7 @@ using Curve = std::vector<std::pair<double, double>>;  // (T, Z)
 
 Curve readReference() {
     std::ifstream in(test::sourcePath(
-        "tests/data/martin_moyce_1952_surge_front_table_a2.25in_ocellaris.csv"));
+        "assets/data/martin_moyce_1952_surge_front_table_a2.25in_ocellaris.csv"));
     EXPECT_TRUE(in.good()) << "validation data missing";
     Curve c;
     std::string line;

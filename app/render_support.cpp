@@ -1,0 +1,63 @@
+#include "app/render_support.h"
+
+#include <cmath>
+#include <vector>
+
+#include "sim/core/memory.h"
+#include "sim/scene_loader.h"
+
+namespace orilla::app {
+
+// Boundary samples on the host with their fluid-side normals (the gradient of the signed distance
+// of their own boundary's surface), for the renderer's wall culling.
+void uploadBoundary(render::Renderer& r, Simulation& sim) {
+    const BoundaryView bv = sim.boundaryView();
+    std::vector<Vec4> x(bv.n);
+    std::vector<int> id(bv.n);
+    if (bv.n) {
+        memory::copyToHost(sim.backend(), x.data(), bv.x, bv.n * sizeof(Vec4));
+        memory::copyToHost(sim.backend(), id.data(), bv.boundaryId, bv.n * sizeof(int));
+    }
+    const SceneDesc& scene = sim.scene();
+    std::vector<Surface> surfaces;
+    for (const BoundaryDesc& d : scene.boundaries) {
+        Surface s;
+        s.min = d.box.min;
+        s.max = d.box.max;
+        s.inside = d.orientation == "inside";
+        s.faces = faceMask(d.faces);
+        s.dimension = scene.dimension;
+        surfaces.push_back(s);
+    }
+    const float h = 0.25f * sim.derived().boundarySpacing;
+    std::vector<Vec3> n(bv.n);
+    for (int i = 0; i < bv.n; ++i) {
+        const Surface& s = surfaces.at(id[i]);
+        const Vec3 p = xyz(x[i]);
+        Vec3 g;
+        for (int a = 0; a < 3; ++a) {
+            Vec3 e;
+            (a == 0 ? e.x : a == 1 ? e.y : e.z) = h;
+            (a == 0 ? g.x : a == 1 ? g.y : g.z) = s.signedDistance(p + e) - s.signedDistance(p - e);
+        }
+        const float len = length(g);
+        n[i] = len > 0 ? g / len : Vec3{};
+    }
+    r.setBoundary(x, n, 0.5f * sim.derived().boundarySpacing);
+}
+
+// Fixed over the animation (colours compare between frames), from the scene: hydrostatic scales.
+Range defaultRange(render::ColorField f, const Simulation& sim) {
+    const float g = length(sim.scene().fluid.gravity), H = sim.derived().referenceHeight;
+    const float rho0 = sim.scene().fluid.restDensity;
+    switch (f) {
+        case render::ColorField::Velocity: return {0.f, std::sqrt(2.f * g * H)};  // free fall from H
+        case render::ColorField::Pressure: return {0.f, rho0 * g * H};             // hydrostatic at the floor
+        case render::ColorField::Density: return {0.98f * rho0, 1.02f * rho0};
+        case render::ColorField::DensityError: return {-0.02f, 0.02f};
+        case render::ColorField::Boundary: return {0.f, 1.f};
+    }
+    return {0.f, 1.f};
+}
+
+}  // namespace orilla::app

@@ -1,0 +1,21 @@
+// What the commands that draw a simulation (`orilla render`, `orilla compare`) share: the
+// boundary samples handed to the renderer and the default colour range of a field.
+#pragma once
+
+#include "render/particle_pack.h"
+#include "render/renderer.h"
+#include "sim/simulation.h"
+
+namespace orilla::app {
+
+// The boundary samples with their fluid-side normals (for the renderer's wall culling).
+void uploadBoundary(render::Renderer& r, Simulation& sim);
+
+struct Range {
+    float lo, hi;
+};
+// Fixed over an animation (colours compare between frames and runs): the scene's hydrostatic
+// scales.
+Range defaultRange(render::ColorField f, const Simulation& sim);
+
+}  // namespace orilla::app
