@@ -785,8 +785,11 @@ int compareCommand(const CompareOptions& o) {
         render::writePng((fs::path(out) / "frames" / frameName(k)).string(), composite);
         if (video) video->add(composite);
     };
-    for (long k = 0; k < frameCount; ++k) {
-        const double next = double(k) / fps;
+    // Frames every 1/fps, and one at the end time when it is not on that grid.
+    const bool extra = double(frameCount - 1) / fps < end - 1e-9;
+    const long frames = frameCount + (extra ? 1 : 0);
+    for (long k = 0; k < frames; ++k) {
+        const double next = k < frameCount ? double(k) / fps : end;
         for (Method& m : methods) {
             Simulation& sim = m.runner->simulation();
             if (m.diverged) continue;
@@ -801,7 +804,7 @@ int compareCommand(const CompareOptions& o) {
         }
         renderFrame(k);
         if (!o.run.quiet) {
-            std::fprintf(stderr, "%sframe %ld/%ld  t %.3f s  %.0f s wall%s", tty ? "\r" : "", k + 1, frameCount, next,
+            std::fprintf(stderr, "%sframe %ld/%ld  t %.3f s  %.0f s wall%s", tty ? "\r" : "", k + 1, frames, next,
                          wallSeconds() - wall0, tty ? "   " : "\n");
         }
     }
@@ -827,7 +830,7 @@ int compareCommand(const CompareOptions& o) {
     info["scene"] = o.run.scenePath;
     info["overrides"] = o.run.overrides;
     info["methods"] = o.methods;
-    info["frames"] = frameCount;
+    info["frames"] = frames;
     info["fps"] = fps;
     info["size"] = {o.width, o.height};
     info["color"] = render::colorFieldName(field);
@@ -839,7 +842,7 @@ int compareCommand(const CompareOptions& o) {
     writeFileAtomic(out + "/compare.json", info.dump(2) + "\n");
     if (!o.run.quiet)
         std::fprintf(stderr, "compared %zu methods over %ld frames in %.1f s -> %s/report.md, compare.png%s\n",
-                     methods.size(), frameCount, wallSeconds() - wall0, out.c_str(), video ? ", compare.mp4" : "");
+                     methods.size(), frames, wallSeconds() - wall0, out.c_str(), video ? ", compare.mp4" : "");
     return 0;
 }
 
