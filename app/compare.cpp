@@ -92,7 +92,8 @@ struct Region {
 };
 
 // The floor corner at x min of the first container (the wall region where the methods differ
-// most), magnified: 6 spacings each side.
+// most), magnified: 6 spacings each side. In 3-D, on the container's y face nearer the camera
+// (which the renderer culls), so that the magnified corner is seen from outside the fluid.
 Region defaultRegion(const SceneDesc& s, float aspect) {
     Region r;
     r.halfHeight = 6.f * s.fluid.spacing;
@@ -102,7 +103,8 @@ Region defaultRegion(const SceneDesc& s, float aspect) {
             box = b.box;
             break;
         }
-    const float y = s.dimension == 2 ? 0.f : 0.5f * (box.min.y + box.max.y);
+    const bool cameraAtMinusY = std::sin(s.camera.azimuth * 3.14159265f / 180.f) < 0.f;
+    const float y = s.dimension == 2 ? 0.f : (cameraAtMinusY ? box.min.y : box.max.y);
     r.centre = Vec3{box.min.x + 0.75f * r.halfHeight * aspect, y, box.min.z + 0.75f * r.halfHeight};
     return r;
 }
@@ -116,6 +118,7 @@ render::Camera regionCamera(const CameraDesc& sceneCamera, const Region& r, floa
 
 struct Layout {
     int cols = 1, rows = 1, panelW = 0, panelH = 0, insetW = 0, insetH = 0, strip = 0, scale = 1;
+    int titleScale = 1;  // one size for every panel's title: the largest at which all fit
 };
 
 Layout layoutFor(int n, int width, int height) {
@@ -168,8 +171,7 @@ render::Image drawPanel(Method& m, const Layout& l, const render::Camera& view,
 
     // Name and state.
     const int sc = l.scale;
-    const int titleScale = render::textWidth(m.title, 2 * sc) <= l.panelW - 16 * sc ? 2 * sc : sc;
-    render::drawLabel(panel, m.title, 8 * sc, 6 * sc, titleScale);
+    render::drawLabel(panel, m.title, 8 * sc, 6 * sc, l.titleScale);
     std::string state = fmt("t = %.3f s", sim.time()) + "   step " + std::to_string(sim.stepIndex()) +
                         "   behind a wall: " + std::to_string(sim.stats().penetrating);
     render::drawLabel(panel, state, 8 * sc, 24 * sc, sc);
@@ -706,7 +708,11 @@ int compareCommand(const CompareOptions& o) {
     const SceneDesc& first = methods.front().scene;
     const render::ColorField field = render::parseColorField(o.color.value_or("pressure"));
     const int fps = o.fps.value_or(first.output.fps);
-    const Layout layout = layoutFor(int(methods.size()), o.width, o.height);
+    Layout layout = layoutFor(int(methods.size()), o.width, o.height);
+    layout.titleScale = 2 * layout.scale;
+    for (const Method& m : methods)
+        if (render::textWidth(m.title, layout.titleScale) > layout.panelW - 16 * layout.scale)
+            layout.titleScale = layout.scale;
     const std::string out = o.run.outDir.empty() ? "out/compare_" + first.name : o.run.outDir;
     const double end = o.run.time.value_or(first.time.duration);
 
