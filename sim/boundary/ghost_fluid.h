@@ -16,6 +16,7 @@ namespace orilla {
 // u_a the wall's velocity.
 struct WallPlanes {
     int count = 0;
+    int obstacle = -1;  // the index of the plane of a mesh or obstacle box (-1: none)
     Vec3 n[3], u[3];
     float c[3] = {0, 0, 0};
     SPH_HOST_DEVICE void add(Vec3 normal, Vec3 x, float phi, Vec3 velocity) {
@@ -62,24 +63,28 @@ struct GhostFluid {
     SurfaceList surfaces;
     GridView grid;                  // the fluid's, on xEval
     const Vec4* xEval = nullptr;
-    // Per particle at xEval, from the model's prepare pass (SurfaceList::nearestPlane): the
-    // nearest surface's (grad phi, phi) and its index (-1 beyond the support).
+    // Per particle at xEval, from the model's prepare pass (SurfaceList::nearestPlaneAndObstacle):
+    // the nearest surface's (grad phi, phi), and the nearest mesh or obstacle box within the
+    // support (its index; -(index + 2) when a container face is nearer; -1: none).
     const Vec4* plane = nullptr;
-    const int* nearest = nullptr;
+    const int* obstacle = nullptr;
     const float* p = nullptr;
     float mass = 0, restDensity = 1000;
     Vec3 gravity;                   // of the hydrostatic continuation (y dropped in 2-D)
     CubicSpline kernel;
+    bool flat = false;              // 2-D: normals without y
 
     static GhostFluid make(const SurfaceList& surfaces, const GridView& grid, const FluidView& f,
-                           const Vec4* plane, const int* nearest, float restDensity, Vec3 gravity,
-                           const CubicSpline& kernel) {
-        return GhostFluid{surfaces, grid, f.xEval, plane, nearest, f.p, f.mass, restDensity,
-                          gravity, kernel};
+                           const Vec4* plane, const int* obstacle, float restDensity, Vec3 gravity,
+                           const CubicSpline& kernel, bool flat) {
+        return GhostFluid{surfaces, grid, f.xEval, plane, obstacle, f.p, f.mass, restDensity,
+                          gravity, kernel, flat};
     }
 
     // The planes of the walls within the support of particle i at its evaluation point: the
-    // faces of a container box, and the nearest plane of a mesh or obstacle.
+    // faces of a container box, and the tangent plane of the nearest mesh or obstacle box within
+    // the support — also where a container face is nearer (a particle in the corner between a
+    // tank wall and an obstacle: without it, that particle had no obstacle ghosts at all).
     SPH_HOST_DEVICE WallPlanes planesNear(int i) const {
         WallPlanes w;
         const float far = kernel.supportRadius;
@@ -87,13 +92,18 @@ struct GhostFluid {
         const Vec3 xe = xyz(xEval[i]);
         for (int s = 0; s < surfaces.count; ++s) {
             const Surface& S = surfaces.items[s];
-            if (S.kind == 0 && S.inside) {
+            if (S.kind == 0 && S.inside)
                 S.forEachWallFace(xe, [&](float phi, Vec3 n) {
                     if (phi < far) w.add(n, xe, phi, S.velocity);
                 });
-            } else if (s == nearest[i]) {
-                w.add(xyz(plane[i]), xe, plane[i].w, S.velocity);
-            }
+        }
+        const int o = obstacle[i];
+        if (o != -1 && w.count < 3) {
+            const int s = o >= 0 ? o : -o - 2;
+            const Surface& S = surfaces.items[s];
+            w.obstacle = w.count;
+            if (o >= 0) w.add(xyz(plane[i]), xe, plane[i].w, S.velocity);
+            else w.add(S.unitNormal(xe, 1e-3f * far, flat), xe, S.signedDistance(xe), S.velocity);
         }
         return w;
     }
@@ -107,6 +117,11 @@ struct GhostFluid {
         const Vec3 xe = xyz(xEval[i]);
         for (int mask = 1; mask < (1 << w.count); ++mask) {
             if (!w.orthogonal(mask)) continue;
+            // An image across the tangent plane of a mesh or an obstacle box must lie in solid:
+            // near a convex edge the plane extends past the face, and an image there would lie
+            // where real fluid is (counted twice: 15 % compression at the top edge of a step,
+            // docs/method.md, "The ghost fluid"). A container face's images always lie outside.
+            const bool solidOnly = w.obstacle >= 0 && (mask & (1 << w.obstacle));
             grid.forEachCandidateRange(w.reflect(xe, mask), [&](int b, int e) {
                 for (int j = b; j < e; ++j) {
                     // Only fluid in front of the planes is mirrored: beyond a convex edge of a
@@ -115,7 +130,9 @@ struct GhostFluid {
                     if (!w.inFront(xyz(at[j]), mask)) continue;
                     const Vec3 g = w.reflect(xyz(at[j]), mask);
                     const float r2 = length2(x - g);
-                    if (r2 < kernel.supportRadius2) visit(g, j, r2, w, mask);
+                    if (!(r2 < kernel.supportRadius2)) continue;
+                    if (solidOnly && !(surfaces.signedDistance(g) < 0.f)) continue;
+                    visit(g, j, r2, w, mask);
                 }
             });
         }

@@ -32,7 +32,7 @@ public:
         const float far = m_kernel.supportRadius, e = 1e-3f * far;
         const bool flat = m_scene.dimension == 2;
         parallelFor(backend, "oger2006.planes", f.n, SPH_LAMBDA(int i) {
-            plane[i] = surfaces.nearestPlane(xyz(xEval[i]), e, flat, far, nearest + i);
+            plane[i] = surfaces.nearestPlaneAndObstacle(xyz(xEval[i]), e, flat, far, nearest + i);
         });
     }
     BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const override {
@@ -40,7 +40,7 @@ public:
         Oger2006Terms t;
         t.ghosts = GhostFluid::make(wall.surfaces, m_grid, m_fluid, m_plane.data(), m_nearest.data(),
                                     m_scene.fluid.restDensity,
-                                    p.hydrostatic ? gravityOf(m_scene) : Vec3{}, kernel);
+                                    p.hydrostatic ? gravityOf(m_scene) : Vec3{}, kernel, flat());
         t.v = m_fluid.v;
         t.rho = m_fluid.rho;
         t.noSlip = p.slip == "no_slip";
@@ -55,7 +55,9 @@ private:
     CubicSpline m_kernel;
     FluidView m_fluid;
     GridView m_grid;
-    // Per particle at xEval: (grad phi, phi) of the nearest surface, and its index.
+    bool flat() const { return m_scene.dimension == 2; }
+    // Per particle at xEval: (grad phi, phi) of the nearest surface, and the nearest obstacle
+    // (SurfaceList::nearestPlaneAndObstacle).
     Buffer<Vec4> m_plane;
     Buffer<int> m_nearest;
 };

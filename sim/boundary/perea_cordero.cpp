@@ -133,7 +133,7 @@ public:
         t.kernel = kernel;
         t.ghosts = GhostFluid::make(wall.surfaces, m_fluidGrid, m_fluid, m_plane.data(),
                                     m_nearest.data(), m_scene.fluid.restDensity, gravityOf(m_scene),
-                                    kernel);
+                                    kernel, m_scene.dimension == 2);
         return t;
     }
     bool needsGeometry() const {
@@ -191,7 +191,7 @@ private:
     // Per particle at the evaluation state (prepare): (grad gamma, gamma) and (grad phi, phi).
     Buffer<Vec4> m_fraction, m_plane;
     Buffer<Vec4> m_hydrostatic;  // hydrostatic wall force: the wall regions' gravity term at xEval
-    Buffer<int> m_nearest;       // ghost fluid: the index of the nearest surface at xEval
+    Buffer<int> m_nearest;       // ghost fluid: the nearest obstacle at xEval (nearestPlaneAndObstacle)
     FluidView m_fluid;      // the evaluation state's arrays (xEval; the ghost fluid reads p)
     GridView m_fluidGrid;   // on xEval
     Buffer<WallCondition> m_conditions;
@@ -239,7 +239,8 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridV
     const Vec4* xEval = f.xEval;
     parallelFor(backend, "perea_cordero.wall_geometry", f.n, SPH_LAMBDA(int i) {
         const Vec3 x = xyz(xEval[i]);
-        plane[i] = surfaces.nearestPlane(x, e, flat, far, nearest ? nearest + i : nullptr);
+        plane[i] = nearest ? surfaces.nearestPlaneAndObstacle(x, e, flat, far, nearest + i)
+                           : surfaces.nearestPlane(x, e, flat, far);
         if (hydrostatic) hydrostatic[i] = Vec4{};
         if (!fraction) return;
         if (!(plane[i].w < far)) {

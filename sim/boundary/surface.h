@@ -106,6 +106,24 @@ struct SurfaceList {
         const Vec3 n = unitOrZero(gradient(p, e, flat));
         return Vec4{n.x, n.y, n.z, phi};
     }
+    // nearestPlane, and in *obstacle the nearest mesh or obstacle box within `far` (the ghost
+    // fluid's tangent plane; a container's faces it takes analytically): its index s when it is
+    // also the nearest surface (the returned plane is its own), -(s + 2) when a container face is
+    // nearer (its plane is then evaluated where needed), -1 when none lies within `far`.
+    SPH_HOST_DEVICE Vec4 nearestPlaneAndObstacle(Vec3 p, float e, bool flat, float far, int* obstacle) const {
+        int best = -1, bestObstacle = -1;
+        float phi = 3.4e38f, phiObstacle = 3.4e38f;
+        for (int s = 0; s < count; ++s) {
+            const float d = items[s].signedDistance(p);
+            if (d < phi) phi = d, best = s;
+            const bool container = items[s].kind == 0 && items[s].inside;
+            if (!container && d < phiObstacle) phiObstacle = d, bestObstacle = s;
+        }
+        *obstacle = !(phiObstacle < far) ? -1 : (bestObstacle == best ? best : -(bestObstacle + 2));
+        if (!(phi < far)) return Vec4{0.f, 0.f, 0.f, 3.4e38f};
+        const Vec3 n = unitOrZero(gradient(p, e, flat));
+        return Vec4{n.x, n.y, n.z, phi};
+    }
 };
 
 }  // namespace orilla

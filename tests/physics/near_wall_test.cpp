@@ -22,6 +22,7 @@
 
 #include "sim/boundary/wall_fraction.h"
 #include "sim/probes.h"
+#include "sim/scene_loader.h"
 #include "sim/simulation.h"
 #include "tests/support/test_support.h"
 
@@ -386,5 +387,47 @@ TEST(StepRejection, AFailingStepIsRedoneAtHalfTheStep) {
         if (std::string(mode) == "on") {
             EXPECT_GT(rejectedSteps, 0);
         }
+    }
+}
+
+// A diagnostic, not a test: ORILLA_DIAG_SCENE=path ORILLA_DIAG_TIME=T [ORILLA_DIAG_SET="k=v ..."]
+// runs a scene and prints the ten most compressed particles (rho/rho0 - 1 of the solver) with their
+// positions and distances from the surfaces, and up to ten particles behind a surface, to find
+// where a near-wall compression or a leak comes from.
+TEST(NearWall, DISABLED_WhereIsTheCompression) {
+    const char* path = std::getenv("ORILLA_DIAG_SCENE");
+    if (!path) GTEST_SKIP() << "set ORILLA_DIAG_SCENE";
+    const double until = std::getenv("ORILLA_DIAG_TIME") ? std::atof(std::getenv("ORILLA_DIAG_TIME")) : 1.0;
+    std::vector<std::string> overrides;
+    if (const char* set = std::getenv("ORILLA_DIAG_SET")) {
+        std::istringstream in(set);
+        for (std::string kv; in >> kv;) overrides.push_back(kv);
+    }
+    const SceneDesc scene = loadScene(path, overrides);
+    Simulation sim(scene, Backend::Cpu);
+    while (sim.time() < until) sim.step();
+    const SimState st = sim.state();
+    const std::vector<float> rho = sim.density();
+    const BoundaryView bv = sim.boundaryView();
+    std::vector<int> order(rho.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = int(i);
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return rho[a] > rho[b]; });
+    const float dp = scene.fluid.spacing, rho0 = scene.fluid.restDensity;
+    for (int k = 0; k < 10 && k < int(order.size()); ++k) {
+        const int i = order[k];
+        const Vec3 x = xyz(st.x[i]);
+        std::printf("  %+.2f %%  at (%.4f, %.4f, %.4f), phi %.2f dp;", 100 * (rho[i] / rho0 - 1), x.x, x.y, x.z,
+                    bv.surfaces.signedDistance(x) / dp);
+        for (int s = 0; s < bv.surfaces.count; ++s)
+            std::printf(" phi_%d %.2f dp", s, bv.surfaces.items[s].signedDistance(x) / dp);
+        std::printf("\n");
+    }
+    int shown = 0;
+    for (size_t i = 0; i < rho.size() && shown < 10; ++i) {
+        const Vec3 x = xyz(st.x[i]);
+        const float phi = bv.surfaces.signedDistance(x);
+        if (phi >= 0.f) continue;
+        std::printf("  behind a surface: (%.4f, %.4f, %.4f), phi %.2f dp\n", x.x, x.y, x.z, phi / dp);
+        ++shown;
     }
 }
