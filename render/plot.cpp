@@ -111,10 +111,24 @@ Image plot(const PlotSpec& spec) {
     drawText(img, spec.yLabel, 4 * scale, top - 12 * scale + 0, scale, ink);
     int widest = 0;
     for (const PlotSeries& s : spec.series) widest = std::max(widest, textWidth(s.label, scale));
-    int ly = top + 6 * scale;
-    const int lx = right - widest - 26 * scale;
+    // The legend goes in the corner of the plot area that covers the fewest data points.
+    const int legendW = widest + 30 * scale, legendH = int(spec.series.size()) * 10 * scale + 4 * scale;
+    int lx = right - legendW + 4 * scale, ly = top + 6 * scale;
+    long fewest = -1;
+    for (int corner = 0; corner < 4; ++corner) {
+        const int cx = corner % 2 ? left + 8 * scale : right - legendW + 4 * scale;
+        const int cy = corner < 2 ? top + 6 * scale : bottom - legendH - 4 * scale;
+        long covered = 0;
+        for (const PlotSeries& s : spec.series)
+            for (size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+                if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+                const float x = X(s.x[i]), y = Y(s.y[i]);
+                covered += x >= cx - 4 * scale && x <= cx + legendW && y >= cy - 3 * scale && y <= cy + legendH;
+            }
+        if (fewest < 0 || covered < fewest) fewest = covered, lx = cx, ly = cy;
+    }
     if (!spec.series.empty()) {
-        fillRect(img, lx - 4 * scale, ly - 3 * scale, right - 4 * scale,
+        fillRect(img, lx - 4 * scale, ly - 3 * scale, lx + legendW - 8 * scale,
                  ly + int(spec.series.size()) * 10 * scale + 1 * scale, Rgb{255, 255, 255}, 0.85f);
         for (const PlotSeries& s : spec.series) {
             if (s.line) drawLine(img, float(lx), float(ly + 3 * scale), float(lx + 16 * scale),
