@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <sstream>
 
@@ -91,6 +92,24 @@ std::vector<double> parseList(const std::string& flag, const std::string& text) 
     }
     if (out.empty()) throw Error(flag + ": empty list");
     return out;
+}
+
+std::pair<int, int> parseSize(const std::string& flag, const std::string& text, int minSide) {
+    int w = 0, h = 0;
+    char tail = 0;
+    if (std::sscanf(text.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < minSide || h < minSide ||
+        w > 16384 || h > 16384)
+        throw Error(flag + ": expected WxH with " + std::to_string(minSide) + " <= W, H <= 16384, got '" +
+                    text + "'");
+    return {w, h};
+}
+
+std::pair<float, float> parseRange(const std::string& flag, const std::string& text) {
+    float lo = 0, hi = 0;
+    char tail = 0;
+    if (std::sscanf(text.c_str(), "%f,%f%c", &lo, &hi, &tail) != 2 || !(hi > lo))
+        throw Error(flag + ": expected MIN,MAX with MIN < MAX, got '" + text + "'");
+    return {lo, hi};
 }
 
 }  // namespace orilla::app

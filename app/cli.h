@@ -4,6 +4,7 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace orilla::app {
@@ -39,6 +40,9 @@ struct RunOptions {
 // Parses one run option at the cursor; false if it is not one.
 bool parseRunOption(Args& args, RunOptions& o);
 std::vector<double> parseList(const std::string& flag, const std::string& text);
+// "WxH" with minSide <= W, H <= 16384, and "MIN,MAX" with MIN < MAX; errors name the flag.
+std::pair<int, int> parseSize(const std::string& flag, const std::string& text, int minSide);
+std::pair<float, float> parseRange(const std::string& flag, const std::string& text);
 
 // Seconds on a steady clock (progress lines, ETA, benchmark timing).
 double wallSeconds();

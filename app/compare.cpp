@@ -10,6 +10,7 @@
 #include <fstream>
 #include <memory>
 #include <sstream>
+#include <tuple>
 
 #include "app/embedded_data.h"
 #include "app/render_support.h"
@@ -218,6 +219,7 @@ struct Summary {
     double windowStart = 0;
     double firstLayerGap = NAN, densityNearWall = NAN, densityBulk = NAN, kinetic = NAN;
     std::vector<double> counts;  // floor profile: count within k dp against the bulk's, k = 1..6
+    std::vector<double> countK;  // the k of counts
     double layerSpacing = NAN;
     double pressureBias = NAN, pressureNoise = NAN, wallSensor = NAN;
     double frontError = NAN, frontSpeedRatio = NAN;
@@ -299,7 +301,8 @@ Summary summarise(const Method& m, const std::string& dir) {
         if (p.type != "wall_profile") continue;
         for (int k = 1; k <= 6; ++k)
             r.counts.push_back(meanOver(metrics.column(p.name + "_count_" + std::to_string(k) + "dp"), r.t,
-                                        r.windowStart));
+                                        r.windowStart)),
+                r.countK.push_back(k);
         r.layerSpacing = meanOver(metrics.column(p.name + "_layer_spacing"), r.t, r.windowStart);
         if (fs::exists(dir + "/profiles.csv")) {
             // profiles.csv names the probe in a text column: read its rows by the bin edges.
@@ -451,67 +454,38 @@ std::vector<std::pair<std::string, std::string>> writePlots(const std::string& o
         render::writePng(out + "/plots/" + name, render::plot(spec));
         files.emplace_back("plots/" + name, caption);
     };
-    {
+    // One series per method, from two of its Summary's vectors.
+    auto perMethod = [&](const char* title, const char* xLabel, const char* yLabel,
+                         std::vector<double> Summary::*x, std::vector<double> Summary::*y, bool markers,
+                         std::optional<double> reference) {
         render::PlotSpec p;
-        p.title = "kinetic energy";
-        p.xLabel = "t [s]";
-        p.yLabel = "E_k [J]";
-        for (size_t i = 0; i < ms.size(); ++i)
-            p.series.push_back({ms[i].label, ss[i].t, ss[i].kineticSeries, render::seriesColor(int(i))});
-        save("kinetic_energy.png", "Kinetic energy (a settled tank: dispersion; a dam break: damping)", p);
-    }
-    {
-        render::PlotSpec p;
-        p.title = "largest compression within 2 dp of a wall";
-        p.xLabel = "t [s]";
-        p.yLabel = "max(rho/rho0 - 1)";
-        for (size_t i = 0; i < ms.size(); ++i)
-            p.series.push_back({ms[i].label, ss[i].t, ss[i].nearWallSeries, render::seriesColor(int(i))});
-        save("near_wall_density.png", "Largest compression in the near-wall zone (within 2 dp of a surface)", p);
-    }
-    {
-        render::PlotSpec p;
-        p.title = "near-wall number density (window mean)";
-        p.xLabel = "distance from the wall [dp]";
-        p.yLabel = "n(d) / n0";
-        p.yReference = 1.0;
+        p.title = title;
+        p.xLabel = xLabel;
+        p.yLabel = yLabel;
+        p.yReference = reference;
         for (size_t i = 0; i < ms.size(); ++i) {
-            render::PlotSeries s{ms[i].label, ss[i].profileD, ss[i].profileN, render::seriesColor(int(i))};
-            s.markers = true;
+            render::PlotSeries s{ms[i].label, ss[i].*x, ss[i].*y, render::seriesColor(int(i))};
+            s.markers = markers;
             p.series.push_back(s);
         }
-        save("near_wall_profile.png", "Number density against the distance from the floor, bins of 0.25 dp "
-                                      "(a resting fluid is layered: compare the integrated counts)", p);
-    }
-    {
-        render::PlotSpec p;
-        p.title = "particles within k dp of the floor against the bulk's (window mean)";
-        p.xLabel = "k [dp]";
-        p.yLabel = "count / bulk";
-        p.yReference = 1.0;
-        for (size_t i = 0; i < ms.size(); ++i) {
-            std::vector<double> k;
-            for (size_t j = 0; j < ss[i].counts.size(); ++j) k.push_back(double(j + 1));
-            render::PlotSeries s{ms[i].label, k, ss[i].counts, render::seriesColor(int(i))};
-            s.markers = true;
-            p.series.push_back(s);
-        }
-        save("near_wall_counts.png", "Integrated near-wall counts of the floor: a film shows above 1, a gap "
-                                     "(a stand-off, an empty strip) below", p);
-    }
-    {
-        render::PlotSpec p;
-        p.title = "pressure against rho0 g (h - z) (window mean)";
-        p.xLabel = "height above the floor [dp]";
-        p.yLabel = "error [% of rho0 g H]";
-        p.yReference = 0.0;
-        for (size_t i = 0; i < ms.size(); ++i) {
-            render::PlotSeries s{ms[i].label, ss[i].probeZ, ss[i].probeError, render::seriesColor(int(i))};
-            s.markers = true;
-            p.series.push_back(s);
-        }
-        save("hydrostatic_pressure.png", "Interior pressure probes against the hydrostatic pressure", p);
-    }
+        return p;
+    };
+    save("kinetic_energy.png", "Kinetic energy (a settled tank: dispersion; a dam break: damping)",
+         perMethod("kinetic energy", "t [s]", "E_k [J]", &Summary::t, &Summary::kineticSeries, false, {}));
+    save("near_wall_density.png", "Largest compression in the near-wall zone (within 2 dp of a surface)",
+         perMethod("largest compression within 2 dp of a wall", "t [s]", "max(rho/rho0 - 1)", &Summary::t,
+                   &Summary::nearWallSeries, false, {}));
+    save("near_wall_counts.png", "Integrated near-wall counts of the floor: a film shows above 1, a gap "
+                                 "(a stand-off, an empty strip) below",
+         perMethod("particles within k dp of the floor against the bulk's (window mean)", "k [dp]",
+                   "count / bulk", &Summary::countK, &Summary::counts, true, 1.0));
+    save("near_wall_profile.png", "Number density against the distance from the floor, bins of 0.25 dp "
+                                  "(a resting fluid is layered: compare the integrated counts)",
+         perMethod("near-wall number density (window mean)", "distance from the wall [dp]", "n(d) / n0",
+                   &Summary::profileD, &Summary::profileN, true, 1.0));
+    save("hydrostatic_pressure.png", "Interior pressure probes against the hydrostatic pressure",
+         perMethod("pressure against rho0 g (h - z) (window mean)", "height above the floor [dp]",
+                   "error [% of rho0 g H]", &Summary::probeZ, &Summary::probeError, true, 0.0));
     {
         render::PlotSpec p;
         p.title = "surge front";
@@ -648,21 +622,15 @@ CompareOptions parseCompareOptions(int argc, char** argv) {
                 if (!m.empty()) o.methods.push_back(m);
             if (o.methods.empty()) throw Error("--methods: an empty list");
         } else if (a == "--size") {
-            const std::string v = args.value("--size");
-            int w = 0, h = 0;
-            char tail = 0;
-            if (std::sscanf(v.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 64 || h < 64 || w > 16384 || h > 16384)
-                throw Error("--size: expected WxH with 64 <= W, H <= 16384, got '" + v + "'");
-            o.width = w, o.height = h;
+            std::tie(o.width, o.height) = parseSize("--size", args.value("--size"), 64);
         } else if (a == "--fps") {
             o.fps = int(args.integer("--fps", 1));
         } else if (a == "--color") {
             o.color = args.value("--color");
             render::parseColorField(*o.color);
         } else if (a == "--range") {
-            const std::vector<double> r = parseList("--range", args.value("--range"));
-            if (r.size() != 2 || !(r[1] > r[0])) throw Error("--range: expected MIN,MAX with MIN < MAX");
-            o.rangeMin = float(r[0]), o.rangeMax = float(r[1]);
+            const auto [lo, hi] = parseRange("--range", args.value("--range"));
+            o.rangeMin = lo, o.rangeMax = hi;
         } else if (a == "--region") {
             const std::vector<double> r = parseList("--region", args.value("--region"));
             if (r.size() != 4 || !(r[3] > 0)) throw Error("--region: expected X,Y,Z,HALF_HEIGHT with HALF_HEIGHT > 0");

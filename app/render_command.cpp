@@ -97,23 +97,14 @@ RenderOptions parseRenderOptions(int argc, char** argv) {
         } else if (a == "--fps") {
             o.fps = int(args.integer("--fps", 1));
         } else if (a == "--size") {
-            const std::string v = args.value("--size");
-            int w = 0, h = 0;
-            char tail = 0;
-            if (std::sscanf(v.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 16 || h < 16 ||
-                w > 16384 || h > 16384)
-                throw Error("--size: expected WxH with 16 <= W, H <= 16384, got '" + v + "'");
+            const auto [w, h] = parseSize("--size", args.value("--size"), 16);
             o.width = w;
             o.height = h;
         } else if (a == "--color") {
             o.color = args.value("--color");
             render::parseColorField(*o.color);
         } else if (a == "--range") {
-            const std::string v = args.value("--range");
-            float lo = 0, hi = 0;
-            char tail = 0;
-            if (std::sscanf(v.c_str(), "%f,%f%c", &lo, &hi, &tail) != 2 || !(hi > lo))
-                throw Error("--range: expected MIN,MAX with MIN < MAX, got '" + v + "'");
+            const auto [lo, hi] = parseRange("--range", args.value("--range"));
             o.rangeMin = lo;
             o.rangeMax = hi;
         } else if (a == "--overlay") {

@@ -54,13 +54,7 @@ public:
         parallelFor(backend, "becker2009.wall_geometry", f.n, SPH_LAMBDA(int i) {
             const Vec3 x = xyz(xEval[i]);
             plane[i] = surfaces.nearestPlane(x, e, flat, far);
-            if (!fraction) return;
-            if (!(plane[i].w < far)) {
-                fraction[i] = Vec4{0.f, 0.f, 0.f, 1.f};
-                return;
-            }
-            const FractionAndGradient g = table.fraction(surfaces, x);
-            fraction[i] = Vec4{g.gradient.x, g.gradient.y, g.gradient.z, g.value};
+            if (fraction) fraction[i] = table.packedFraction(surfaces, x, plane[i].w, far);
         });
     }
     BoundaryTerms terms(const BoundaryView&, const CubicSpline& kernel) const override {

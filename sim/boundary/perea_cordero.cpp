@@ -243,13 +243,8 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridV
                            : surfaces.nearestPlane(x, e, flat, far);
         if (hydrostatic) hydrostatic[i] = Vec4{};
         if (!fraction) return;
-        if (!(plane[i].w < far)) {
-            fraction[i] = Vec4{0.f, 0.f, 0.f, 1.f};
-            return;
-        }
-        const FractionAndGradient g = table.fraction(surfaces, x);
-        fraction[i] = Vec4{g.gradient.x, g.gradient.y, g.gradient.z, g.value};
-        if (withHydrostatic) hydrostatic[i] = toVec4(table.hydrostaticWallAccel(gravity, surfaces, x, flat));
+        fraction[i] = table.packedFraction(surfaces, x, plane[i].w, far);
+        if (withHydrostatic && plane[i].w < far) hydrostatic[i] = toVec4(table.hydrostaticWallAccel(gravity, surfaces, x, flat));
     });
 }
 

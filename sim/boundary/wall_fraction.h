@@ -151,6 +151,13 @@ struct WallFraction {
         for (int s = 0; s < list.count; ++s) out = out * fraction(list.items[s], x);
         return out;
     }
+    // (grad gamma, gamma) packed for a per-particle array; a particle whose nearest surface lies
+    // at phi >= far (the support radius) has its whole kernel in the fluid.
+    SPH_HOST_DEVICE Vec4 packedFraction(const SurfaceList& list, Vec3 x, float phi, float far) const {
+        if (!(phi < far)) return Vec4{0.f, 0.f, 0.f, 1.f};
+        const FractionAndGradient g = fraction(list, x);
+        return Vec4{g.gradient.x, g.gradient.y, g.gradient.z, g.value};
+    }
 };
 
 }  // namespace orilla

@@ -1,5 +1,5 @@
 // `orilla compare` as a user meets it (small, for CI): every method in its own `orilla run`
-// folder, the picture at the requested size, frames, report.md with a row per method, a
+// folder, the picture at the requested size, frames, the video (when built with FFmpeg), report.md with a row per method, a
 // metrics.csv row per method with the near-wall and hydrostatic columns filled from the scene's
 // probes, the step sweep, and bad input refused before any output exists.
 #include <gtest/gtest.h>
@@ -9,6 +9,7 @@
 
 #include "app/table.h"
 #include "render/image.h"
+#include "render/video_writer.h"
 #include "tests/support/test_support.h"
 
 namespace fs = std::filesystem;
@@ -21,7 +22,7 @@ TEST(Compare, WritesThePictureTheReportAndARunFolderPerMethod) {
     std::string log;
     ASSERT_EQ(test::runOrilla("compare " + test::sourcePath("assets/scenes/compare/tank.json") +
                                   " --set fluid.spacing=0.015 --time 0.6 --fps 5 --size 480x270"
-                                  " --dt-sweep 0.002,0.004,1 --sweep-time 0.02 --no-video --quiet --out " + out,
+                                  " --dt-sweep 0.002,0.004,1 --sweep-time 0.02 --quiet --out " + out,
                               &log),
               0) << log;
     const render::Image picture = render::readPng(out + "/compare.png");
@@ -43,6 +44,15 @@ TEST(Compare, WritesThePictureTheReportAndARunFolderPerMethod) {
                               "Akinci 2012 (boundary particles)", "Largest stable fixed"})
         EXPECT_NE(report.find(title), std::string::npos) << title;
     EXPECT_TRUE(fs::exists(out + "/plots/near_wall_counts.png"));
+    if (render::VideoWriter::available()) {  // the four methods in sync: a finished H.264 file
+        const std::string mp4 = test::readText(out + "/compare.mp4");
+        ASSERT_GT(mp4.size(), 100u);
+        EXPECT_EQ(mp4.substr(4, 4), "ftyp");
+        EXPECT_NE(mp4.find("moov"), std::string::npos);
+        EXPECT_NE(report.find("compare.mp4"), std::string::npos);
+    } else {
+        EXPECT_FALSE(fs::exists(out + "/compare.mp4"));
+    }
 
     const app::Table t = app::readTable(out + "/metrics.csv");
     ASSERT_EQ(t.rows.size(), 5u);

@@ -16,15 +16,6 @@ namespace {
 
 constexpr float kSpacing = 0.02f, kRf = 0.5f * kSpacing;
 
-BoundaryDesc wall(const std::string& name, Box box, std::vector<std::string> faces,
-                  const std::string& orientation) {
-    BoundaryDesc b;
-    b.name = name;
-    b.box = box;
-    b.faces = std::move(faces);
-    b.orientation = orientation;
-    return b;
-}
 
 SceneDesc baseScene(int dimension, float dt, bool gravity) {
     SceneDesc s;
@@ -58,10 +49,10 @@ TEST(Becker2009Shots, ParticlesAtThreeSupportsPerStepStopAtAFloorAndAThinPlate) 
                 s.fluidBlocks.push_back(
                     test::boxBlock(Box{lo, lo + Vec3{side, dim == 3 ? side : 0.f, side}}, v));
                 if (plate)
-                    s.boundaries.push_back(wall("plate", Box{Vec3{-1.f, -1.f, -kSpacing}, Vec3{1.f, 1.f, 0.f}},
+                    s.boundaries.push_back(test::boxWall("plate", Box{Vec3{-1.f, -1.f, -kSpacing}, Vec3{1.f, 1.f, 0.f}},
                                                 {}, "outside"));
                 else
-                    s.boundaries.push_back(wall("floor", Box{Vec3{-1.f, -1.f, 0.f}, Vec3{1.f, 1.f, 1.f}},
+                    s.boundaries.push_back(test::boxWall("floor", Box{Vec3{-1.f, -1.f, 0.f}, Vec3{1.f, 1.f, 1.f}},
                                                 {"-z"}, "inside"));
                 s.domain = Box{Vec3{-1.1f, -1.1f, -0.5f}, Vec3{1.1f, 1.1f, 1.1f}};
                 Simulation sim(s, Backend::Cpu);
@@ -90,7 +81,7 @@ TEST(Becker2009Contact, RestitutionAndSlipScaleTheNormalAndTangentialVelocity) {
             const Vec3 v{0.3f, 0.f, -1.f};
             const float z = kRf + 0.5f * 1.f * s.time.dt;  // half a step above contact
             s.fluidBlocks.push_back(test::boxBlock(Box{Vec3{0.f, 0.f, z - kRf}, Vec3{kSpacing, 0.f, z + kRf}}, v));
-            s.boundaries.push_back(wall("floor", Box{Vec3{-1.f, 0.f, 0.f}, Vec3{1.f, 0.f, 1.f}}, {"-z"}, "inside"));
+            s.boundaries.push_back(test::boxWall("floor", Box{Vec3{-1.f, 0.f, 0.f}, Vec3{1.f, 0.f, 1.f}}, {"-z"}, "inside"));
             s.domain = Box{Vec3{-1.1f, 0.f, -0.5f}, Vec3{1.1f, 0.f, 1.1f}};
             Simulation sim(s, Backend::Cpu);
             ASSERT_EQ(sim.fluidCount(), 1);

@@ -19,15 +19,7 @@ namespace {
 constexpr float kSpacing = 0.02f, kRf = 0.5f * kSpacing;
 constexpr float kLambda = 3.05f * kRf;  // R_f + R_c + delta
 
-BoundaryDesc boxWall(const std::string& name, Box box, std::vector<std::string> faces,
-                     const std::string& orientation = "inside") {
-    BoundaryDesc b;
-    b.name = name;
-    b.box = box;
-    b.faces = std::move(faces);
-    b.orientation = orientation;
-    return b;
-}
+using test::boxWall;
 
 // A 2-D scene with the Perea-Cordero boundary; fluid blocks and walls are added by each test.
 SceneDesc baseScene(float dt, bool gravity = true) {

@@ -62,6 +62,16 @@ int runOrilla(const std::string& args, std::string* output, const std::string& e
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+BoundaryDesc boxWall(const std::string& name, Box box, std::vector<std::string> faces,
+                     const std::string& orientation) {
+    BoundaryDesc b;
+    b.name = name;
+    b.box = box;
+    b.faces = std::move(faces);
+    b.orientation = orientation;
+    return b;
+}
+
 FluidBlock boxBlock(const Box& box, Vec3 velocity) {
     FluidBlock b;
     b.box = box;

@@ -18,5 +18,8 @@ std::string readText(const std::string& path);
 int runOrilla(const std::string& args, std::string* output = nullptr, const std::string& env = "");
 // A box fluid block with an initial velocity (no mesh).
 FluidBlock boxBlock(const Box& box, Vec3 velocity = Vec3{});
+// A box boundary with the given wall faces ("-z", ...); orientation inside (a container) or outside.
+BoundaryDesc boxWall(const std::string& name, Box box, std::vector<std::string> faces,
+                     const std::string& orientation = "inside");
 
 }  // namespace orilla::test
