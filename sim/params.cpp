@@ -305,6 +305,8 @@ ParamTable makeSceneTable() {
              "Monaghan artificial-viscosity alpha of the fluid-ghost pairs");
     b.flag("boundary.oger2006.hydrostatic", ACCESS(SceneDesc, boundary.oger2006.hydrostatic),
            "ghost pressure p_j + rho0 g.(x_G - x_j) (off: p_j)");
+    b.choice("boundary.oger2006.planes", ACCESS(SceneDesc, boundary.oger2006.planes), {"exact", "samples"},
+             "mirror planes: the exact geometry's, or least-squares fits to the boundary samples per surface");
 
     b.choice("boundary.becker2009.density", ACCESS(SceneDesc, boundary.becker2009.density),
              {"kernel_fraction", "shepard"},
@@ -318,6 +320,8 @@ ParamTable makeSceneTable() {
               1, 10, "detection passes of the direct forcing's predictor-corrector");
     b.flag("boundary.becker2009.solver_contact", ACCESS(SceneDesc, boundary.becker2009.solverContact),
            "the PCISPH prediction holds particles at the contact distance");
+    b.choice("boundary.becker2009.planes", ACCESS(SceneDesc, boundary.becker2009.planes), {"exact", "samples"},
+             "contact planes: the exact geometry's, or least-squares fits to the boundary samples per surface");
 
     // Perea-Cordero switches (docs/scene-format.md, "boundary.perea_cordero"; docs/method.md).
 #define PC(field) ACCESS(SceneDesc, boundary.pereaCordero.field)

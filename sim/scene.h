@@ -78,6 +78,7 @@ struct Oger2006Params {
     std::string slip = "free_slip";  // | no_slip: the ghosts' tangential velocity
     float alpha = 0.02f;             // Monaghan alpha of the ghost pairs
     bool hydrostatic = true;         // p_G = p_j + rho0 g.(x_G - x_j) (off: p_G = p_j)
+    std::string planes = "exact";    // | samples: the mirror planes from the exact geometry or fitted to the samples
 };
 
 // Becker 2009 direct forcing (docs/baselines.md, "Becker 2009").
@@ -87,6 +88,7 @@ struct Becker2009Params {
     float slip = 1.f;         // c_slip: the tangential velocity becomes c_slip v_t (1 = free slip)
     int maxIterations = 2;    // detection passes of the predictor-corrector
     bool solverContact = true;  // the PCISPH prediction holds particles at contact
+    std::string planes = "exact";  // | samples: the contact planes from the exact geometry or fitted to the samples
 };
 
 struct Akinci2012Params {

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "sim/boundary/boundary_model.h"
+#include "sim/boundary/plane_fit.h"
 #include "sim/boundary/wall_fraction.h"
 #include "sim/core/parallel.h"
 
@@ -124,6 +125,9 @@ void Becker2009Model::finish(StepContext& ctx) {
     const int maxIter = p.maxIterations;
     const bool flat = ctx.dimension == 2;
     const bool shepard = density() == BeckerDensity::Shepard;
+    const bool fitted = p.planes == "samples";  // the walls as particles (plane_fit.h)
+    const BoundaryView wall = ctx.boundary;
+    const CubicSpline kernel = ctx.kernel;
     parallelFor(ctx.backend, "becker2009.direct_forcing", f.n, SPH_LAMBDA(int i) {
         const Vec3 x0 = xyz(xStart[i]), vs = xyz(f.v[i]);
         Vec3 x = xyz(f.x[i]), v = vs;
@@ -131,19 +135,33 @@ void Becker2009Model::finish(StepContext& ctx) {
         uint32_t flags = 0;
         // The reference point of the planes.
         Vec3 ref = x0;
-        bool seen = surfaces.signedDistance(x0) < far;
+        // planes samples: the planes fitted to the samples within the support of ref.
+        FittedPlanes fp;
+        auto wallNear = [&](Vec3 q) {
+            if (!fitted) return surfaces.signedDistance(q) < far;
+            fp = fitPlanes(wall, kernel, q, flat);
+            return fp.count > 0;
+        };
+        bool seen = wallNear(x0);
         if (!seen) {
             const Vec3 s = x - x0;
             const int steps = static_cast<int>(ceilf(length(s) / (0.25f * far)));
             for (int k = 1; k <= steps && !seen; ++k) {
                 ref = x0 + s * (float(k) / float(steps));
-                seen = surfaces.signedDistance(ref) < far;
+                seen = wallNear(ref);
             }
         }
+        auto forEachPlane = [&](auto&& visit) {
+            if (!fitted) return forEachContactPlane(surfaces, ref, far, e, flat, visit);
+            for (int a = 0; a < fp.count; ++a) {
+                const Vec3 n = xyz(fp.plane[a]);
+                visit(ContactPlane{n, dot(n, ref) - fp.plane[a].w, surfaces.items[fp.boundary[a]].velocity});
+            }
+        };
         if (seen) {
             for (int iter = 0; iter < maxIter; ++iter) {
                 bool any = false;
-                forEachContactPlane(surfaces, ref, far, e, flat, [&](const ContactPlane& pl) {
+                forEachPlane([&](const ContactPlane& pl) {
                     const float dist = pl.phi + dot(pl.n, x - ref);
                     if (!(dist < contact)) return;
                     x += pl.n * (contact - dist);

@@ -19,11 +19,23 @@ struct BoundarySample {
     Vec3 position;
     int boundaryId = 0;
     int surfaceId = 0;
+    // A box's edge or corner sample lies on two or three faces: the others' ids, packed
+    // (second + 1) | (third + 1) << 16 (0: none), so that each face's plane fit has its edge.
+    int alsoSurfaces = 0;
 };
+
+// The surface ids of a sample: visit(id) for its own and those packed in alsoSurfaces.
+template <class Visit>
+SPH_HOST_DEVICE void forEachSurfaceOf(int surfaceId, int alsoSurfaces, Visit&& visit) {
+    visit(surfaceId);
+    if (alsoSurfaces & 0xffff) visit((alsoSurfaces & 0xffff) - 1);
+    if (alsoSurfaces >> 16) visit((alsoSurfaces >> 16) - 1);
+}
 
 // Samples the walls of `desc` (a box; meshes: sim/mesh/mesh_boundary.h) on a lattice of at most `spacing`, `offset` behind the surface
 // (outwards for a container, inwards for an obstacle). Edges and corners are sampled explicitly;
-// samples shared by two faces are kept once, by the first face. Deterministic.
+// samples shared by two faces are kept once, by the first face (the others' ids in alsoSurfaces).
+// Deterministic.
 std::vector<BoundarySample> sampleBox(const BoundaryDesc& desc, int boundaryId, int firstSurfaceId,
                                       float spacing, float offset, int dimension);
 unsigned faceMask(const std::vector<std::string>& faces);
@@ -33,6 +45,7 @@ struct BoundaryView {
     const Vec4* x = nullptr;  // w = the sample's volume (Akinci) or 0
     const int* boundaryId = nullptr;
     const int* surfaceId = nullptr;
+    const int* alsoSurfaces = nullptr;  // BoundarySample::alsoSurfaces
     const Vec3* boundaryVelocity = nullptr;  // per boundary id
     GridView grid;
     SurfaceList surfaces;
@@ -59,7 +72,7 @@ private:
     int m_n = 0;
     float m_spacing = 0, m_offset = 0;
     Buffer<Vec4> m_x;
-    Buffer<int> m_boundaryId, m_surfaceId;
+    Buffer<int> m_boundaryId, m_surfaceId, m_alsoSurfaces;
     Buffer<Vec3> m_velocity;
     Buffer<Surface> m_surfaces;
     std::vector<Surface> m_hostSurfaces;

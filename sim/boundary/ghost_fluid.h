@@ -5,6 +5,7 @@
 // correction of Perea-Cordero (wall_density / wall_force ghost; docs/method.md, "The ghost fluid").
 #pragma once
 
+#include "sim/boundary/plane_fit.h"
 #include "sim/boundary/surface.h"
 #include "sim/fluid.h"
 #include "sim/grid.h"
@@ -16,15 +17,20 @@ namespace orilla {
 // u_a the wall's velocity.
 struct WallPlanes {
     int count = 0;
-    int obstacle = -1;  // the index of the plane of a mesh or obstacle box (-1: none)
+    int obstacles = 0;  // bit a: plane a is that of a mesh or an obstacle box
     Vec3 n[3], u[3];
     float c[3] = {0, 0, 0};
-    SPH_HOST_DEVICE void add(Vec3 normal, Vec3 x, float phi, Vec3 velocity) {
+    SPH_HOST_DEVICE void addPlane(Vec3 normal, float offset, Vec3 velocity, bool obstacle) {
         if (count == 3) return;
         n[count] = normal;
         u[count] = velocity;
-        c[count] = dot(normal, x) - phi;
+        c[count] = offset;
+        if (obstacle) obstacles |= 1 << count;
         ++count;
+    }
+    // The plane through the point at distance phi in front of it (x - phi n lies on it).
+    SPH_HOST_DEVICE void add(Vec3 normal, Vec3 x, float phi, Vec3 velocity, bool obstacle = false) {
+        addPlane(normal, dot(normal, x) - phi, velocity, obstacle);
     }
     // The image of y under the reflections of the planes in `mask` (a subset of mutually
     // orthogonal planes: their reflections commute and the image is an involution).
@@ -49,7 +55,8 @@ struct WallPlanes {
         return true;
     }
     // Corner ghosts only across orthogonal planes (box faces); a mesh plane meeting a face at
-    // another angle gets its single images.
+    // another angle gets its single images. (1e-3: the sample fits of two box faces are
+    // orthogonal to float rounding.)
     SPH_HOST_DEVICE bool orthogonal(int mask) const {
         for (int a = 0; a < count; ++a)
             for (int b = a + 1; b < count; ++b)
@@ -73,6 +80,9 @@ struct GhostFluid {
     Vec3 gravity;                   // of the hydrostatic continuation (y dropped in 2-D)
     CubicSpline kernel;
     bool flat = false;              // 2-D: normals without y
+    // planes samples: per particle at xEval, the planes fitted to the boundary samples
+    // (plane_fit.h) instead of the exact geometry's; null: the exact planes.
+    const FittedPlanes* fitted = nullptr;
 
     static GhostFluid make(const SurfaceList& surfaces, const GridView& grid, const FluidView& f,
                            const Vec4* plane, const int* obstacle, float restDensity, Vec3 gravity,
@@ -87,6 +97,14 @@ struct GhostFluid {
     // tank wall and an obstacle: without it, that particle had no obstacle ghosts at all).
     SPH_HOST_DEVICE WallPlanes planesNear(int i) const {
         WallPlanes w;
+        if (fitted) {
+            const FittedPlanes& f = fitted[i];
+            for (int a = 0; a < f.count; ++a) {
+                const Surface& S = surfaces.items[f.boundary[a]];  // one surface per boundary
+                w.addPlane(xyz(f.plane[a]), f.plane[a].w, S.velocity, !(S.kind == 0 && S.inside));
+            }
+            return w;
+        }
         const float far = kernel.supportRadius;
         if (!(plane[i].w < far)) return w;
         const Vec3 xe = xyz(xEval[i]);
@@ -101,9 +119,8 @@ struct GhostFluid {
         if (o != -1 && w.count < 3) {
             const int s = o >= 0 ? o : -o - 2;
             const Surface& S = surfaces.items[s];
-            w.obstacle = w.count;
-            if (o >= 0) w.add(xyz(plane[i]), xe, plane[i].w, S.velocity);
-            else w.add(S.unitNormal(xe, 1e-3f * far, flat), xe, S.signedDistance(xe), S.velocity);
+            if (o >= 0) w.add(xyz(plane[i]), xe, plane[i].w, S.velocity, true);
+            else w.add(S.unitNormal(xe, 1e-3f * far, flat), xe, S.signedDistance(xe), S.velocity, true);
         }
         return w;
     }
@@ -121,7 +138,7 @@ struct GhostFluid {
             // near a convex edge the plane extends past the face, and an image there would lie
             // where real fluid is (counted twice: 15 % compression at the top edge of a step,
             // docs/method.md, "The ghost fluid"). A container face's images always lie outside.
-            const bool solidOnly = w.obstacle >= 0 && (mask & (1 << w.obstacle));
+            const bool solidOnly = (mask & w.obstacles) != 0;
             grid.forEachCandidateRange(w.reflect(xe, mask), [&](int b, int e) {
                 for (int j = b; j < e; ++j) {
                     // Only fluid in front of the planes is mirrored: beyond a convex edge of a

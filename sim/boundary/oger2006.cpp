@@ -19,11 +19,25 @@ public:
         m_kernel = kernel;
         m_plane.setBackend(backend);
         m_nearest.setBackend(backend);
+        m_fitted.setBackend(backend);
     }
+    bool fittedPlanes() const { return m_scene.boundary.oger2006.planes == "samples"; }
     void prepare(Backend backend, const FluidView& f, const GridView& fluidGrid,
                  const BoundaryView& wall) override {
         m_fluid = f;
         m_grid = fluidGrid;
+        if (fittedPlanes()) {
+            // The walls as particles: every particle's planes fitted to the samples near it.
+            if (m_fitted.size() != static_cast<size_t>(f.n)) m_fitted.resize(f.n);
+            FittedPlanes* fitted = m_fitted.data();
+            const Vec4* x = f.xEval;
+            const CubicSpline k = m_kernel;
+            const bool flat2 = flat();
+            parallelFor(backend, "oger2006.plane_fit", f.n, SPH_LAMBDA(int i) {
+                fitted[i] = fitPlanes(wall, k, xyz(x[i]), flat2);
+            });
+            return;
+        }
         if (m_plane.size() != static_cast<size_t>(f.n)) m_plane.resize(f.n), m_nearest.resize(f.n);
         Vec4* plane = m_plane.data();
         int* nearest = m_nearest.data();
@@ -41,6 +55,7 @@ public:
         t.ghosts = GhostFluid::make(wall.surfaces, m_grid, m_fluid, m_plane.data(), m_nearest.data(),
                                     m_scene.fluid.restDensity,
                                     p.hydrostatic ? gravityOf(m_scene) : Vec3{}, kernel, flat());
+        if (fittedPlanes()) t.ghosts.fitted = m_fitted.data();
         t.v = m_fluid.v;
         t.rho = m_fluid.rho;
         t.noSlip = p.slip == "no_slip";
@@ -60,6 +75,7 @@ private:
     // (SurfaceList::nearestPlaneAndObstacle).
     Buffer<Vec4> m_plane;
     Buffer<int> m_nearest;
+    Buffer<FittedPlanes> m_fitted;  // planes samples: per particle at xEval
 };
 
 }  // namespace

@@ -36,11 +36,14 @@ TEST(Becker2009Shots, ParticlesAtThreeSupportsPerStepStopAtAFloorAndAThinPlate) 
     // A 3 x 3 (x 3) blob shot straight and at 45 degrees at 3 support radii per step, once at the
     // floor of a container and once at a plate 1 dp thick standing in the open: the planes are
     // taken at the segment's first point within the support, so a step that starts far above the
-    // plate and ends below it is still caught.
+    // plate and ends below it is still caught; with the exact planes and with those fitted to
+    // the samples.
+    for (const char* planes : {"exact", "samples"})
     for (int dim : {2, 3})
         for (bool plate : {false, true})
             for (float deg : {0.f, 45.f}) {
                 SceneDesc s = baseScene(dim, 1e-3f, false);
+                s.boundary.becker2009.planes = planes;
                 const float h = 2.4f * kSpacing, speed = 3.f * h / s.time.dt;
                 const float a = deg * 3.14159265f / 180.f;
                 const Vec3 v{speed * std::sin(a), 0.f, -speed * std::cos(a)};
@@ -63,9 +66,9 @@ TEST(Becker2009Shots, ParticlesAtThreeSupportsPerStepStopAtAFloorAndAThinPlate) 
                     worst = std::max(worst, sim.stats().penetrating);
                     contacts += sim.stats().modelMetrics[0];  // becker_contacts
                 }
-                std::printf("  %d-D, %s, %g deg, %d particles at %.0f m/s: max penetrating %ld\n", dim,
-                            plate ? "plate" : "floor", deg, sim.fluidCount(), speed, worst);
-                EXPECT_EQ(worst, 0) << dim << "-D " << (plate ? "plate " : "floor ") << deg << " deg";
+                std::printf("  planes %s, %d-D, %s, %g deg, %d particles at %.0f m/s: max penetrating %ld\n",
+                            planes, dim, plate ? "plate" : "floor", deg, sim.fluidCount(), speed, worst);
+                EXPECT_EQ(worst, 0) << planes << " " << dim << "-D " << (plate ? "plate " : "floor ") << deg << " deg";
                 EXPECT_GT(contacts, 0) << "the direct forcing never fired";
             }
 }

@@ -422,6 +422,16 @@ TEST(NearWall, DISABLED_WhereIsTheCompression) {
             std::printf(" phi_%d %.2f dp", s, bv.surfaces.items[s].signedDistance(x) / dp);
         std::printf("\n");
     }
+    std::vector<int> bySpeed(order);
+    std::sort(bySpeed.begin(), bySpeed.end(),
+              [&](int a, int b) { return length2(xyz(st.v[a])) > length2(xyz(st.v[b])); });
+    for (int k = 0; k < 3 && k < int(bySpeed.size()); ++k) {
+        const int i = bySpeed[k];
+        const Vec3 x = xyz(st.x[i]);
+        std::printf("  fastest: %.3f m/s at (%.4f, %.4f, %.4f), phi %.2f dp, rho/rho0 - 1 %+.2f %%\n",
+                    length(xyz(st.v[i])), x.x, x.y, x.z, bv.surfaces.signedDistance(x) / dp,
+                    100 * (rho[i] / rho0 - 1));
+    }
     int shown = 0;
     for (size_t i = 0; i < rho.size() && shown < 10; ++i) {
         const Vec3 x = xyz(st.x[i]);

@@ -4,10 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include "sim/boundary/boundary_set.h"
+#include "sim/boundary/ghost_fluid.h"
+#include "sim/boundary/plane_fit.h"
 #include "sim/boundary/surface.h"
 #include "sim/scene_loader.h"
 #include "sim/simulation.h"
@@ -102,3 +106,87 @@ TEST(Akinci2012, RestDistanceAndFill) {
 }
 
 }  // namespace
+
+// The walls as particles (plane_fit.h): on every face of a sampled box the W-weighted fit is the
+// face's plane, in 2-D and 3-D, in the middle of a face, at an edge (two planes, orthogonal) and in
+// a 3-D corner (three).
+TEST(PlaneFit, SamplesOfABoxFitItsFacePlanes) {
+    for (int dim : {2, 3}) {
+        SCOPED_TRACE(std::to_string(dim) + "-D");
+        const SceneDesc scene = test::loadPreset(dim == 2 ? "hydrostatic" : "hydrostatic_3d",
+                                                 {"boundary.method=oger2006", "fluid.spacing=0.0075"});
+        Simulation sim(scene, Backend::Cpu);
+        const BoundaryView wall = sim.boundaryView();
+        const CubicSpline& k = sim.kernel();
+        const Box box = scene.boundaries[0].box;
+        const float dp = scene.fluid.spacing, yc = dim == 3 ? 0.5f * (box.min.y + box.max.y) : 0.f;
+        for (float z = 0.3f * dp; z < 0.3f; z += 0.37f * dp) {
+            for (float x : {box.min.x + 0.5f * dp, box.min.x + 0.1f * dp, 0.3f, box.max.x - 0.5f * dp,
+                            box.max.x - 0.1f * dp}) {
+                const Vec3 p{x, yc, z};
+                const FittedPlanes f = fitPlanes(wall, k, p, dim == 2);
+                const int expected = (x < 0.1f || x > 0.5f ? 1 : 0) + (z < k.supportRadius ? 1 : 0);
+                ASSERT_EQ(f.count, expected) << "at " << x << ", " << z;
+                for (int a = 0; a < f.count; ++a) {
+                    const Vec3 n = xyz(f.plane[a]);
+                    const float phi = dot(n, p) - f.plane[a].w;  // distance from the fitted plane
+                    const float exact = std::fabs(n.z) > 0.5f ? z - box.min.z
+                                        : n.x > 0.f         ? x - box.min.x
+                                                            : box.max.x - x;
+                    // At the edge of the support a face may have one sample within reach, and
+                    // its plane is then the direction to it (the spec's rule): no ghost of it
+                    // lies within the support. Checked where the face is nearer than 0.8 r_s.
+                    if (exact > 0.8f * k.supportRadius) continue;
+                    EXPECT_NEAR(phi, exact, 1e-4f * dp) << "at " << x << ", " << z << " plane " << a;
+                    EXPECT_NEAR(std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z), 1.f, 1e-5f)
+                        << "not axis-aligned at " << x << ", " << z;
+                }
+            }
+        }
+    }
+}
+
+// The ghost fluid mirrored across the planes fitted to the samples is the one mirrored across the
+// exact planes, particle by particle, in a resting 2-D tank (Oger 2006's density terms), at every
+// step checked (ORILLA_FIT_STEPS, ORILLA_FIT_SET="k=v ..." for a diagnosis).
+TEST(PlaneFit, GhostsOfTheFittedPlanesAreTheExactOnes) {
+    std::vector<std::string> o = {"boundary.method=oger2006", "fluid.spacing=0.0075"};
+    if (const char* extra = std::getenv("ORILLA_FIT_SET")) {
+        std::istringstream in(extra);
+        for (std::string kv; in >> kv;) o.push_back(kv);
+    }
+    const SceneDesc scene = test::loadPreset("hydrostatic", o);
+    Simulation sim(scene, Backend::Cpu);
+    const long steps = std::getenv("ORILLA_FIT_STEPS") ? std::atol(std::getenv("ORILLA_FIT_STEPS")) : 20;
+    const CubicSpline& k = sim.kernel();
+    const float far = k.supportRadius;
+    int near = 0;
+    for (long step = 0; step < steps; ++step) {
+        sim.step();
+        const FluidView f = sim.fluidView();
+        const BoundaryView wall = sim.boundaryView();
+        std::vector<Vec4> plane(f.n);
+        std::vector<int> obstacle(f.n);
+        std::vector<FittedPlanes> fitted(f.n);
+        for (int i = 0; i < f.n; ++i) {
+            plane[i] = wall.surfaces.nearestPlaneAndObstacle(xyz(f.xEval[i]), 1e-3f * far, true, far, &obstacle[i]);
+            fitted[i] = fitPlanes(wall, k, xyz(f.xEval[i]), true);
+        }
+        GhostFluid exact = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, plane.data(), obstacle.data(),
+                                            scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, true);
+        GhostFluid fit = exact;
+        fit.fitted = fitted.data();
+        near = 0;
+        for (int i = 0; i < f.n; ++i) {
+            const Vec3 x = xyz(f.xEval[i]);
+            const float a = exact.density(i, x, f.xEval), b = fit.density(i, x, f.xEval);
+            if (a > 0.f) ++near;
+            ASSERT_LT(std::fabs(a - b), 1e-3f * scene.fluid.restDensity)
+                << "step " << sim.stepIndex() << " at " << x.x << ", " << x.z << ": exact " << a << ", fitted "
+                << b << " (" << fitted[i].count << " fitted planes, the first " << fitted[i].plane[0].x << " "
+                << fitted[i].plane[0].y << " " << fitted[i].plane[0].z << " " << fitted[i].plane[0].w << ")";
+        }
+    }
+    EXPECT_GT(near, 100);
+}
+
