@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <sstream>
 
 #include "sim/core/backend.h"
 #include "sim/probes.h"
@@ -39,17 +40,26 @@ ById byId(const Simulation& sim) {
 const char* const kMethods[] = {"boundary.method=akinci2012", "boundary.method=perea_cordero",
                                 "boundary.method=becker2009"};
 const char* const kStepMethods[] = {"boundary.method=akinci2012", "boundary.method=perea_cordero",
-                                    "boundary.method=oger2006", "boundary.method=becker2009"};
+                                    "boundary.method=oger2006", "boundary.method=becker2009",
+                                    "boundary.method=oger2006 boundary.oger2006.planes=samples",
+                                    "boundary.method=becker2009 boundary.becker2009.planes=samples"};
+
+// "k=v k=v" as overrides.
+std::vector<std::string> splitOverrides(const std::string& text) {
+    std::vector<std::string> out;
+    std::istringstream in(text);
+    for (std::string kv; in >> kv;) out.push_back(kv);
+    return out;
+}
 
 TEST(Parity, ThirtyStepsFromTheSameState) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
     for (const char* method : kStepMethods)
     for (const char* preset : {"dam_break", "martin_moyce"}) {
         SCOPED_TRACE(std::string(preset) + " " + method);
-        const SceneDesc scene = test::loadPreset(preset, {std::string("dam_break") == preset
-                                                              ? "fluid.spacing=0.015"
-                                                              : "solver.eta=0.01",
-                                                          method});
+        std::vector<std::string> o = splitOverrides(method);
+        o.push_back(std::string("dam_break") == preset ? "fluid.spacing=0.015" : "solver.eta=0.01");
+        const SceneDesc scene = test::loadPreset(preset, o);
         Simulation cpu(scene, Backend::Cpu), gpu(scene, Backend::Cuda);
         for (int i = 0; i < 30; ++i) {
             cpu.step();
