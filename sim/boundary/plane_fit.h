@@ -5,7 +5,8 @@
 // W-weighted position covariance (inverse iteration from the mean direction, which also settles
 // the degenerate cases: one sample, one row of samples, the 2-D plane), oriented against the
 // W-weighted mean of the directions from p to the samples (flipped for a particle behind the
-// surface: the only use of the exact geometry here), through their W-weighted centroid.
+// surface: the only use of the exact geometry here), through their W-weighted centroid. The
+// nearest three distinct planes are kept (a plane coinciding with a nearer one is dropped).
 // On a box face the samples lie on the plane and the fit is that plane.
 #pragma once
 
@@ -38,7 +39,10 @@ SPH_HOST_DEVICE inline FittedPlanes fitPlanes(const BoundaryView& wall, const Cu
         float w = 0, s[6] = {0, 0, 0, 0, 0, 0};
         Vec3 x, d;
     };
-    Sums acc[FittedPlanes::kMax];
+    // Up to six surfaces accumulate (a mesh's faces can lie on a tank's walls: a ramp's bottom on
+    // the floor, its sides on the y walls); the nearest three distinct planes are kept.
+    constexpr int kSlots = 6;
+    Sums acc[kSlots];
     wall.grid.forEachNeighbor(p, kernel.supportRadius2, [&](int k, Vec3 rik, float r2) {
         const float r = sqrtf(r2), w = kernel.W(r);
         // Moments about p: the covariance of samples at |x| ~ 1 m from the origin would lose its
@@ -47,9 +51,9 @@ SPH_HOST_DEVICE inline FittedPlanes fitPlanes(const BoundaryView& wall, const Cu
         // Each surface the sample lies on (an edge sample counts for both faces).
         forEachSurfaceOf(wall.surfaceId[k], wall.alsoSurfaces[k], [&](int id) {
             int slot = -1;
-            for (int a = 0; a < FittedPlanes::kMax && slot < 0; ++a)
+            for (int a = 0; a < kSlots && slot < 0; ++a)
                 if (acc[a].id == id || acc[a].id < 0) slot = a;
-            if (slot < 0) return;  // a fourth surface within the support: the three first are kept
+            if (slot < 0) return;  // a seventh surface within the support
             Sums& S = acc[slot];
             S.id = id;
             S.boundary = wall.boundaryId[k];
@@ -60,8 +64,10 @@ SPH_HOST_DEVICE inline FittedPlanes fitPlanes(const BoundaryView& wall, const Cu
             if (r > 0.f) S.d -= rik / r;  // rik = p - x_k: the direction from p to the sample is -rik
         });
     });
-    FittedPlanes out;
-    for (int a = 0; a < FittedPlanes::kMax; ++a) {
+    Vec4 planes[kSlots];
+    float distance[kSlots];
+    int boundaries[kSlots], fits = 0;
+    for (int a = 0; a < kSlots; ++a) {
         const Sums& S = acc[a];
         if (S.id < 0 || !(S.w > 0.f)) continue;
         const Vec3 q = S.x / S.w;  // the centroid relative to p
@@ -88,9 +94,30 @@ SPH_HOST_DEVICE inline FittedPlanes fitPlanes(const BoundaryView& wall, const Cu
         // the samples from the solid side: the mean direction points out of the fluid there.
         const bool behind = wall.surfaces.items[S.boundary].signedDistance(p) < 0.f;
         if ((dot(n, m) < 0.f) != behind) n = n * -1.f;
-        out.plane[out.count] = Vec4{n.x, n.y, n.z, dot(n, p + q)};
-        out.boundary[out.count] = S.boundary;
-        ++out.count;
+        planes[fits] = Vec4{n.x, n.y, n.z, dot(n, p + q)};
+        distance[fits] = dot(n, q) * -1.f;  // phi(p) = n.p - c = -n.q
+        boundaries[fits] = S.boundary;
+        ++fits;
+    }
+    // The nearest first; a plane that coincides with a nearer one (a mesh face on a tank wall) is
+    // dropped: its images would be counted twice.
+    FittedPlanes out;
+    const float same = 1e-3f * kernel.supportRadius;
+    for (int taken = 0; taken < fits && out.count < FittedPlanes::kMax; ++taken) {
+        int best = -1;
+        for (int a = 0; a < fits; ++a)
+            if (boundaries[a] != -2 && (best < 0 || distance[a] < distance[best])) best = a;
+        if (best < 0) break;
+        const Vec4 pl = planes[best];
+        bool duplicate = false;
+        for (int b = 0; b < out.count; ++b)
+            duplicate = duplicate || (dot(xyz(out.plane[b]), xyz(pl)) > 0.999f && fabsf(out.plane[b].w - pl.w) < same);
+        if (!duplicate) {
+            out.plane[out.count] = pl;
+            out.boundary[out.count] = boundaries[best];
+            ++out.count;
+        }
+        boundaries[best] = -2;  // taken
     }
     return out;
 }
