@@ -112,4 +112,20 @@ std::pair<float, float> parseRange(const std::string& flag, const std::string& t
     return {lo, hi};
 }
 
+void parseSceneCommand(int argc, char** argv, int first, RunOptions& run,
+                       const std::function<bool(const std::string& flag, Args& args)>& own) {
+    Args args(argc, argv, first);
+    while (!args.done()) {
+        if (parseRunOption(args, run)) continue;
+        const std::string a = args.next();
+        if (!a.empty() && a[0] == '-') {
+            if (!own(a, args)) throw Error("unknown option '" + a + "'");
+            continue;
+        }
+        if (!run.scenePath.empty()) throw Error("one scene at a time");
+        run.scenePath = a;
+    }
+    if (run.scenePath.empty()) throw Error("missing SCENE");
+}
+
 }  // namespace orilla::app

@@ -2,6 +2,7 @@
 // whose errors name the flag.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <utility>
@@ -39,6 +40,11 @@ struct RunOptions {
 
 // Parses one run option at the cursor; false if it is not one.
 bool parseRunOption(Args& args, RunOptions& o);
+// The command line of a command on one scene, argv[first...]: the run options, the command's own
+// flags (`own(flag, args)` reads a flag's value from args and returns false for a flag it does
+// not know), and exactly one SCENE. Throws Error naming the flag.
+void parseSceneCommand(int argc, char** argv, int first, RunOptions& run,
+                       const std::function<bool(const std::string& flag, Args& args)>& own);
 std::vector<double> parseList(const std::string& flag, const std::string& text);
 // "WxH" with minSide <= W, H <= 16384, and "MIN,MAX" with MIN < MAX; errors name the flag.
 std::pair<int, int> parseSize(const std::string& flag, const std::string& text, int minSide);

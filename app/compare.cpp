@@ -610,11 +610,8 @@ void writeReport(const std::string& out, const CompareOptions& o, const std::vec
 // [SECTION] options ---------------------------------------------------------------------------
 
 CompareOptions parseCompareOptions(int argc, char** argv) {
-    Args args(argc, argv, 2);
     CompareOptions o;
-    while (!args.done()) {
-        if (parseRunOption(args, o.run)) continue;
-        const std::string a = args.next();
+    parseSceneCommand(argc, argv, 2, o.run, [&](const std::string& a, Args& args) {
         if (a == "--methods") {
             std::stringstream list(args.value("--methods"));
             std::string m;
@@ -645,14 +642,11 @@ CompareOptions parseCompareOptions(int argc, char** argv) {
             o.sweepTime = args.number("--sweep-time", 0.0);
         } else if (a == "--no-video") {
             o.video = false;
-        } else if (!a.empty() && a[0] == '-') {
-            throw Error("unknown option '" + a + "'");
         } else {
-            if (!o.run.scenePath.empty()) throw Error("one scene at a time");
-            o.run.scenePath = a;
+            return false;
         }
-    }
-    if (o.run.scenePath.empty()) throw Error("missing SCENE");
+        return true;
+    });
     if (!o.run.resumeDir.empty()) throw Error("--resume: not supported by compare (each method is a fresh run)");
     if (o.methods.empty()) o.methods = defaultCompareMethods();
     return o;

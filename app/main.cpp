@@ -57,16 +57,9 @@ const char* kUsage =
     "            4 rendered frames differ from the golden ones\n";
 
 int runMain(int argc, char** argv) {
-    orilla::app::Args args(argc, argv, 2);
     orilla::app::RunOptions options;
-    while (!args.done()) {
-        if (orilla::app::parseRunOption(args, options)) continue;
-        const std::string a = args.next();
-        if (!a.empty() && a[0] == '-') throw orilla::Error("orilla run: unknown option '" + a + "'");
-        if (!options.scenePath.empty()) throw orilla::Error("orilla run: one scene at a time");
-        options.scenePath = a;
-    }
-    if (options.scenePath.empty()) throw orilla::Error("orilla run: missing SCENE");
+    orilla::app::parseSceneCommand(argc, argv, 2, options,
+                                   [](const std::string&, orilla::app::Args&) { return false; });
     return orilla::app::runCommand(options);
 }
 

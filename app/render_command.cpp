@@ -87,11 +87,8 @@ double median(std::vector<double> v) {
 // [SECTION] options ---------------------------------------------------------------------------
 
 RenderOptions parseRenderOptions(int argc, char** argv) {
-    Args args(argc, argv, 2);
     RenderOptions o;
-    while (!args.done()) {
-        if (parseRunOption(args, o.run)) continue;
-        const std::string a = args.next();
+    parseSceneCommand(argc, argv, 2, o.run, [&](const std::string& a, Args& args) {
         if (a == "--frames") {
             o.frames = args.integer("--frames", 1);
         } else if (a == "--fps") {
@@ -132,14 +129,11 @@ RenderOptions parseRenderOptions(int argc, char** argv) {
             o.tolerance.fraction = f;
         } else if (a == "--timing") {
             o.timing = true;
-        } else if (!a.empty() && a[0] == '-') {
-            throw Error("unknown option '" + a + "'");
         } else {
-            if (!o.run.scenePath.empty()) throw Error("one scene at a time");
-            o.run.scenePath = a;
+            return false;
         }
-    }
-    if (o.run.scenePath.empty()) throw Error("missing SCENE");
+        return true;
+    });
     if (o.frames && (o.run.time || o.run.steps))
         throw Error("--frames excludes --time and --steps");
     if (!o.compareDir.empty() && !fs::is_directory(o.compareDir))
