@@ -56,10 +56,7 @@ struct Becker2009Terms {
     // (solver_contact): without it the solver lets a first-layer particle sink into the wall.
     SPH_HOST_DEVICE Vec3 predictedPosition(int i, Vec3 xp) const {
         if (!solverContact || !nearWall(i)) return xp;
-        const Vec4 pl = plane[i];
-        const Vec3 n = xyz(pl);
-        const float phi = pl.w + dot(n, xp - xyz(xEval[i]));
-        return phi < contact ? xp + n * (contact - phi) : xp;
+        return holdAtContact(plane[i], xyz(xEval[i]), xp, contact);
     }
     // The walls add no force: "Becker neglects some dynamic forces, such as viscosity, at the
     // wall" (the Perea-Cordero paper, §2); the direct forcing after the step is the whole wall.

@@ -97,11 +97,8 @@ struct PereaCorderoTerms {
     // at the evaluation point).
     SPH_HOST_DEVICE Vec3 predictedPosition(int i, Vec3 xp) const {
         if (!solverContact) return xp;
-        const Vec4 pl = plane[i];
-        if (!(pl.w < farFromWalls)) return xp;
-        const Vec3 n = xyz(pl);
-        const float phi = pl.w + dot(n, xp - xyz(xEval[i]));
-        return phi < contact ? xp + n * (contact - phi) : xp;
+        if (!(plane[i].w < farFromWalls)) return xp;
+        return holdAtContact(plane[i], xyz(xEval[i]), xp, contact);
     }
     // The wall region's share of the pressure force (wall_force): the symmetric SPH term over a
     // virtual fluid behind the wall at p_i (mirrored: (2 p_i rho0 / rho_i^2) grad gamma) or at

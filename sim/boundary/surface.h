@@ -18,6 +18,15 @@ SPH_HOST_DEVICE inline Vec3 unitOrZero(Vec3 n) {
     return len > 0.f ? n / len : Vec3{};
 }
 
+// A predicted position xp held at `contact` from the plane (grad phi, phi) of the nearest surface,
+// evaluated at xe and linearised about it (the PCISPH prediction of a model whose wall will hold
+// the particle there: Perea-Cordero's solver_contact, Becker's).
+SPH_HOST_DEVICE inline Vec3 holdAtContact(Vec4 plane, Vec3 xe, Vec3 xp, float contact) {
+    const Vec3 n = xyz(plane);
+    const float phi = plane.w + dot(n, xp - xe);
+    return phi < contact ? xp + n * (contact - phi) : xp;
+}
+
 struct Surface {
     Vec3 min, max;
     Vec3 velocity;           // rigid surface velocity
