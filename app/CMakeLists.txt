@@ -9,8 +9,19 @@ add_custom_command(
           -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_data.cmake
   DEPENDS ${ORILLA_DATA_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_data.cmake
   COMMENT "Embedding assets/data/")
+# The commit of the tree, refreshed on every build (app/build_info.cmake).
+set(ORILLA_BUILD_INFO ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
+add_custom_target(orilla_build_info
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${ORILLA_BUILD_INFO}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/build_info.cmake
+  BYPRODUCTS ${ORILLA_BUILD_INFO}
+  COMMENT "Recording the commit")
 add_library(orilla_app STATIC runner.cpp bench.cpp cli.cpp mesh_info.cpp render_command.cpp
-            render_support.cpp compare.cpp table.cpp ${ORILLA_EMBEDDED_DATA})
+            render_support.cpp compare.cpp table.cpp methods.cpp expression.cpp validate.cpp
+            build_info_today.cpp ${ORILLA_BUILD_INFO} ${ORILLA_EMBEDDED_DATA})
+add_dependencies(orilla_app orilla_build_info)
+# `orilla validate` finds its cases here when not run from a checkout (docs/validation.md).
+target_compile_definitions(orilla_app PRIVATE ORILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(orilla_app PUBLIC orilla_sim orilla_render)
 add_executable(orilla main.cpp)
 target_link_libraries(orilla PRIVATE orilla_app)

@@ -12,7 +12,9 @@
 #include <sstream>
 #include <tuple>
 
+#include "app/build_info.h"
 #include "app/embedded_data.h"
+#include "app/methods.h"
 #include "app/render_support.h"
 #include "app/runner.h"
 #include "app/table.h"
@@ -39,8 +41,6 @@ std::vector<std::string> defaultCompareMethods() {
 
 namespace {
 
-const char* const kKnownMethods[] = {"perea_cordero", "oger2006", "becker2009", "akinci2012"};
-
 std::string fmt(const char* f, double v) {
     char buf[64];
     std::snprintf(buf, sizeof(buf), f, v);
@@ -49,10 +49,7 @@ std::string fmt(const char* f, double v) {
 
 // [SECTION] the methods -----------------------------------------------------------------------
 
-struct Method {
-    std::string method, reading = "default";
-    std::string label;  // folder name: method or method_reading
-    std::string title;  // as in the figure
+struct Method : MethodSpec {
     SceneDesc scene;
     std::unique_ptr<Runner> runner;
     std::unique_ptr<render::Renderer> view, inset;
@@ -60,30 +57,6 @@ struct Method {
     std::string message;
     long penetratingMax = 0;
 };
-
-std::string titleOf(const std::string& method, const std::string& reading) {
-    if (method == "perea_cordero")
-        return reading == "paper_literal" ? "Perea-Cordero (the paper, literal)" : "Perea-Cordero (our reading)";
-    if (method == "oger2006") return "Oger 2006 (ghost particles)";
-    if (method == "becker2009") return "Becker 2009 (direct forcing)";
-    if (method == "akinci2012") return "Akinci 2012 (boundary particles)";
-    return method;
-}
-
-Method parseMethod(const std::string& spec) {
-    Method m;
-    const size_t colon = spec.find(':');
-    m.method = spec.substr(0, colon);
-    if (colon != std::string::npos) m.reading = spec.substr(colon + 1);
-    if (std::find(std::begin(kKnownMethods), std::end(kKnownMethods), m.method) == std::end(kKnownMethods))
-        throw Error("--methods: unknown boundary method '" + m.method +
-                    "' (akinci2012, perea_cordero, oger2006, becker2009; METHOD:paper_literal for a reading)");
-    if (m.reading != "default" && m.reading != "paper_literal")
-        throw Error("--methods: unknown reading '" + m.reading + "' of " + m.method + " (default, paper_literal)");
-    m.label = m.reading == "default" ? m.method : m.method + "_" + m.reading;
-    m.title = titleOf(m.method, m.reading);
-    return m;
-}
 
 // [SECTION] the picture -----------------------------------------------------------------------
 
@@ -232,14 +205,6 @@ struct Summary {
     std::vector<double> probeZ, probeError;  // window-mean hydrostatic error per pressure probe
 };
 
-double meanOver(const std::vector<double>& v, const std::vector<double>& t, double from) {
-    double s = 0;
-    long n = 0;
-    for (size_t i = 0; i < v.size() && i < t.size(); ++i)
-        if (t[i] >= from && std::isfinite(v[i])) s += v[i], ++n;
-    return n ? s / n : NAN;
-}
-
 double maxOf(const std::vector<double>& v) {
     double m = 0;
     for (double x : v)
@@ -247,19 +212,8 @@ double maxOf(const std::vector<double>& v) {
     return m;
 }
 
-double interpolate(const std::vector<double>& x, const std::vector<double>& y, double at) {
-    for (size_t i = 1; i < x.size() && i < y.size(); ++i)
-        if (x[i - 1] <= at && at <= x[i] && x[i] > x[i - 1])
-            return y[i - 1] + (y[i] - y[i - 1]) * (at - x[i - 1]) / (x[i] - x[i - 1]);
-    return NAN;
-}
-
 const Table& martinMoyce() {
-    static const Table t = [] {
-        for (const EmbeddedFile& f : embeddedData())
-            if (std::string(f.name).rfind("martin_moyce_1952", 0) == 0) return parseTable(f.text, f.name);
-        throw Error("the Martin & Moyce table is not embedded (assets/data)");
-    }();
+    static const Table t = embeddedTable("martin_moyce_1952_surge_front_table_a2.25in_ocellaris.csv");
     return t;
 }
 
@@ -304,26 +258,8 @@ Summary summarise(const Method& m, const std::string& dir) {
                                         r.windowStart)),
                 r.countK.push_back(k);
         r.layerSpacing = meanOver(metrics.column(p.name + "_layer_spacing"), r.t, r.windowStart);
-        if (fs::exists(dir + "/profiles.csv")) {
-            // profiles.csv names the probe in a text column: read its rows by the bin edges.
-            std::ifstream in(dir + "/profiles.csv");
-            std::string line;
-            std::getline(in, line);
-            std::vector<double> sum, count;
-            while (std::getline(in, line)) {
-                std::istringstream ls(line);
-                std::string time, name, lo, hi, density;
-                std::getline(ls, time, ','), std::getline(ls, name, ','), std::getline(ls, lo, ',');
-                std::getline(ls, hi, ','), std::getline(ls, density, ',');
-                if (name != p.name || std::atof(time.c_str()) < r.windowStart) continue;
-                const size_t bin = size_t(std::lround(std::atof(lo.c_str()) / 0.25));
-                if (bin >= sum.size()) sum.resize(bin + 1, 0.0), count.resize(bin + 1, 0.0);
-                sum[bin] += std::atof(density.c_str());
-                count[bin] += 1;
-            }
-            for (size_t b = 0; b < sum.size(); ++b)
-                if (count[b] > 0) r.profileD.push_back((b + 0.5) * 0.25), r.profileN.push_back(sum[b] / count[b]);
-        }
+        const ProfileMean mean = readProfileMean(dir + "/profiles.csv", p.name, r.windowStart);
+        r.profileD = mean.d, r.profileN = mean.density;
         break;
     }
     // A settling tank (damping phase) with a free-surface height probe: pressure against
@@ -513,13 +449,6 @@ std::vector<std::pair<std::string, std::string>> writePlots(const std::string& o
     return files;
 }
 
-std::string today() {
-    const std::time_t now = std::time(nullptr);
-    char buf[32];
-    std::strftime(buf, sizeof(buf), "%Y-%m-%d", std::gmtime(&now));
-    return buf;
-}
-
 void writeReport(const std::string& out, const CompareOptions& o, const std::vector<Method>& ms,
                  const std::vector<Summary>& ss, const std::vector<std::pair<std::string, std::string>>& plots,
                  const std::string& device, const std::string& picture, const std::string& video) {
@@ -531,7 +460,7 @@ void writeReport(const std::string& out, const CompareOptions& o, const std::vec
     for (const std::string& v : o.run.overrides) r << ", `--set " << v << "`";
     r << "; " << s.dimension << "-D, spacing " << s.fluid.spacing << " m, solver " << s.solver.type
       << ", time step " << s.time.step << (s.time.step == "cfl" ? fmt(" (CFL %.3g)", s.time.cfl) : fmt(" (%.4g s)", s.time.dt))
-      << ". " << today() << ", " << device << ".\n\n";
+      << ". " << today() << ", commit " << buildCommit() << ", " << device << ".\n\n";
     r << "![the methods side by side](" << picture << ")\n\n";
     if (!video.empty()) r << "Video of the methods in sync: [" << video << "](" << video << ").\n\n";
     r << "Every quantity is measured against the geometric surfaces (the signed distance φ of the "
@@ -657,13 +586,11 @@ CompareOptions parseCompareOptions(int argc, char** argv) {
 int compareCommand(const CompareOptions& o) {
     // Everything that can fail on input fails before an output exists.
     std::vector<Method> methods;
-    for (const std::string& spec : o.methods) {
-        Method m = parseMethod(spec);
-        for (const Method& other : methods)
-            if (other.label == m.label) throw Error("--methods: " + spec + " is listed twice");
+    for (const MethodSpec& spec : parseMethodSpecs(o.methods)) {
+        Method m;
+        static_cast<MethodSpec&>(m) = spec;
         std::vector<std::string> overrides = o.run.overrides;
-        overrides.push_back("boundary.method=" + m.method);
-        overrides.push_back("boundary.reading=" + m.reading);
+        for (const std::string& s : spec.overrides()) overrides.push_back(s);
         m.scene = loadScene(o.run.scenePath, overrides);
         methods.push_back(std::move(m));
     }
@@ -696,8 +623,7 @@ int compareCommand(const CompareOptions& o) {
     for (Method& m : methods) {
         RunOptions r = o.run;
         r.outDir = out + "/" + m.label;
-        r.overrides.push_back("boundary.method=" + m.method);
-        r.overrides.push_back("boundary.reading=" + m.reading);
+        for (const std::string& s : m.overrides()) r.overrides.push_back(s);
         r.quiet = true;
         r.steps.reset();
         r.time = 1e300;  // the loop below decides when to stop

@@ -9,6 +9,7 @@
 #include "app/mesh_info.h"
 #include "app/render_command.h"
 #include "app/runner.h"
+#include "app/validate.h"
 #include "sim/core/error.h"
 
 namespace {
@@ -50,6 +51,11 @@ const char* kUsage =
     "      --region X,Y,Z,HALF     the magnified region (default: the tank's floor corner at x min)\n"
     "      --dt-sweep DT1,DT2,...  the largest stable fixed step (each run --sweep-time S, default 0.25)\n"
     "      --no-video\n"
+    "  validate [CASE...]  run validation cases against experiments and exact solutions for every\n"
+    "                boundary method: report.md with plots, summary.csv, the CSVs behind the plots\n"
+    "      --resolution coarse|fine|all (default coarse)  --methods LIST (default the four methods)\n"
+    "      --backend cpu|cuda|auto  --out DIR (default out/validate)  --set key=value (every run)\n"
+    "      --cases DIR (default assets/scenes/validation)  --list  --quiet\n"
     "  mesh-info FILE  import a mesh (any assimp format), check it, sample it, report coverage\n"
     "      --spacing S   --write-samples OUT.ply (samples in the mesh's coordinates)   --no-cache\n"
     "\n"
@@ -78,6 +84,8 @@ int main(int argc, char** argv) {
         if (command == "bench") return orilla::app::benchCommand(argc, argv);
         if (command == "compare")
             return orilla::app::compareCommand(orilla::app::parseCompareOptions(argc, argv));
+        if (command == "validate")
+            return orilla::app::validateCommand(orilla::app::parseValidateOptions(argc, argv));
         if (command == "mesh-info") return orilla::app::meshInfoCommand(argc, argv);
         std::fprintf(stderr, "orilla: unknown command '%s'\n\n%s", command.c_str(), kUsage);
         return 2;

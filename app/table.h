@@ -20,5 +20,21 @@ struct Table {
 // Throws Error naming the file when it cannot be read.
 Table readTable(const std::string& path);
 Table parseTable(const std::string& text, const std::string& where);
+// A file of assets/data/ embedded in the binary (app/embedded_data.h); throws Error when absent.
+Table embeddedTable(const std::string& name);
+bool isEmbedded(const std::string& name);
+
+// Series helpers. The mean of v over the samples with t >= from (NaN values skipped; NaN when
+// none); linear interpolation of y(x) at `at` for x ascending (NaN outside the range).
+double meanOver(const std::vector<double>& v, const std::vector<double>& t, double from);
+double interpolate(const std::vector<double>& x, const std::vector<double>& y, double at);
+
+// A wall_profile probe's number density n(d)/n0 from a run's profiles.csv (its rows name the
+// probe in a text column), averaged over the rows with time >= from: bin centres d [spacings]
+// and the means. Empty when the file or the probe is absent.
+struct ProfileMean {
+    std::vector<double> d, density;
+};
+ProfileMean readProfileMean(const std::string& path, const std::string& probe, double from);
 
 }  // namespace orilla::app

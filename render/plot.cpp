@@ -96,7 +96,8 @@ Image plot(const PlotSpec& spec) {
                 continue;
             }
             const float x = X(s.x[i]), y = Y(s.y[i]);
-            if (s.line && have) drawLine(img, lx, ly, x, y, s.color, thick, s.dashed ? 5.f * scale : 0.f);
+            if (s.line && have)
+                drawLine(img, lx, ly, x, y, s.color, thick * std::max(1, s.weight), s.dashed ? 5.f * scale : 0.f);
             if (s.markers)
                 strokeRect(img, int(x) - 3 * scale, int(y) - 3 * scale, int(x) + 3 * scale + 1,
                            int(y) + 3 * scale + 1, s.color, thick);
@@ -105,10 +106,10 @@ Image plot(const PlotSpec& spec) {
     }
 
     // Title, axis labels, legend (top right inside the area).
-    drawText(img, spec.title, left, 6 * scale, scale + (scale > 1 ? 0 : 0), ink);
+    drawText(img, spec.title, left, 2 * scale, scale, ink);
     drawText(img, spec.xLabel, (left + right) / 2 - textWidth(spec.xLabel, scale) / 2,
              bottom + 15 * scale, scale, ink);
-    drawText(img, spec.yLabel, 4 * scale, top - 12 * scale + 0, scale, ink);
+    drawText(img, spec.yLabel, 4 * scale, top - 10 * scale, scale, ink);  // below the title
     int widest = 0;
     for (const PlotSeries& s : spec.series) widest = std::max(widest, textWidth(s.label, scale));
     // The legend goes in the corner of the plot area that covers the fewest data points.
@@ -132,7 +133,8 @@ Image plot(const PlotSpec& spec) {
                  ly + int(spec.series.size()) * 10 * scale + 1 * scale, Rgb{255, 255, 255}, 0.85f);
         for (const PlotSeries& s : spec.series) {
             if (s.line) drawLine(img, float(lx), float(ly + 3 * scale), float(lx + 16 * scale),
-                                 float(ly + 3 * scale), s.color, thick, s.dashed ? 4.f * scale : 0.f);
+                                 float(ly + 3 * scale), s.color, thick * std::max(1, s.weight),
+                                 s.dashed ? 4.f * scale : 0.f);
             if (s.markers)
                 strokeRect(img, lx + 5 * scale, ly, lx + 11 * scale + 1, ly + 6 * scale + 1, s.color, thick);
             drawText(img, s.label, lx + 20 * scale, ly, scale, ink);

@@ -18,6 +18,7 @@ struct PlotSeries {
     bool line = true;
     bool markers = false;
     bool dashed = false;
+    int weight = 1;  // line thickness in units of the plot's base thickness
 };
 
 struct PlotSpec {

@@ -462,16 +462,16 @@ ParamTable makeProbeTable() {
     Builder<ProbeDesc> b{t};
     b.text("name", ACCESS(ProbeDesc, name), "file name under probes/");
     b.choice("type", ACCESS(ProbeDesc, type),
-             {"pressure", "height", "surge_front", "wall_pressure", "wall_profile"}, "probe kind");
+             {"pressure", "height", "surge_front", "wall_pressure", "wall_force", "wall_profile"}, "probe kind");
     b.vec3("position", ACCESS(ProbeDesc, position), "m",
            "pressure: the point; height: x, y of the gauge line");
     b.number("origin", ACCESS(ProbeDesc, origin), -kInf, kInf, "m",
              "surge_front: x of the back wall");
     b.number("floor", ACCESS(ProbeDesc, floor), -kInf, kInf, "m", "surge_front: z of the floor");
     b.vec3("normal", ACCESS(ProbeDesc, normal), "",
-           "wall_pressure, wall_profile: the wall normal into the fluid ([0,0,0] = from the surface)");
+           "wall_pressure, wall_force, wall_profile: the wall normal into the fluid ([0,0,0] = from the surface)");
     b.number("half_width", ACCESS(ProbeDesc, halfWidth), 0, kInf, "m",
-             "wall_profile: lateral half-width of the wall patch");
+             "wall_force, wall_profile: lateral half-width of the wall patch");
     b.number("depth", ACCESS(ProbeDesc, depth), 0, kInf, "m",
              "wall_profile: distance from the wall covered (0 = 8 spacings)");
     return t;

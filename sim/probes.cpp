@@ -18,7 +18,9 @@ struct PointProbe {
     int kind = kPointPressure;
 };
 
-bool isPoint(const ProbeDesc& p) { return p.type != "surge_front" && p.type != "wall_profile"; }
+bool isPoint(const ProbeDesc& p) {
+    return p.type == "pressure" || p.type == "height" || p.type == "wall_pressure";
+}
 
 // The wall normal into the fluid at a wall point: the probe's own, or the gradient of the signed
 // distance just in front of the point (central differences on the host surfaces).
@@ -38,6 +40,32 @@ Vec3 wallNormal(const ProbeDesc& p, const std::vector<Surface>& surfaces, float 
     return n;
 }
 
+// The points of a wall_force patch and the wall area each stands for: a segment of half-width w
+// along the wall (2-D, in the x-z plane) or a square of half-width w (3-D), sampled at midpoints
+// a quarter spacing apart.
+std::vector<Vec3> forcePatch(const ProbeDesc& p, Vec3 n, float spacing, int dim, double& area) {
+    const float h = 0.25f * spacing, w = p.halfWidth;
+    const int per = std::max(1, static_cast<int>(std::lround(2.f * w / h)));
+    const float dh = 2.f * w / per;
+    const Vec3 c = dim == 2 ? Vec3{p.position.x, 0.f, p.position.z} : p.position;
+    std::vector<Vec3> pts;
+    if (dim == 2) {
+        const Vec3 t{n.z, 0.f, -n.x};
+        for (int a = 0; a < per; ++a) pts.push_back(c + t * (-w + (a + 0.5f) * dh));
+        area = dh;
+        return pts;
+    }
+    const Vec3 other = std::fabs(n.x) < 0.9f ? Vec3{1.f, 0.f, 0.f} : Vec3{0.f, 1.f, 0.f};
+    Vec3 t1 = cross(n, other);
+    t1 = t1 / length(t1);
+    const Vec3 t2 = cross(n, t1);
+    for (int a = 0; a < per; ++a)
+        for (int b = 0; b < per; ++b)
+            pts.push_back(c + t1 * (-w + (a + 0.5f) * dh) + t2 * (-w + (b + 0.5f) * dh));
+    area = double(dh) * dh;
+    return pts;
+}
+
 }  // namespace
 
 ProbeSet::ProbeSet(const SceneDesc& scene) : m_probes(scene.probes) {
@@ -48,6 +76,7 @@ ProbeSet::ProbeSet(const SceneDesc& scene) : m_probes(scene.probes) {
 const char* ProbeSet::columnName(const std::string& type) {
     if (type == "pressure" || type == "wall_pressure") return "pressure";
     if (type == "height") return "height";
+    if (type == "wall_force") return "force";
     return "front";
 }
 
@@ -64,14 +93,26 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
     const Vec3 gravity = flat ? Vec3{sim.scene().fluid.gravity.x, 0.f, sim.scene().fluid.gravity.z}
                               : sim.scene().fluid.gravity;
     std::vector<PointProbe> points;
-    for (const auto& p : m_probes)
+    std::vector<size_t> first(m_probes.size(), 0), count(m_probes.size(), 0);  // of each probe's points
+    std::vector<double> area(m_probes.size(), 0.0);
+    std::vector<Surface> surfaces;
+    for (size_t i = 0; i < m_probes.size(); ++i) {
+        const ProbeDesc& p = m_probes[i];
+        first[i] = points.size();
         if (isPoint(p)) {
             Vec3 at = p.position;
             if (flat) at.y = 0;
             const int kind = p.type == "height" ? kPointHeight : p.type == "wall_pressure" ? kPointWall
                                                                                         : kPointPressure;
             points.push_back(PointProbe{at, kind});
+        } else if (p.type == "wall_force") {
+            if (surfaces.empty()) surfaces = sim.hostSurfaces();
+            const Vec3 n = wallNormal(p, surfaces, spacing, sim.scene().dimension);
+            for (const Vec3& x : forcePatch(p, n, spacing, sim.scene().dimension, area[i]))
+                points.push_back(PointProbe{x, kPointWall});
         }
+        count[i] = points.size() - first[i];
+    }
     if (!points.empty()) {
         Buffer<PointProbe> in(sim.backend(), points.size());
         in.upload(points);
@@ -125,9 +166,15 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
             }
         });
         const std::vector<float> v = values.download();
-        size_t q = 0;
-        for (size_t i = 0; i < m_probes.size(); ++i)
-            if (isPoint(m_probes[i])) out[i] = v[q++];
+        for (size_t i = 0; i < m_probes.size(); ++i) {
+            if (isPoint(m_probes[i])) out[i] = v[first[i]];
+            if (m_probes[i].type != "wall_force") continue;
+            // The force the fluid's pressure puts on the patch: a dry point carries none.
+            double force = 0;
+            for (size_t q = first[i]; q < first[i] + count[i]; ++q)
+                if (std::isfinite(v[q])) force += double(v[q]) * area[i];
+            out[i] = force;
+        }
     }
     for (size_t i = 0; i < m_probes.size(); ++i) {
         if (m_probes[i].type != "surge_front") continue;

@@ -11,6 +11,9 @@
 //    p_w = (sum_f p_f W_wf + g . sum_f rho_f (x_w - x_f) W_wf) / sum_f W_wf (a static wall, a_w = 0);
 //    the fluid only, so it reads every boundary method alike, at a flat wall and in a corner.
 //    NaN where the point is dry (sum_f V_f W_wf < 0.1).
+//  - wall_force: the force of the fluid's pressure on a wall patch (a segment of half-width
+//    half_width in 2-D, per unit depth [N/m]; a square in 3-D [N]): the wall_pressure sensor
+//    integrated over the patch by the midpoint rule at a quarter of a spacing (dry points read 0).
 //  - wall_profile: the near-wall structure over a wall patch (a disc of radius half_width in
 //    3-D, a segment in 2-D) — number density n(d)/n0 and mean pressure against hydrostatic in
 //    bins of 0.25 spacings of distance d from the wall, the count within k spacings against

@@ -74,8 +74,8 @@ void validate(SceneDesc& s, const std::string& src) {
             if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
                 fail(at(ptr + "/name"), "use letters, digits, '_', '-' or '.' (it is a file name)");
         if (!names.insert(p.name).second) fail(at(ptr + "/name"), "duplicate name '" + p.name + "'");
-        if (p.type == "wall_profile" && !(p.halfWidth > 0.f))
-            fail(at(ptr + "/half_width"), "a wall_profile needs the half-width of its wall patch (> 0)");
+        if ((p.type == "wall_profile" || p.type == "wall_force") && !(p.halfWidth > 0.f))
+            fail(at(ptr + "/half_width"), "a " + p.type + " needs the half-width of its wall patch (> 0)");
     }
     if (s.solver.minIterations > s.solver.maxIterations)
         fail(at("/solver/min_iterations"), "exceeds solver.max_iterations");

@@ -1,0 +1,51 @@
+#include "app/methods.h"
+
+#include <algorithm>
+#include <iterator>
+
+#include "sim/core/error.h"
+
+namespace orilla::app {
+
+namespace {
+
+const char* const kKnownMethods[] = {"perea_cordero", "oger2006", "becker2009", "akinci2012"};
+
+std::string titleOf(const std::string& method, const std::string& reading) {
+    if (method == "perea_cordero")
+        return reading == "paper_literal" ? "Perea-Cordero (the paper, literal)" : "Perea-Cordero (our reading)";
+    if (method == "oger2006") return "Oger 2006 (ghost particles)";
+    if (method == "becker2009") return "Becker 2009 (direct forcing)";
+    if (method == "akinci2012") return "Akinci 2012 (boundary particles)";
+    return method;
+}
+
+}  // namespace
+
+MethodSpec parseMethodSpec(const std::string& spec) {
+    MethodSpec m;
+    const size_t colon = spec.find(':');
+    m.method = spec.substr(0, colon);
+    if (colon != std::string::npos) m.reading = spec.substr(colon + 1);
+    if (std::find(std::begin(kKnownMethods), std::end(kKnownMethods), m.method) == std::end(kKnownMethods))
+        throw Error("--methods: unknown boundary method '" + m.method +
+                    "' (akinci2012, perea_cordero, oger2006, becker2009; METHOD:paper_literal for a reading)");
+    if (m.reading != "default" && m.reading != "paper_literal")
+        throw Error("--methods: unknown reading '" + m.reading + "' of " + m.method + " (default, paper_literal)");
+    m.label = m.reading == "default" ? m.method : m.method + "_" + m.reading;
+    m.title = titleOf(m.method, m.reading);
+    return m;
+}
+
+std::vector<MethodSpec> parseMethodSpecs(const std::vector<std::string>& specs) {
+    std::vector<MethodSpec> out;
+    for (const std::string& spec : specs) {
+        MethodSpec m = parseMethodSpec(spec);
+        for (const MethodSpec& other : out)
+            if (other.label == m.label) throw Error("--methods: " + spec + " is listed twice");
+        out.push_back(std::move(m));
+    }
+    return out;
+}
+
+}  // namespace orilla::app

@@ -1,0 +1,25 @@
+// The boundary methods as the commands that run several of them name them (`orilla compare`,
+// `orilla validate`): METHOD or METHOD:READING, a folder label and the title of the figures.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace orilla::app {
+
+struct MethodSpec {
+    std::string method, reading = "default";
+    std::string label;  // folder name: method or method_reading
+    std::string title;  // as in the figures
+    // The --set overrides that select it.
+    std::vector<std::string> overrides() const {
+        return {"boundary.method=" + method, "boundary.reading=" + reading};
+    }
+};
+
+// Throws Error naming --methods for an unknown method or reading.
+MethodSpec parseMethodSpec(const std::string& spec);
+// Parses a list, refusing a method listed twice.
+std::vector<MethodSpec> parseMethodSpecs(const std::vector<std::string>& specs);
+
+}  // namespace orilla::app
