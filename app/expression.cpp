@@ -10,8 +10,9 @@
 namespace orilla::app {
 
 // Recursive descent over the grammar
-//   sum := product (('+' | '-') product)*     product := power (('*' | '/') power)*
-//   power := unary ('^' power)?                unary := '-' unary | atom
+//   sum := product (('+' | '-') product)*     product := unary (('*' | '/') unary)*
+//   unary := '-' unary | power                 power := atom ('^' unary)?
+// so that -2^2 = -(2^2) and 2^-1 = 0.5, as in mathematics.
 //   atom := number | name | name '(' sum (',' sum)* ')' | '(' sum ')'
 struct ExpressionParser {
     const std::string& s;
@@ -42,20 +43,20 @@ struct ExpressionParser {
         }
     }
     void product() {
-        power();
+        unary();
         for (;;) {
-            if (accept('*')) power(), emit(Expression::Op::Mul);
-            else if (accept('/')) power(), emit(Expression::Op::Div);
+            if (accept('*')) unary(), emit(Expression::Op::Mul);
+            else if (accept('/')) unary(), emit(Expression::Op::Div);
             else return;
         }
     }
-    void power() {
-        unary();
-        if (accept('^')) power(), emit(Expression::Op::Pow);  // right-associative
-    }
     void unary() {
         if (accept('-')) return unary(), emit(Expression::Op::Neg);
+        power();
+    }
+    void power() {
         atom();
+        if (accept('^')) unary(), emit(Expression::Op::Pow);  // right-associative
     }
     void atom() {
         skip();

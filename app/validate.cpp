@@ -463,7 +463,7 @@ CheckResult evaluateSeries(const Check& k, const Run& r) {
         const std::string range = fmt("%.3g", b.from) + "–" + fmt("%.3g", b.to);
         if (b.type == "relative" || b.type == "absolute") {
             it.percent = b.type == "relative";
-            it.what = (it.percent ? "relative error at the data, " : "error at the data, ") + range;
+            it.what = (it.percent ? "relative error at the data in " : "error at the data in ") + range;
             double lo = INFINITY, hi = -INFINITY;
             int n = 0;
             for (size_t i = 0; i < rx.size(); ++i) {
@@ -479,16 +479,16 @@ CheckResult evaluateSeries(const Check& k, const Run& r) {
             if (n > 0 && std::isfinite(lo)) it.value = lo, it.valueMax = hi;
         } else if (b.type == "slope") {
             it.percent = true;
-            it.what = "mean slope against the data's, " + range;
+            it.what = "mean slope against the data's in " + range;
             const double ss = interpolate(sx, sy, b.to) - interpolate(sx, sy, b.from);
             const double sr = interpolate(rx, ry, b.to) - interpolate(rx, ry, b.from);
             it.value = ss / sr - 1;
         } else if (b.type == "mean") {
             it.percent = true;
-            it.what = "mean against the data's, " + range;
+            it.what = "mean against the data's in " + range;
             it.value = meanIn(sx, sy, b.from, b.to) / meanIn(rx, ry, b.from, b.to) - 1;
         } else {  // arrival
-            it.what = "first reaching " + fmt("%.3g", b.level) + ", minus the data's (x), in " + range;
+            it.what = "x where y first reaches " + fmt("%.3g", b.level) + " minus the data's in " + range;
             auto within = [&](const std::vector<double>& x, const std::vector<double>& y) {
                 std::vector<double> a, c;
                 for (size_t i = 0; i < x.size(); ++i)
@@ -553,7 +553,7 @@ CheckResult evaluateProfile(const Check& k, const Run& r) {
     for (int c = 1; c <= 6; ++c) {
         Item it;
         it.percent = true;
-        it.what = "count within " + std::to_string(c) + " dp against the rest density's, minus 1";
+        it.what = "count within " + std::to_string(c) + " dp against the rest density's minus 1";
         it.value = windowMean(k.probe + "_count_" + std::to_string(c) + "dp") - 1;
         it.lower = -k.band, it.upper = k.band;
         out.items.push_back(it);
@@ -584,7 +584,7 @@ CheckResult evaluateValue(const Check& k, const Run& r) {
         if (t[i] >= k.windowFrom && t[i] <= k.windowTo && std::isfinite(y)) in.push_back(y);
     }
     Item it;
-    it.what = k.reduce + " of " + k.value.text();
+    it.what = k.reduce + " of " + (k.value.text() == "v" ? k.column : k.value.text());
     it.lower = k.lower, it.upper = k.upper;
     if (!in.empty()) {
         if (k.reduce == "mean") it.value = std::accumulate(in.begin(), in.end(), 0.0) / in.size();
@@ -691,6 +691,11 @@ struct CaseRuns {
 };
 
 std::string csvCell(double v) { return std::isfinite(v) ? fmt("%.9g", v) : ""; }
+// summary.csv is read back by plain CSV readers (app/table.h): no commas inside a cell.
+std::string csvText(std::string s) {
+    std::replace(s.begin(), s.end(), ',', ';');
+    return s;
+}
 
 void writeCheckFiles(const std::string& out, const CaseRuns& cr, size_t ci, const std::vector<MethodSpec>& methods,
                      std::vector<std::string>& images) {
@@ -826,14 +831,17 @@ void writeReport(const std::string& out, const ValidateOptions& o, const std::ve
             r << ".\n\n| resolution | method | quantity | measured | band | |\n|---|---|---|---|---|---|\n";
             for (const Run* run : cr.runs) {
                 const CheckResult& res = run->results[ci];
-                if (res.items.empty())
+                if (res.items.empty()) {
                     r << "| " << run->res->name << " | " << run->method.label << " | — | " << res.note << " | | **fail** |\n";
+                    summary << vc.name << "," << k.name << "," << run->res->name << "," << run->method.label << ","
+                            << run->status << "," << csvText(res.note) << ",,,,,fail\n";
+                }
                 for (const Item& it : res.items) {
                     r << "| " << run->res->name << " | " << run->method.label << " | " << it.what << " | " << itemRange(it)
                       << " | " << bandText(it) << " | "
                       << (!it.held() ? "" : it.pass() ? "pass" : "**fail**") << " |\n";
                     summary << vc.name << "," << k.name << "," << run->res->name << "," << run->method.label << ","
-                            << run->status << ",\"" << it.what << "\"," << csvCell(it.value) << ","
+                            << run->status << "," << csvText(it.what) << "," << csvCell(it.value) << ","
                             << csvCell(it.valueMax) << "," << csvCell(it.lower) << "," << csvCell(it.upper) << ","
                             << (!it.held() ? "reported" : it.pass() ? "pass" : "fail") << "\n";
                 }

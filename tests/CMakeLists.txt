@@ -16,6 +16,8 @@ add_executable(orilla_tests
   physics/determinism_test.cpp
   app/cli_test.cpp
   app/compare_test.cpp
+  app/validate_test.cpp
+  physics/wall_force_test.cpp
   physics/parity_test.cpp
   physics/perea_cordero_physics_test.cpp
   physics/becker2009_test.cpp
