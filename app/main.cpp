@@ -56,6 +56,7 @@ const char* kUsage =
     "      --resolution coarse|fine|all (default coarse)  --methods LIST (default the four methods)\n"
     "      --backend cpu|cuda|auto  --out DIR (default out/validate)  --set key=value (every run)\n"
     "      --cases DIR (default assets/scenes/validation)  --list  --quiet\n"
+    "      --reuse                 evaluate finished runs of the same scene and overrides, run the rest\n"
     "  mesh-info FILE  import a mesh (any assimp format), check it, sample it, report coverage\n"
     "      --spacing S   --write-samples OUT.ply (samples in the mesh's coordinates)   --no-cache\n"
     "\n"

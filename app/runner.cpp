@@ -297,15 +297,24 @@ void Runner::writeStatus(const std::string& status, const std::string& message) 
     writeFileAtomic((fs::path(m_out) / "run.json").string(), run.dump(2) + "\n");
 }
 
-void Runner::markDiverged(const std::string& message) {
+// Everything written so far reaches the files, so that a reader of the folder (compare and
+// validate read it while the Runner lives) sees the whole run.
+void Runner::flushOutputs() {
     std::fflush(m_metrics);
+    for (std::FILE* f : m_probeFiles)
+        if (f) std::fflush(f);
+    if (m_profiles) std::fflush(m_profiles);
+}
+
+void Runner::markDiverged(const std::string& message) {
+    flushOutputs();
     writeStatus("diverged", message);
 }
 
 void Runner::finish() {
     writeSnapshot();
+    flushOutputs();
     writeStatus("completed", "");
-    std::fflush(m_metrics);
     if (!m_opt.quiet) {
         progress(true);
         if (m_tty) std::fprintf(stderr, "\n");

@@ -35,6 +35,7 @@ public:
 
 private:
     void openOutputs(bool resuming, long resumeStep, double resumeTime);
+    void flushOutputs();
     void writeMetricsRow(const StepStats& s);
     void sampleProbes();
     void writeSnapshot();

@@ -355,6 +355,8 @@ struct Run {
     std::string status = "not run", message;
     double wall = 0, time = 0;
     long steps = 0, particles = 0;
+    std::string device;                    // as run.json records it
+    bool reused = false;                   // evaluated from an earlier run (--reuse)
     std::map<std::string, double> values;  // the expression names of the run
     std::vector<CheckResult> results;      // one per check
     bool completed() const { return status == "completed"; }
@@ -661,8 +663,24 @@ void bindRunValues(Run& r, const ValidationCase& c) {
         r.steps = info.value("steps", 0l);
         r.time = info.value("time", 0.0);
         r.particles = long(n);
+        r.device = info.value("device", std::string());
     } catch (const std::exception&) {
         r.status = "run.json unreadable";
+    }
+}
+
+// A finished run (completed or diverged) of the same scene and overrides in the run's folder.
+bool finishedBefore(const Run& r) {
+    std::ifstream in(r.dir + "/run.json");
+    if (!in || !fs::exists(r.dir + "/metrics.csv")) return false;
+    try {
+        const Json info = Json::parse(in);
+        const std::string status = info.value("status", std::string());
+        return (status == "completed" || status == "diverged") &&
+               info.value("scene", std::string()) == fs::absolute(r.vc->scenePath).string() &&
+               info.value("overrides", std::vector<std::string>()) == r.overrides;
+    } catch (const std::exception&) {
+        return false;
     }
 }
 
@@ -814,7 +832,8 @@ void writeReport(const std::string& out, const ValidateOptions& o, const std::ve
           << "`.\n\n| resolution | method | particles | steps | simulated | wall | status |\n|---|---|---|---|---|---|---|\n";
         for (const Run* run : cr.runs)
             r << "| " << run->res->name << " | " << run->method.label << " | " << run->particles << " | " << run->steps
-              << " | " << fmt("%.3f s", run->time) << " | " << fmt("%.1f s", run->wall) << " | " << run->status
+              << " | " << fmt("%.3f s", run->time) << " | " << (run->reused ? "earlier run" : fmt("%.1f s", run->wall))
+              << " | " << run->status
               << (run->message.empty() ? "" : ": " + run->message) << " |\n";
         r << "\n";
         std::vector<std::string> images;
@@ -887,6 +906,8 @@ ValidateOptions parseValidateOptions(int argc, char** argv) {
             o.quiet = true;
         } else if (flag == "--list") {
             o.list = true;
+        } else if (flag == "--reuse") {
+            o.reuse = true;
         } else if (!flag.empty() && flag[0] == '-') {
             throw Error("unknown option '" + flag + "' (orilla --help)");
         } else {
@@ -946,6 +967,16 @@ int validateCommand(const ValidateOptions& o) {
     std::string device;
     for (size_t i = 0; i < runs.size(); ++i) {
         Run& r = runs[i];
+        if (o.reuse && finishedBefore(r)) {
+            bindRunValues(r, *r.vc);
+            r.reused = true;
+            if (!o.quiet)
+                std::fprintf(stderr, "[%zu/%zu] %s %s %s: %s before, reused\n", i + 1, runs.size(), r.vc->name.c_str(),
+                             r.res->name.c_str(), r.method.label.c_str(), r.status.c_str());
+            if (device.empty()) device = r.device;
+            for (const Check& k : r.vc->checks) r.results.push_back(evaluate(k, r));
+            continue;
+        }
         RunOptions ro;
         ro.scenePath = r.vc->scenePath;
         ro.backend = o.backend;
@@ -956,13 +987,10 @@ int validateCommand(const ValidateOptions& o) {
         if (!o.quiet)
             std::fprintf(stderr, "[%zu/%zu] %s %s %s ...", i + 1, runs.size(), r.vc->name.c_str(), r.res->name.c_str(),
                          r.method.label.c_str());
-        Runner runner(ro);
-        if (device.empty()) device = deviceDescription(runner.simulation().backend());
-        try {
-            runner.run();
-        } catch (const DivergenceError& e) {
-            runner.markDiverged(e.what());
-            r.message = e.what();
+        {
+            Runner runner(ro);  // closed (its files flushed) before the run is evaluated
+            if (device.empty()) device = deviceDescription(runner.simulation().backend());
+            runner.run();       // a divergence is recorded in run.json
         }
         r.wall = wallSeconds() - t0;
         bindRunValues(r, *r.vc);

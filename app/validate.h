@@ -91,6 +91,10 @@ struct ValidateOptions {
     std::vector<std::string> overrides; // --set, for every run
     bool quiet = false;
     bool list = false;                  // print the cases and their resolutions, run nothing
+    // Runs whose folder already holds a finished run (completed or diverged) of the same scene and
+    // overrides are evaluated, not run again: a killed validation resumes, a changed band or
+    // check is re-evaluated in seconds.
+    bool reuse = false;
 };
 
 std::vector<std::string> defaultValidateMethods();

@@ -126,6 +126,13 @@ TEST(Validate, ReportsFailingBandsAndDivergedRunsAndSucceeds) {
             EXPECT_LE(value[i], valueMax[i]);
         }
     EXPECT_TRUE(measured);
+    // --reuse evaluates the finished runs again without running them: the same numbers.
+    const std::string summary = test::readText(out + "/summary.csv");
+    ASSERT_EQ(test::runOrilla("validate " + casePath + " --methods perea_cordero,akinci2012 --reuse --out " + out, &log), 0)
+        << log;
+    EXPECT_NE(log.find("completed before, reused"), std::string::npos) << log;
+    EXPECT_NE(log.find("diverged before, reused"), std::string::npos) << log;
+    EXPECT_EQ(test::readText(out + "/summary.csv"), summary);
     // The CSV behind the plot holds the reference and one curve per run.
     const std::string csv = test::readText(out + "/small/front.csv");
     EXPECT_NE(csv.find("reference:"), std::string::npos);
