@@ -97,7 +97,7 @@ int benchCommand(int argc, char** argv) {
         }
         else if (a == "--prune") search.prune = true;
         else if (a == "--json") jsonPath = args.value(a);
-        else throw Error("orilla bench: unknown option '" + a + "' (see orilla --help)");
+        else throw UsageError("unknown option '" + a + "'");
     }
     const Backend backend = parseBackend(backendName);
     std::printf("# orilla bench: dam break, PCISPH %s, fixed dt, %s boundary, %ld steps after %ld "

@@ -21,7 +21,7 @@ Args::Args(int argc, char** argv, int first) {
 }
 
 std::string Args::value(const std::string& flag) {
-    if (done()) throw Error(flag + ": missing value");
+    if (done()) throw UsageError(flag + ": missing value");
     return next();
 }
 
@@ -30,7 +30,7 @@ long Args::integer(const std::string& flag, long min) {
     char* end = nullptr;
     const long x = std::strtol(v.c_str(), &end, 10);
     if (v.empty() || *end || x < min)
-        throw Error(flag + ": expected an integer >= " + std::to_string(min) + ", got '" + v + "'");
+        throw UsageError(flag + ": expected an integer >= " + std::to_string(min) + ", got '" + v + "'");
     return x;
 }
 
@@ -39,7 +39,7 @@ double Args::number(const std::string& flag, double minExclusive) {
     char* end = nullptr;
     const double x = std::strtod(v.c_str(), &end);
     if (v.empty() || *end || !std::isfinite(x) || x <= minExclusive)
-        throw Error(flag + ": expected a number > " + std::to_string(minExclusive) + ", got '" + v +
+        throw UsageError(flag + ": expected a number > " + std::to_string(minExclusive) + ", got '" + v +
                     "'");
     return x;
 }
@@ -48,11 +48,11 @@ bool parseRunOption(Args& args, RunOptions& o) {
     const std::string& a = args.peek();
     if (a == "--steps") {
         args.next();
-        if (o.time) throw Error("--steps and --time exclude each other");
+        if (o.time) throw UsageError("--steps and --time exclude each other");
         o.steps = args.integer("--steps", 0);
     } else if (a == "--time") {
         args.next();
-        if (o.steps) throw Error("--steps and --time exclude each other");
+        if (o.steps) throw UsageError("--steps and --time exclude each other");
         o.time = args.number("--time", 0.0);
     } else if (a == "--backend") {
         args.next();
@@ -86,11 +86,11 @@ std::vector<double> parseList(const std::string& flag, const std::string& text) 
         char* end = nullptr;
         const double x = std::strtod(item.c_str(), &end);
         if (item.empty() || *end || !(x > 0))
-            throw Error(flag + ": expected a comma-separated list of positive numbers, got '" +
+            throw UsageError(flag + ": expected a comma-separated list of positive numbers, got '" +
                         text + "'");
         out.push_back(x);
     }
-    if (out.empty()) throw Error(flag + ": empty list");
+    if (out.empty()) throw UsageError(flag + ": empty list");
     return out;
 }
 
@@ -99,7 +99,7 @@ std::pair<int, int> parseSize(const std::string& flag, const std::string& text, 
     char tail = 0;
     if (std::sscanf(text.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < minSide || h < minSide ||
         w > 16384 || h > 16384)
-        throw Error(flag + ": expected WxH with " + std::to_string(minSide) + " <= W, H <= 16384, got '" +
+        throw UsageError(flag + ": expected WxH with " + std::to_string(minSide) + " <= W, H <= 16384, got '" +
                     text + "'");
     return {w, h};
 }
@@ -108,7 +108,7 @@ std::pair<float, float> parseRange(const std::string& flag, const std::string& t
     float lo = 0, hi = 0;
     char tail = 0;
     if (std::sscanf(text.c_str(), "%f,%f%c", &lo, &hi, &tail) != 2 || !(hi > lo))
-        throw Error(flag + ": expected MIN,MAX with MIN < MAX, got '" + text + "'");
+        throw UsageError(flag + ": expected MIN,MAX with MIN < MAX, got '" + text + "'");
     return {lo, hi};
 }
 
@@ -119,13 +119,20 @@ void parseSceneCommand(int argc, char** argv, int first, RunOptions& run,
         if (parseRunOption(args, run)) continue;
         const std::string a = args.next();
         if (!a.empty() && a[0] == '-') {
-            if (!own(a, args)) throw Error("unknown option '" + a + "'");
+            // A flag's value that does not parse (e.g. --color vorticity) is a usage error too.
+            try {
+                if (!own(a, args)) throw UsageError("unknown option '" + a + "'");
+            } catch (const UsageError&) {
+                throw;
+            } catch (const Error& e) {
+                throw UsageError(e.what());
+            }
             continue;
         }
-        if (!run.scenePath.empty()) throw Error("one scene at a time");
+        if (!run.scenePath.empty()) throw UsageError("one scene at a time");
         run.scenePath = a;
     }
-    if (run.scenePath.empty()) throw Error("missing SCENE");
+    if (run.scenePath.empty()) throw UsageError("missing SCENE");
 }
 
 }  // namespace orilla::app

@@ -8,7 +8,17 @@
 #include <utility>
 #include <vector>
 
+#include "sim/core/error.h"
+
 namespace orilla::app {
+
+// A command line that does not parse (an unknown option, a missing or malformed flag value, a
+// missing operand): main() prints it with the command's usage line and exits 2. Errors in what
+// the flags name (a scene that does not load, a folder without snapshots) stay Error, exit 1.
+class UsageError : public Error {
+public:
+    using Error::Error;
+};
 
 class Args {
 public:

@@ -546,7 +546,7 @@ CompareOptions parseCompareOptions(int argc, char** argv) {
             std::string m;
             while (std::getline(list, m, ','))
                 if (!m.empty()) o.methods.push_back(m);
-            if (o.methods.empty()) throw Error("--methods: an empty list");
+            if (o.methods.empty()) throw UsageError("--methods: an empty list");
         } else if (a == "--size") {
             std::tie(o.width, o.height) = parseSize("--size", args.value("--size"), 64);
         } else if (a == "--fps") {
@@ -559,13 +559,13 @@ CompareOptions parseCompareOptions(int argc, char** argv) {
             o.rangeMin = lo, o.rangeMax = hi;
         } else if (a == "--region") {
             const std::vector<double> r = parseList("--region", args.value("--region"));
-            if (r.size() != 4 || !(r[3] > 0)) throw Error("--region: expected X,Y,Z,HALF_HEIGHT with HALF_HEIGHT > 0");
+            if (r.size() != 4 || !(r[3] > 0)) throw UsageError("--region: expected X,Y,Z,HALF_HEIGHT with HALF_HEIGHT > 0");
             o.regionCentre = Vec3{float(r[0]), float(r[1]), float(r[2])};
             o.regionHalfHeight = float(r[3]);
         } else if (a == "--dt-sweep") {
             o.dtSweep = parseList("--dt-sweep", args.value("--dt-sweep"));
             for (double d : o.dtSweep)
-                if (!(d > 0)) throw Error("--dt-sweep: every step must be > 0");
+                if (!(d > 0)) throw UsageError("--dt-sweep: every step must be > 0");
             std::sort(o.dtSweep.begin(), o.dtSweep.end());
         } else if (a == "--sweep-time") {
             o.sweepTime = args.number("--sweep-time", 0.0);
@@ -576,7 +576,7 @@ CompareOptions parseCompareOptions(int argc, char** argv) {
         }
         return true;
     });
-    if (!o.run.resumeDir.empty()) throw Error("--resume: not supported by compare (each method is a fresh run)");
+    if (!o.run.resumeDir.empty()) throw UsageError("--resume: not supported by compare (each method is a fresh run)");
     if (o.methods.empty()) o.methods = defaultCompareMethods();
     return o;
 }

@@ -21,11 +21,11 @@ int meshInfoCommand(int argc, char** argv) {
         if (a == "--spacing") spacing = args.number("--spacing", 0.0);
         else if (a == "--write-samples") samplesOut = args.value("--write-samples");
         else if (a == "--no-cache") mesh::setCacheEnabled(false);
-        else if (!a.empty() && a[0] == '-') throw Error("orilla mesh-info: unknown option '" + a + "'");
-        else if (!file.empty()) throw Error("orilla mesh-info: one file at a time");
+        else if (!a.empty() && a[0] == '-') throw UsageError("unknown option '" + a + "'");
+        else if (!file.empty()) throw UsageError("one file at a time");
         else file = a;
     }
-    if (file.empty()) throw Error("orilla mesh-info: missing FILE");
+    if (file.empty()) throw UsageError("missing FILE");
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
     auto m = mesh::loadMesh(file, mesh::Transform{});  // prints the warnings

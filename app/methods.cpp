@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <iterator>
 
+#include "app/cli.h"
 #include "sim/core/error.h"
 
 namespace orilla::app {
@@ -28,10 +29,10 @@ MethodSpec parseMethodSpec(const std::string& spec) {
     m.method = spec.substr(0, colon);
     if (colon != std::string::npos) m.reading = spec.substr(colon + 1);
     if (std::find(std::begin(kKnownMethods), std::end(kKnownMethods), m.method) == std::end(kKnownMethods))
-        throw Error("--methods: unknown boundary method '" + m.method +
+        throw UsageError("--methods: unknown boundary method '" + m.method +
                     "' (akinci2012, perea_cordero, oger2006, becker2009; METHOD:paper_literal for a reading)");
     if (m.reading != "default" && m.reading != "paper_literal")
-        throw Error("--methods: unknown reading '" + m.reading + "' of " + m.method + " (default, paper_literal)");
+        throw UsageError("--methods: unknown reading '" + m.reading + "' of " + m.method + " (default, paper_literal)");
     m.label = m.reading == "default" ? m.method : m.method + "_" + m.reading;
     m.title = titleOf(m.method, m.reading);
     return m;
@@ -42,7 +43,7 @@ std::vector<MethodSpec> parseMethodSpecs(const std::vector<std::string>& specs) 
     for (const std::string& spec : specs) {
         MethodSpec m = parseMethodSpec(spec);
         for (const MethodSpec& other : out)
-            if (other.label == m.label) throw Error("--methods: " + spec + " is listed twice");
+            if (other.label == m.label) throw UsageError("--methods: " + spec + " is listed twice");
         out.push_back(std::move(m));
     }
     return out;

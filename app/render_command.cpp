@@ -108,7 +108,7 @@ RenderOptions parseRenderOptions(int argc, char** argv) {
             o.overlay = true;
         } else if (a == "--supersample") {
             o.supersample = int(args.integer("--supersample", 1));
-            if (o.supersample > 4) throw Error("--supersample: at most 4");
+            if (o.supersample > 4) throw UsageError("--supersample: at most 4");
         } else if (a == "--surface") {
             o.surface = true;
         } else if (a == "--no-colorbar") {
@@ -124,7 +124,7 @@ RenderOptions parseRenderOptions(int argc, char** argv) {
             char tail = 0;
             const int n = std::sscanf(v.c_str(), "%d,%lf%c", &c, &f, &tail);
             if ((n != 1 && n != 2) || c < 0 || c > 255 || f < 0 || f > 1)
-                throw Error("--tolerance: expected CHANNEL[,FRACTION] (0..255, 0..1), got '" + v + "'");
+                throw UsageError("--tolerance: expected CHANNEL[,FRACTION] (0..255, 0..1), got '" + v + "'");
             o.tolerance.channel = c;
             o.tolerance.fraction = f;
         } else if (a == "--timing") {
@@ -135,7 +135,7 @@ RenderOptions parseRenderOptions(int argc, char** argv) {
         return true;
     });
     if (o.frames && (o.run.time || o.run.steps))
-        throw Error("--frames excludes --time and --steps");
+        throw UsageError("--frames excludes --time and --steps");
     if (!o.compareDir.empty() && !fs::is_directory(o.compareDir))
         throw Error("--compare " + o.compareDir + ": not a folder of golden frames");
     return o;

@@ -887,20 +887,20 @@ ValidateOptions parseValidateOptions(int argc, char** argv) {
             std::stringstream ss(a.value(flag));
             for (std::string m; std::getline(ss, m, ',');)
                 if (!m.empty()) o.methods.push_back(m);
-            if (o.methods.empty()) throw Error("--methods: empty list");
+            if (o.methods.empty()) throw UsageError("--methods: empty list");
         } else if (flag == "--backend") {
             o.backend = a.value(flag);
         } else if (flag == "--resolution") {
             o.resolution = a.value(flag);
             if (o.resolution != "coarse" && o.resolution != "fine" && o.resolution != "all")
-                throw Error("--resolution: '" + o.resolution + "' (coarse, fine, all)");
+                throw UsageError("--resolution: '" + o.resolution + "' (coarse, fine, all)");
         } else if (flag == "--out") {
             o.outDir = a.value(flag);
         } else if (flag == "--cases") {
             o.caseDir = a.value(flag);
         } else if (flag == "--set") {
             const std::string v = a.value(flag);
-            if (v.find('=') == std::string::npos) throw Error("--set: expected key=value, got '" + v + "'");
+            if (v.find('=') == std::string::npos) throw UsageError("--set: expected key=value, got '" + v + "'");
             o.overrides.push_back(v);
         } else if (flag == "--quiet") {
             o.quiet = true;
@@ -909,7 +909,7 @@ ValidateOptions parseValidateOptions(int argc, char** argv) {
         } else if (flag == "--reuse") {
             o.reuse = true;
         } else if (!flag.empty() && flag[0] == '-') {
-            throw Error("unknown option '" + flag + "' (orilla --help)");
+            throw UsageError("unknown option '" + flag + "'");
         } else {
             o.cases.push_back(flag);
         }

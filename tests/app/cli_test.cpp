@@ -55,12 +55,35 @@ TEST(Cli, BadInputNamesFileAndPointerAndWritesNothing) {
     EXPECT_EQ(test::runOrilla("run " + test::presetPath("dam_break") + " --set solver.eta=-1 --out " +
                                   dir + "/out2", &log), 1);
     EXPECT_NE(log.find("/solver/eta"), std::string::npos) << log;
-    EXPECT_EQ(test::runOrilla("run " + test::presetPath("dam_break") + " --steps 3 --time 1", &log), 1);
+    // Usage errors exit 2 with the command's usage line.
+    EXPECT_EQ(test::runOrilla("run " + test::presetPath("dam_break") + " --steps 3 --time 1", &log), 2);
     EXPECT_NE(log.find("--steps and --time exclude each other"), std::string::npos) << log;
-    EXPECT_EQ(test::runOrilla("run " + test::presetPath("dam_break") + " --bogus", &log), 1);
+    EXPECT_EQ(test::runOrilla("run " + test::presetPath("dam_break") + " --bogus", &log), 2);
+    EXPECT_NE(log.find("orilla run: unknown option '--bogus'\nusage: orilla run SCENE [options]"), std::string::npos)
+        << log;
     EXPECT_EQ(test::runOrilla("frobnicate", &log), 2);
     EXPECT_EQ(test::runOrilla("run " + test::presetPath("dam_break") + " --resume " + dir, &log), 1);
     EXPECT_NE(log.find("no snapshots/ folder"), std::string::npos) << log;
+}
+
+// Every command answers --help with its own usage and options (exit 0), `orilla --version` names
+// the build's commit, and a command's usage error names the command once.
+TEST(Cli, EveryCommandHasItsHelp) {
+    std::string log;
+    for (const char* c : {"run", "render", "bench", "compare", "validate", "mesh-info"}) {
+        SCOPED_TRACE(c);
+        ASSERT_EQ(test::runOrilla(std::string(c) + " --help", &log), 0) << log;
+        EXPECT_EQ(log.find("usage: orilla " + std::string(c)), 0u) << log;
+        EXPECT_NE(log.find("options:\n      --"), std::string::npos) << log;
+        EXPECT_NE(log.find("exit codes:"), std::string::npos) << log;
+    }
+    ASSERT_EQ(test::runOrilla("--version", &log), 0);
+    EXPECT_EQ(log.rfind("orilla ", 0), 0u) << log;
+    EXPECT_GT(log.size(), std::string("orilla \n").size()) << log;
+    EXPECT_EQ(test::runOrilla("mesh-info --bogus", &log), 2);
+    EXPECT_EQ(log.find("orilla mesh-info: orilla"), std::string::npos) << log;
+    EXPECT_EQ(test::runOrilla("bench --bogus", &log), 2);
+    EXPECT_EQ(log.find("orilla bench: orilla"), std::string::npos) << log;
 }
 
 TEST(Cli, DivergenceIsCaughtCleanly) {

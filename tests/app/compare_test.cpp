@@ -77,13 +77,13 @@ TEST(Compare, BadInputFailsBeforeAnyOutput) {
     const std::string out = test::tempDir("compare_bad") + "/never";
     std::string log;
     EXPECT_EQ(test::runOrilla("compare " + test::sourcePath("assets/scenes/compare/tank.json") +
-                                  " --methods perea_cordero,ogre2006 --out " + out, &log), 1);
+                                  " --methods perea_cordero,ogre2006 --out " + out, &log), 2);
     EXPECT_NE(log.find("--methods: unknown boundary method 'ogre2006'"), std::string::npos) << log;
     EXPECT_EQ(test::runOrilla("compare " + test::sourcePath("assets/scenes/compare/tank.json") +
                                   " --set solver.eta=7 --out " + out, &log), 1);
     EXPECT_NE(log.find("/solver/eta"), std::string::npos) << log;
     EXPECT_EQ(test::runOrilla("compare " + test::sourcePath("assets/scenes/compare/tank.json") +
-                                  " --methods akinci2012,akinci2012 --out " + out, &log), 1);
+                                  " --methods akinci2012,akinci2012 --out " + out, &log), 2);
     EXPECT_NE(log.find("listed twice"), std::string::npos) << log;
     EXPECT_FALSE(fs::exists(out));
 }

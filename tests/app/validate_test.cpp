@@ -173,9 +173,9 @@ TEST(Validate, RefusesBadCasesNamingTheFileAndField) {
     std::string log;
     EXPECT_EQ(test::runOrilla("validate no_such_case --out " + dir + "/out", &log), 1);
     EXPECT_NE(log.find("no_such_case"), std::string::npos) << log;
-    EXPECT_EQ(test::runOrilla("validate --resolution medium --out " + dir + "/out", &log), 1);
+    EXPECT_EQ(test::runOrilla("validate --resolution medium --out " + dir + "/out", &log), 2);  // usage
     EXPECT_NE(log.find("--resolution"), std::string::npos) << log;
-    EXPECT_EQ(test::runOrilla("validate --methods perea_cordero,sph --out " + dir + "/out", &log), 1);
+    EXPECT_EQ(test::runOrilla("validate --methods perea_cordero,sph --out " + dir + "/out", &log), 2);
     EXPECT_NE(log.find("unknown boundary method 'sph'"), std::string::npos) << log;
     EXPECT_FALSE(fs::exists(dir + "/out"));
 }

@@ -22,11 +22,11 @@ using namespace orilla;
 namespace {
 
 // (boundary method, backend, rotation of the cube about z in degrees)
-class MeshDamBreak : public ::testing::TestWithParam<std::tuple<const char*, const char*, int>> {};
+class MeshDamBreak : public ::testing::TestWithParam<std::tuple<std::string, std::string, int>> {};
 
 TEST_P(MeshDamBreak, NoPenetrationAroundMeshObstacles) {
-    const char* method = std::get<0>(GetParam());
-    const Backend backend = std::string(std::get<1>(GetParam())) == "cuda" ? Backend::Cuda : Backend::Cpu;
+    const std::string method = std::get<0>(GetParam());
+    const Backend backend = std::get<1>(GetParam()) == "cuda" ? Backend::Cuda : Backend::Cpu;
     if (backend == Backend::Cuda && !cudaAvailable()) GTEST_SKIP() << "no CUDA device";
     const int rotation = std::get<2>(GetParam());
     const std::string dir = test::tempDir(std::string("mesh_dam_break_") + method +
@@ -83,13 +83,20 @@ TEST_P(MeshDamBreak, NoPenetrationAroundMeshObstacles) {
     EXPECT_GT(checked, 5);
 }
 
+// Stable names (method_backend_angle), not the addresses of the string literals.
+std::string caseName(const ::testing::TestParamInfo<MeshDamBreak::ParamType>& info) {
+    return std::get<0>(info.param) + "_" + std::get<1>(info.param) + "_" +
+           std::to_string(std::get<2>(info.param));
+}
 INSTANTIATE_TEST_SUITE_P(Methods, MeshDamBreak,
-                         ::testing::Combine(::testing::Values("akinci2012", "perea_cordero", "becker2009"),
-                                            ::testing::Values("cpu", "cuda"),
-                                            ::testing::Values(0)));
+                         ::testing::Combine(::testing::Values(std::string("akinci2012"), std::string("perea_cordero"), std::string("becker2009")),
+                                            ::testing::Values(std::string("cpu"), std::string("cuda")),
+                                            ::testing::Values(0)),
+                         caseName);
 INSTANTIATE_TEST_SUITE_P(RotatedCube, MeshDamBreak,
-                         ::testing::Combine(::testing::Values("perea_cordero", "becker2009"),
-                                            ::testing::Values("cpu", "cuda"),
-                                            ::testing::Values(45)));
+                         ::testing::Combine(::testing::Values(std::string("perea_cordero"), std::string("becker2009")),
+                                            ::testing::Values(std::string("cpu"), std::string("cuda")),
+                                            ::testing::Values(45)),
+                         caseName);
 
 }  // namespace

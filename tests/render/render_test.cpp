@@ -297,16 +297,16 @@ TEST(RenderCli, FramesAtTheFrameRateAndBadInput) {
     EXPECT_EQ(img.height, 48);
 
     const std::string bad = test::tempDir("render_bad");
-    EXPECT_EQ(test::runOrilla("render " + scene + " --size 10x10 --out " + bad + "/a", &log), 1);
+    EXPECT_EQ(test::runOrilla("render " + scene + " --size 10x10 --out " + bad + "/a", &log), 2);
     EXPECT_NE(log.find("--size: expected WxH"), std::string::npos) << log;
-    EXPECT_EQ(test::runOrilla("render " + scene + " --color vorticity --out " + bad + "/a", &log), 1);
+    EXPECT_EQ(test::runOrilla("render " + scene + " --color vorticity --out " + bad + "/a", &log), 2);
     EXPECT_NE(log.find("colour field 'vorticity'"), std::string::npos) << log;
     EXPECT_EQ(test::runOrilla("render " + scene + " --set output.color=speed --out " + bad + "/a", &log), 1);
     EXPECT_NE(log.find("/output/color"), std::string::npos) << log;
     EXPECT_EQ(test::runOrilla("render " + scene + " --compare " + bad + "/nope --out " + bad + "/a", &log), 1);
     EXPECT_NE(log.find("not a folder of golden frames"), std::string::npos) << log;
-    EXPECT_EQ(test::runOrilla("render " + scene + " --frames 2 --time 1 --out " + bad + "/a", &log), 1);
-    EXPECT_EQ(test::runOrilla("render " + scene + " --tolerance 300 --out " + bad + "/a", &log), 1);
+    EXPECT_EQ(test::runOrilla("render " + scene + " --frames 2 --time 1 --out " + bad + "/a", &log), 2);
+    EXPECT_EQ(test::runOrilla("render " + scene + " --tolerance 300 --out " + bad + "/a", &log), 2);
     EXPECT_FALSE(fs::exists(bad + "/a"));
 }
 
