@@ -14,6 +14,7 @@
 
 #include "app/build_info.h"
 #include "app/embedded_data.h"
+#include "app/interrupt.h"
 #include "app/methods.h"
 #include "app/render_support.h"
 #include "app/runner.h"
@@ -696,6 +697,7 @@ int compareCommand(const CompareOptions& o) {
                 std::fprintf(stderr, "%sorilla compare: %s diverged: %s\n", tty ? "\n" : "", m.label.c_str(), e.what());
             }
         }
+        if (interrupted()) break;
         renderFrame(k);
         if (!o.run.quiet) {
             std::fprintf(stderr, "%sframe %ld/%ld  t %.3f s  %.0f s wall%s", tty ? "\r" : "", k + 1, frames, next,
@@ -703,6 +705,14 @@ int compareCommand(const CompareOptions& o) {
         }
     }
     if (tty && !o.run.quiet) std::fprintf(stderr, "\n");
+    if (interrupted()) {
+        // Each run folder says so and keeps a snapshot; the frames and the video so far are kept.
+        for (Method& m : methods)
+            if (!m.diverged) m.runner->markInterrupted();
+        if (video) video->finish();
+        std::fprintf(stderr, "orilla compare: interrupted; no report written (%s holds the frames so far)\n", out.c_str());
+        return kInterruptedExit;
+    }
     for (Method& m : methods)
         if (!m.diverged) m.runner->finish();
     if (video) video->finish();

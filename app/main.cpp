@@ -8,6 +8,7 @@
 #include "app/build_info.h"
 #include "app/cli.h"
 #include "app/compare.h"
+#include "app/interrupt.h"
 #include "app/mesh_info.h"
 #include "app/render_command.h"
 #include "app/runner.h"
@@ -74,7 +75,8 @@ const CommandHelp kCommands[] = {
 
 const char* kExitCodes =
     "exit codes: 0 success, 1 bad input or error, 2 usage, 3 the simulation diverged,\n"
-    "            4 rendered frames differ from the golden ones\n";
+    "            4 rendered frames differ from the golden ones, 130 interrupted (Ctrl-C, SIGTERM:\n"
+    "            outputs closed, run.json says interrupted, a snapshot to --resume from)\n";
 
 void printUsage(std::FILE* to) {
     std::fputs("usage: orilla <command> [options]\n       orilla --version\n\ncommands:\n", to);
@@ -138,6 +140,7 @@ int main(int argc, char** argv) {
                         rest.c_str(), kExitCodes);
             return 0;
         }
+    orilla::app::installInterruptHandler();
     try {
         if (command == "run") return runMain(argc, argv);
         if (command == "render")

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <map>
 
+#include "app/interrupt.h"
 #include "app/render_support.h"
 #include "app/runner.h"
 #include "render/camera.h"
@@ -310,12 +311,21 @@ int renderCommand(const RenderOptions& o) {
             if (frameCount > 0 && k >= frameCount) break;
             const double next = t0 + double(k) / fps;
             bool stepsDone = false;
-            while (sim.time() < next - 1e-9) {
+            while (sim.time() < next - 1e-9 && !interrupted()) {
                 if (o.run.steps && sim.stepIndex() >= *o.run.steps) {
                     stepsDone = true;
                     break;
                 }
                 runner.advance();
+            }
+            if (interrupted()) {
+                // The frames so far stay, the video is finished below so that it plays.
+                if (tty && !o.run.quiet) std::fprintf(stderr, "\n");
+                std::fprintf(stderr, "orilla render: interrupted at t = %.6g s; the %ld frames%s so far are kept in %s\n",
+                             sim.time(), k, video ? " and the video" : "", out.c_str());
+                runner.markInterrupted();
+                exitCode = kInterruptedExit;
+                break;
             }
             renderFrame(k++);
             progress(k, false);

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "app/interrupt.h"
 #include "sim/core/error.h"
 #include "sim/scene_loader.h"
 #include "sim/state_io.h"
@@ -329,9 +330,21 @@ void Runner::finish() {
     }
 }
 
+void Runner::markInterrupted() {
+    writeSnapshot();
+    flushOutputs();
+    writeStatus("interrupted", "stopped by a signal; continue with --resume " + m_out);
+}
+
 int Runner::run() {
     try {
         while (advance()) {
+            if (!interrupted()) continue;
+            if (m_tty && !m_opt.quiet) std::fprintf(stderr, "\n");
+            markInterrupted();
+            std::fprintf(stderr, "orilla run: interrupted at step %ld (t = %.6g s); continue with --resume %s\n",
+                         m_sim->stepIndex(), m_sim->time(), m_out.c_str());
+            return kInterruptedExit;
         }
     } catch (const DivergenceError& e) {
         if (m_tty && !m_opt.quiet) std::fprintf(stderr, "\n");

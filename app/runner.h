@@ -20,7 +20,8 @@ public:
     ~Runner();
 
     // Steps until the target (steps or time) is reached. Returns the process exit code:
-    // 0 done, 3 diverged (the message is printed, the last good snapshot kept).
+    // 0 done, 3 diverged (the message is printed, the last good snapshot kept), kInterruptedExit
+    // after a signal.
     int run();
     // One step with its outputs; false when the target is reached.
     bool advance();
@@ -29,6 +30,9 @@ public:
     // After advance() threw a DivergenceError: metrics flushed, run.json says diverged (the last
     // good snapshot stays).
     void markDiverged(const std::string& message);
+    // After a signal (app/interrupt.h): a snapshot of the state after the last step (to --resume
+    // from), the files flushed, run.json says interrupted.
+    void markInterrupted();
 
     Simulation& simulation() { return *m_sim; }
     const std::string& outDir() const { return m_out; }

@@ -10,6 +10,7 @@
 
 #include "app/build_info.h"
 #include "app/cli.h"
+#include "app/interrupt.h"
 #include "app/methods.h"
 #include "app/runner.h"
 #include "app/table.h"
@@ -990,7 +991,11 @@ int validateCommand(const ValidateOptions& o) {
         {
             Runner runner(ro);  // closed (its files flushed) before the run is evaluated
             if (device.empty()) device = deviceDescription(runner.simulation().backend());
-            runner.run();       // a divergence is recorded in run.json
+            if (runner.run() == kInterruptedExit) {
+                std::fprintf(stderr, "orilla validate: interrupted; %zu of %zu runs finished (orilla validate --reuse "
+                                     "with the same options continues)\n", i, runs.size());
+                return kInterruptedExit;
+            }
         }
         r.wall = wallSeconds() - t0;
         bindRunValues(r, *r.vc);

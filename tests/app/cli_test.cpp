@@ -86,6 +86,34 @@ TEST(Cli, EveryCommandHasItsHelp) {
     EXPECT_EQ(log.find("orilla bench: orilla"), std::string::npos) << log;
 }
 
+// Ctrl-C stops between steps: exit 130, run.json says interrupted, the files are whole, and the
+// snapshot written at the signal continues with --resume to the same end as an uninterrupted run.
+TEST(Cli, InterruptStopsBetweenStepsAndTheRunResumes) {
+    const std::string dir = test::tempDir("cli_interrupt");
+    const std::string out = dir + "/run";
+    std::string log;
+    // Long enough not to end by itself (the 2-D tank for 100 s); the signal comes once metrics.csv
+    // exists, i.e. within the first steps.
+    const int rc = test::interruptOrilla("run " + test::presetPath("hydrostatic") +
+                                             " --time 100 --set output.snapshot_every=0 --quiet --out " + out,
+                                         out + "/metrics.csv", &log);
+    ASSERT_EQ(rc, 130) << log;
+    EXPECT_NE(log.find("interrupted at step"), std::string::npos) << log;
+    const Json run = Json::parse(test::readText(out + "/run.json"));
+    EXPECT_EQ(run.value("status", ""), "interrupted");
+    const long steps = run.value("steps", 0l);
+    ASSERT_GT(steps, 0);
+    char name[64];
+    std::snprintf(name, sizeof(name), "/snapshots/step_%09ld.bin", steps);
+    EXPECT_TRUE(fs::exists(out + name)) << "no snapshot at the interrupted step " << steps;
+    ASSERT_EQ(test::runOrilla("run " + out + "/params.json --resume " + out + " --steps " + std::to_string(steps + 5) +
+                                  " --quiet --out " + out, &log), 0)
+        << log;
+    const Json resumed = Json::parse(test::readText(out + "/run.json"));
+    EXPECT_EQ(resumed.value("status", ""), "completed");
+    EXPECT_EQ(resumed.value("steps", 0l), steps + 5);
+}
+
 TEST(Cli, DivergenceIsCaughtCleanly) {
     // WCSPH at a fixed step 50 times its CFL limit blows up within a few steps.
     const std::string out = test::tempDir("cli_diverge");

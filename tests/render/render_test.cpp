@@ -310,6 +310,25 @@ TEST(RenderCli, FramesAtTheFrameRateAndBadInput) {
     EXPECT_FALSE(fs::exists(bad + "/a"));
 }
 
+// Ctrl-C during a render: exit 130, the frames so far kept, the video finished (it plays), the run
+// folder marked interrupted.
+TEST(RenderCli, InterruptKeepsTheFramesAndFinishesTheVideo) {
+    if (!VideoWriter::available()) GTEST_SKIP() << "built without FFmpeg's libraries";
+    const std::string out = test::tempDir("render_interrupt");
+    std::string log;
+    const int rc = test::interruptOrilla("render " + test::presetPath("dam_break") +
+                                             " --set fluid.spacing=0.04 --time 100 --size 64x48 --backend cpu --quiet"
+                                             " --video " + out + "/v.mp4 --out " + out,
+                                         out + "/frames/frame_000003.png", &log);
+    ASSERT_EQ(rc, 130) << log;
+    EXPECT_TRUE(fs::exists(out + "/frames/frame_000003.png"));
+    const std::string mp4 = test::readText(out + "/v.mp4");
+    ASSERT_GT(mp4.size(), 100u) << log;
+    EXPECT_NE(mp4.find("moov"), std::string::npos) << "the video was not finished";
+    EXPECT_FALSE(fs::exists(out + "/v.mp4.tmp"));
+    EXPECT_NE(test::readText(out + "/run.json").find("\"interrupted\""), std::string::npos);
+}
+
 TEST(RenderCli, VideoIsAnMp4OrAClearNote) {
     const std::string out = test::tempDir("render_video");
     std::string log;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <csignal>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -60,6 +61,30 @@ int runOrilla(const std::string& args, std::string* output, const std::string& e
     const int status = pclose(pipe);
     if (output) *output = out;
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+int interruptOrilla(const std::string& args, const std::string& readyFile, std::string* output) {
+    static int count = 0;
+    const std::string log = (fs::temp_directory_path() / ("orilla_interrupt_" + std::to_string(getpid()) + "_" +
+                                                          std::to_string(++count) + ".log")).string();
+    // `exec` so that the signal reaches orilla, not the shell.
+    const std::string cmd = "exec " + fromEnv("ORILLA_BINARY", ORILLA_BINARY) + " " + args + " > " + log + " 2>&1";
+    const pid_t pid = fork();
+    if (pid < 0) return -1;
+    if (pid == 0) {
+        execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+        _exit(127);
+    }
+    bool ready = false;
+    for (int i = 0; i < 1200 && !ready; ++i) {
+        ready = fs::exists(readyFile);
+        if (!ready) usleep(100000);
+    }
+    kill(pid, ready ? SIGINT : SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (output) *output = readText(log);
+    return ready && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 BoundaryDesc boxWall(const std::string& name, Box box, std::vector<std::string> faces,

@@ -16,6 +16,9 @@ std::string readText(const std::string& path);
 // Runs `orilla ARGS` (with optional environment assignments before it); returns the exit code,
 // stdout+stderr in `output`.
 int runOrilla(const std::string& args, std::string* output = nullptr, const std::string& env = "");
+// Starts `orilla ARGS`, waits until `readyFile` exists (at most 120 s), sends it SIGINT and
+// returns its exit code (-1 if it never got ready or did not exit normally), its output in `output`.
+int interruptOrilla(const std::string& args, const std::string& readyFile, std::string* output = nullptr);
 // A box fluid block with an initial velocity (no mesh).
 FluidBlock boxBlock(const Box& box, Vec3 velocity = Vec3{});
 // A box boundary with the given wall faces ("-z", ...); orientation inside (a container) or outside.
