@@ -4,7 +4,6 @@
 #include <vector>
 
 #include "sim/core/memory.h"
-#include "sim/scene_loader.h"
 
 namespace orilla::app {
 
@@ -18,17 +17,9 @@ void uploadBoundary(render::Renderer& r, Simulation& sim) {
         memory::copyToHost(sim.backend(), x.data(), bv.x, bv.n * sizeof(Vec4));
         memory::copyToHost(sim.backend(), id.data(), bv.boundaryId, bv.n * sizeof(int));
     }
-    const SceneDesc& scene = sim.scene();
-    std::vector<Surface> surfaces;
-    for (const BoundaryDesc& d : scene.boundaries) {
-        Surface s;
-        s.min = d.box.min;
-        s.max = d.box.max;
-        s.inside = d.orientation == "inside";
-        s.faces = faceMask(d.faces);
-        s.dimension = scene.dimension;
-        surfaces.push_back(s);
-    }
+    // The simulation's own surfaces (a mesh's exact distance, a moved box where it is now), one
+    // per boundary id; rebuilding them from the scene gave a mesh its bounding box's normals.
+    const std::vector<Surface> surfaces = sim.hostSurfaces();
     const float h = 0.25f * sim.derived().boundarySpacing;
     std::vector<Vec3> n(bv.n);
     for (int i = 0; i < bv.n; ++i) {
