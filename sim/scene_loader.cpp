@@ -264,6 +264,10 @@ SceneDesc loadScene(const std::string& path, const std::vector<std::string>& ove
     return parseScene(std::move(doc), path, overrides);
 }
 
+void checkScene(const SceneDesc& s) {
+    parseScene(sceneToJson(s), s.sourcePath.empty() ? "scene '" + s.name + "' (built in code)" : s.sourcePath);
+}
+
 Json sceneToJson(const SceneDesc& s) {
     Json out = Json::object();
     out["version"] = s.version;
@@ -272,9 +276,8 @@ Json sceneToJson(const SceneDesc& s) {
     if (s.domain) {
         FluidBlock tmp;
         tmp.box = *s.domain;
-        Json d = writeObject(fluidBlockParamTable(), &tmp);
-        d.erase("velocity");
-        out["domain"] = d;
+        const Json d = writeObject(fluidBlockParamTable(), &tmp);
+        out["domain"] = Json{{"min", d.at("min")}, {"max", d.at("max")}};  // a block's other keys are not a domain's
     }
     auto arrays = [](const ParamTable& t, const auto& items) {
         Json a = Json::array();

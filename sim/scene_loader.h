@@ -15,6 +15,10 @@ namespace orilla {
 SceneDesc loadScene(const std::string& path, const std::vector<std::string>& overrides = {});
 SceneDesc parseScene(Json doc, const std::string& source,
                      const std::vector<std::string>& overrides = {});
+// A SceneDesc built in code (bench, tests, compare's variants) gets the file's validation: it is
+// written out and read back, so that an unknown choice or a value out of range is the same error,
+// naming the parameter, as in a file — never a silent fallback in a model. Simulation calls it.
+void checkScene(const SceneDesc& scene);
 // Every parameter with its effective value: loading it gives the same scene.
 Json sceneToJson(const SceneDesc& scene);
 // Applies one "dotted.path=value" to a JSON document (value parsed as JSON, else a string).

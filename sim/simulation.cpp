@@ -11,6 +11,7 @@
 #include "sim/core/parallel.h"
 #include "sim/integrator.h"
 #include "sim/mesh/mesh_boundary.h"
+#include "sim/scene_loader.h"
 
 namespace orilla {
 
@@ -119,6 +120,7 @@ std::vector<FluidSeed> initialFluid(const SceneDesc& s) {
 
 Simulation::Simulation(const SceneDesc& scene, Backend backend)
     : m_scene(scene), m_backend(backend) {
+    checkScene(scene);
     // c0 does not depend on where the samples lie; the model then says where they do, unless
     // the scene does.
     m_derived = deriveParams(scene);

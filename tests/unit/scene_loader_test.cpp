@@ -8,6 +8,7 @@
 
 #include "sim/core/error.h"
 #include "sim/scene_loader.h"
+#include "sim/simulation.h"
 #include "tests/support/test_support.h"
 
 using namespace orilla;
@@ -160,6 +161,35 @@ TEST(SceneLoader, EffectiveParametersRoundTrip) {
             EXPECT_TRUE(node->contains(key)) << e.key;
         }
     }
+}
+
+// A scene with a domain round-trips too (its dump once carried a fluid block's mesh keys).
+TEST(SceneLoader, DomainRoundTrips) {
+    SceneDesc s = test::loadPreset("hydrostatic");
+    s.domain = Box{Vec3{-0.1f, 0.f, -0.1f}, Vec3{0.7f, 0.f, 0.6f}};
+    const SceneDesc back = parseScene(sceneToJson(s), "params.json");
+    ASSERT_TRUE(back.domain.has_value());
+    EXPECT_FLOAT_EQ(back.domain->max.z, 0.6f);
+}
+
+// A scene built in code is validated like a file (checkScene, called by Simulation): an unknown
+// choice is an error naming the parameter, never a model's silent default.
+TEST(SceneLoader, SceneBuiltInCodeIsValidatedLikeAFile) {
+    SceneDesc s = test::loadPreset("hydrostatic");
+    EXPECT_NO_THROW(checkScene(s));
+    s.solver.type = "pcisp";
+    try {
+        Simulation sim(s, Backend::Cpu);
+        FAIL() << "a solver named 'pcisp' was accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("/solver/type"), std::string::npos) << e.what();
+    }
+    s = test::loadPreset("hydrostatic");
+    s.boundary.pereaCordero.wallDensity = "mirror";  // not one of its choices
+    EXPECT_THROW(checkScene(s), Error);
+    s = test::loadPreset("hydrostatic");
+    s.solver.eta = -1;
+    EXPECT_THROW(checkScene(s), Error);
 }
 
 }  // namespace
