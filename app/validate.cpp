@@ -369,6 +369,24 @@ std::string itemRange(const Item& i) {
     return std::isfinite(i.valueMax) && i.valueMax != i.value ? v(i.value) + " … " + v(i.valueMax) : v(i.value);
 }
 
+// The held item furthest outside its band (or, when all pass, nearest to leaving it), in units
+// of the band's width.
+const Item* worstItem(const CheckResult& r) {
+    const Item* worst = nullptr;
+    double score = -INFINITY;
+    for (const Item& i : r.items) {
+        if (!i.held()) continue;
+        const double hi = std::isfinite(i.valueMax) ? i.valueMax : i.value;
+        const double width = std::isfinite(i.lower) && std::isfinite(i.upper) && i.upper > i.lower ? i.upper - i.lower : 1.0;
+        double s = std::isfinite(i.value) ? -INFINITY : INFINITY;
+        if (std::isfinite(i.lower)) s = std::max(s, (i.lower - i.value) / width);
+        if (std::isfinite(i.upper)) s = std::max(s, (hi - i.upper) / width);
+        if (!std::isfinite(i.value)) s = INFINITY;
+        if (!worst || s > score) worst = &i, score = s;
+    }
+    return worst;
+}
+
 std::string bandText(const Item& i) {
     auto v = [&](double x) { return i.percent ? fmt("%+.1f %%", 100 * x) : fmt("%.4g", x); };
     if (!i.held()) return "reported";
@@ -848,7 +866,26 @@ void writeReport(const std::string& out, const ValidateOptions& o, const std::ve
             if (k.smooth > 0) r << fmt("; the simulated curve is a moving average over %.3g of x", k.smooth);
             if (k.windowFrom > 0 || k.windowTo < 1e299)
                 r << fmt("; window %.3g", k.windowFrom) << fmt("–%.3g s", std::min(k.windowTo, 1e9));
-            r << ".\n\n| resolution | method | quantity | measured | band | |\n|---|---|---|---|---|---|\n";
+            r << ".\n\n";
+            // Convergence at a glance: per method and resolution, the quantity nearest to (or
+            // furthest outside) its band.
+            r << "Per method and resolution, the quantity furthest outside its band (✗), or nearest to its edge:\n\n";
+            r << "| method |";
+            for (const Resolution* res : cr.resolutions) r << " " << res->name << " |";
+            r << "\n|---|";
+            for (size_t i = 0; i < cr.resolutions.size(); ++i) r << "---|";
+            r << "\n";
+            for (size_t mi = 0; mi < methods.size(); ++mi) {
+                r << "| " << methods[mi].label << " |";
+                for (size_t ri = 0; ri < cr.resolutions.size(); ++ri) {
+                    const Run& run = *cr.runs[ri * methods.size() + mi];
+                    const Item* w = worstItem(run.results[ci]);
+                    r << " " << (w ? itemRange(*w) + (w->pass() ? "" : " ✗") : "—")
+                      << (run.completed() ? "" : " (" + run.status + ")") << " |";
+                }
+                r << "\n";
+            }
+            r << "\n| resolution | method | quantity | measured | band | |\n|---|---|---|---|---|---|\n";
             for (const Run* run : cr.runs) {
                 const CheckResult& res = run->results[ci];
                 if (res.items.empty()) {
