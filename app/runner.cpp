@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "app/build_info.h"
 #include "app/interrupt.h"
 #include "sim/core/error.h"
 #include "sim/scene_loader.h"
@@ -128,6 +129,7 @@ void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
     run["overrides"] = m_opt.overrides;
     run["backend"] = backendName(m_sim->backend());
     run["device"] = deviceDescription(m_sim->backend());
+    run["commit"] = buildCommit();
     run["fluid_particles"] = m_sim->fluidCount();
     run["boundary_particles"] = m_sim->boundaryCount();
     run["boundary_model"] = m_sim->boundaryModelName();

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numeric>
+#include <set>
 #include <sstream>
 
 #include "app/build_info.h"
@@ -356,7 +357,7 @@ struct Run {
     std::string status = "not run", message;
     double wall = 0, time = 0;
     long steps = 0, particles = 0;
-    std::string device;                    // as run.json records it
+    std::string device, commit;            // as run.json records them
     bool reused = false;                   // evaluated from an earlier run (--reuse)
     std::map<std::string, double> values;  // the expression names of the run
     std::vector<CheckResult> results;      // one per check
@@ -683,6 +684,7 @@ void bindRunValues(Run& r, const ValidationCase& c) {
         r.time = info.value("time", 0.0);
         r.particles = long(n);
         r.device = info.value("device", std::string());
+        r.commit = info.value("commit", std::string("not recorded"));
     } catch (const std::exception&) {
         r.status = "run.json unreadable";
     }
@@ -819,7 +821,16 @@ void writeReport(const std::string& out, const ValidateOptions& o, const std::ve
       << "; methods";
     for (const MethodSpec& m : methods) r << " " << m.label;
     for (const std::string& s : o.overrides) r << "; `--set " << s << "`";
-    r << fmt("; %.0f s of wall time.\n\n", wall);
+    r << fmt("; %.0f s of wall time.", wall);
+    std::set<std::string> commits;
+    for (const CaseRuns& cr : cases)
+        for (const Run* run : cr.runs) commits.insert(run->commit);
+    if (commits.size() != 1 || *commits.begin() != buildCommit()) {
+        r << " Runs from commit" << (commits.size() > 1 ? "s" : "");
+        for (const std::string& c : commits) r << " " << c;
+        r << " (--reuse).";
+    }
+    r << "\n\n";
     r << "Each check compares a run with data measured by others (or an exact solution) inside a pass band "
          "written in the case file (assets/scenes/validation/, docs/validation.md). A failing check is a result: "
          "it is reported here and does not fail the command.\n\n";
