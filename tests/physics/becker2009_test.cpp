@@ -53,7 +53,7 @@ TEST(Becker2009Shots, ParticlesAtThreeSupportsPerStepStopAtAFloorAndAThinPlate) 
                     test::boxBlock(Box{lo, lo + Vec3{side, dim == 3 ? side : 0.f, side}}, v));
                 if (plate)
                     s.boundaries.push_back(test::boxWall("plate", Box{Vec3{-1.f, -1.f, -kSpacing}, Vec3{1.f, 1.f, 0.f}},
-                                                {}, "outside"));
+                                                {"-x", "+x", "-y", "+y", "-z", "+z"}, "outside"));
                 else
                     s.boundaries.push_back(test::boxWall("floor", Box{Vec3{-1.f, -1.f, 0.f}, Vec3{1.f, 1.f, 1.f}},
                                                 {"-z"}, "inside"));
