@@ -1,7 +1,7 @@
 // The wall planes near a point, fitted to the boundary samples (docs/baselines.md, "The planes"):
 // the walls given as particles, as the paper has all four methods. For each surface id (a box
 // face, a mesh face group) with samples within the support of p, the W-weighted least-squares
-// plane of those samples: its normal the eigenvector of the smallest eigenvalue of their
+// plane of its samples within a support of the one nearest to p (the foot): its normal the eigenvector of the smallest eigenvalue of their
 // W-weighted position covariance (inverse iteration from the mean direction, which also settles
 // the degenerate cases: one sample, one row of samples, the 2-D plane), oriented against the
 // W-weighted mean of the directions from p to the samples (flipped for a particle behind the
@@ -38,16 +38,17 @@ SPH_HOST_DEVICE inline FittedPlanes fitPlanes(const BoundaryView& wall, const Cu
         int id = -1, boundary = -1;
         float w = 0, s[6] = {0, 0, 0, 0, 0, 0};
         Vec3 x, d;
+        Vec3 nearest;           // the surface's sample nearest to p, relative to p
+        float nearest2 = 3.4e38f;
     };
     // Up to six surfaces accumulate (a mesh's faces can lie on a tank's walls: a ramp's bottom on
     // the floor, its sides on the y walls); the nearest three distinct planes are kept.
     constexpr int kSlots = 6;
     Sums acc[kSlots];
+    // Pass 1: the surfaces within the support of p, the mean direction to each (its orientation)
+    // and its nearest sample (the foot of the fit).
     wall.grid.forEachNeighbor(p, kernel.supportRadius2, [&](int k, Vec3 rik, float r2) {
-        const float r = sqrtf(r2), w = kernel.W(r);
-        // Moments about p: the covariance of samples at |x| ~ 1 m from the origin would lose its
-        // small eigenvalue to rounding (x^2 - c^2 in float).
-        const Vec3 x = rik * -1.f;
+        const float r = sqrtf(r2);
         // Each surface the sample lies on (an edge sample counts for both faces).
         forEachSurfaceOf(wall.surfaceId[k], wall.alsoSurfaces[k], [&](int id) {
             int slot = -1;
@@ -57,13 +58,32 @@ SPH_HOST_DEVICE inline FittedPlanes fitPlanes(const BoundaryView& wall, const Cu
             Sums& S = acc[slot];
             S.id = id;
             S.boundary = wall.boundaryId[k];
+            if (r > 0.f) S.d -= rik / r;  // rik = p - x_k: the direction from p to the sample is -rik
+            if (r2 < S.nearest2) S.nearest2 = r2, S.nearest = rik * -1.f;
+        });
+    });
+    // Pass 2: each plane fitted to its surface's samples within a support of the foot, not of p:
+    // a particle near the rim of its support sees one or two samples of a wall, whose "plane"
+    // tilts towards it (one sample: the direction to it), and the ghosts mirrored across a
+    // tilted floor blew the 3-D dam break up (docs/baselines.md, "The planes"). Around the foot
+    // the samples cover a whole disc. Moments about p: the covariance of samples at |x| ~ 1 m
+    // from the origin would lose its small eigenvalue to rounding (x^2 - c^2 in float).
+    for (int a = 0; a < kSlots; ++a) {
+        Sums& S = acc[a];
+        if (S.id < 0) continue;
+        const Vec3 foot = p + S.nearest;
+        wall.grid.forEachNeighbor(foot, kernel.supportRadius2, [&](int k, Vec3 rfk, float r2) {
+            const float w = kernel.W(sqrtf(r2));
+            const Vec3 x = S.nearest - rfk;  // x_k - p
+            bool on = false;
+            forEachSurfaceOf(wall.surfaceId[k], wall.alsoSurfaces[k], [&](int id) { on = on || id == S.id; });
+            if (!on) return;
             S.w += w;
             S.x += x * w;
             S.s[0] += w * x.x * x.x, S.s[1] += w * x.x * x.y, S.s[2] += w * x.x * x.z;
             S.s[3] += w * x.y * x.y, S.s[4] += w * x.y * x.z, S.s[5] += w * x.z * x.z;
-            if (r > 0.f) S.d -= rik / r;  // rik = p - x_k: the direction from p to the sample is -rik
         });
-    });
+    }
     Vec4 planes[kSlots];
     float distance[kSlots];
     int boundaries[kSlots], fits = 0;
