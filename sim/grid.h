@@ -1,9 +1,11 @@
-// Uniform-grid neighbour search: cells of edge = support radius over the domain box, particles
-// sorted (stably) by cell, a prefix array cellStart (particles of cell c are
-// [cellStart[c], cellStart[c+1])), and the 27-cell walk. Coordinates outside the domain clamp to the
+// Uniform-grid neighbour search: cells over the domain box (of the support radius, half of it —
+// the default — or twice it: GridGeometry::CellSize), particles sorted (stably) by cell, a prefix
+// array cellStart (particles of cell c are [cellStart[c], cellStart[c+1])), and the walk over the
+// cells within reach (27 cells, 5x5x5 with half-support cells, optionally pruned to the cells the
+// support touches, or the 8-cell block). Coordinates outside the domain clamp to the
 // border cells: clamping is 1-Lipschitz per axis, so two particles closer than one cell still land
 // in the same or adjacent cells and the walk stays exact (escaped particles are counted as lost).
-// In 2-D the grid has one cell along y and the walk visits 9 cells.
+// In 2-D the grid has one cell along y and the walk is the x-z slice of the 3-D one.
 #pragma once
 
 #include <cstdint>
