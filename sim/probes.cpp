@@ -180,13 +180,13 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
         if (m_probes[i].type != "surge_front") continue;
         const float floorZ = m_probes[i].floor, limit = 2.f * spacing;
         const float front = reduce(
-            sim.backend(), "probes.front", f.n, -3.4e38f,
+            sim.backend(), "probes.front", f.n, -kHuge,
             SPH_LAMBDA(int j) {
                 const Vec4 x = f.xEval[j];
-                return (x.z - floorZ < limit && f.neighbours[j] >= 5) ? x.x : -3.4e38f;
+                return (x.z - floorZ < limit && f.neighbours[j] >= 5) ? x.x : -kHuge;
             },
             SPH_LAMBDA(float a, float b) { return fmaxf(a, b); });
-        out[i] = front > -1e38f ? front + 0.5 * spacing - m_probes[i].origin : std::nan("");
+        out[i] = front > -kHuge ? front + 0.5 * spacing - m_probes[i].origin : std::nan("");
     }
     return out;
 }
@@ -218,11 +218,11 @@ std::vector<WallProfile> ProbeSet::profiles(Simulation& sim) const {
             const float lateral = length(rel - n * d);
             const bool in = d < depth && lateral <= w;
             const float z = dot(x, up);
-            pp[i] = Vec4{in ? d : nanf(""), f.p[i], z, f.neighbours[i] >= 5 ? z : -3.4e38f};
+            pp[i] = Vec4{in ? d : nanf(""), f.p[i], z, f.neighbours[i] >= 5 ? z : -kHuge};
         });
         const std::vector<Vec4> v = perParticle.download();
         WallProfile prof;
-        float top = -3.4e38f;
+        float top = -kHuge;
         for (const Vec4& e : v) top = std::max(top, e.w);
         prof.surface = top + rf;
         const int bins = std::max(1, static_cast<int>(std::ceil(depth / (WallProfile::kBin * spacing))));

@@ -20,7 +20,7 @@ namespace orilla {
 
 namespace {
 float fluidColumnHeight(const SceneDesc& s) {
-    float lo = 3.4e38f, hi = -3.4e38f;
+    float lo = kHuge, hi = -kHuge;
     for (const auto& b : s.fluidBlocks) {
         lo = std::min(lo, b.box.min.z);
         hi = std::max(hi, b.box.max.z);
@@ -29,7 +29,7 @@ float fluidColumnHeight(const SceneDesc& s) {
 }
 
 Box sceneBounds(const SceneDesc& s, float margin) {
-    Vec3 lo{3.4e38f, 3.4e38f, 3.4e38f}, hi{-3.4e38f, -3.4e38f, -3.4e38f};
+    Vec3 lo{kHuge, kHuge, kHuge}, hi{-kHuge, -kHuge, -kHuge};
     for (const auto& b : s.fluidBlocks) lo = vmin(lo, b.box.min), hi = vmax(hi, b.box.max);
     for (const auto& b : s.boundaries) lo = vmin(lo, b.box.min), hi = vmax(hi, b.box.max);
     const Vec3 m{margin, margin, margin};
@@ -281,17 +281,17 @@ SPH_INLINE float taitPressure(float rho, float rho0, float B, float gamma, bool 
 
 struct ErrorSum {
     double positiveSum = 0;
-    float maxError = -3.4e38f;
+    float maxError = -kHuge;
 };
 
 // The reduction of computeStats(). At namespace scope: nvcc's extended lambdas may not use a type
 // local to a function in their parameter or return types.
 struct StatsSum {
     double densityErrorSum = 0, kinetic = 0;
-    float densityErrorMax = -3.4e38f, speedMax = 0;
+    float densityErrorMax = -kHuge, speedMax = 0;
     float nearWallErrorMax = 0, bulkErrorMax = 0;  // max(rho/rho0 - 1, 0) within / beyond 2 dp of a wall
     long long penetrating = 0, lost = 0, nonFinite = 0, pairs = 0, overlapping = 0;
-    float minPhi = 3.4e38f;  // the smallest phi >= 0 (the first layer's distance)
+    float minPhi = kHuge;  // the smallest phi >= 0 (the first layer's distance)
 };
 
 struct LayerSum {
@@ -509,7 +509,7 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
     if (guarded) {
         if (m_scene.solver.type == "wcsph")
             solveMaxError = reduce(
-                m_backend, "guard.density", n, -3.4e38f,
+                m_backend, "guard.density", n, -kHuge,
                 SPH_LAMBDA(int i) { return f.rho[i] / rho0 - 1.f; },
                 SPH_LAMBDA(float a, float b) { return fmaxf(a, b); });
         const float vmax = reduce(
@@ -644,7 +644,7 @@ void Simulation::computeStats(float dt) {
     // The first fluid layer: the particles within R_f of the closest one's distance to a surface
     // (docs/method.md, "What to measure", separation); its mean phi in units of R_f.
     m_stats.firstLayerGap = 0;
-    if (surfaces.count && acc.minPhi < 3.4e38f) {
+    if (surfaces.count && acc.minPhi < kHuge) {
         const float upTo = acc.minPhi + rf;
         const LayerSum layer = reduce(
             m_backend, "stats.first_layer", f.n, LayerSum{},

@@ -273,7 +273,7 @@ void PereaCorderoModel::restrict(StepContext& ctx) {
         // The boundary whose frame the particle is restricted in: that of its nearest sample
         // (static walls all share the rest frame: one walk less).
         int bid = -1;
-        float nearest2 = 3.4e38f;
+        float nearest2 = kHuge;
         if (c.movingWalls)
             K.wall.grid.forEachNeighbor(x0, h2, [&](int k, Vec3, float r2) {
                 if (r2 < nearest2) nearest2 = r2, bid = K.wall.boundaryId[k];

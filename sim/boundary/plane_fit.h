@@ -39,7 +39,7 @@ SPH_HOST_DEVICE inline FittedPlanes fitPlanes(const BoundaryView& wall, const Cu
         float w = 0, s[6] = {0, 0, 0, 0, 0, 0};
         Vec3 x, d;
         Vec3 nearest;           // the surface's sample nearest to p, relative to p
-        float nearest2 = 3.4e38f;
+        float nearest2 = kHuge;
     };
     // Up to six surfaces accumulate (a mesh's faces can lie on a tank's walls: a ramp's bottom on
     // the floor, its sides on the y walls); the nearest three distinct planes are kept.

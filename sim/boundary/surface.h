@@ -55,14 +55,14 @@ struct Surface {
     SPH_HOST_DEVICE float signedDistance(Vec3 p) const {
         if (kind == 1) return mesh.signedDistance(p - displacement);
         if (inside) {
-            float d = 3.4e38f;
+            float d = kHuge;
             forEachWallFace(p, [&](float phi, Vec3) { d = fminf(d, phi); });
             return d;
         }
         // Obstacle: the exact box distance, negative inside the solid.
         const Vec3 c = (min + max) * 0.5f, half = (max - min) * 0.5f;
         float qx = fabsf(p.x - c.x) - half.x, qz = fabsf(p.z - c.z) - half.z;
-        float qy = dimension == 3 ? fabsf(p.y - c.y) - half.y : -3.4e38f;
+        float qy = dimension == 3 ? fabsf(p.y - c.y) - half.y : -kHuge;
         const float ox = fmaxf(qx, 0.f), oy = fmaxf(qy, 0.f), oz = fmaxf(qz, 0.f);
         return sqrtf(ox * ox + oy * oy + oz * oz) + fminf(fmaxf(qx, fmaxf(qy, qz)), 0.f);
     }
@@ -84,14 +84,14 @@ struct SurfaceList {
     int count = 0;
 
     SPH_HOST_DEVICE float signedDistance(Vec3 p) const {
-        float d = 3.4e38f;
+        float d = kHuge;
         for (int s = 0; s < count; ++s) d = fminf(d, items[s].signedDistance(p));
         return d;
     }
     // The surface nearest to p (-1 when there is none), its signed distance into *phi.
     SPH_HOST_DEVICE int nearest(Vec3 p, float* phi) const {
         int best = -1;
-        *phi = 3.4e38f;
+        *phi = kHuge;
         for (int s = 0; s < count; ++s) {
             const float d = items[s].signedDistance(p);
             if (d < *phi) *phi = d, best = s;
@@ -111,7 +111,7 @@ struct SurfaceList {
         float phi;
         const int s = nearest(p, &phi);
         if (which) *which = phi < far ? s : -1;
-        if (!(phi < far)) return Vec4{0.f, 0.f, 0.f, 3.4e38f};
+        if (!(phi < far)) return Vec4{0.f, 0.f, 0.f, kHuge};
         const Vec3 n = unitOrZero(gradient(p, e, flat));
         return Vec4{n.x, n.y, n.z, phi};
     }
@@ -121,7 +121,7 @@ struct SurfaceList {
     // nearer (its plane is then evaluated where needed), -1 when none lies within `far`.
     SPH_HOST_DEVICE Vec4 nearestPlaneAndObstacle(Vec3 p, float e, bool flat, float far, int* obstacle) const {
         int best = -1, bestObstacle = -1;
-        float phi = 3.4e38f, phiObstacle = 3.4e38f;
+        float phi = kHuge, phiObstacle = kHuge;
         for (int s = 0; s < count; ++s) {
             const float d = items[s].signedDistance(p);
             if (d < phi) phi = d, best = s;
@@ -129,7 +129,7 @@ struct SurfaceList {
             if (!container && d < phiObstacle) phiObstacle = d, bestObstacle = s;
         }
         *obstacle = !(phiObstacle < far) ? -1 : (bestObstacle == best ? best : -(bestObstacle + 2));
-        if (!(phi < far)) return Vec4{0.f, 0.f, 0.f, 3.4e38f};
+        if (!(phi < far)) return Vec4{0.f, 0.f, 0.f, kHuge};
         const Vec3 n = unitOrZero(gradient(p, e, flat));
         return Vec4{n.x, n.y, n.z, phi};
     }

@@ -8,6 +8,10 @@
 
 namespace orilla {
 
+// "No value yet" for running minima and maxima, and "no surface within reach": a finite float
+// (FLT_MAX rounded down), so that it survives arithmetic that infinity would turn into NaN.
+constexpr float kHuge = 3.4e38f;
+
 struct Vec3 {
     float x = 0, y = 0, z = 0;
 };

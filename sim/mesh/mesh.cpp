@@ -125,7 +125,7 @@ MeshReport analyzeMesh(TriMesh& m, const std::string& file) {
     MeshReport r;
     r.file = file;
     r.inputTriangles = m.triangles.size();
-    Vec3 lo{3.4e38f, 3.4e38f, 3.4e38f}, hi{-3.4e38f, -3.4e38f, -3.4e38f};
+    Vec3 lo{kHuge, kHuge, kHuge}, hi{-kHuge, -kHuge, -kHuge};
     for (const Vec3& v : m.vertices) lo = vmin(lo, v), hi = vmax(hi, v);
     const double diag = length(hi - lo);
     // Degenerate: repeated vertices or an area below 1e-12 of the bounding box's diagonal squared.

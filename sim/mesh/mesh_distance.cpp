@@ -29,7 +29,7 @@ struct BvhBuilder {
     int build(int begin, int end) {
         const int self = static_cast<int>(nodes.size());
         nodes.emplace_back();
-        Vec3 lo{3.4e38f, 3.4e38f, 3.4e38f}, hi{-3.4e38f, -3.4e38f, -3.4e38f};
+        Vec3 lo{kHuge, kHuge, kHuge}, hi{-kHuge, -kHuge, -kHuge};
         Vec3 clo = lo, chi = hi;
         for (int i = begin; i < end; ++i) {
             const MeshTriangle& t = tris[order[i]];

@@ -131,7 +131,7 @@ SurfaceSamples sampleSurface(const TriMesh& m, const SampleOptions& o, const Mes
     const std::vector<Edge> edges = sortedEdges(m);
     const float cosLimit = std::cos(o.featureAngleDeg * 3.14159265f / 180.f);
 
-    Vec3 lo{3.4e38f, 3.4e38f, 3.4e38f}, hi{-3.4e38f, -3.4e38f, -3.4e38f};
+    Vec3 lo{kHuge, kHuge, kHuge}, hi{-kHuge, -kHuge, -kHuge};
     for (const Vec3& v : m.vertices) lo = vmin(lo, v), hi = vmax(hi, v);
     PointGrid grid(lo, hi, s);
     std::vector<Vec3> normal;  // outward normal of each sample (its offset direction and the
@@ -275,7 +275,7 @@ Coverage checkCoverage(const TriMesh& m, const std::vector<Vec3>& samples, float
         c.largestGap = INFINITY;
         return c;
     }
-    Vec3 lo{3.4e38f, 3.4e38f, 3.4e38f}, hi{-3.4e38f, -3.4e38f, -3.4e38f};
+    Vec3 lo{kHuge, kHuge, kHuge}, hi{-kHuge, -kHuge, -kHuge};
     for (const Vec3& p : samples) lo = vmin(lo, p), hi = vmax(hi, p);
     PointGrid grid(lo, hi, spacing);
     for (size_t i = 0; i < samples.size(); ++i) grid.insert(samples[i], static_cast<int>(i));
