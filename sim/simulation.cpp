@@ -713,12 +713,12 @@ void Simulation::step() {
         ctx.vStart = m_fluid.aPressure.data();
         ctx.xOut = m_fluid.aOther.data();
         ctx.vOut = m_fluid.scratch4.data();
-        timed("boundary_restriction", [&] { m_model->restrict(ctx); });
+        timed("boundary_restriction", [&] { m_model->restrictMotion(ctx); });
     }
     timed("boundary_motion", [&] { m_boundary.advance(dt); });
     if (m_model->restricts()) {
         ctx.boundary = m_boundary.view();
-        timed("boundary_restriction", [&] { m_model->finish(ctx); });
+        timed("boundary_restriction", [&] { m_model->afterWallsMoved(ctx); });
         m_fluid.x.swap(m_fluid.aOther);
         m_fluid.v.swap(m_fluid.scratch4);
     }

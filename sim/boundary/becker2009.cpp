@@ -83,8 +83,8 @@ public:
     }
     // The direct forcing runs once the walls are at t_{n+1} (finish), so that a particle is put
     // at d_c from where the wall is at the end of the step.
-    void restrict(StepContext&) override {}
-    void finish(StepContext& ctx) override;
+    void restrictMotion(StepContext&) override {}
+    void afterWallsMoved(StepContext& ctx) override;
     std::vector<std::string> metricNames() const override {
         return {"becker_contacts", "becker_wall_force_x", "becker_wall_force_y", "becker_wall_force_z"};
     }
@@ -112,7 +112,7 @@ private:
 // steps), so that a step that crosses a thin wall is still caught. At contact (plane distance of
 // x* below d_c) the particle moves along n to d_c and, when approaching, gets the target velocity
 // u_b - eps v_n + c_slip v_t; planes one after the other, up to max_iter detection passes.
-void Becker2009Model::finish(StepContext& ctx) {
+void Becker2009Model::afterWallsMoved(StepContext& ctx) {
     const Becker2009Params& p = m_scene.boundary.becker2009;
     const FluidView f = ctx.fluid;
     const Vec4* xStart = ctx.xStart;

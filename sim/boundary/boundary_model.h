@@ -10,9 +10,9 @@
 //     viscosityAccel(i, xi, vi, rhoi)     -> a_i        with the non-pressure forces
 //   host hooks (each launches its own passes):
 //     prepare(...)      per-particle data of the kernel terms, on the evaluation state
-//     restrict(ctx)     post-solve restriction (v*, r*) -> (v', r') into ctx.vOut / ctx.xOut,
+//     restrictMotion(ctx) post-solve restriction (v*, r*) -> (v', r') into ctx.vOut / ctx.xOut,
 //                       reading the walls at t_n                        Perea-Cordero, Becker
-//     finish(ctx)       after the walls moved to t_{n+1}: projection, accelerations
+//     afterWallsMoved(ctx) after the walls moved to t_{n+1}: projection, accelerations
 //     coupling()        how the wall fields (P', rho') feed the next step's solve
 //     metrics           per-step counters, appended to metrics.csv
 //
@@ -90,8 +90,8 @@ public:
     virtual BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const = 0;
     // Post-solve restriction of (v*, r*): restricts() says whether the model writes v', r'.
     virtual bool restricts() const { return false; }
-    virtual void restrict(StepContext&) {}
-    virtual void finish(StepContext&) {}
+    virtual void restrictMotion(StepContext&) {}
+    virtual void afterWallsMoved(StepContext&) {}
     virtual WallCoupling coupling() const { return {}; }
     virtual std::vector<std::string> metricNames() const { return {}; }
     virtual std::vector<double> metrics() const { return {}; }

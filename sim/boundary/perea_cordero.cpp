@@ -156,8 +156,8 @@ public:
         return w;
     }
 
-    void restrict(StepContext& ctx) override;
-    void finish(StepContext& ctx) override;
+    void restrictMotion(StepContext& ctx) override;
+    void afterWallsMoved(StepContext& ctx) override;
 
     std::vector<std::string> metricNames() const override {
         return std::vector<std::string>(kMetricNames, kMetricNames + kWallFlagCount);
@@ -251,7 +251,7 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridV
 // Stage 3 of a step (method.md, "One time step"): every particle at once, Jacobi style — it reads
 // the free state (x = r*, v = v*, xStart = r^n, vStart = v^n, rho, p) and writes v', r', P', rho'
 // and the flags into separate arrays.
-void PereaCorderoModel::restrict(StepContext& ctx) {
+void PereaCorderoModel::restrictMotion(StepContext& ctx) {
     const ContourKernel K = kernelFor(ctx);
     const ContourConfig c = K.cfg;
     const FluidView f = ctx.fluid;
@@ -370,7 +370,7 @@ void PereaCorderoModel::restrict(StepContext& ctx) {
         if (flat) v1.y = 0.f;
 
         // Position: the integrator's end position with the restricted velocity (eqs. 16-17 as an
-        // option); the projection of finish() follows.
+        // option); the projection of afterWallsMoved() follows.
         Vec3 r1 = xs + (v1 - vs) * (c.positionGain * dt);
         if (c.position == PositionForm::AdvanceRate && (flags & kWallInteracting)) {
             // eqs. 16-17: r' = r + d_bar (1 - lambda / |d_bar|), d_bar the mean of d_k over K'_i.
@@ -482,7 +482,7 @@ void PereaCorderoModel::restrict(StepContext& ctx) {
 // nearest exact surface, the flat wall the wall force and the solver's contact assume, and an
 // approaching normal velocity there is removed (a solid wall's Robin alpha is 0) — docs/method.md,
 // "The contact surface".
-void PereaCorderoModel::finish(StepContext& ctx) {
+void PereaCorderoModel::afterWallsMoved(StepContext& ctx) {
     const ContourKernel K = kernelFor(ctx);
     const ContourConfig c = K.cfg;
     const FluidView f = ctx.fluid;
