@@ -110,7 +110,6 @@ public:
     // Accumulated wall time per pass [ms] when profiling (synchronises the device per pass).
     void setProfiling(bool on) { m_profiling = on; }
     const std::map<std::string, double>& passTimes() const { return m_passTimes; }
-    void resetPassTimes() { m_passTimes.clear(); }
     // Fluid pairs within the support in the last density pass (bench: interactions/s).
     long long lastPairCount() const { return m_pairCount; }
 

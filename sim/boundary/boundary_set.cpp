@@ -77,7 +77,6 @@ struct BoundarySet::MeshArrays {
 
 void BoundarySet::build(const SceneDesc& scene, Backend backend, const GridGeometry& geometry,
                         float spacing, float offset) {
-    m_spacing = spacing;
     m_offset = offset;
     std::vector<BoundarySample> samples;
     std::vector<Vec3> velocities;

@@ -62,7 +62,6 @@ public:
     SurfaceList surfaces() const {
         return SurfaceList{m_surfaces.data(), static_cast<int>(m_surfaces.size())};
     }
-    float spacing() const { return m_spacing; }
     float offset() const { return m_offset; }
     // Rigid motion over one step: every boundary with a velocity moves its samples and surface by
     // velocity * dt, and the samples are sorted by cell again. Static scenes: nothing to do.
@@ -70,7 +69,7 @@ public:
 
 private:
     int m_n = 0;
-    float m_spacing = 0, m_offset = 0;
+    float m_offset = 0;
     Buffer<Vec4> m_x;
     Buffer<int> m_boundaryId, m_surfaceId, m_alsoSurfaces;
     Buffer<Vec3> m_velocity;

@@ -4,11 +4,9 @@
 
 #if defined(__CUDACC__)
 #define SPH_HOST_DEVICE __host__ __device__
-#define SPH_DEVICE __device__
 #define SPH_LAMBDA [=] __host__ __device__
 #else
 #define SPH_HOST_DEVICE
-#define SPH_DEVICE
 #define SPH_LAMBDA [=]
 #endif
 
