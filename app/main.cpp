@@ -64,7 +64,7 @@ const CommandHelp kCommands[] = {
     {"validate",
         "  validate [CASE...]  run validation cases against experiments and exact solutions for every\n"
         "                boundary method: report.md with plots, summary.csv, the CSVs behind the plots\n"
-        "      --resolution coarse|fine|all (default coarse)  --methods LIST (default the four methods)\n"
+        "      --resolution coarse|fine|all|NAME,... (default coarse)  --methods LIST (default the four methods)\n"
         "      --backend cpu|cuda|auto  --out DIR (default out/validate)  --set key=value (every run)\n"
         "      --cases DIR (default assets/scenes/validation)  --list  --quiet\n"
         "      --reuse                 evaluate finished runs of the same scene and overrides, run the rest\n"},

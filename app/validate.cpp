@@ -923,6 +923,14 @@ void writeReport(const std::string& out, const ValidateOptions& o, const std::ve
 
 }  // namespace
 
+// --resolution: a comma-separated list of levels (coarse, fine), all, or resolution names.
+bool selected(const std::string& list, const Resolution& r) {
+    std::stringstream ss(list);
+    for (std::string item; std::getline(ss, item, ',');)
+        if (item == "all" || item == r.level || item == r.name) return true;
+    return false;
+}
+
 // [SECTION] options and the command ------------------------------------------------------------------
 
 ValidateOptions parseValidateOptions(int argc, char** argv) {
@@ -941,8 +949,10 @@ ValidateOptions parseValidateOptions(int argc, char** argv) {
             o.backend = a.value(flag);
         } else if (flag == "--resolution") {
             o.resolution = a.value(flag);
-            if (o.resolution != "coarse" && o.resolution != "fine" && o.resolution != "all")
-                throw UsageError("--resolution: '" + o.resolution + "' (coarse, fine, all)");
+            if (o.resolution.empty() || o.resolution.front() == ',' || o.resolution.back() == ',' ||
+                o.resolution.find(",,") != std::string::npos)
+                throw UsageError("--resolution: '" + o.resolution + "' (coarse, fine, all, or resolution names, "
+                                 "comma-separated)");
         } else if (flag == "--out") {
             o.outDir = a.value(flag);
         } else if (flag == "--cases") {
@@ -985,7 +995,7 @@ int validateCommand(const ValidateOptions& o) {
     for (const ValidationCase& c : cases) {
         CaseRuns cr{&c, {}, {}};
         for (const Resolution& res : c.resolutions)
-            if (o.resolution == "all" || o.resolution == res.level) cr.resolutions.push_back(&res);
+            if (selected(o.resolution, res)) cr.resolutions.push_back(&res);
         if (cr.resolutions.empty()) {
             if (!o.quiet) std::fprintf(stderr, "orilla validate: %s has no %s resolution\n", c.name.c_str(), o.resolution.c_str());
             continue;
@@ -1006,7 +1016,7 @@ int validateCommand(const ValidateOptions& o) {
             }
         plan.push_back(cr);
     }
-    if (plan.empty()) throw Error("no case has a " + o.resolution + " resolution");
+    if (plan.empty()) throw UsageError("--resolution " + o.resolution + ": no case has such a resolution (orilla validate --list)");
     // Runs by index into `runs` (stable now that it is complete).
     size_t next = 0;
     for (CaseRuns& cr : plan)

@@ -85,7 +85,7 @@ struct ValidateOptions {
     std::vector<std::string> cases;    // names in caseDir or case-file paths; empty = all
     std::vector<std::string> methods;  // METHOD or METHOD:READING
     std::string backend = "auto";
-    std::string resolution = "coarse";  // coarse | fine | all
+    std::string resolution = "coarse";  // coarse | fine | all | resolution names, comma-separated
     std::string outDir = "out/validate";
     std::string caseDir;                // default: assets/scenes/validation (docs/validation.md)
     std::vector<std::string> overrides; // --set, for every run
