@@ -804,7 +804,15 @@ void writeCheckFiles(const std::string& out, const CaseRuns& cr, size_t ci, cons
                 s.dashed = true;
                 spec.series.push_back(s);
             }
-        if (k.kind == "hydrostatic") spec.yMin = std::min(-4 * 100 * k.band, -5.0), spec.yMax = -spec.yMin.value();
+        if (k.kind == "hydrostatic") {
+            // Symmetric about 0, wide enough for every point (an outlier is the finding, not to be
+            // clipped) and at least twice the band.
+            double reach = 2 * 100 * k.band;
+            for (const render::PlotSeries& s : spec.series)
+                for (double y : s.y)
+                    if (std::isfinite(y)) reach = std::max(reach, 1.1 * std::fabs(y));
+            spec.yMin = -reach, spec.yMax = reach;
+        }
     }
     fs::create_directories(fs::path(out) / cr.vc->name);
     writeFileAtomic(out + "/" + base + ".csv", csv.str());
