@@ -70,8 +70,9 @@ std::string formatDuration(double s) {
 
 }  // namespace
 
-Runner::Runner(const RunOptions& options) : m_opt(options) {
-    m_scene = loadScene(options.scenePath, options.overrides);
+Runner::Runner(const RunOptions& options) : Runner(options, loadScene(options.scenePath, options.overrides)) {}
+
+Runner::Runner(const RunOptions& options, SceneDesc scene) : m_opt(options), m_scene(std::move(scene)) {
     const Backend backend = parseBackend(options.backend);
     m_sim = std::make_unique<Simulation>(m_scene, backend);
     m_probes = std::make_unique<ProbeSet>(m_scene);

@@ -16,7 +16,10 @@ namespace orilla::app {
 
 class Runner {
 public:
-    explicit Runner(const RunOptions& options);
+    explicit Runner(const RunOptions& options);  // loads options.scenePath with its overrides
+    // With the scene already loaded from options.scenePath and options.overrides (run.json and
+    // params.json record those).
+    Runner(const RunOptions& options, SceneDesc scene);
     ~Runner();
 
     // Steps until the target (steps or time) is reached. Returns the process exit code:

@@ -1055,7 +1055,7 @@ int validateCommand(const ValidateOptions& o) {
             std::fprintf(stderr, "[%zu/%zu] %s %s %s ...", i + 1, runs.size(), r.vc->name.c_str(), r.res->name.c_str(),
                          r.method.label.c_str());
         {
-            Runner runner(ro);  // closed (its files flushed) before the run is evaluated
+            Runner runner(ro, r.scene);  // closed (its files flushed) before the run is evaluated
             if (device.empty()) device = deviceDescription(runner.simulation().backend());
             if (runner.run() == kInterruptedExit) {
                 std::fprintf(stderr, "orilla validate: interrupted; %zu of %zu runs finished (orilla validate --reuse "
