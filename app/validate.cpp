@@ -690,16 +690,15 @@ void bindRunValues(Run& r, const ValidationCase& c) {
     }
 }
 
-// A finished run (completed or diverged) of the same scene and overrides in the run's folder.
+// A finished run (completed or diverged) with the same effective parameters (its params.json)
+// in the run's folder — wherever the scene file was (a GPU node's copy of the tree, say).
 bool finishedBefore(const Run& r) {
-    std::ifstream in(r.dir + "/run.json");
-    if (!in || !fs::exists(r.dir + "/metrics.csv")) return false;
+    std::ifstream in(r.dir + "/run.json"), params(r.dir + "/params.json");
+    if (!in || !params || !fs::exists(r.dir + "/metrics.csv")) return false;
     try {
         const Json info = Json::parse(in);
         const std::string status = info.value("status", std::string());
-        return (status == "completed" || status == "diverged") &&
-               info.value("scene", std::string()) == fs::absolute(r.vc->scenePath).string() &&
-               info.value("overrides", std::vector<std::string>()) == r.overrides;
+        return (status == "completed" || status == "diverged") && Json::parse(params) == sceneToJson(r.scene);
     } catch (const std::exception&) {
         return false;
     }

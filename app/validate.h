@@ -91,9 +91,10 @@ struct ValidateOptions {
     std::vector<std::string> overrides; // --set, for every run
     bool quiet = false;
     bool list = false;                  // print the cases and their resolutions, run nothing
-    // Runs whose folder already holds a finished run (completed or diverged) of the same scene and
-    // overrides are evaluated, not run again: a killed validation resumes, a changed band or
-    // check is re-evaluated in seconds.
+    // Runs whose folder already holds a finished run (completed or diverged) with the same
+    // effective parameters (params.json) are evaluated, not run again: a killed validation
+    // resumes, a changed band or check is re-evaluated in seconds, runs made elsewhere (a GPU
+    // node) join the report.
     bool reuse = false;
 };
 
