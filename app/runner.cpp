@@ -298,6 +298,7 @@ void Runner::writeStatus(const std::string& status, const std::string& message) 
     if (!message.empty()) run["message"] = message;
     run["steps"] = m_sim->stepIndex();
     run["time"] = m_sim->time();
+    run["wall_seconds"] = wallSeconds() - m_wallStart;
     writeFileAtomic((fs::path(m_out) / "run.json").string(), run.dump(2) + "\n");
 }
 

@@ -325,6 +325,7 @@ namespace {
 // One measured quantity of a check against its band.
 struct Item {
     std::string what;
+    std::string tag;  // a short name for the convergence table ("T 1-3", "k = 1", "impact")
     double value = NAN, lower = NAN, upper = NAN;  // lower/upper NaN: reported, not held
     double valueMax = NAN;                         // a range of values (pointwise bands): [value, valueMax]
     bool percent = false;
@@ -486,6 +487,7 @@ CheckResult evaluateSeries(const Check& k, const Run& r) {
         if (b.type == "relative" || b.type == "absolute") {
             it.percent = b.type == "relative";
             it.what = (it.percent ? "relative error at the data in " : "error at the data in ") + range;
+            it.tag = range;
             double lo = INFINITY, hi = -INFINITY;
             int n = 0;
             for (size_t i = 0; i < rx.size(); ++i) {
@@ -502,15 +504,18 @@ CheckResult evaluateSeries(const Check& k, const Run& r) {
         } else if (b.type == "slope") {
             it.percent = true;
             it.what = "mean slope against the data's in " + range;
+            it.tag = "slope";
             const double ss = interpolate(sx, sy, b.to) - interpolate(sx, sy, b.from);
             const double sr = interpolate(rx, ry, b.to) - interpolate(rx, ry, b.from);
             it.value = ss / sr - 1;
         } else if (b.type == "mean") {
             it.percent = true;
             it.what = "mean against the data's in " + range;
+            it.tag = "mean " + range;
             it.value = meanIn(sx, sy, b.from, b.to) / meanIn(rx, ry, b.from, b.to) - 1;
         } else {  // arrival
             it.what = "x where y first reaches " + fmt("%.3g", b.level) + " minus the data's in " + range;
+            it.tag = "reaching " + fmt("%.3g", b.level);
             auto within = [&](const std::vector<double>& x, const std::vector<double>& y) {
                 std::vector<double> a, c;
                 for (size_t i = 0; i < x.size(); ++i)
@@ -549,6 +554,7 @@ CheckResult evaluateHydrostatic(const Check& k, const Run& r) {
         it.percent = true;
         it.value = e;
         it.what = p.name + fmt(" at %.2f dp", z / dp);
+        it.tag = fmt("z %.3g dp", z / dp);
         // Held from aboveFloor spacings above the floor to belowSurface below the surface.
         if (z >= k.aboveFloor * dp - 1e-6 && h - p.position.z >= k.belowSurface * dp - 1e-6)
             it.lower = -k.band, it.upper = k.band;
@@ -576,12 +582,14 @@ CheckResult evaluateProfile(const Check& k, const Run& r) {
         Item it;
         it.percent = true;
         it.what = "count within " + std::to_string(c) + " dp against the rest density's minus 1";
+        it.tag = "k = " + std::to_string(c);
         it.value = windowMean(k.probe + "_count_" + std::to_string(c) + "dp") - 1;
         it.lower = -k.band, it.upper = k.band;
         out.items.push_back(it);
     }
     Item s;
     s.what = "layer spacing [dp]";
+    s.tag = "layers [dp]";
     s.value = windowMean(k.probe + "_layer_spacing");
     s.lower = k.spacingLower, s.upper = k.spacingUpper;
     out.items.push_back(s);
@@ -684,6 +692,7 @@ void bindRunValues(Run& r, const ValidationCase& c) {
         r.time = info.value("time", 0.0);
         r.particles = long(n);
         r.device = info.value("device", std::string());
+        if (r.wall == 0) r.wall = info.value("wall_seconds", 0.0);
         r.commit = info.value("commit", std::string("not recorded"));
     } catch (const std::exception&) {
         r.status = "run.json unreadable";
@@ -828,7 +837,7 @@ void writeReport(const std::string& out, const ValidateOptions& o, const std::ve
       << "; methods";
     for (const MethodSpec& m : methods) r << " " << m.label;
     for (const std::string& s : o.overrides) r << "; `--set " << s << "`";
-    r << fmt("; %.0f s of wall time.", wall);
+    r << fmt("; %.0f s of wall time in this invocation.", wall);
     std::set<std::string> commits;
     for (const CaseRuns& cr : cases)
         for (const Run* run : cr.runs) commits.insert(run->commit);
@@ -869,7 +878,7 @@ void writeReport(const std::string& out, const ValidateOptions& o, const std::ve
           << "`.\n\n| resolution | method | particles | steps | simulated | wall | status |\n|---|---|---|---|---|---|---|\n";
         for (const Run* run : cr.runs)
             r << "| " << run->res->name << " | " << run->method.label << " | " << run->particles << " | " << run->steps
-              << " | " << fmt("%.3f s", run->time) << " | " << (run->reused ? "earlier run" : fmt("%.1f s", run->wall))
+              << " | " << fmt("%.3f s", run->time) << " | " << (run->wall > 0 ? fmt("%.1f s", run->wall) : "not recorded")
               << " | " << run->status
               << (run->message.empty() ? "" : ": " + run->message) << " |\n";
         r << "\n";
@@ -898,7 +907,7 @@ void writeReport(const std::string& out, const ValidateOptions& o, const std::ve
                 for (size_t ri = 0; ri < cr.resolutions.size(); ++ri) {
                     const Run& run = *cr.runs[ri * methods.size() + mi];
                     const Item* w = worstItem(run.results[ci]);
-                    r << " " << (w ? itemRange(*w) + (w->pass() ? "" : " ✗") : "—")
+                    r << " " << (w ? itemRange(*w) + (w->tag.empty() ? "" : " (" + w->tag + ")") + (w->pass() ? "" : " ✗") : "—")
                       << (run.completed() ? "" : " (" + run.status + ")") << " |";
                 }
                 r << "\n";

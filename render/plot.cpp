@@ -113,7 +113,10 @@ Image plot(const PlotSpec& spec) {
     int widest = 0;
     for (const PlotSeries& s : spec.series) widest = std::max(widest, textWidth(s.label, scale));
     // The legend goes in the corner of the plot area that covers the fewest data points.
-    const int legendW = widest + 30 * scale, legendH = int(spec.series.size()) * 10 * scale + 4 * scale;
+    // Series without a label (a second band line, say) stay out of the legend.
+    int entries = 0;
+    for (const PlotSeries& s : spec.series) entries += !s.label.empty();
+    const int legendW = widest + 30 * scale, legendH = entries * 10 * scale + 4 * scale;
     int lx = right - legendW + 4 * scale, ly = top + 6 * scale;
     long fewest = -1;
     for (int corner = 0; corner < 4; ++corner) {
@@ -128,10 +131,11 @@ Image plot(const PlotSpec& spec) {
             }
         if (fewest < 0 || covered < fewest) fewest = covered, lx = cx, ly = cy;
     }
-    if (!spec.series.empty()) {
+    if (entries > 0) {
         fillRect(img, lx - 4 * scale, ly - 3 * scale, lx + legendW - 8 * scale,
-                 ly + int(spec.series.size()) * 10 * scale + 1 * scale, Rgb{255, 255, 255}, 0.85f);
+                 ly + entries * 10 * scale + 1 * scale, Rgb{255, 255, 255}, 0.85f);
         for (const PlotSeries& s : spec.series) {
+            if (s.label.empty()) continue;
             if (s.line) drawLine(img, float(lx), float(ly + 3 * scale), float(lx + 16 * scale),
                                  float(ly + 3 * scale), s.color, thick * std::max(1, s.weight),
                                  s.dashed ? 4.f * scale : 0.f);
