@@ -19,6 +19,7 @@
 #include "render/video_writer.h"
 #include "sim/core/error.h"
 #include "sim/core/memory.h"
+#include "sim/params.h"
 #include "sim/scene_loader.h"
 #include "sim/state_io.h"
 
@@ -61,9 +62,20 @@ render::OverlayRows overlayRows(const Simulation& sim, const std::string& gl) {
         {"  offset", fmt("%.3g R_f", sim.derived().boundarySampleOffset /
                                          std::max(1e-12f, sim.derived().particleRadius))},
     };
-    if (b.method == "akinci2012")
-        rows.push_back({"  akinci2012", fmt("viscosity %.3g, ", b.akinci2012.viscosity) +
-                                            "pressure " + b.akinci2012.pressure});
+    // The active method's parameters that differ from its reading's defaults, from the parameter
+    // table (every method alike; all of Perea-Cordero's switches would cover the picture).
+    SceneDesc defaults;
+    if (b.reading == "paper_literal") applyPaperLiteralReading(defaults.boundary);
+    const std::string prefix = "boundary." + b.method + ".";
+    bool any = false;
+    for (const ParamInfo& p : sceneParamTable().entries) {
+        if (p.key.rfind(prefix, 0) != 0) continue;
+        const Json v = p.get(&sc);
+        if (v == p.get(&defaults)) continue;
+        rows.push_back({"  " + p.key.substr(prefix.size()), v.is_string() ? v.get<std::string>() : v.dump()});
+        any = true;
+    }
+    if (!any) rows.push_back({"  switches", "the reading's defaults"});
     rows.push_back({"device", deviceDescription(sim.backend())});
     rows.push_back({"GL", gl.substr(0, gl.find(" (OpenGL"))});
     return rows;

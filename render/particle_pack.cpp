@@ -53,8 +53,8 @@ void packFluid(Backend backend, const FluidView& f, ColorField field, float rest
             case 1: s = p[i]; break;
             case 2: s = rho[i]; break;
             case 3: s = rho[i] * invRho0 - 1.f; break;
-            // 1: restricted by the wall this step (interaction test or collision pass).
-            default: s = wall && (wall[i] & 3u) ? 1.f : 0.f; break;
+            // 1: restricted by the wall in the last step (sim/fluid.h).
+            default: s = wall && (wall[i] & kWallRestricted) ? 1.f : 0.f; break;
         }
         dst[i] = Vec4{x[i].x, x[i].y, x[i].z, s};
     });

@@ -36,6 +36,11 @@ struct FluidView {
     uint32_t* wallFlags = nullptr;
 };
 
+// The bits of FluidView::wallFlags that any reader may rely on (the renderer's "boundary" colour):
+// the wall restricted the particle's motion in the last step. A model's other bits are its own
+// (Perea-Cordero's WallFlag).
+constexpr uint32_t kWallRestricted = 3u;
+
 class FluidArrays {
 public:
     void allocate(Backend b, int n) {

@@ -139,6 +139,7 @@ enum WallFlag : uint32_t {
     kWallPressure = 1u << 9,      // P' computed
     kWallContactLayer = 1u << 10, // in the contact layer, not marked by eq. 1: beta, inflow speed
 };
+static_assert((kWallInteracting | kWallCollision) == kWallRestricted, "the renderer reads these as 'restricted'");
 constexpr int kWallFlagCount = 11;  // bits 0..10 above, one metrics.csv column each
 
 enum class SlipForm : int { MeanNormal, PerK, AsPrinted };
