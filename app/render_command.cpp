@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <map>
 
+#include "app/golden.h"
 #include "app/interrupt.h"
 #include "app/render_support.h"
 #include "app/runner.h"
@@ -235,7 +236,8 @@ int renderCommand(const RenderOptions& o) {
     double lastProgress = 0;
     long lastShown = -1;
     std::map<std::string, std::vector<double>> timings;
-    long differing = 0, compared = 0;
+    std::unique_ptr<GoldenCheck> golden;
+    if (!o.compareDir.empty()) golden = std::make_unique<GoldenCheck>(o.compareDir, out, o.tolerance);
     int exitCode = 0;
 
     auto renderFrame = [&](long k) {
@@ -262,35 +264,9 @@ int renderCommand(const RenderOptions& o) {
         timings["readback_ms"].push_back(t.readbackMs);
         timings["encode_ms"].push_back((wallSeconds() - w0) * 1e3);
         timings["frame_ms"].push_back((wallSeconds() - f0) * 1e3);
-        if (!o.compareDir.empty()) {
-            ++compared;
-            const fs::path golden = fs::path(o.compareDir) / frameName(k);
-            const fs::path cmp = fs::path(out) / "compare";
-            bool ok = false;
+        if (golden) {
             std::string why;
-            if (!fs::exists(golden)) {
-                why = golden.string() + ": no golden frame";
-            } else {
-                const render::Image expected = render::readPng(golden.string());
-                const render::Comparison c = render::compareImages(img, expected, o.tolerance);
-                ok = c.passed;
-                if (!c.sizeMatches)
-                    why = "size " + std::to_string(img.width) + "x" + std::to_string(img.height) +
-                          " vs golden " + std::to_string(expected.width) + "x" + std::to_string(expected.height);
-                else
-                    why = fmt("%.4f%% of pixels differ", 100 * c.badFraction) +
-                          fmt(" by more than %.0f", o.tolerance.channel) +
-                          fmt(" (allowed %.4f%%)", 100 * o.tolerance.fraction) +
-                          fmt(", max channel difference %.0f", c.maxChannelDiff);
-                if (!ok) {
-                    fs::create_directories(cmp);
-                    const std::string stem = (cmp / frameName(k)).replace_extension().string();
-                    render::writePng(stem + "_actual.png", img);
-                    render::writePng(stem + "_expected.png", expected);
-                    if (c.sizeMatches) render::writePng(stem + "_diff.png", c.diff);
-                }
-            }
-            if (!ok) ++differing;
+            const bool ok = golden->check(frameName(k), img, why);
             std::fprintf(stderr, "%scompare %s: %s: %s\n", tty && !o.run.quiet ? "\r" : "",
                          frameName(k).c_str(), ok ? "ok" : "DIFFERS", why.c_str());
         }
@@ -388,9 +364,9 @@ int renderCommand(const RenderOptions& o) {
                      height, render::colorFieldName(field), wallSeconds() - wall0, out.c_str(),
                      video ? " and " : "", video ? o.video.c_str() : "");
     if (exitCode) return exitCode;
-    if (differing) {
+    if (golden && golden->differing()) {
         std::fprintf(stderr, "orilla render: %ld of %ld frames differ from %s (see %s/compare)\n",
-                     differing, compared, o.compareDir.c_str(), out.c_str());
+                     golden->differing(), golden->compared(), o.compareDir.c_str(), out.c_str());
         return 4;
     }
     return 0;
