@@ -28,9 +28,9 @@
 #include "render/video_writer.h"
 #include "sim/boundary/surface.h"
 #include "sim/core/error.h"
+#include "sim/core/file_io.h"
 #include "sim/params.h"
 #include "sim/scene_loader.h"
-#include "sim/state_io.h"
 
 namespace fs = std::filesystem;
 

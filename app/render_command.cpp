@@ -19,10 +19,10 @@
 #include "render/renderer.h"
 #include "render/video_writer.h"
 #include "sim/core/error.h"
+#include "sim/core/file_io.h"
 #include "sim/core/memory.h"
 #include "sim/params.h"
 #include "sim/scene_loader.h"
-#include "sim/state_io.h"
 
 namespace fs = std::filesystem;
 

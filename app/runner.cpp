@@ -12,6 +12,7 @@
 #include "app/build_info.h"
 #include "app/interrupt.h"
 #include "sim/core/error.h"
+#include "sim/core/file_io.h"
 #include "sim/scene_loader.h"
 #include "sim/state_io.h"
 

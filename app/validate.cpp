@@ -19,9 +19,9 @@
 #include "render/plot.h"
 #include "sim/core/backend.h"
 #include "sim/core/error.h"
+#include "sim/core/file_io.h"
 #include "sim/params.h"
 #include "sim/scene_loader.h"
-#include "sim/state_io.h"
 
 #ifndef ORILLA_SOURCE_DIR
 #define ORILLA_SOURCE_DIR "."

@@ -4,7 +4,7 @@
 #include <cstdlib>
 
 #include "sim/core/error.h"
-#include "sim/state_io.h"
+#include "sim/core/file_io.h"
 
 // The implementations come compiled from Debian's libstb (linked statically).
 #include <stb/stb_image.h>

@@ -14,6 +14,7 @@ set(ORILLA_KERNEL_SOURCES
 )
 set(ORILLA_HOST_SOURCES
   core/thread_pool.cpp
+  core/file_io.cpp
   params.cpp
   scene_loader.cpp
   state_io.cpp

@@ -37,17 +37,6 @@ void getArray(std::istream& in, std::vector<T>& v, size_t n, const std::string& 
 }
 }  // namespace
 
-void writeFileAtomic(const std::string& path, const std::string& text) {
-    const std::string tmp = path + ".tmp";
-    {
-        std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-        if (!o) throw Error(path + ": cannot write");
-        o << text;
-        if (!o.flush()) throw Error(path + ": write failed");
-    }
-    std::filesystem::rename(tmp, path);
-}
-
 void writeSnapshot(const std::string& path, const SimState& s) {
     const std::string tmp = path + ".tmp";
     {

@@ -11,7 +11,5 @@ namespace orilla {
 
 void writeSnapshot(const std::string& path, const SimState& state);
 SimState readSnapshot(const std::string& path);
-// Writes `text` to `path` through a temporary file and a rename.
-void writeFileAtomic(const std::string& path, const std::string& text);
 
 }  // namespace orilla
