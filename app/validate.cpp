@@ -875,11 +875,12 @@ void writeReport(const std::string& out, const ValidateOptions& o, const std::ve
         r << "## " << vc.title << "\n\n";
         if (!vc.description.empty()) r << vc.description << "\n\n";
         r << "Case `" << fs::path(vc.path).filename().string() << "`, scene `" << fs::path(vc.scenePath).filename().string()
-          << "`.\n\n| resolution | method | particles | steps | simulated | wall | status |\n|---|---|---|---|---|---|---|\n";
+          << "`.\n\n| resolution | method | particles | steps | simulated | wall | device, commit | status |\n"
+             "|---|---|---|---|---|---|---|---|\n";
         for (const Run* run : cr.runs)
             r << "| " << run->res->name << " | " << run->method.label << " | " << run->particles << " | " << run->steps
               << " | " << fmt("%.3f s", run->time) << " | " << (run->wall > 0 ? fmt("%.1f s", run->wall) : "not recorded")
-              << " | " << run->status
+              << " | " << run->device << ", " << run->commit << " | " << run->status
               << (run->message.empty() ? "" : ": " + run->message) << " |\n";
         r << "\n";
         std::vector<std::string> images;
