@@ -19,6 +19,7 @@
 #include "app/render_support.h"
 #include "app/runner.h"
 #include "app/table.h"
+#include "app/text.h"
 #include "render/camera.h"
 #include "render/canvas.h"
 #include "render/colormap.h"
@@ -41,12 +42,6 @@ std::vector<std::string> defaultCompareMethods() {
 }
 
 namespace {
-
-std::string fmt(const char* f, double v) {
-    char buf[64];
-    std::snprintf(buf, sizeof(buf), f, v);
-    return buf;
-}
 
 // [SECTION] the methods -----------------------------------------------------------------------
 

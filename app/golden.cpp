@@ -3,17 +3,11 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "app/text.h"
+
 namespace fs = std::filesystem;
 
 namespace orilla::app {
-
-namespace {
-std::string fmt(const char* f, double v) {
-    char buf[64];
-    std::snprintf(buf, sizeof(buf), f, v);
-    return buf;
-}
-}  // namespace
 
 GoldenCheck::GoldenCheck(std::string goldenDir, std::string outDir, render::Tolerance tolerance)
     : m_golden(std::move(goldenDir)), m_out(std::move(outDir)), m_tolerance(tolerance) {}

@@ -13,6 +13,7 @@
 #include "app/interrupt.h"
 #include "app/render_support.h"
 #include "app/runner.h"
+#include "app/text.h"
 #include "render/camera.h"
 #include "render/egl_context.h"
 #include "render/overlay.h"
@@ -33,12 +34,6 @@ namespace {
 std::string frameName(long k) {
     char buf[32];
     std::snprintf(buf, sizeof(buf), "frame_%06ld.png", k);
-    return buf;
-}
-
-std::string fmt(const char* f, double v) {
-    char buf[64];
-    std::snprintf(buf, sizeof(buf), f, v);
     return buf;
 }
 

@@ -15,6 +15,7 @@
 #include "app/methods.h"
 #include "app/runner.h"
 #include "app/table.h"
+#include "app/text.h"
 #include "render/image.h"
 #include "render/plot.h"
 #include "sim/core/backend.h"
@@ -36,12 +37,6 @@ std::vector<std::string> defaultValidateMethods() {
 }
 
 namespace {
-
-std::string fmt(const char* f, double v) {
-    char buf[64];
-    std::snprintf(buf, sizeof(buf), f, v);
-    return buf;
-}
 
 // [SECTION] reading a case file ------------------------------------------------------------------
 
