@@ -73,11 +73,11 @@ bool isEmbedded(const std::string& name) {
     return false;
 }
 
-double meanOver(const std::vector<double>& v, const std::vector<double>& t, double from) {
+double meanOver(const std::vector<double>& v, const std::vector<double>& t, double from, double to) {
     double s = 0;
     long n = 0;
     for (size_t i = 0; i < v.size() && i < t.size(); ++i)
-        if (t[i] >= from && std::isfinite(v[i])) s += v[i], ++n;
+        if (t[i] >= from && t[i] <= to && std::isfinite(v[i])) s += v[i], ++n;
     return n ? s / n : NAN;
 }
 

@@ -3,6 +3,7 @@
 // Non-numeric cells read as NaN. Used by the commands that summarise run folders.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -24,9 +25,10 @@ Table parseTable(const std::string& text, const std::string& where);
 Table embeddedTable(const std::string& name);
 bool isEmbedded(const std::string& name);
 
-// Series helpers. The mean of v over the samples with t >= from (NaN values skipped; NaN when
-// none); linear interpolation of y(x) at `at` for x ascending (NaN outside the range).
-double meanOver(const std::vector<double>& v, const std::vector<double>& t, double from);
+// Series helpers. The mean of v over the samples with from <= t <= to (NaN values skipped; NaN
+// when none); linear interpolation of y(x) at `at` for x ascending (NaN outside the range).
+double meanOver(const std::vector<double>& v, const std::vector<double>& t, double from,
+                double to = INFINITY);
 double interpolate(const std::vector<double>& x, const std::vector<double>& y, double at);
 
 // A wall_profile probe's number density n(d)/n0 from a run's profiles.csv (its rows name the

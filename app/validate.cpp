@@ -411,14 +411,6 @@ double firstReaching(const std::vector<double>& x, const std::vector<double>& y,
     return NAN;
 }
 
-double meanIn(const std::vector<double>& x, const std::vector<double>& y, double from, double to) {
-    double s = 0;
-    long n = 0;
-    for (size_t i = 0; i < x.size() && i < y.size(); ++i)
-        if (x[i] >= from && x[i] <= to && std::isfinite(y[i])) s += y[i], ++n;
-    return n ? s / n : NAN;
-}
-
 // A reference sorted by x (digitised curves are not always in order).
 std::pair<std::vector<double>, std::vector<double>> sortedReference(const Reference& ref) {
     const Table t = referenceTable(ref);
@@ -507,7 +499,7 @@ CheckResult evaluateSeries(const Check& k, const Run& r) {
             it.percent = true;
             it.what = "mean against the data's in " + range;
             it.tag = "mean " + range;
-            it.value = meanIn(sx, sy, b.from, b.to) / meanIn(rx, ry, b.from, b.to) - 1;
+            it.value = meanOver(sy, sx, b.from, b.to) / meanOver(ry, rx, b.from, b.to) - 1;
         } else {  // arrival
             it.what = "x where y first reaches " + fmt("%.3g", b.level) + " minus the data's in " + range;
             it.tag = "reaching " + fmt("%.3g", b.level);
@@ -566,12 +558,7 @@ CheckResult evaluateProfile(const Check& k, const Run& r) {
     const Table m = readTable(r.dir + "/metrics.csv");
     const std::vector<double> t = m.column("time");
     auto windowMean = [&](const std::string& column) {
-        const std::vector<double> v = m.column(column);
-        double s = 0;
-        long n = 0;
-        for (size_t i = 0; i < t.size() && i < v.size(); ++i)
-            if (t[i] >= k.windowFrom && t[i] <= k.windowTo && std::isfinite(v[i])) s += v[i], ++n;
-        return n ? s / n : NAN;
+        return meanOver(m.column(column), t, k.windowFrom, k.windowTo);
     };
     for (int c = 1; c <= 6; ++c) {
         Item it;
