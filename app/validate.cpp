@@ -85,17 +85,20 @@ struct Reader {
             if (!ok) fail(ptr + "/" + it.key(), "unknown key (known: " + list + ")");
         }
     }
-    std::pair<double, double> window(const Json& o, const std::string& ptr) const {
-        if (!o.contains("window")) return {0.0, 1e300};
-        const Json& w = o.at("window");
+    // Two numbers [A, B] at `key` (A < B where `increasing`); `expect` is the message's form.
+    std::pair<double, double> pair(const Json& o, const std::string& key, const std::string& ptr,
+                                   const char* expect, bool increasing) const {
+        const Json& w = need(o, key, ptr);
         if (!w.is_array() || w.size() != 2 || !w[0].is_number() || !w[1].is_number() ||
-            !(w[1].get<double>() > w[0].get<double>()))
-            fail(ptr + "/window", "expected [FROM, TO] in seconds with FROM < TO");
+            (increasing && !(w[1].get<double>() > w[0].get<double>())))
+            fail(ptr + "/" + key, std::string("expected ") + expect);
         return {w[0].get<double>(), w[1].get<double>()};
     }
+    std::pair<double, double> window(const Json& o, const std::string& ptr) const {
+        if (!o.contains("window")) return {0.0, 1e300};
+        return pair(o, "window", ptr, "[FROM, TO] in seconds with FROM < TO", true);
+    }
 };
-
-const char* const kRunColumns[] = {"pressure", "height", "front", "force"};
 
 Reference readReference(const Reader& rd, const Json& j, const std::string& ptr, const fs::path& caseDir) {
     rd.known(j, ptr, {"file", "x", "y", "label"});
@@ -140,13 +143,8 @@ Check readCheck(const Reader& rd, const ValidationCase& c, const Json& j, const 
                           "also", "bands", "smooth", "y_range"});
         k.smooth = rd.number(j, "smooth", ptr, 0.0);
         if (k.smooth < 0) rd.fail(ptr + "/smooth", "must be >= 0");
-        if (j.contains("y_range")) {
-            const Json& y = j.at("y_range");
-            if (!y.is_array() || y.size() != 2 || !y[0].is_number() || !y[1].is_number() ||
-                !(y[1].get<double>() > y[0].get<double>()))
-                rd.fail(ptr + "/y_range", "expected [MIN, MAX] with MIN < MAX");
-            k.yMin = y[0].get<double>(), k.yMax = y[1].get<double>();
-        }
+        if (j.contains("y_range"))
+            std::tie(k.yMin, k.yMax) = rd.pair(j, "y_range", ptr, "[MIN, MAX] with MIN < MAX", true);
         const ProbeDesc& p = probeOf("probe", "");
         k.probe = p.name;
         const std::vector<std::string> names = expressionNames(c, ProbeSet::columnName(p.type));
@@ -198,10 +196,8 @@ Check readCheck(const Reader& rd, const ValidationCase& c, const Json& j, const 
         rd.known(j, ptr, {"kind", "name", "title", "window", "probe", "band", "layer_spacing"});
         k.probe = probeOf("probe", "wall_profile").name;
         k.band = rd.number(j, "band", ptr);
-        const Json& s = rd.need(j, "layer_spacing", ptr);
-        if (!s.is_array() || s.size() != 2 || !s[0].is_number() || !s[1].is_number())
-            rd.fail(ptr + "/layer_spacing", "expected [LOWER, UPPER] in spacings");
-        k.spacingLower = s[0].get<double>(), k.spacingUpper = s[1].get<double>();
+        std::tie(k.spacingLower, k.spacingUpper) =
+            rd.pair(j, "layer_spacing", ptr, "[LOWER, UPPER] in spacings", false);
     } else if (k.kind == "value") {
         rd.known(j, ptr, {"kind", "name", "title", "window", "source", "value", "reduce", "lower", "upper",
                           "y_label"});
