@@ -38,6 +38,13 @@ MethodSpec parseMethodSpec(const std::string& spec) {
     return m;
 }
 
+int methodIndex(const MethodSpec& m) {
+    const int n = int(std::size(kKnownMethods));
+    const auto at = std::find(std::begin(kKnownMethods), std::end(kKnownMethods), m.method);
+    const int i = int(at - std::begin(kKnownMethods));
+    return m.reading == "paper_literal" ? n + i : i;
+}
+
 std::vector<MethodSpec> parseMethodSpecs(const std::vector<std::string>& specs) {
     std::vector<MethodSpec> out;
     for (const std::string& spec : specs) {

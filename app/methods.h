@@ -17,6 +17,9 @@ struct MethodSpec {
     }
 };
 
+// A fixed index per method (perea_cordero, oger2006, becker2009, akinci2012, then the same with
+// the paper_literal reading): the same colour for a method whatever the list.
+int methodIndex(const MethodSpec& m);
 // Throws Error naming --methods for an unknown method or reading.
 MethodSpec parseMethodSpec(const std::string& spec);
 // Parses a list, refusing a method listed twice.

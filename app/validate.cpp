@@ -696,13 +696,8 @@ bool finishedBefore(const Run& r) {
 // Methods by colour (the same colour for a method whatever the list), resolutions (coarse to
 // fine) by line: dashed, thin, thick.
 render::PlotSeries curveStyle(const MethodSpec& m, int resolution, int resolutions) {
-    static const char* const order[] = {"perea_cordero", "oger2006", "becker2009", "akinci2012",
-                                        "perea_cordero_paper_literal"};
-    int method = 5;
-    for (int i = 0; i < 5; ++i)
-        if (m.label == order[i]) method = i;
     render::PlotSeries s;
-    s.color = render::seriesColor(method);
+    s.color = render::seriesColor(methodIndex(m));
     const int rank = resolutions - 1 - resolution;  // 0 = the finest
     s.dashed = rank >= 2 || (resolutions == 2 && rank == 1);
     s.weight = rank == 0 ? 2 : 1;
