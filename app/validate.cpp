@@ -147,7 +147,8 @@ Check readCheck(const Reader& rd, const ValidationCase& c, const Json& j, const 
             std::tie(k.yMin, k.yMax) = rd.pair(j, "y_range", ptr, "[MIN, MAX] with MIN < MAX", true);
         const ProbeDesc& p = probeOf("probe", "");
         k.probe = p.name;
-        const std::vector<std::string> names = expressionNames(c, ProbeSet::columnName(p.type));
+        k.column = ProbeSet::columnName(p.type);
+        const std::vector<std::string> names = expressionNames(c, k.column);
         k.x = Expression(rd.text(j, "x", ptr), names, rd.file + ": " + ptr + "/x");
         k.y = Expression(rd.text(j, "y", ptr), names, rd.file + ": " + ptr + "/y");
         k.xLabel = rd.text(j, "x_label", ptr, k.x.text().c_str());
@@ -423,9 +424,7 @@ std::pair<std::vector<double>, std::vector<double>> sortedReference(const Refere
 
 CheckResult evaluateSeries(const Check& k, const Run& r) {
     CheckResult out;
-    const std::string column = ProbeSet::columnName(
-        std::find_if(r.scene.probes.begin(), r.scene.probes.end(), [&](const ProbeDesc& p) { return p.name == k.probe; })
-            ->type);
+    const std::string& column = k.column;
     const auto [t, v] = seriesOf(r, k.probe, column);
     std::map<std::string, double> vals = r.values;
     for (size_t i = 0; i < t.size() && i < v.size(); ++i) {

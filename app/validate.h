@@ -37,7 +37,7 @@ struct Check {
     std::string name, kind, title;  // kind: series | hydrostatic | profile | value
     double windowFrom = 0, windowTo = 1e300;  // [s] of simulated time the averages cover
     // series: a probe's time series mapped to x, y and compared with a reference.
-    std::string probe;
+    std::string probe, column;  // column: the probe's value in its CSV (series and value checks)
     Expression x, y;
     std::string xLabel, yLabel;
     std::vector<Reference> references;  // the first carries the bands; the others are drawn
@@ -54,7 +54,7 @@ struct Check {
     double spacingLower = 0, spacingUpper = 0;
     // value: a metrics.csv column (source "metrics") or a probe's series, mapped by `value`,
     // reduced over the window (mean | max | min | last) and held to [lower, upper].
-    std::string source, column, reduce = "mean";
+    std::string source, reduce = "mean";
     Expression value;
     double lower = 0, upper = 0;
 };
