@@ -538,11 +538,7 @@ CompareOptions parseCompareOptions(int argc, char** argv) {
     CompareOptions o;
     parseSceneCommand(argc, argv, 2, o.run, [&](const std::string& a, Args& args) {
         if (a == "--methods") {
-            std::stringstream list(args.value("--methods"));
-            std::string m;
-            while (std::getline(list, m, ','))
-                if (!m.empty()) o.methods.push_back(m);
-            if (o.methods.empty()) throw UsageError("--methods: an empty list");
+            for (const std::string& m : splitMethodList(args.value("--methods"))) o.methods.push_back(m);
         } else if (a == "--size") {
             std::tie(o.width, o.height) = parseSize("--size", args.value("--size"), 64);
         } else if (a == "--fps") {

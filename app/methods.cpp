@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <iterator>
+#include <sstream>
 
 #include "app/cli.h"
 #include "sim/core/error.h"
@@ -36,6 +37,15 @@ MethodSpec parseMethodSpec(const std::string& spec) {
     m.label = m.reading == "default" ? m.method : m.method + "_" + m.reading;
     m.title = titleOf(m.method, m.reading);
     return m;
+}
+
+std::vector<std::string> splitMethodList(const std::string& text) {
+    std::vector<std::string> out;
+    std::stringstream list(text);
+    for (std::string m; std::getline(list, m, ',');)
+        if (!m.empty()) out.push_back(m);
+    if (out.empty()) throw UsageError("--methods: an empty list");
+    return out;
 }
 
 int methodIndex(const MethodSpec& m) {

@@ -22,6 +22,8 @@ struct MethodSpec {
 int methodIndex(const MethodSpec& m);
 // Throws Error naming --methods for an unknown method or reading.
 MethodSpec parseMethodSpec(const std::string& spec);
+// The comma-separated value of --methods (empty items skipped); UsageError when nothing is left.
+std::vector<std::string> splitMethodList(const std::string& text);
 // Parses a list, refusing a method listed twice.
 std::vector<MethodSpec> parseMethodSpecs(const std::vector<std::string>& specs);
 

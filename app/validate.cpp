@@ -929,11 +929,7 @@ ValidateOptions parseValidateOptions(int argc, char** argv) {
     while (!a.done()) {
         const std::string flag = a.next();
         if (flag == "--methods") {
-            o.methods.clear();
-            std::stringstream ss(a.value(flag));
-            for (std::string m; std::getline(ss, m, ',');)
-                if (!m.empty()) o.methods.push_back(m);
-            if (o.methods.empty()) throw UsageError("--methods: empty list");
+            o.methods = splitMethodList(a.value(flag));
         } else if (flag == "--backend") {
             o.backend = a.value(flag);
         } else if (flag == "--resolution") {
