@@ -64,6 +64,37 @@ struct WallPlanes {
                     return false;
         return true;
     }
+    // The planes that meet another plane of the set at an angle other than 90 degrees (bit a).
+    SPH_HOST_DEVICE int skewPlanes() const {
+        int skew = 0;
+        for (int a = 0; a < count; ++a)
+            for (int b = a + 1; b < count; ++b)
+                if (fabsf(dot(n[a], n[b])) > 1e-3f) skew |= (1 << a) | (1 << b);
+        return skew;
+    }
+    // Where two planes meet at an obtuse fluid angle (the 135 degree toe of a ramp on the floor)
+    // the solid behind both is covered by the images across either: the reflections of a
+    // 135 degree wedge cover 270 degrees of its 225 degree complement, so 45 degrees of it twice.
+    // An image across plane a that is also one of b's (behind b, and its mirror across b lies in
+    // front of every plane: fluid that b mirrors) and lies nearer b than a is left to b's images:
+    // the bisector splits the overlap and every point of it is counted once. (Behind b but not
+    // one of b's images — a 135 degree toe's solid between 225 and 270 degrees — it stays: taking
+    // it away left a hole that pumped 40 times the kinetic energy into a resting slab.)
+    SPH_HOST_DEVICE bool leftToAnotherPlane(Vec3 g, int mask, int skew) const {
+        for (int a = 0; a < count; ++a) {
+            if (!(mask & skew & (1 << a))) continue;
+            const float behindA = c[a] - dot(n[a], g);
+            for (int b = 0; b < count; ++b) {
+                if ((mask & (1 << b)) || !(skew & (1 << b)) || !(fabsf(dot(n[a], n[b])) > 1e-3f))
+                    continue;
+                const float behindB = c[b] - dot(n[b], g);
+                if (behindB > 0.f && behindB < behindA &&
+                    inFront(g + n[b] * (2.f * behindB), (1 << count) - 1))
+                    return true;
+            }
+        }
+        return false;
+    }
 };
 
 struct GhostFluid {
@@ -132,6 +163,7 @@ struct GhostFluid {
     SPH_HOST_DEVICE void forEachGhost(int i, Vec3 x, const Vec4* at, Visit&& visit) const {
         const WallPlanes w = planesNear(i);
         const Vec3 xe = xyz(xEval[i]);
+        const int skew = w.skewPlanes();  // 0 in a box: every image is kept, as before
         for (int mask = 1; mask < (1 << w.count); ++mask) {
             if (!w.orthogonal(mask)) continue;
             // An image across the tangent plane of a mesh or an obstacle box must lie in solid:
@@ -149,6 +181,7 @@ struct GhostFluid {
                     const float r2 = length2(x - g);
                     if (!(r2 < kernel.supportRadius2)) continue;
                     if (solidOnly && !(surfaces.signedDistance(g) < 0.f)) continue;
+                    if (skew && w.leftToAnotherPlane(g, mask, skew)) continue;
                     visit(g, j, r2, w, mask);
                 }
             });
