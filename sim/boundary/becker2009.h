@@ -10,6 +10,7 @@
 #pragma once
 
 #include "sim/boundary/boundary_set.h"
+#include "sim/boundary/wall_fraction.h"
 #include "sim/fluid.h"
 #include "sim/grid.h"
 #include "sim/kernel.h"
@@ -33,12 +34,9 @@ struct Becker2009Terms {
     CubicSpline kernel;
 
     SPH_HOST_DEVICE bool nearWall(int i) const { return plane[i].w < farFromWalls; }
-    // gamma at x, linearised about the particle's evaluation point (exact there), floored so that
-    // a particle deep in a 3-D corner (gamma ~ 1/8) stays bounded.
+    // gamma at x, floored so that a particle deep in a 3-D corner (gamma ~ 1/8) stays bounded.
     SPH_HOST_DEVICE float gammaAt(int i, Vec3 x) const {
-        const Vec4 g = fraction[i];
-        const float v = g.w + dot(xyz(g), x - xyz(xEval[i]));
-        return v < 0.1f ? 0.1f : (v > 1.f ? 1.f : v);
+        return linearisedFraction(fraction[i], xyz(xEval[i]), x, 0.1f);
     }
     SPH_HOST_DEVICE float density(int i, Vec3 x, float fluidSum, const Vec4* at) const {
         if (!nearWall(i)) return fluidSum;

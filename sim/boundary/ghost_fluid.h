@@ -97,6 +97,16 @@ struct WallPlanes {
     }
 };
 
+// The image of fluid at y across the planes in `mask`, if it has one there: only fluid in front
+// of the planes is mirrored (beyond a convex edge of a mesh, fluid behind the nearest face's plane
+// would be mirrored into the fluid, and a particle behind a wall has no ghost: it is counted as
+// penetrating), and an image left to a skew plane's images is not one.
+SPH_HOST_DEVICE inline bool imageOf(const WallPlanes& w, Vec3 y, int mask, int skew, Vec3& g) {
+    if (!w.inFront(y, mask)) return false;
+    g = w.reflect(y, mask);
+    return !(skew && w.leftToAnotherPlane(g, mask, skew));
+}
+
 struct GhostFluid {
     SurfaceList surfaces;
     GridView grid;                  // the fluid's, on xEval
@@ -173,15 +183,11 @@ struct GhostFluid {
             const bool solidOnly = (mask & w.obstacles) != 0;
             grid.forEachCandidateRange(w.reflect(xe, mask), [&](int b, int e) {
                 for (int j = b; j < e; ++j) {
-                    // Only fluid in front of the planes is mirrored: beyond a convex edge of a
-                    // mesh, fluid behind the nearest face's plane would be mirrored into the fluid
-                    // (and a particle behind a wall has no ghost: it is counted as penetrating).
-                    if (!w.inFront(xyz(at[j]), mask)) continue;
-                    const Vec3 g = w.reflect(xyz(at[j]), mask);
+                    Vec3 g;
+                    if (!imageOf(w, xyz(at[j]), mask, skew, g)) continue;
                     const float r2 = length2(x - g);
                     if (!(r2 < kernel.supportRadius2)) continue;
                     if (solidOnly && !(surfaces.signedDistance(g) < 0.f)) continue;
-                    if (skew && w.leftToAnotherPlane(g, mask, skew)) continue;
                     visit(g, j, r2, w, mask);
                 }
             });

@@ -63,11 +63,8 @@ struct PereaCorderoTerms {
     CubicSpline kernel;
     GhostFluid ghosts;              // wall_density / wall_force ghost (ghost_fluid.h)
 
-    // gamma at x, linearised about the particle's evaluation point (exact there).
     SPH_HOST_DEVICE float gammaAt(int i, Vec3 x) const {
-        const Vec4 g = fraction[i];
-        const float v = g.w + dot(xyz(g), x - xyz(xEval[i]));
-        return v < 0.f ? 0.f : (v > 1.f ? 1.f : v);
+        return linearisedFraction(fraction[i], xyz(xEval[i]), x, 0.f);
     }
     SPH_HOST_DEVICE float density(int i, Vec3 x, float fluidSum, const Vec4* at) const {
         switch (mode) {

@@ -28,6 +28,13 @@ struct FractionAndGradient {
     }
 };
 
+// gamma at x from the packed (grad gamma, gamma) of a particle's evaluation point xe, linearised
+// about it (exact there; the PCISPH prediction moves x), clamped to [lowest, 1].
+SPH_HOST_DEVICE inline float linearisedFraction(Vec4 packed, Vec3 xe, Vec3 x, float lowest) {
+    const float v = packed.w + dot(xyz(packed), x - xe);
+    return v < lowest ? lowest : (v > 1.f ? 1.f : v);
+}
+
 struct WallFraction {
     static constexpr int kIntervals = 64;  // table over offsets [0, r_s]
     float cdf[kIntervals + 1] = {};         // F(t) = fraction of the kernel at offset <= t

@@ -146,6 +146,61 @@ TEST(PlaneFit, SamplesOfABoxFitItsFacePlanes) {
     }
 }
 
+// The images of a fluid wedge cover the solid around its corner once: at a right angle (a box
+// edge, with the corner image), at the 135 degree toe of a ramp on a floor (where the two
+// reflections overlap behind both planes, and the overlap is split at the bisector) and at 45
+// degrees (single images only: they leave holes, but never count a point twice). The fluid is a
+// fine lattice; each window of the solid holds its images, against the lattice's own count.
+TEST(GhostFluid, ImagesCoverTheSolidAroundACornerOnce) {
+    const float h = 0.01f, R = 1.f, window = 0.1f;
+    for (float fluidAngle : {90.f, 135.f, 45.f}) {
+        const float theta = (180.f - fluidAngle) * 3.14159265f / 180.f;  // the second wall's ray
+        WallPlanes w;
+        w.addPlane(Vec3{0, 0, 1}, 0.f, Vec3{}, false);                            // the floor
+        w.addPlane(Vec3{-std::sin(theta), 0, std::cos(theta)}, 0.f, Vec3{}, true);  // the ramp
+        const int all = (1 << w.count) - 1, skew = w.skewPlanes();
+        EXPECT_EQ(skew != 0, fluidAngle != 90.f);
+        std::map<std::pair<int, int>, int> images;  // per window (x, z) index
+        auto cell = [&](Vec3 g) {
+            return std::make_pair(int(std::floor(g.x / window)), int(std::floor(g.z / window)));
+        };
+        for (float x = -R; x < R; x += h)
+            for (float z = -R; z < R; z += h) {
+                const Vec3 y{x + 0.37f * h, 0.f, z + 0.61f * h};  // off the planes
+                if (length2(y) > R * R || !w.inFront(y, all)) continue;  // the fluid wedge
+                for (int mask = 1; mask <= all; ++mask) {
+                    Vec3 g;
+                    if (!w.orthogonal(mask) || !imageOf(w, y, mask, skew, g)) continue;
+                    if (w.inFront(g, all)) ADD_FAILURE() << "an image in the fluid at " << g.x << ", " << g.z;
+                    ++images[cell(g)];
+                }
+            }
+        const float perWindow = (window / h) * (window / h);
+        int solidWindows = 0, covered = 0;
+        for (int i = -5; i < 5; ++i)
+            for (int k = -5; k < 5; ++k) {
+                bool solid = true, inside = true;  // the window wholly behind a wall and within R / 2
+                for (int a = 0; a <= 4; ++a)
+                    for (int b = 0; b <= 4; ++b) {
+                        const Vec3 c{(i + 0.25f * a) * window, 0.f, (k + 0.25f * b) * window};
+                        solid = solid && !w.inFront(c, all);
+                        inside = inside && length(c) < 0.5f * R;
+                    }
+                if (!solid || !inside) continue;
+                ++solidWindows;
+                const float coverage = images[{i, k}] / perWindow;
+                EXPECT_LT(coverage, 1.1f) << fluidAngle << " degrees: counted " << coverage << " times at "
+                                          << (i + 0.5f) * window << ", " << (k + 0.5f) * window;
+                if (fluidAngle != 45.f)
+                    EXPECT_GT(coverage, 0.9f) << fluidAngle << " degrees: a hole (" << coverage << ") at "
+                                              << (i + 0.5f) * window << ", " << (k + 0.5f) * window;
+                if (coverage > 0.9f) ++covered;
+            }
+        EXPECT_GT(solidWindows, 20) << fluidAngle;
+        EXPECT_GT(covered, 0) << fluidAngle;
+    }
+}
+
 // The ghost fluid mirrored across the planes fitted to the samples is the one mirrored across the
 // exact planes, particle by particle, in a resting 2-D tank (Oger 2006's density terms), at every
 // step checked (ORILLA_FIT_STEPS, ORILLA_FIT_SET="k=v ..." for a diagnosis).
