@@ -90,7 +90,11 @@ TankProfile runTank(const std::vector<std::string>& overrides, const std::string
     SceneDesc scene = test::loadPreset(preset, o);
     const float H = 0.3f, yc = scene.dimension == 3 ? 0.05f : 0.f;
     scene.probes.clear();
-    for (float z : {dp, 2 * dp, 0.03f, 0.06f, 0.09f, 0.12f, 0.15f, 0.18f, 0.21f, 0.24f, 0.27f, H - 3 * dp}) {
+    std::vector<float> heights = {dp, 2 * dp, 0.03f, 0.06f, 0.09f, 0.12f, 0.15f, 0.18f, 0.21f, 0.24f, 0.27f};
+    // 3 dp below the surface; at dp = 0.01 (the 3-D slab) that is the probe at 0.27 m, and a
+    // second probe there was summed into the same height: it read +9 % (docs/method.md).
+    if (std::fabs(H - 3 * dp - heights.back()) > 0.1f * dp) heights.push_back(H - 3 * dp);
+    for (float z : heights) {
         ProbeDesc p;
         p.name = "p" + std::to_string(z);
         p.type = "pressure";
