@@ -257,6 +257,7 @@ struct ColumnLayer {
     double speedRatio = 0;   // mean v_z of the wall strip / that of the bulk at the same heights
     double numberDensity = 0;  // wall strip: particles per dp^2, over n0
     double solverDensity = 0;  // wall strip: the solver's mean rho / rho0
+    std::vector<double> profile = std::vector<double>(20);  // n(x)/n0 in bins of 0.1 dp, 0-2 dp
 };
 
 ColumnLayer runColumn(const std::vector<std::string>& overrides) {
@@ -265,6 +266,7 @@ ColumnLayer runColumn(const std::vector<std::string>& overrides) {
     const SceneDesc scene = test::loadPreset("martin_moyce", o);
     const float dp = scene.fluid.spacing, rho0 = scene.fluid.restDensity;
     Simulation sim(scene, Backend::Cpu);
+    ColumnLayer r;
     double wallVz = 0, bulkVz = 0, area = 0, count = 0, rho = 0;
     while (sim.time() < 0.12) {
         sim.step();
@@ -281,6 +283,7 @@ ColumnLayer runColumn(const std::vector<std::string>& overrides) {
         for (int i = 0; i < f.n; ++i) {
             const int b = int((f.x[i].z - lo) / bin);
             if (f.x[i].z < lo || b >= bins) continue;
+            if (f.x[i].x < 2 * dp) ++r.profile[std::min(19, int(f.x[i].x / (0.1f * dp)))];
             if (f.x[i].x < dp) {
                 sw[b] += f.v[i].z, ++nw[b];
                 rho += f.rho[i] / rho0, ++count;
@@ -292,12 +295,14 @@ ColumnLayer runColumn(const std::vector<std::string>& overrides) {
             if (nw[b] > 0 && nb[b] > 0) wallVz += sw[b] / nw[b], bulkVz += sb[b] / nb[b];
         area += double(bins) * bin * dp / (dp * dp);
     }
-    ColumnLayer r;
     r.speedRatio = wallVz / bulkVz;
     r.numberDensity = count / area;
     r.solverDensity = rho / count;
     std::printf("  column: wall strip falls at %.2f x the bulk's speed; number density %.2f n0; "
-                "solver density %.3f rho0\n", r.speedRatio, r.numberDensity, r.solverDensity);
+                "solver density %.3f rho0\n    n(x)/n0 per 0.1 dp from the wall:", r.speedRatio,
+                r.numberDensity, r.solverDensity);
+    for (double& n : r.profile) std::printf(" %.2f", n /= 0.1 * area);
+    std::printf("\n");
     return r;
 }
 
