@@ -1,6 +1,5 @@
 #include "app/render_command.h"
 
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -10,6 +9,7 @@
 #include <map>
 
 #include "app/golden.h"
+#include "app/progress.h"
 #include "app/interrupt.h"
 #include "app/render_support.h"
 #include "app/runner.h"
@@ -75,14 +75,6 @@ render::OverlayRows overlayRows(const Simulation& sim, const std::string& gl) {
     rows.push_back({"device", deviceDescription(sim.backend())});
     rows.push_back({"GL", gl.substr(0, gl.find(" (OpenGL"))});
     return rows;
-}
-
-std::string formatEta(double s) {
-    char buf[32];
-    if (s < 60) std::snprintf(buf, sizeof(buf), "%.0fs", s);
-    else if (s < 3600) std::snprintf(buf, sizeof(buf), "%dm%02ds", int(s) / 60, int(s) % 60);
-    else std::snprintf(buf, sizeof(buf), "%dh%02dm", int(s) / 3600, (int(s) % 3600) / 60);
-    return buf;
 }
 
 double median(std::vector<double> v) {
@@ -226,9 +218,8 @@ int renderCommand(const RenderOptions& o) {
         const double end = o.run.time.value_or(scene.time.duration);
         frameCount = std::max(1l, long(std::floor((end - t0) * fps + 1e-6)) + 1);
     }
-    const bool tty = isatty(STDERR_FILENO);
-    const double wall0 = wallSeconds();
-    double lastProgress = 0;
+    ProgressLine line;
+    const bool tty = line.tty();
     long lastShown = -1;
     std::map<std::string, std::vector<double>> timings;
     std::unique_ptr<GoldenCheck> golden;
@@ -267,23 +258,19 @@ int renderCommand(const RenderOptions& o) {
         }
     };
     auto progress = [&](long k, bool force) {
-        if (o.run.quiet) return;
-        const double now = wallSeconds();
-        if (!force && now - lastProgress < (tty ? 0.5 : 10.0)) return;
-        if (force && lastShown == k) return;
-        lastProgress = now;
+        if (o.run.quiet || (force && lastShown == k) || !line.due(force)) return;
         lastShown = k;
-        double fraction = frameCount > 0 ? double(k) / frameCount
-                                         : double(sim.stepIndex()) / std::max(1l, *o.run.steps);
-        fraction = std::clamp(fraction, 1e-9, 1.0);
-        const double elapsed = now - wall0;
+        const double fraction =
+            std::clamp(frameCount > 0 ? double(k) / frameCount
+                                      : double(sim.stepIndex()) / std::max(1l, *o.run.steps),
+                       1e-9, 1.0);
         const int bar = 24, filled = int(fraction * bar);
         std::string b(filled, '#');
         b += std::string(bar - filled, '.');
         std::fprintf(stderr, "%s[%s] %3.0f%%  frame %ld%s  t %.3f s  step %ld  ETA %s%s",
                      tty ? "\r" : "", b.c_str(), 100 * fraction, k,
                      frameCount > 0 ? ("/" + std::to_string(frameCount)).c_str() : "", sim.time(),
-                     sim.stepIndex(), formatEta(elapsed / fraction - elapsed).c_str(), tty ? "  " : "\n");
+                     sim.stepIndex(), line.remaining(fraction).c_str(), tty ? "  " : "\n");
     };
 
     long k = 0;
@@ -356,7 +343,7 @@ int renderCommand(const RenderOptions& o) {
     }
     if (!o.run.quiet)
         std::fprintf(stderr, "rendered %ld frames (%dx%d, %s) in %.1f s -> %s/frames%s%s\n", k, width,
-                     height, render::colorFieldName(field), wallSeconds() - wall0, out.c_str(),
+                     height, render::colorFieldName(field), line.elapsed(), out.c_str(),
                      video ? " and " : "", video ? o.video.c_str() : "");
     if (exitCode) return exitCode;
     if (golden && golden->differing()) {

@@ -1,7 +1,5 @@
 #include "app/runner.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -11,6 +9,7 @@
 
 #include "app/build_info.h"
 #include "app/interrupt.h"
+#include "app/progress.h"
 #include "sim/core/error.h"
 #include "sim/core/file_io.h"
 #include "sim/scene_loader.h"
@@ -61,14 +60,6 @@ double truncateCsv(const fs::path& path, const std::function<bool(double)>& keep
     return last;
 }
 
-std::string formatDuration(double s) {
-    char buf[32];
-    if (s < 60) std::snprintf(buf, sizeof(buf), "%.0fs", s);
-    else if (s < 3600) std::snprintf(buf, sizeof(buf), "%dm%02ds", int(s) / 60, int(s) % 60);
-    else std::snprintf(buf, sizeof(buf), "%dh%02dm", int(s) / 3600, (int(s) % 3600) / 60);
-    return buf;
-}
-
 }  // namespace
 
 Runner::Runner(const RunOptions& options) : Runner(options, loadScene(options.scenePath, options.overrides)) {}
@@ -102,8 +93,7 @@ Runner::Runner(const RunOptions& options, SceneDesc scene) : m_opt(options), m_s
     openOutputs(resuming, resumeStep, resumeTime);
     if (!resuming) writeSnapshot();  // step 0: a diverging run always has a good snapshot to keep
     m_startStep = m_sim->stepIndex();
-    m_tty = isatty(STDERR_FILENO);
-    m_wallStart = m_lastProgress = wallSeconds();
+    m_progress = ProgressLine();  // the run's wall time starts here, after the set-up
 }
 
 Runner::~Runner() {
@@ -257,24 +247,15 @@ void Runner::writeSnapshot() {
 }
 
 void Runner::progress(bool force) {
-    if (m_opt.quiet) return;
-    const double now = wallSeconds();
-    if (!force && now - m_lastProgress < (m_tty ? 0.5 : 10.0)) return;
-    m_lastProgress = now;
+    if (m_opt.quiet || !m_progress.due(force)) return;
     const StepStats& s = m_sim->stats();
-    const double elapsed = now - m_wallStart;
-    double fraction = m_targetSteps >= 0
-                          ? double(m_sim->stepIndex() - m_startStep) /
-                                std::max(1l, m_targetSteps - m_startStep)
-                          : (m_sim->time() - 0) / std::max(1e-12, m_targetTime);
-    fraction = std::clamp(fraction, 1e-9, 1.0);
-    const double eta = m_targetSteps >= 0 ? elapsed / fraction - elapsed
-                                          : elapsed * (m_targetTime - m_sim->time()) /
-                                                std::max(1e-12, m_sim->time() - 0);
+    const double fraction = m_targetSteps >= 0
+                                ? double(m_sim->stepIndex() - m_startStep) /
+                                      std::max(1l, m_targetSteps - m_startStep)
+                                : m_sim->time() / std::max(1e-12, m_targetTime);
     std::fprintf(stderr, "%sstep %ld  t %.4f s  %.2f ms/step  iter %d  rho err %.2f%%  ETA %s%s",
-                 m_tty ? "\r" : "", s.step, s.time, s.msStep, s.iterations,
-                 100 * s.densityErrorMean, formatDuration(std::max(0.0, eta)).c_str(),
-                 m_tty ? "   " : "\n");
+                 m_progress.begin(), s.step, s.time, s.msStep, s.iterations, 100 * s.densityErrorMean,
+                 m_progress.remaining(fraction).c_str(), m_progress.tty() ? "   " : "\n");
 }
 
 bool Runner::advance() {
@@ -299,7 +280,7 @@ void Runner::writeStatus(const std::string& status, const std::string& message) 
     if (!message.empty()) run["message"] = message;
     run["steps"] = m_sim->stepIndex();
     run["time"] = m_sim->time();
-    run["wall_seconds"] = wallSeconds() - m_wallStart;
+    run["wall_seconds"] = m_progress.elapsed();
     writeFileAtomic((fs::path(m_out) / "run.json").string(), run.dump(2) + "\n");
 }
 
@@ -323,8 +304,8 @@ void Runner::finish() {
     writeStatus("completed", "");
     if (!m_opt.quiet) {
         progress(true);
-        if (m_tty) std::fprintf(stderr, "\n");
-        const double wall = wallSeconds() - m_wallStart;
+        if (m_progress.tty()) std::fprintf(stderr, "\n");
+        const double wall = m_progress.elapsed();
         const long steps = m_sim->stepIndex() - m_startStep;
         std::fprintf(stderr,
                      "done: %ld steps to t = %.4f s in %.1f s wall (%.3g particle-steps/s, %s, "
@@ -345,14 +326,14 @@ int Runner::run() {
     try {
         while (advance()) {
             if (!interrupted()) continue;
-            if (m_tty && !m_opt.quiet) std::fprintf(stderr, "\n");
+            if (m_progress.tty() && !m_opt.quiet) std::fprintf(stderr, "\n");
             markInterrupted();
             std::fprintf(stderr, "orilla run: interrupted at step %ld (t = %.6g s); continue with --resume %s\n",
                          m_sim->stepIndex(), m_sim->time(), m_out.c_str());
             return kInterruptedExit;
         }
     } catch (const DivergenceError& e) {
-        if (m_tty && !m_opt.quiet) std::fprintf(stderr, "\n");
+        if (m_progress.tty() && !m_opt.quiet) std::fprintf(stderr, "\n");
         std::fprintf(stderr, "orilla run: %s: %s\n", m_opt.scenePath.c_str(), e.what());
         std::fprintf(stderr, "orilla run: the last good snapshot is kept in %s/snapshots\n",
                      m_out.c_str());

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "app/cli.h"
+#include "app/progress.h"
 #include "sim/probes.h"
 #include "sim/simulation.h"
 
@@ -62,9 +63,8 @@ private:
     long m_targetSteps = -1;
     double m_targetTime = 0;
     double m_nextProbe = 0, m_nextSnapshot = 0;
-    double m_wallStart = 0, m_lastProgress = 0;
     long m_startStep = 0;
-    bool m_tty = false;
+    ProgressLine m_progress;
 };
 
 int runCommand(const RunOptions& options);
