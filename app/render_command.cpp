@@ -1,6 +1,5 @@
 #include "app/render_command.h"
 
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
