@@ -18,6 +18,7 @@ set(ORILLA_HOST_SOURCES
   params.cpp
   scene_loader.cpp
   state_io.cpp
+  export/particle_export.cpp
   boundary/boundary_model.cpp
   boundary/wall_fraction.cpp
   mesh/mesh.cpp
