@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "app/exports.h"
 #include "sim/core/error.h"
 #include "sim/mesh/mesh_cache.h"
 
@@ -66,6 +67,14 @@ bool parseRunOption(Args& args, RunOptions& o) {
     } else if (a == "--resume") {
         args.next();
         o.resumeDir = args.value("--resume");
+    } else if (a == "--export") {
+        args.next();
+        const ExportOptions formats = parseExportFormats(args.value("--export"));
+        o.exports.vtu = formats.vtu;
+        o.exports.ply = formats.ply;
+    } else if (a == "--export-boundary") {
+        args.next();
+        o.exports.boundary = true;
     } else if (a == "--no-cache") {  // mesh samples: recompute, do not read or write the cache
         args.next();
         mesh::setCacheEnabled(false);
@@ -133,6 +142,8 @@ void parseSceneCommand(int argc, char** argv, int first, RunOptions& run,
         run.scenePath = a;
     }
     if (run.scenePath.empty()) throw UsageError("missing SCENE");
+    if (run.exports.boundary && !run.exports.any())
+        throw UsageError("--export-boundary: needs --export vtu, ply or vtu,ply");
 }
 
 }  // namespace orilla::app

@@ -36,6 +36,14 @@ private:
     size_t m_pos = 0;
 };
 
+// --export vtu,ply and --export-boundary: particle files per output.fps frame (app/exports.h).
+struct ExportOptions {
+    bool vtu = false, ply = false;
+    bool boundary = false;  // the boundary samples too
+    int fps = 0;            // frames per simulated second; 0: the scene's output.fps (render: its --fps)
+    bool any() const { return vtu || ply; }
+};
+
 // The options of `orilla run` (and, later, of `orilla render`, which adds its own).
 struct RunOptions {
     std::string scenePath;
@@ -46,6 +54,7 @@ struct RunOptions {
     std::vector<std::string> overrides;
     std::string resumeDir;
     bool quiet = false;
+    ExportOptions exports;
 };
 
 // Parses one run option at the cursor; false if it is not one.

@@ -619,6 +619,7 @@ int compareCommand(const CompareOptions& o) {
         r.quiet = true;
         r.steps.reset();
         r.time = 1e300;  // the loop below decides when to stop
+        r.exports.fps = fps;  // --export: the frame times of the picture
         m.runner = std::make_unique<Runner>(r, m.scene);
         uploadBoundary(*m.view, m.runner->simulation());
         uploadBoundary(*m.inset, m.runner->simulation());

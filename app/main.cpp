@@ -31,6 +31,9 @@ const CommandHelp kCommands[] = {
         "      --out DIR               output folder (default out/<scene name>)\n"
         "      --set key=value         override a scene parameter (repeatable), e.g. solver.eta=0.005\n"
         "      --resume DIR            continue from the latest snapshot in DIR/snapshots\n"
+        "      --export vtu,ply        the fluid particles at output.fps into DIR/exports:\n"
+        "                              particles_NNNNN.vtu (ParaView: open particles.pvd) and/or .ply\n"
+        "      --export-boundary       with --export: the boundary samples too (boundary_NNNNN.*)\n"
         "      --quiet                 no progress line\n"
         "      --no-cache              recompute mesh samples (no read or write of ~/.cache/orilla)\n"},
     {"render",

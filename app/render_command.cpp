@@ -174,6 +174,7 @@ int renderCommand(const RenderOptions& o) {
     runOpt.quiet = true;    // the render loop prints its own progress
     runOpt.steps.reset();   // the loop below decides when to stop
     runOpt.time = 1e300;
+    runOpt.exports.fps = fps;  // --export: this render's frame times
     Runner runner(runOpt, scene);  // the scene loaded above (once)
     Simulation& sim = runner.simulation();
     const std::string out = runner.outDir();

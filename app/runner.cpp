@@ -91,6 +91,7 @@ Runner::Runner(const RunOptions& options, SceneDesc scene) : m_opt(options), m_s
                          resumeStep, resumeTime);
     }
     openOutputs(resuming, resumeStep, resumeTime);
+    if (m_exports) m_exports->update(*m_sim);  // frame 0 of a fresh run
     if (!resuming) writeSnapshot();  // step 0: a diverging run always has a good snapshot to keep
     m_startStep = m_sim->stepIndex();
     m_progress = ProgressLine();  // the run's wall time starts here, after the set-up
@@ -112,6 +113,10 @@ void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
         for (const auto& e : fs::directory_iterator(fs::path(m_out) / "snapshots"))
             if (e.path().extension() == ".bin") fs::remove(e.path());
     }
+    if (m_opt.exports.any())
+        m_exports = std::make_unique<ParticleExports>(
+            m_opt.exports, (fs::path(m_out) / "exports").string(), exportFps(),
+            resuming ? std::optional<double>(resumeTime) : std::nullopt, resuming && sameFolder);
 
     // Effective parameters: a loadable scene, and what was derived from it.
     writeFileAtomic((fs::path(m_out) / "params.json").string(), sceneToJson(m_scene).dump(2) + "\n");
@@ -137,6 +142,13 @@ void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
                       {"domain_min", {d.domain.min.x, d.domain.min.y, d.domain.min.z}},
                       {"domain_max", {d.domain.max.x, d.domain.max.y, d.domain.max.z}}};
     if (resuming) run["resumed_from_step"] = resumeStep;
+    if (m_exports) {
+        Json formats = Json::array();
+        if (m_opt.exports.vtu) formats.push_back("vtu");
+        if (m_opt.exports.ply) formats.push_back("ply");
+        run["exports"] = {{"formats", formats}, {"boundary", m_opt.exports.boundary},
+                          {"fps", exportFps()}, {"first_frame", m_exports->nextFrame()}};
+    }
     run["status"] = "running";
     m_runInfo = run.dump();
     writeFileAtomic((fs::path(m_out) / "run.json").string(), run.dump(2) + "\n");
@@ -263,6 +275,8 @@ bool Runner::advance() {
     m_sim->step();
     writeMetricsRow(m_sim->stats());
     sampleProbes();
+    // Before the snapshot: a resume from it finds every frame due by then written.
+    if (m_exports) m_exports->update(*m_sim);
     const double every = m_scene.output.snapshotEvery;
     if (every > 0 && m_sim->time() >= m_nextSnapshot - 1e-12) {
         writeSnapshot();

@@ -1,6 +1,6 @@
 // `orilla run`: simulate a scene and write its outputs (metrics.csv, probes/*.csv, params.json,
-// run.json, snapshots/) into one folder. The Runner is the frame loop `orilla render` builds on:
-// it owns the simulation and its writers, and advance() takes one step.
+// run.json, snapshots/, with --export exports/) into one folder. The Runner is the frame loop
+// `orilla render` builds on: it owns the simulation and its writers, and advance() takes one step.
 #pragma once
 
 #include <cstdio>
@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "app/cli.h"
+#include "app/exports.h"
 #include "app/progress.h"
 #include "sim/probes.h"
 #include "sim/simulation.h"
@@ -48,11 +49,13 @@ private:
     void sampleProbes();
     void writeSnapshot();
     void progress(bool force);
+    int exportFps() const { return m_opt.exports.fps > 0 ? m_opt.exports.fps : m_scene.output.fps; }
 
     RunOptions m_opt;
     SceneDesc m_scene;
     std::unique_ptr<Simulation> m_sim;
     std::unique_ptr<ProbeSet> m_probes;
+    std::unique_ptr<ParticleExports> m_exports;  // --export: null without
     std::string m_out;
     std::string m_runInfo;  // run.json as written at the start; its status is updated at the end
     void writeStatus(const std::string& status, const std::string& message);
