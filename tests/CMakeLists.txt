@@ -18,6 +18,7 @@ add_executable(orilla_tests
   app/cli_test.cpp
   app/compare_test.cpp
   app/validate_test.cpp
+  app/export_test.cpp
   physics/wall_force_test.cpp
   physics/parity_test.cpp
   physics/perea_cordero_physics_test.cpp
@@ -26,7 +27,8 @@ add_executable(orilla_tests
   render/render_test.cpp
   render/plot_test.cpp
 )
-target_link_libraries(orilla_tests PRIVATE orilla_app GTest::gtest GTest::gtest_main)
+# assimp: the export tests read the PLY files back with the importer the meshes use.
+target_link_libraries(orilla_tests PRIVATE orilla_app assimp::assimp GTest::gtest GTest::gtest_main)
 target_compile_definitions(orilla_tests PRIVATE
   ORILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ORILLA_BINARY="$<TARGET_FILE:orilla>"
   ORILLA_ASSIMP_MODELS="/usr/share/assimp/models")  # Debian's assimp-testmodels
