@@ -25,7 +25,7 @@ namespace orilla::app {
 namespace {
 
 SceneDesc damBreak(double particles, float supportFactor, int iterations, float eta,
-                   const std::string& method, const SearchParams& search) {
+                   BoundaryMethod method, const SearchParams& search) {
     SceneDesc s;
     s.search = search;
     s.name = "bench_dam_break";
@@ -47,12 +47,12 @@ SceneDesc damBreak(double particles, float supportFactor, int iterations, float 
     tank.box = Box{{0, 0, 0}, {4 * a, a, 2.5f * a}};
     s.boundaries.push_back(tank);
     s.boundary.method = method;
-    s.solver.type = "pcisph";
+    s.solver.type = SolverType::Pcisph;
     if (iterations > 0) {
         s.solver.minIterations = s.solver.maxIterations = iterations;
     }
     s.solver.eta = eta;
-    s.time.step = "fixed";
+    s.time.step = TimeStep::Fixed;
     // The PCISPH CFL step for the column's own height, fixed for the whole benchmark.
     const float h = 0.5f * supportFactor * sp;
     s.time.dt = 0.4f * h / std::sqrt(2.f * 9.81f * 2 * a);
@@ -71,7 +71,8 @@ struct Result {
 
 int benchCommand(int argc, char** argv) {
     Args args(argc, argv, 2);
-    std::string backendName = "auto", jsonPath, method = "akinci2012";
+    std::string backendName = "auto", jsonPath;
+    BoundaryMethod method = BoundaryMethod::Akinci2012;
     std::vector<double> sizes{1e4, 1e5}, supports{2.0, 2.4};
     long steps = 20, warmup = 5;
     int iterations = 3;
@@ -88,12 +89,15 @@ int benchCommand(int argc, char** argv) {
         else if (a == "--eta") {
             eta = static_cast<float>(args.number(a, 0));
             iterations = 0;
-        } else if (a == "--method") method = args.value(a);
-        else if (a == "--cell-size") {
-            // Validated by the scene's own parameter table (its choices and its message).
+        } else if (a == "--method" || a == "--cell-size") {
+            // Read by the scene's own parameter table (its choices and its message).
             SceneDesc checked;
-            sceneParamTable().find("search.cell_size")->assign(&checked, Json(args.value(a)), a);
-            search.cellSize = checked.search.cellSize;
+            checked.boundary.method = method;
+            checked.search = search;
+            const char* key = a == "--method" ? "boundary.method" : "search.cell_size";
+            sceneParamTable().find(key)->assign(&checked, Json(args.value(a)), a);
+            method = checked.boundary.method;
+            search = checked.search;
         }
         else if (a == "--prune") search.prune = true;
         else if (a == "--json") jsonPath = args.value(a);
@@ -104,7 +108,7 @@ int benchCommand(int argc, char** argv) {
                 "warm-up, search: %s cells%s\n# device: %s\n",
                 iterations > 0 ? (std::to_string(iterations) + " iterations/step").c_str()
                                : ("eta " + std::to_string(eta)).c_str(),
-                method.c_str(), steps, warmup, search.cellSize.c_str(), search.prune ? ", pruned" : "",
+                enumName(method), steps, warmup, enumName(search.cellSize), search.prune ? ", pruned" : "",
                 deviceDescription(backend).c_str());
     std::printf("| fluid particles | support [s] | ms/step | particle-steps/s | neighbours | "
                 "interactions/s | iterations | bytes/particle | wall s per sim s | split (ms/step) |\n"
@@ -158,10 +162,10 @@ int benchCommand(int argc, char** argv) {
         Json out;
         out["device"] = deviceDescription(backend);
         out["backend"] = orilla::backendName(backend);
-        out["method"] = method;
+        out["method"] = enumName(method);
         out["iterations_per_step"] = iterations;
         out["steps"] = steps;
-        out["cell_size"] = search.cellSize;
+        out["cell_size"] = enumName(search.cellSize);
         out["prune"] = search.prune;
         out["results"] = Json::array();
         for (const auto& r : results) {

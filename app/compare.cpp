@@ -69,7 +69,7 @@ Region defaultRegion(const SceneDesc& s, float aspect) {
     r.halfHeight = 6.f * s.fluid.spacing;
     Box box{Vec3{0, 0, 0}, Vec3{1, 1, 1}};
     for (const BoundaryDesc& b : s.boundaries)
-        if (b.type == "box" && b.orientation == "inside") {
+        if (b.type == BoundaryShape::Box && b.orientation == Orientation::Inside) {
             box = b.box;
             break;
         }
@@ -216,7 +216,7 @@ const Table& martinMoyce() {
 // The container's floor height (the first box boundary that holds fluid).
 float floorOf(const SceneDesc& s) {
     for (const BoundaryDesc& b : s.boundaries)
-        if (b.type == "box" && b.orientation == "inside") return b.box.min.z;
+        if (b.type == BoundaryShape::Box && b.orientation == Orientation::Inside) return b.box.min.z;
     return 0.f;
 }
 
@@ -248,7 +248,7 @@ Summary summarise(const Method& m, const std::string& dir) {
     const float dp = s.fluid.spacing, rho0 = s.fluid.restDensity, g = length(s.fluid.gravity);
     // The first wall_profile probe: counts, layer spacing, and n(d) from profiles.csv.
     for (const ProbeDesc& p : s.probes) {
-        if (p.type != "wall_profile") continue;
+        if (p.type != ProbeType::WallProfile) continue;
         for (int k = 1; k <= 6; ++k)
             r.counts.push_back(meanOver(metrics.column(p.name + "_count_" + std::to_string(k) + "dp"), r.t,
                                         r.windowStart)),
@@ -262,7 +262,7 @@ Summary summarise(const Method& m, const std::string& dir) {
     // rho0 g (h - z), from 1 dp above the floor to 3 dp below the surface, and the wall sensor.
     const ProbeDesc* height = nullptr;
     for (const ProbeDesc& p : s.probes)
-        if (p.type == "height") height = &p;
+        if (p.type == ProbeType::Height) height = &p;
     if (s.damping.until > 0 && height && fs::exists(dir + "/probes/" + height->name + ".csv")) {
         const Table h = readTable(dir + "/probes/" + height->name + ".csv");
         const std::vector<double> ht = h.column("time"), hv = h.column("height");
@@ -270,7 +270,7 @@ Summary summarise(const Method& m, const std::string& dir) {
         double biasSum = 0, noiseSum = 0, wallSum = 0;
         int probes = 0, walls = 0;
         for (const ProbeDesc& p : s.probes) {
-            if (p.type != "pressure" && p.type != "wall_pressure") continue;
+            if (p.type != ProbeType::Pressure && p.type != ProbeType::WallPressure) continue;
             const std::string path = dir + "/probes/" + p.name + ".csv";
             if (!fs::exists(path)) continue;
             const Table pt = readTable(path);
@@ -279,7 +279,7 @@ Summary summarise(const Method& m, const std::string& dir) {
             for (size_t i = 0; i < tt.size() && i < pv.size() && i < hv.size(); ++i) {
                 if (tt[i] < r.windowStart || !std::isfinite(pv[i]) || !std::isfinite(hv[i])) continue;
                 const double depth = hv[i] - p.position.z, H = hv[i] - z0;
-                if (p.type == "pressure" && (depth < 3 * dp || p.position.z - z0 < dp)) continue;
+                if (p.type == ProbeType::Pressure && (depth < 3 * dp || p.position.z - z0 < dp)) continue;
                 e.push_back((pv[i] - rho0 * g * depth) / (rho0 * g * H));
             }
             if (e.empty()) continue;
@@ -287,7 +287,7 @@ Summary summarise(const Method& m, const std::string& dir) {
             for (double x : e) mean += x;
             mean /= e.size();
             for (double x : e) var += (x - mean) * (x - mean);
-            if (p.type == "wall_pressure") {
+            if (p.type == ProbeType::WallPressure) {
                 wallSum += mean, ++walls;
             } else {
                 biasSum += mean, noiseSum += std::sqrt(var / e.size()), ++probes;
@@ -300,7 +300,7 @@ Summary summarise(const Method& m, const std::string& dir) {
     }
     // The surge front against Martin & Moyce (a column twice as high as wide: their n^2 = 2).
     for (const ProbeDesc& p : s.probes) {
-        if (p.type != "surge_front" || s.fluidBlocks.empty()) continue;
+        if (p.type != ProbeType::SurgeFront || s.fluidBlocks.empty()) continue;
         const Box b = s.fluidBlocks[0].box;
         const double a = b.max.x - b.min.x, aspect = (b.max.z - b.min.z) / a;
         const Table ft = readTable(dir + "/probes/" + p.name + ".csv");
@@ -328,9 +328,9 @@ Summary summarise(const Method& m, const std::string& dir) {
 void sweepSteps(const Method& m, const CompareOptions& o, Backend backend, Summary& r) {
     for (double dt : o.dtSweep) {
         SceneDesc s = m.scene;
-        s.time.step = "fixed";
+        s.time.step = TimeStep::Fixed;
         s.time.dt = dt;
-        s.time.rejection = "off";
+        s.time.rejection = AutoOnOff::Off;
         std::string outcome = "ok";
         try {
             Simulation sim(s, backend);
@@ -361,7 +361,8 @@ void writeMetricsCsv(const std::string& path, const std::vector<Method>& ms, con
     auto num = [](double v) { return std::isfinite(v) ? fmt("%.6g", v) : std::string(""); };
     for (size_t i = 0; i < ms.size(); ++i) {
         const Summary& s = ss[i];
-        o << ms[i].method << "," << ms[i].reading << "," << s.status << "," << s.steps << "," << num(s.time)
+        o << enumName(ms[i].method) << "," << enumName(ms[i].reading) << "," << s.status << "," << s.steps << ","
+          << num(s.time)
           << "," << num(s.msStep) << "," << num(s.penetratingMax) << "," << num(s.lostMax) << ","
           << num(s.firstLayerGap) << "," << num(s.densityNearWall) << "," << num(s.densityBulk) << ","
           << num(s.kinetic);
@@ -454,8 +455,9 @@ void writeReport(const std::string& out, const CompareOptions& o, const std::vec
     if (!s.description.empty()) r << s.description << "\n\n";
     r << "Scene `" << o.run.scenePath << "`";
     for (const std::string& v : o.run.overrides) r << ", `--set " << v << "`";
-    r << "; " << s.dimension << "-D, spacing " << s.fluid.spacing << " m, solver " << s.solver.type
-      << ", time step " << s.time.step << (s.time.step == "cfl" ? fmt(" (CFL %.3g)", s.time.cfl) : fmt(" (%.4g s)", s.time.dt))
+    r << "; " << s.dimension << "-D, spacing " << s.fluid.spacing << " m, solver " << enumName(s.solver.type)
+      << ", time step " << enumName(s.time.step)
+      << (s.time.step == TimeStep::Cfl ? fmt(" (CFL %.3g)", s.time.cfl) : fmt(" (%.4g s)", s.time.dt))
       << ". " << today() << ", commit " << buildCommit() << ", " << device << ".\n\n";
     r << "![the methods side by side](" << picture << ")\n\n";
     if (!video.empty()) r << "Video of the methods in sync: [" << video << "](" << video << ").\n\n";
@@ -587,7 +589,7 @@ int compareCommand(const CompareOptions& o) {
         methods.push_back(std::move(m));
     }
     const SceneDesc& first = methods.front().scene;
-    const render::ColorField field = render::parseColorField(o.color.value_or("pressure"));
+    const ColorField field = render::parseColorField(o.color.value_or("pressure"));
     const int fps = o.fps.value_or(first.output.fps);
     Layout layout = layoutFor(int(methods.size()), o.width, o.height);
     layout.titleScale = 2 * layout.scale;
@@ -636,14 +638,15 @@ int compareCommand(const CompareOptions& o) {
     style.field = field;
     style.rangeMin = o.rangeMin.value_or(def.lo);
     style.rangeMax = o.rangeMax.value_or(def.hi);
-    style.barTitle = std::string(render::colorFieldName(field)) + " [" + render::colorFieldUnit(field) + "]";
-    if (field == render::ColorField::Boundary) style.uniformFluid = true;  // not every method flags
+    style.barTitle = std::string(enumName(field)) + " [" + render::colorFieldUnit(field) + "]";
+    if (field == ColorField::Boundary) style.uniformFluid = true;  // not every method flags
 
     std::vector<std::string> notes = {
         first.name + ", " + std::to_string(first.dimension) + "-D, " + std::to_string(sim0.fluidCount()) +
             " fluid particles",
-        fmt("spacing %.4g m, ", first.fluid.spacing) + first.solver.type +
-            (first.time.step == "cfl" ? fmt(", CFL %.3g step", first.time.cfl) : fmt(", fixed step %.4g s", first.time.dt)),
+        fmt("spacing %.4g m, ", first.fluid.spacing) + enumName(first.solver.type) +
+            (first.time.step == TimeStep::Cfl ? fmt(", CFL %.3g step", first.time.cfl)
+                                              : fmt(", fixed step %.4g s", first.time.dt)),
         "colour: " + style.barTitle,
         "framed: the magnified near-wall region",
         device};
@@ -728,7 +731,7 @@ int compareCommand(const CompareOptions& o) {
     info["frames"] = frames;
     info["fps"] = fps;
     info["size"] = {o.width, o.height};
-    info["color"] = render::colorFieldName(field);
+    info["color"] = enumName(field);
     info["range"] = {style.rangeMin, style.rangeMax};
     info["region"] = {{"centre", {region.centre.x, region.centre.y, region.centre.z}}, {"half_height", region.halfHeight}};
     info["device"] = device;

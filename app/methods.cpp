@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <iterator>
+#include <optional>
 #include <sstream>
 
 #include "app/cli.h"
@@ -11,15 +12,20 @@ namespace orilla::app {
 
 namespace {
 
-const char* const kKnownMethods[] = {"perea_cordero", "oger2006", "becker2009", "akinci2012"};
+// The colour order of methodIndex.
+constexpr BoundaryMethod kColourOrder[] = {BoundaryMethod::PereaCordero, BoundaryMethod::Oger2006,
+                                           BoundaryMethod::Becker2009, BoundaryMethod::Akinci2012};
 
-std::string titleOf(const std::string& method, const std::string& reading) {
-    if (method == "perea_cordero")
-        return reading == "paper_literal" ? "Perea-Cordero (the paper, literal)" : "Perea-Cordero (our reading)";
-    if (method == "oger2006") return "Oger 2006 (ghost particles)";
-    if (method == "becker2009") return "Becker 2009 (direct forcing)";
-    if (method == "akinci2012") return "Akinci 2012 (boundary particles)";
-    return method;
+std::string titleOf(BoundaryMethod method, Reading reading) {
+    switch (method) {
+        case BoundaryMethod::PereaCordero:
+            return reading == Reading::PaperLiteral ? "Perea-Cordero (the paper, literal)"
+                                                    : "Perea-Cordero (our reading)";
+        case BoundaryMethod::Oger2006: return "Oger 2006 (ghost particles)";
+        case BoundaryMethod::Becker2009: return "Becker 2009 (direct forcing)";
+        case BoundaryMethod::Akinci2012: return "Akinci 2012 (boundary particles)";
+    }
+    return enumName(method);
 }
 
 }  // namespace
@@ -27,14 +33,20 @@ std::string titleOf(const std::string& method, const std::string& reading) {
 MethodSpec parseMethodSpec(const std::string& spec) {
     MethodSpec m;
     const size_t colon = spec.find(':');
-    m.method = spec.substr(0, colon);
-    if (colon != std::string::npos) m.reading = spec.substr(colon + 1);
-    if (std::find(std::begin(kKnownMethods), std::end(kKnownMethods), m.method) == std::end(kKnownMethods))
-        throw UsageError("--methods: unknown boundary method '" + m.method +
-                    "' (akinci2012, perea_cordero, oger2006, becker2009; METHOD:paper_literal for a reading)");
-    if (m.reading != "default" && m.reading != "paper_literal")
-        throw UsageError("--methods: unknown reading '" + m.reading + "' of " + m.method + " (default, paper_literal)");
-    m.label = m.reading == "default" ? m.method : m.method + "_" + m.reading;
+    const std::string method = spec.substr(0, colon);
+    const std::string reading =
+        colon == std::string::npos ? enumName(Reading::Default) : spec.substr(colon + 1);
+    const std::optional<BoundaryMethod> known = enumFromName<BoundaryMethod>(method);
+    if (!known)
+        throw UsageError("--methods: unknown boundary method '" + method + "' (" +
+                         enumNameList<BoundaryMethod>() + "; METHOD:paper_literal for a reading)");
+    const std::optional<Reading> read = enumFromName<Reading>(reading);
+    if (!read)
+        throw UsageError("--methods: unknown reading '" + reading + "' of " + method + " (" +
+                         enumNameList<Reading>() + ")");
+    m.method = *known;
+    m.reading = *read;
+    m.label = m.reading == Reading::Default ? method : method + "_" + reading;
     m.title = titleOf(m.method, m.reading);
     return m;
 }
@@ -49,10 +61,10 @@ std::vector<std::string> splitMethodList(const std::string& text) {
 }
 
 int methodIndex(const MethodSpec& m) {
-    const int n = int(std::size(kKnownMethods));
-    const auto at = std::find(std::begin(kKnownMethods), std::end(kKnownMethods), m.method);
-    const int i = int(at - std::begin(kKnownMethods));
-    return m.reading == "paper_literal" ? n + i : i;
+    const int n = int(std::size(kColourOrder));
+    const auto at = std::find(std::begin(kColourOrder), std::end(kColourOrder), m.method);
+    const int i = int(at - std::begin(kColourOrder));
+    return m.reading == Reading::PaperLiteral ? n + i : i;
 }
 
 std::vector<MethodSpec> parseMethodSpecs(const std::vector<std::string>& specs) {

@@ -5,15 +5,19 @@
 #include <string>
 #include <vector>
 
+#include "sim/scene.h"
+
 namespace orilla::app {
 
 struct MethodSpec {
-    std::string method, reading = "default";
+    BoundaryMethod method = BoundaryMethod::Akinci2012;
+    Reading reading = Reading::Default;
     std::string label;  // folder name: method or method_reading
     std::string title;  // as in the figures
     // The --set overrides that select it.
     std::vector<std::string> overrides() const {
-        return {"boundary.method=" + method, "boundary.reading=" + reading};
+        return {std::string("boundary.method=") + enumName(method),
+                std::string("boundary.reading=") + enumName(reading)};
     }
 };
 

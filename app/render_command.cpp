@@ -49,10 +49,11 @@ render::OverlayRows overlayRows(const Simulation& sim, const std::string& gl) {
         {"ms/step", fmt("%.2f", s.msStep)},
         {"density error", fmt("mean %.3f%%", 100 * s.densityErrorMean) +
                               fmt(", max %.3f%%", 100 * s.densityErrorMax)},
-        {"solver", sc.solver.type + (sc.solver.type == "pcisph" ? fmt(" (eta %.3g)", sc.solver.eta) +
-                                                                      " iter " + std::to_string(s.iterations)
-                                                                : "")},
-        {"boundary", std::string(sim.boundaryModelName()) + ", " + b.reading},
+        {"solver", enumName(sc.solver.type) +
+                       (sc.solver.type == SolverType::Pcisph
+                            ? fmt(" (eta %.3g)", sc.solver.eta) + " iter " + std::to_string(s.iterations)
+                            : "")},
+        {"boundary", std::string(sim.boundaryModelName()) + ", " + enumName(b.reading)},
         {"  spacing", fmt("%.3g R_f", b.spacing)},
         {"  radius", fmt("%.3g R_f", b.radiusFactor)},
         {"  offset", fmt("%.3g R_f", sim.derived().boundarySampleOffset /
@@ -61,8 +62,8 @@ render::OverlayRows overlayRows(const Simulation& sim, const std::string& gl) {
     // The active method's parameters that differ from its reading's defaults, from the parameter
     // table (every method alike; all of Perea-Cordero's switches would cover the picture).
     SceneDesc defaults;
-    if (b.reading == "paper_literal") applyPaperLiteralReading(defaults.boundary);
-    const std::string prefix = "boundary." + b.method + ".";
+    if (b.reading == Reading::PaperLiteral) applyPaperLiteralReading(defaults.boundary);
+    const std::string prefix = std::string("boundary.") + enumName(b.method) + ".";
     bool any = false;
     for (const ParamInfo& p : sceneParamTable().entries) {
         if (p.key.rfind(prefix, 0) != 0) continue;
@@ -155,7 +156,7 @@ RenderOptions parseRenderOptions(int argc, char** argv) {
 int renderCommand(const RenderOptions& o) {
     // Everything that can fail on input fails before an output exists.
     const SceneDesc scene = loadScene(o.run.scenePath, o.run.overrides);
-    const render::ColorField field = render::parseColorField(o.color.value_or(scene.output.color));
+    const ColorField field = o.color ? render::parseColorField(*o.color) : scene.output.color;
     const int width = o.width.value_or(scene.output.width);
     const int height = o.height.value_or(scene.output.height);
     const int fps = o.fps.value_or(scene.output.fps);
@@ -202,8 +203,8 @@ int renderCommand(const RenderOptions& o) {
     style.rangeMax = o.rangeMax.value_or(def.hi);
     style.surface = o.surface;
     style.colorBar = o.colorBar && !o.surface;  // the surface shows no field
-    style.barTitle = std::string(render::colorFieldName(field)) + " [" + render::colorFieldUnit(field) + "]";
-    if (field == render::ColorField::Boundary && !sim.fluidView().wallFlags) {
+    style.barTitle = std::string(enumName(field)) + " [" + render::colorFieldUnit(field) + "]";
+    if (field == ColorField::Boundary && !sim.fluidView().wallFlags) {
         // The boundary-interaction flag is the restricting model's (perea_cordero); Akinci's
         // wall acts through forces and flags nothing.
         style.uniformFluid = true;
@@ -337,7 +338,7 @@ int renderCommand(const RenderOptions& o) {
     info["size"] = {width, height};
     info["fps"] = fps;
     info["frames"] = k;
-    info["color"] = render::colorFieldName(field);
+    info["color"] = enumName(field);
     info["range"] = {style.rangeMin, style.rangeMax};
     info["fluid_particles"] = sim.fluidCount();
     info["boundary_particles"] = sim.boundaryCount();
@@ -356,7 +357,7 @@ int renderCommand(const RenderOptions& o) {
     }
     if (!o.run.quiet)
         std::fprintf(stderr, "rendered %ld frames (%dx%d, %s) in %.1f s -> %s/frames%s%s\n", k, width,
-                     height, render::colorFieldName(field), wallSeconds() - wall0, out.c_str(),
+                     height, enumName(field), wallSeconds() - wall0, out.c_str(),
                      video ? " and " : "", video ? o.video.c_str() : "");
     if (exitCode) return exitCode;
     if (golden && golden->differing()) {

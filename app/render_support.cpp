@@ -38,15 +38,15 @@ void uploadBoundary(render::Renderer& r, Simulation& sim) {
 }
 
 // Fixed over the animation (colours compare between frames), from the scene: hydrostatic scales.
-Range defaultRange(render::ColorField f, const Simulation& sim) {
+Range defaultRange(ColorField f, const Simulation& sim) {
     const float g = length(sim.scene().fluid.gravity), H = sim.derived().referenceHeight;
     const float rho0 = sim.scene().fluid.restDensity;
     switch (f) {
-        case render::ColorField::Velocity: return {0.f, std::sqrt(2.f * g * H)};  // free fall from H
-        case render::ColorField::Pressure: return {0.f, rho0 * g * H};             // hydrostatic at the floor
-        case render::ColorField::Density: return {0.98f * rho0, 1.02f * rho0};
-        case render::ColorField::DensityError: return {-0.02f, 0.02f};
-        case render::ColorField::Boundary: return {0.f, 1.f};
+        case ColorField::Velocity: return {0.f, std::sqrt(2.f * g * H)};  // free fall from H
+        case ColorField::Pressure: return {0.f, rho0 * g * H};             // hydrostatic at the floor
+        case ColorField::Density: return {0.98f * rho0, 1.02f * rho0};
+        case ColorField::DensityError: return {-0.02f, 0.02f};
+        case ColorField::Boundary: return {0.f, 1.f};
     }
     return {0.f, 1.f};
 }

@@ -16,6 +16,6 @@ struct Range {
 };
 // Fixed over an animation (colours compare between frames and runs): the scene's hydrostatic
 // scales.
-Range defaultRange(render::ColorField f, const Simulation& sim);
+Range defaultRange(ColorField f, const Simulation& sim);
 
 }  // namespace orilla::app

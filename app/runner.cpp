@@ -186,7 +186,7 @@ void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
                                      "hydrostatic,pressure_ratio\n");
     }
     for (const auto& p : probes) {
-        if (p.type == "wall_profile") {
+        if (p.type == ProbeType::WallProfile) {
             m_probeFiles.push_back(nullptr);
             continue;
         }
@@ -194,7 +194,7 @@ void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
         const bool app = append && fs::exists(path);
         std::FILE* f = std::fopen(path.string().c_str(), app ? "a" : "w");
         if (!f) throw Error(path.string() + ": cannot write");
-        if (!app) std::fprintf(f, "time,%s\n", ProbeSet::columnName(p.type));
+        if (!app) std::fprintf(f, "time,%s\n", ProbeSet::columnName(*p.type));
         m_probeFiles.push_back(f);
     }
     const double every = m_scene.output.snapshotEvery;

@@ -128,12 +128,13 @@ Check readCheck(const Reader& rd, const ValidationCase& c, const Json& j, const 
             rd.fail(ptr + "/name", "use letters, digits, '_' or '-' (it is a file name)");
     k.title = rd.text(j, "title", ptr, k.name.c_str());
     std::tie(k.windowFrom, k.windowTo) = rd.window(j, ptr);
-    auto probeOf = [&](const std::string& key, const std::string& type) -> const ProbeDesc& {
+    auto probeOf = [&](const std::string& key, std::optional<ProbeType> type) -> const ProbeDesc& {
         const std::string name = rd.text(j, key, ptr);
         for (const ProbeDesc& p : scene.probes)
             if (p.name == name) {
-                if (!type.empty() && p.type != type)
-                    rd.fail(ptr + "/" + key, "probe '" + name + "' is a " + p.type + ", not a " + type);
+                if (type && p.type != type)
+                    rd.fail(ptr + "/" + key, "probe '" + name + "' is a " + enumName(*p.type) +
+                                                 ", not a " + enumName(*type));
                 return p;
             }
         rd.fail(ptr + "/" + key, "the scene " + c.scenePath + " has no probe '" + name + "'");
@@ -145,9 +146,9 @@ Check readCheck(const Reader& rd, const ValidationCase& c, const Json& j, const 
         if (k.smooth < 0) rd.fail(ptr + "/smooth", "must be >= 0");
         if (j.contains("y_range"))
             std::tie(k.yMin, k.yMax) = rd.pair(j, "y_range", ptr, "[MIN, MAX] with MIN < MAX", true);
-        const ProbeDesc& p = probeOf("probe", "");
+        const ProbeDesc& p = probeOf("probe", std::nullopt);
         k.probe = p.name;
-        k.column = ProbeSet::columnName(p.type);
+        k.column = ProbeSet::columnName(*p.type);
         const std::vector<std::string> names = expressionNames(c, k.column);
         k.x = Expression(rd.text(j, "x", ptr), names, rd.file + ": " + ptr + "/x");
         k.y = Expression(rd.text(j, "y", ptr), names, rd.file + ": " + ptr + "/y");
@@ -181,10 +182,12 @@ Check readCheck(const Reader& rd, const ValidationCase& c, const Json& j, const 
     } else if (k.kind == "hydrostatic") {
         rd.known(j, ptr, {"kind", "name", "title", "window", "probe_type", "height_probe", "floor", "above_floor",
                           "below_surface", "band"});
-        k.probeType = rd.text(j, "probe_type", ptr, "pressure");
-        if (k.probeType != "pressure" && k.probeType != "wall_pressure")
-            rd.fail(ptr + "/probe_type", "'" + k.probeType + "' (pressure, wall_pressure)");
-        k.heightProbe = probeOf("height_probe", "height").name;
+        const std::string probeType = rd.text(j, "probe_type", ptr, "pressure");
+        const std::optional<ProbeType> type = enumFromName<ProbeType>(probeType);
+        if (type != ProbeType::Pressure && type != ProbeType::WallPressure)
+            rd.fail(ptr + "/probe_type", "'" + probeType + "' (pressure, wall_pressure)");
+        k.probeType = *type;
+        k.heightProbe = probeOf("height_probe", ProbeType::Height).name;
         k.floor = rd.number(j, "floor", ptr, 0.0);
         k.aboveFloor = rd.number(j, "above_floor", ptr, 1.0);
         k.belowSurface = rd.number(j, "below_surface", ptr, 3.0);
@@ -192,10 +195,10 @@ Check readCheck(const Reader& rd, const ValidationCase& c, const Json& j, const 
         if (!(k.band > 0)) rd.fail(ptr + "/band", "must be > 0");
         bool any = false;
         for (const ProbeDesc& p : scene.probes) any |= p.type == k.probeType;
-        if (!any) rd.fail(ptr + "/probe_type", "the scene has no " + k.probeType + " probe");
+        if (!any) rd.fail(ptr + "/probe_type", "the scene has no " + probeType + " probe");
     } else if (k.kind == "profile") {
         rd.known(j, ptr, {"kind", "name", "title", "window", "probe", "band", "layer_spacing"});
-        k.probe = probeOf("probe", "wall_profile").name;
+        k.probe = probeOf("probe", ProbeType::WallProfile).name;
         k.band = rd.number(j, "band", ptr);
         std::tie(k.spacingLower, k.spacingUpper) =
             rd.pair(j, "layer_spacing", ptr, "[LOWER, UPPER] in spacings", false);
@@ -211,10 +214,10 @@ Check readCheck(const Reader& rd, const ValidationCase& c, const Json& j, const 
             const ProbeDesc* found = nullptr;
             for (const ProbeDesc& p : scene.probes)
                 if (p.name == name) found = &p;
-            if (!found || found->type == "wall_profile")
+            if (!found || found->type == ProbeType::WallProfile)
                 rd.fail(ptr + "/source", "the scene has no probe '" + name + "' with a time series");
             k.probe = name;
-            k.column = ProbeSet::columnName(found->type);
+            k.column = ProbeSet::columnName(*found->type);
         } else {
             rd.fail(ptr + "/source", "'" + k.source + "' (metrics:COLUMN or probe:NAME)");
         }
@@ -544,7 +547,8 @@ CheckResult evaluateHydrostatic(const Check& k, const Run& r) {
         out.x.push_back(z / dp);
         out.y.push_back(100 * e);
     }
-    if (out.items.empty()) out.note = "no wet " + k.probeType + " samples in the window";
+    if (out.items.empty())
+        out.note = std::string("no wet ") + enumName(k.probeType) + " samples in the window";
     return out;
 }
 

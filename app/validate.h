@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "app/expression.h"
+#include "sim/scene.h"
 
 namespace orilla::app {
 
@@ -47,7 +48,8 @@ struct Check {
     // hydrostatic: time-averaged (p - rho0 g (h - z)) / (rho0 g H) of every probe of probeType,
     // h the free surface of heightProbe, H = h - floor; probes from aboveFloor to belowSurface
     // spacings are held to +-band, the others reported.
-    std::string probeType = "pressure", heightProbe;
+    ProbeType probeType = ProbeType::Pressure;
+    std::string heightProbe;
     double floor = 0, aboveFloor = 1, belowSurface = 3, band = 0;
     // profile: a wall_profile probe's counts within k spacings (k = 1..6) within +-band of 1 and
     // its layer spacing within [spacingLower, spacingUpper].

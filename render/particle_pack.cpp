@@ -1,29 +1,20 @@
 #include "render/particle_pack.h"
 
+#include <iterator>
+#include <optional>
+
 #include "sim/core/error.h"
 #include "sim/core/parallel.h"
 
 namespace orilla::render {
 
 ColorField parseColorField(const std::string& name) {
-    if (name == "velocity") return ColorField::Velocity;
-    if (name == "pressure") return ColorField::Pressure;
-    if (name == "density") return ColorField::Density;
-    if (name == "density_error") return ColorField::DensityError;
-    if (name == "boundary") return ColorField::Boundary;
-    throw Error("colour field '" + name +
-                "': expected velocity, pressure, density, density_error or boundary");
-}
-
-const char* colorFieldName(ColorField f) {
-    switch (f) {
-        case ColorField::Velocity: return "velocity";
-        case ColorField::Pressure: return "pressure";
-        case ColorField::Density: return "density";
-        case ColorField::DensityError: return "density_error";
-        case ColorField::Boundary: return "boundary";
-    }
-    return "?";
+    if (const std::optional<ColorField> f = enumFromName<ColorField>(name)) return *f;
+    std::string list;  // "velocity, pressure, ... or boundary"
+    const auto& names = EnumNames<ColorField>::list;
+    for (size_t i = 0; i < std::size(names); ++i)
+        list += std::string(i == 0 ? "" : i + 1 < std::size(names) ? ", " : " or ") + names[i].name;
+    throw Error("colour field '" + name + "': expected " + list);
 }
 
 const char* colorFieldUnit(ColorField f) {

@@ -8,13 +8,12 @@
 
 #include "sim/core/backend.h"
 #include "sim/fluid.h"
+#include "sim/scene.h"
 
 namespace orilla::render {
 
-enum class ColorField { Velocity, Pressure, Density, DensityError, Boundary };
-
+// ColorField (sim/scene.h: output.color) and its names, enumName(f): "density_error".
 ColorField parseColorField(const std::string& name);  // throws Error listing the names
-const char* colorFieldName(ColorField f);             // as in scene files: "density_error"
 const char* colorFieldUnit(ColorField f);             // "m/s", "Pa", ...
 
 // input:  f.x (positions), f.v, f.p, f.rho on `backend` (any order: the arrays are cell-sorted);

@@ -4,7 +4,10 @@
 #include <charconv>
 #include <cstdlib>
 #include <cmath>
+#include <optional>
 #include <sstream>
+#include <type_traits>
+#include <utility>
 
 #include "sim/core/error.h"
 
@@ -30,16 +33,48 @@ double readNumber(const ParamInfo& p, const Json& v, const std::string& where) {
     return x;
 }
 
+[[noreturn]] void failUnknown(const ParamInfo& p, const std::string& s, const std::string& where) {
+    std::string list;
+    for (const auto& c : p.choices) list += (list.empty() ? "" : ", ") + c;
+    fail(where, "unknown value '" + s + "' (expected one of: " + list + ")");
+}
+
 std::string readChoice(const ParamInfo& p, const Json& v, const std::string& where) {
     if (!v.is_string()) fail(where, "expected a string, got " + show(v));
     const std::string s = v.get<std::string>();
-    if (!p.choices.empty() && std::find(p.choices.begin(), p.choices.end(), s) == p.choices.end()) {
-        std::string list;
-        for (const auto& c : p.choices) list += (list.empty() ? "" : ", ") + c;
-        fail(where, "unknown value '" + s + "' (expected one of: " + list + ")");
-    }
+    if (!p.choices.empty() && std::find(p.choices.begin(), p.choices.end(), s) == p.choices.end())
+        failUnknown(p, s, where);
     return s;
 }
+
+// A choice enum by its name (p.choices are the same names, EnumNames<E>, for the message).
+template <class E>
+E readEnum(const ParamInfo& p, const Json& v, const std::string& where) {
+    if (!v.is_string()) fail(where, "expected a string, got " + show(v));
+    const std::string s = v.get<std::string>();
+    if (const std::optional<E> e = enumFromName<E>(s)) return *e;
+    failUnknown(p, s, where);
+}
+
+// The name; a value outside the list (only a cast makes one) as its number, which reads back
+// as an error naming the key (checkScene), never as some default.
+template <class E>
+Json enumJson(E e) {
+    const char* name = findName(e);
+    return name ? Json(name) : Json(static_cast<int>(e));
+}
+
+template <class T>
+struct OptionalOf {
+    using type = void;
+};
+template <class T>
+struct OptionalOf<std::optional<T>> {
+    using type = T;
+};
+// std::optional<E> of a choice enum: unset (a required choice not given yet) is written as null.
+template <class T>
+constexpr bool kIsOptionalEnum = std::is_enum_v<typename OptionalOf<T>::type>;
 
 Vec3 readVec3(const Json& v, const std::string& where) {
     if (!v.is_array() || v.size() != 3)
@@ -82,6 +117,8 @@ struct Builder {
             else if constexpr (std::is_same_v<T, std::optional<float>>)
                 return value ? Json(decimal(*value)) : Json("auto");
             else if constexpr (std::is_same_v<T, float>) return Json(decimal(value));
+            else if constexpr (std::is_enum_v<T>) return enumJson(value);
+            else if constexpr (kIsOptionalEnum<T>) return value ? enumJson(*value) : Json();
             else return Json(value);
         };
         p.set = [access](const ParamInfo& info, void* o, const Json& v, const std::string& where) {
@@ -98,6 +135,10 @@ struct Builder {
                 value = static_cast<int>(x);
             } else if constexpr (std::is_same_v<T, std::string>) {
                 value = readChoice(info, v, where);
+            } else if constexpr (std::is_enum_v<T>) {
+                value = readEnum<T>(info, v, where);
+            } else if constexpr (kIsOptionalEnum<T>) {
+                value = readEnum<typename OptionalOf<T>::type>(info, v, where);
             } else if constexpr (std::is_same_v<T, std::optional<float>>) {
                 if (v.is_string() && v.get<std::string>() == "auto") value.reset();
                 else if (v.is_number()) value = static_cast<float>(readNumber(info, v, where));
@@ -121,9 +162,10 @@ struct Builder {
     }
 
     template <class Access>
-    ParamInfo& number(std::string key, Access a, double lo, double hi, std::string unit,
-                      std::string help, bool loExclusive = false) {
-        ParamInfo& p = entry(std::move(key), ParamKind::Number, a, std::move(help), std::move(unit));
+    ParamInfo& number(std::string key, Access a, double lo, double hi,
+                      std::string unit, std::string help, bool loExclusive = false) {
+        ParamInfo& p = entry(std::move(key), ParamKind::Number, a, std::move(help),
+                             std::move(unit));
         p.minValue = lo;
         p.maxValue = hi;
         p.minExclusive = loExclusive;
@@ -135,16 +177,28 @@ struct Builder {
                       std::move(unit), std::move(help), true);
     }
     template <class Access>
-    ParamInfo& integer(std::string key, Access a, double lo, double hi, std::string help) {
+    ParamInfo& integer(std::string key, Access a, double lo, double hi,
+                       std::string help) {
         ParamInfo& p = entry(std::move(key), ParamKind::Integer, a, std::move(help), "");
         p.minValue = lo;
         p.maxValue = hi;
         return p;
     }
+    // A choice enum (or a required one, std::optional<E>): the choices are its EnumNames.
     template <class Access>
-    ParamInfo& choice(std::string key, Access a, std::vector<std::string> choices,
-                      std::string help) {
+    ParamInfo& choice(std::string key, Access a, std::string help) {
+        using T = std::decay_t<decltype(a(std::declval<Obj&>()))>;
+        using E = std::conditional_t<std::is_enum_v<T>, T, typename OptionalOf<T>::type>;
+        static_assert(std::is_enum_v<E>, "a choice is an enum with EnumNames (scene.h)");
         ParamInfo& p = entry(std::move(key), ParamKind::Choice, a, std::move(help), "");
+        for (const EnumName<E>& n : EnumNames<E>::list) p.choices.push_back(n.name);
+        return p;
+    }
+    // A list of distinct strings out of `choices`.
+    template <class Access>
+    ParamInfo& choiceList(std::string key, Access a, std::vector<std::string> choices,
+                          std::string help) {
+        ParamInfo& p = entry(std::move(key), ParamKind::ChoiceList, a, std::move(help), "");
         p.choices = std::move(choices);
         return p;
     }
@@ -154,7 +208,8 @@ struct Builder {
     }
     template <class Access>
     ParamInfo& vec3(std::string key, Access a, std::string unit, std::string help) {
-        return entry(std::move(key), ParamKind::Vector3, a, std::move(help), std::move(unit));
+        return entry(std::move(key), ParamKind::Vector3, a, std::move(help),
+                     std::move(unit));
     }
     // The transform.* keys of a mesh (boundaries and fluid blocks alike).
     template <class Access>
@@ -169,10 +224,10 @@ struct Builder {
     }
     // A number, or a keyword standing for "not set" (an unset std::optional<float>).
     template <class Access>
-    ParamInfo& numberOr(std::string key, Access access, std::string word, double lo, double hi,
-                        std::string unit, std::string help) {
-        ParamInfo& p = entry(std::move(key), ParamKind::NumberOrAuto, access, std::move(help),
-                             std::move(unit));
+    ParamInfo& numberOr(std::string key, Access access, std::string word, double lo,
+                        double hi, std::string unit, std::string help) {
+        ParamInfo& p = entry(std::move(key), ParamKind::NumberOrAuto, access,
+                             std::move(help), std::move(unit));
         p.minValue = lo;
         p.maxValue = hi;
         p.choices = {word};
@@ -213,7 +268,7 @@ ParamTable makeSceneTable() {
     b.number("fluid.support_factor", ACCESS(SceneDesc, fluid.supportFactor), 1.0, 6.0, "",
              "support radius in particle spacings (cubic spline)");
     b.vec3("fluid.gravity", ACCESS(SceneDesc, fluid.gravity), "m/s^2", "gravity");
-    b.choice("fluid.viscosity", ACCESS(SceneDesc, fluid.viscosity), {"artificial", "xsph", "none"},
+    b.choice("fluid.viscosity", ACCESS(SceneDesc, fluid.viscosity),
              "artificial: Monaghan's artificial viscosity; xsph: XSPH velocity smoothing");
     b.number("fluid.viscosity_alpha", ACCESS(SceneDesc, fluid.viscosityAlpha), 0, 10, "",
              "Monaghan artificial-viscosity alpha");
@@ -222,7 +277,7 @@ ParamTable makeSceneTable() {
     b.number("fluid.reference_height", ACCESS(SceneDesc, fluid.referenceHeight), 0, kInf, "m",
              "H for c0 = 10 sqrt(2 g H) and the PCISPH CFL floor; 0 = the fluid column height");
 
-    b.choice("solver.type", ACCESS(SceneDesc, solver.type), {"pcisph", "wcsph"}, "pressure solver");
+    b.choice("solver.type", ACCESS(SceneDesc, solver.type), "pressure solver");
     b.number("solver.eta", ACCESS(SceneDesc, solver.eta), 0, 1, "",
              "PCISPH target on the mean positive density error (fraction of rho0)", true);
     b.integer("solver.min_iterations", ACCESS(SceneDesc, solver.minIterations), 1, 1000,
@@ -238,26 +293,24 @@ ParamTable makeSceneTable() {
            "clamp p >= 0 (no tensile forces at the free surface)");
 
     b.choice("search.cell_size", ACCESS(SceneDesc, search.cellSize),
-             {"auto", "support", "half_support", "double_support"},
              "grid cell edge: the support radius (27-cell walk), half of it (125-cell walk) or "
              "twice it (8-cell block); auto: half (the fastest on the CPU and the H100)");
     b.flag("search.prune", ACCESS(SceneDesc, search.prune),
            "skip the grid cells beyond the support radius (pruned walk)");
 
-    b.choice("integrator.type", ACCESS(SceneDesc, integrator.type),
-             {"symplectic_euler", "modak_sotelino"}, "time integrator");
+    b.choice("integrator.type", ACCESS(SceneDesc, integrator.type), "time integrator");
     b.positive("integrator.beta0", ACCESS(SceneDesc, integrator.beta0), "", "Modak-Sotelino beta0");
     b.number("integrator.beta1", ACCESS(SceneDesc, integrator.beta1), 0, 2, "",
              "Modak-Sotelino beta1 (velocity weight)");
     b.number("integrator.beta2", ACCESS(SceneDesc, integrator.beta2), 0, 4, "",
              "Modak-Sotelino beta2 (displacement weight)");
 
-    b.choice("time.step", ACCESS(SceneDesc, time.step), {"fixed", "cfl"},
+    b.choice("time.step", ACCESS(SceneDesc, time.step),
              "fixed: dt; cfl: the CFL limit, at most dt");
     b.positive("time.dt", ACCESS(SceneDesc, time.dt), "s", "the fixed step, or the largest step");
     b.number("time.cfl", ACCESS(SceneDesc, time.cfl), 0, 2, "", "CFL factor", true);
     b.positive("time.duration", ACCESS(SceneDesc, time.duration), "s", "simulated time");
-    b.choice("time.rejection", ACCESS(SceneDesc, time.rejection), {"auto", "on", "off"},
+    b.choice("time.rejection", ACCESS(SceneDesc, time.rejection),
              "redo a failing step at half the step (auto: on for cfl steps, off for fixed)");
     b.integer("time.max_rejections", ACCESS(SceneDesc, time.maxRejections), 0, 20,
               "halvings allowed per step (the smallest step is dt / 2^N)");
@@ -273,10 +326,10 @@ ParamTable makeSceneTable() {
     b.positive("damping.time_scale", ACCESS(SceneDesc, damping.timeScale), "s",
                "velocity decay time of the settling phase");
 
-    b.choice("boundary.method", ACCESS(SceneDesc, boundary.method), {"akinci2012", "perea_cordero", "oger2006", "becker2009"},
+    b.choice("boundary.method", ACCESS(SceneDesc, boundary.method),
              "boundary model: Akinci 2012 samples, the Perea-Cordero contour particles, Oger 2006 "
              "ghost particles, Becker 2009 direct forcing");
-    b.choice("boundary.reading", ACCESS(SceneDesc, boundary.reading), {"default", "paper_literal"},
+    b.choice("boundary.reading", ACCESS(SceneDesc, boundary.reading),
              "reading of the method's paper: default (the stable reading of "
              "docs/method.md) or paper_literal (perea_cordero: the switches as printed)");
     b.positive("boundary.spacing", ACCESS(SceneDesc, boundary.spacing), "R_f",
@@ -294,22 +347,19 @@ ParamTable makeSceneTable() {
     b.number("boundary.akinci2012.viscosity", ACCESS(SceneDesc, boundary.akinci2012.viscosity), 0,
              10, "", "Akinci boundary friction sigma (0 = free slip)");
     b.choice("boundary.akinci2012.pressure", ACCESS(SceneDesc, boundary.akinci2012.pressure),
-             {"single", "mirrored"},
              "single: p_i/rho_i^2 as Akinci et al. 2012 print it; mirrored: p_k = p_i in the symmetric "
              "term (2 p_i/rho_i^2)");
 
     b.choice("boundary.oger2006.slip", ACCESS(SceneDesc, boundary.oger2006.slip),
-             {"free_slip", "no_slip"},
              "ghost velocity: the normal part mirrored (free slip) or 2 U_w - u_j (no slip)");
     b.number("boundary.oger2006.alpha", ACCESS(SceneDesc, boundary.oger2006.alpha), 0, 10, "",
              "Monaghan artificial-viscosity alpha of the fluid-ghost pairs");
     b.flag("boundary.oger2006.hydrostatic", ACCESS(SceneDesc, boundary.oger2006.hydrostatic),
            "ghost pressure p_j + rho0 g.(x_G - x_j) (off: p_j)");
-    b.choice("boundary.oger2006.planes", ACCESS(SceneDesc, boundary.oger2006.planes), {"exact", "samples"},
+    b.choice("boundary.oger2006.planes", ACCESS(SceneDesc, boundary.oger2006.planes),
              "mirror planes: the exact geometry's, or least-squares fits to the boundary samples per surface");
 
     b.choice("boundary.becker2009.density", ACCESS(SceneDesc, boundary.becker2009.density),
-             {"kernel_fraction", "shepard"},
              "near-wall density: the fluid sum over the kernel's fluid fraction, or the published "
              "Shepard form sum m W / sum (m / rho_j) W");
     b.number("boundary.becker2009.restitution", ACCESS(SceneDesc, boundary.becker2009.restitution),
@@ -320,13 +370,12 @@ ParamTable makeSceneTable() {
               1, 10, "detection passes of the direct forcing's predictor-corrector");
     b.flag("boundary.becker2009.solver_contact", ACCESS(SceneDesc, boundary.becker2009.solverContact),
            "the PCISPH prediction holds particles at the contact distance");
-    b.choice("boundary.becker2009.planes", ACCESS(SceneDesc, boundary.becker2009.planes), {"exact", "samples"},
+    b.choice("boundary.becker2009.planes", ACCESS(SceneDesc, boundary.becker2009.planes),
              "contact planes: the exact geometry's, or least-squares fits to the boundary samples per surface");
 
     // Perea-Cordero switches (docs/scene-format.md, "boundary.perea_cordero"; docs/method.md).
 #define PC(field) ACCESS(SceneDesc, boundary.pereaCordero.field)
     b.choice("boundary.perea_cordero.interaction_test", PC(interactionTest),
-             {"contact_within_step", "theta_only"},
              "eq. 1: approach and contact within the step, or theta >= theta_min within h (printed)");
     b.number("boundary.perea_cordero.theta_contact", PC(thetaContact), -1, 1, "",
              "cos of the widest approach angle of the contact test (0 = any approach)");
@@ -337,13 +386,12 @@ ParamTable makeSceneTable() {
     b.number("boundary.perea_cordero.contact_band", PC(contactBand), 0, 2, "R_f",
              "contact layer beyond lambda whose particles get the wall's tangential condition "
              "(beta) without reaching contact: the wall force holds the first layer just off it");
-    b.choice("boundary.perea_cordero.slip_form", PC(slipForm), {"mean_normal", "per_k", "as_printed"},
+    b.choice("boundary.perea_cordero.slip_form", PC(slipForm),
              "eqs. 2-9: one normal from the boundary neighbours, per-sample projections (eq. 8), "
              "or eq. 8 with its printed prefactor");
-    b.choice("boundary.perea_cordero.slip_set", PC(slipSet), {"all", "interacting"},
+    b.choice("boundary.perea_cordero.slip_set", PC(slipSet),
              "samples of the slip term: all within h, or K'_i");
     b.choice("boundary.perea_cordero.velocity_estimate", PC(velocityEstimate),
-             {"free", "shepard", "as_printed"},
              "velocity the restriction acts on: v*, its Shepard average, or printed eq. 6");
     b.numberOr("boundary.perea_cordero.alpha", PC(alpha), "robin", 0, 1e6, "",
                "normal factor: robin (eqs. 10-15 from each boundary's bc) or a constant");
@@ -351,36 +399,31 @@ ParamTable makeSceneTable() {
     b.numberOr("boundary.perea_cordero.beta", PC(beta), "per_boundary", 0, 1, "",
                "tangential factor for every boundary, or each boundary's beta");
     b.choice("boundary.perea_cordero.position_form", PC(positionForm),
-             {"contact_projection", "advance_rate", "off"},
              "restricted position: projection to lambda, eqs. 16-17, or none");
-    b.choice("boundary.perea_cordero.contact_surface", PC(contactSurface), {"exact", "samples"},
+    b.choice("boundary.perea_cordero.contact_surface", PC(contactSurface),
              "contact projection: onto the contact distance from the exact surface (flat, as the "
              "wall force assumes), or to lambda from every sample (the spheres' egg-crate envelope, "
              "printed)");
     b.flag("boundary.perea_cordero.eq20_dt", PC(eq20Dt), "eq. 20 with the 1/dt it drops as printed");
-    b.choice("boundary.perea_cordero.eq20_form", PC(eq20Form), {"along_gradient", "magnitude"},
+    b.choice("boundary.perea_cordero.eq20_form", PC(eq20Form),
              "eq. 20 matches |dv| (printed: magnitude) or the part of dv along sum grad W, the only "
              "direction a pressure at i can push");
     b.choice("boundary.perea_cordero.pressure_restriction", PC(pressureRestriction),
-             {"off", "neighbours", "increment", "replace"},
              "consumer of P' (eq. 20): output only, neighbours' forces, added to p, replaces p");
-    b.choice("boundary.perea_cordero.collision_radius", PC(collisionRadius), {"body", "lambda"},
+    b.choice("boundary.perea_cordero.collision_radius", PC(collisionRadius),
              "Algorithm 3 hit distance: R_c + delta, or lambda");
     b.choice("boundary.perea_cordero.density_restriction", PC(densityRestriction),
-             {"output_only", "carry", "off"},
              "consumer of rho' (eq. 22): output field, next step's first PCISPH density, none");
     b.flag("boundary.perea_cordero.collision_pass", PC(collisionPass), "Algorithm 3 segment test");
     b.integer("boundary.perea_cordero.corner_passes", PC(cornerPasses), 1, 3,
               "normal removals per step (passes 2-3 handle corners)");
     b.choice("boundary.perea_cordero.wall_density", PC(wallDensity),
-             {"kernel_fraction", "calibrated_fraction", "renormalise", "sample_volume", "ghost", "none"},
              "near-wall density: the wall's share of the kernel as rho0 (1 - gamma) from the exact "
              "geometry, the fluid sum over gamma, the samples' volumes, the fluid mirrored across "
              "the wall planes, or none (the paper)");
     b.flag("boundary.perea_cordero.solver_contact", PC(solverContact),
            "the PCISPH prediction keeps particles at contact distance from the walls");
     b.choice("boundary.perea_cordero.wall_force", PC(wallForce),
-             {"none", "mirrored", "hydrostatic", "ghost"},
              "pressure force of the wall's share of the kernel: none (the wall acts through the "
              "restriction only), a virtual fluid at p_i, or at its hydrostatic continuation, or the "
              "fluid mirrored across the wall planes with hydrostatic ghost pressures");
@@ -404,8 +447,7 @@ ParamTable makeSceneTable() {
     b.integer("output.fps", ACCESS(SceneDesc, output.fps), 1, 1000, "rendered frames per second");
     b.integer("output.width", ACCESS(SceneDesc, output.width), 16, 16384, "frame width [px]");
     b.integer("output.height", ACCESS(SceneDesc, output.height), 16, 16384, "frame height [px]");
-    b.choice("output.color", ACCESS(SceneDesc, output.color),
-             {"velocity", "pressure", "density", "density_error", "boundary"}, "colour field");
+    b.choice("output.color", ACCESS(SceneDesc, output.color), "colour field");
 
     b.number("limits.max_lost_fraction", ACCESS(SceneDesc, limits.maxLostFraction), 0, 1, "",
              "fraction of particles outside the domain that counts as divergence");
@@ -431,16 +473,15 @@ ParamTable makeBoundaryTable() {
     ParamTable t;
     Builder<BoundaryDesc> b{t};
     b.text("name", ACCESS(BoundaryDesc, name), "label");
-    b.choice("type", ACCESS(BoundaryDesc, type), {"box", "mesh"},
+    b.choice("type", ACCESS(BoundaryDesc, type),
              "geometry: box (min, max, faces) or mesh (mesh, transform, sides)");
     b.vec3("min", ACCESS(BoundaryDesc, box.min), "m", "lower corner");
     b.vec3("max", ACCESS(BoundaryDesc, box.max), "m", "upper corner");
-    b.choice("orientation", ACCESS(BoundaryDesc, orientation), {"inside", "outside"},
+    b.choice("orientation", ACCESS(BoundaryDesc, orientation),
              "inside: a container (fluid within); outside: an obstacle");
-    b.choice("faces", ACCESS(BoundaryDesc, faces), {"-x", "+x", "-y", "+y", "-z", "+z"},
-             "the faces that are walls (e.g. leave out +z for an open top)")
-        .kind = ParamKind::ChoiceList;
-    b.choice("bc.type", ACCESS(BoundaryDesc, bc.type), {"dirichlet", "neumann", "robin"},
+    b.choiceList("faces", ACCESS(BoundaryDesc, faces), {"-x", "+x", "-y", "+y", "-z", "+z"},
+                 "the faces that are walls (e.g. leave out +z for an open top)");
+    b.choice("bc.type", ACCESS(BoundaryDesc, bc.type),
              "normal-velocity condition (methods that use one)");
     b.number("bc.gamma", ACCESS(BoundaryDesc, bc.gamma), 0, kInf, "m", "Robin gamma");
     b.number("bc.sigma", ACCESS(BoundaryDesc, bc.sigma), 0, kInf, "", "Robin sigma");
@@ -451,7 +492,7 @@ ParamTable makeBoundaryTable() {
     b.text("mesh", ACCESS(BoundaryDesc, mesh),
            "type mesh: any file assimp reads (relative to the scene file)");
     b.meshTransform(ACCESS(BoundaryDesc, transform));
-    b.choice("sides", ACCESS(BoundaryDesc, sides), {"auto", "one", "two"},
+    b.choice("sides", ACCESS(BoundaryDesc, sides),
              "two: an open sheet, sampled with offset 0, penetration = crossing it; auto: two "
              "for an open mesh, one for a closed one");
     return t;
@@ -461,8 +502,7 @@ ParamTable makeProbeTable() {
     ParamTable t;
     Builder<ProbeDesc> b{t};
     b.text("name", ACCESS(ProbeDesc, name), "file name under probes/");
-    b.choice("type", ACCESS(ProbeDesc, type),
-             {"pressure", "height", "surge_front", "wall_pressure", "wall_force", "wall_profile"}, "probe kind");
+    b.choice("type", ACCESS(ProbeDesc, type), "probe kind");
     b.vec3("position", ACCESS(ProbeDesc, position), "m",
            "pressure: the point; height: x, y of the gauge line");
     b.number("origin", ACCESS(ProbeDesc, origin), -kInf, kInf, "m",

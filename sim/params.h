@@ -1,7 +1,9 @@
 // The parameter table: every tunable of a scene described once (key, kind, range, choices, unit,
 // help). The scene loader, `--set`, the effective-parameters file (params.json) and the ImGui
 // panel all walk these tables, so a parameter added here is loadable, settable, dumped and shown.
-// Host-only (nlohmann::json); kernels see the plain structs of scene.h.
+// A choice is an enum of scene.h: the table reads and writes it by the names listed next to the
+// enum (EnumNames), and its `choices` are those names. Host-only (nlohmann::json); kernels see the
+// plain structs of scene.h.
 #pragma once
 
 #include <functional>

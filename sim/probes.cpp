@@ -19,7 +19,7 @@ struct PointProbe {
 };
 
 bool isPoint(const ProbeDesc& p) {
-    return p.type == "pressure" || p.type == "height" || p.type == "wall_pressure";
+    return p.type == ProbeType::Pressure || p.type == ProbeType::Height || p.type == ProbeType::WallPressure;
 }
 
 // The wall normal into the fluid at a wall point: the probe's own, or the gradient of the signed
@@ -70,13 +70,18 @@ std::vector<Vec3> forcePatch(const ProbeDesc& p, Vec3 n, float spacing, int dim,
 
 ProbeSet::ProbeSet(const SceneDesc& scene) : m_probes(scene.probes) {
     for (const auto& p : m_probes)
-        if (p.type == "wall_profile") m_profiles.push_back(p);
+        if (p.type == ProbeType::WallProfile) m_profiles.push_back(p);
 }
 
-const char* ProbeSet::columnName(const std::string& type) {
-    if (type == "pressure" || type == "wall_pressure") return "pressure";
-    if (type == "height") return "height";
-    if (type == "wall_force") return "force";
+const char* ProbeSet::columnName(ProbeType type) {
+    switch (type) {
+        case ProbeType::Pressure:
+        case ProbeType::WallPressure: return "pressure";
+        case ProbeType::Height: return "height";
+        case ProbeType::WallForce: return "force";
+        case ProbeType::SurgeFront:
+        case ProbeType::WallProfile: break;
+    }
     return "front";
 }
 
@@ -102,10 +107,11 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
         if (isPoint(p)) {
             Vec3 at = p.position;
             if (flat) at.y = 0;
-            const int kind = p.type == "height" ? kPointHeight : p.type == "wall_pressure" ? kPointWall
-                                                                                        : kPointPressure;
+            const int kind = p.type == ProbeType::Height         ? kPointHeight
+                             : p.type == ProbeType::WallPressure ? kPointWall
+                                                                 : kPointPressure;
             points.push_back(PointProbe{at, kind});
-        } else if (p.type == "wall_force") {
+        } else if (p.type == ProbeType::WallForce) {
             if (surfaces.empty()) surfaces = sim.hostSurfaces();
             const Vec3 n = wallNormal(p, surfaces, spacing, sim.scene().dimension);
             for (const Vec3& x : forcePatch(p, n, spacing, sim.scene().dimension, area[i]))
@@ -168,7 +174,7 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
         const std::vector<float> v = values.download();
         for (size_t i = 0; i < m_probes.size(); ++i) {
             if (isPoint(m_probes[i])) out[i] = v[first[i]];
-            if (m_probes[i].type != "wall_force") continue;
+            if (m_probes[i].type != ProbeType::WallForce) continue;
             // The force the fluid's pressure puts on the patch: a dry point carries none.
             double force = 0;
             for (size_t q = first[i]; q < first[i] + count[i]; ++q)
@@ -177,7 +183,7 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
         }
     }
     for (size_t i = 0; i < m_probes.size(); ++i) {
-        if (m_probes[i].type != "surge_front") continue;
+        if (m_probes[i].type != ProbeType::SurgeFront) continue;
         const float floorZ = m_probes[i].floor, limit = 2.f * spacing;
         const float front = reduce(
             sim.backend(), "probes.front", f.n, -kHuge,

@@ -52,7 +52,7 @@ public:
     std::vector<double> sample(Simulation& sim) const;
     // One profile per wall_profile probe, in the order of profileProbes().
     std::vector<WallProfile> profiles(Simulation& sim) const;
-    static const char* columnName(const std::string& type);
+    static const char* columnName(ProbeType type);  // of probes/<name>.csv: pressure, height, ...
     // The metrics.csv columns of the profiles (k = 1..6 counts, layer spacing) and their values.
     std::vector<std::string> profileMetricNames() const;
     static std::vector<double> profileMetrics(const std::vector<WallProfile>& profiles);

@@ -1,12 +1,17 @@
 // SceneDesc: everything a scene file (docs/scene-format.md) says, with the defaults a scene may
 // omit. Plain structs, no JSON: the loader (scene_loader.cpp) and the parameter table (params.h) are
 // the only code that knows the file format, so kernels can include this header.
+//
+// Every choice is an `enum class`, its names (the strings of the scene files) listed once right
+// after it (EnumNames, sim/core/enum_names.h): the parameter table reads and writes them through
+// that list, and the code compares enums, so a misspelt choice is an error, never a default.
 #pragma once
 
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "sim/core/enum_names.h"
 #include "sim/core/vec.h"
 
 namespace orilla {
@@ -15,19 +20,34 @@ struct Box {
     Vec3 min, max;
 };
 
+enum class Viscosity : int { Artificial, Xsph, None };
+template <>
+struct EnumNames<Viscosity> {
+    using enum Viscosity;
+    static constexpr EnumName<Viscosity> list[] = {
+        {Artificial, "artificial"}, {Xsph, "xsph"}, {None, "none"}};
+};
+
 struct FluidParams {
     float spacing = 0.02f;        // s = 2 R_f [m]
     float restDensity = 1000.f;   // rho0 [kg/m^3]
     float supportFactor = 2.4f;   // support radius = supportFactor * spacing
     Vec3 gravity{0.f, 0.f, -9.81f};
-    std::string viscosity = "artificial";  // artificial (Monaghan) | xsph | none
-    float viscosityAlpha = 0.02f;          // Monaghan alpha
-    float xsphEpsilon = 0.05f;             // XSPH velocity-smoothing factor
-    float referenceHeight = 0.f;           // H for c0 and the CFL floor; 0 = fluid column height
+    Viscosity viscosity = Viscosity::Artificial;  // artificial: Monaghan's
+    float viscosityAlpha = 0.02f;                 // Monaghan alpha
+    float xsphEpsilon = 0.05f;                    // XSPH velocity-smoothing factor
+    float referenceHeight = 0.f;                  // H for c0 and the CFL floor; 0 = fluid column height
+};
+
+enum class SolverType : int { Pcisph, Wcsph };
+template <>
+struct EnumNames<SolverType> {
+    using enum SolverType;
+    static constexpr EnumName<SolverType> list[] = {{Pcisph, "pcisph"}, {Wcsph, "wcsph"}};
 };
 
 struct SolverParams {
-    std::string type = "pcisph";  // pcisph | wcsph
+    SolverType type = SolverType::Pcisph;
     float eta = 0.01f;            // PCISPH target: mean positive density error / rho0
     int minIterations = 3;
     int maxIterations = 100;
@@ -37,21 +57,55 @@ struct SolverParams {
     bool clampNegativePressure = true;
 };
 
+// The grid cell edge of the neighbour search: support (27 cells) | half_support (125) |
+// double_support (8) | auto: the fastest measured, half_support on the CPU and on CUDA
+// (docs/BENCHMARKS.md). cellSizeOf (simulation.h) maps it to GridGeometry::CellSize.
+enum class SearchCellSize : int { Auto, Support, HalfSupport, DoubleSupport };
+template <>
+struct EnumNames<SearchCellSize> {
+    using enum SearchCellSize;
+    static constexpr EnumName<SearchCellSize> list[] = {{Auto, "auto"},
+                                                        {Support, "support"},
+                                                        {HalfSupport, "half_support"},
+                                                        {DoubleSupport, "double_support"}};
+};
+
 // Neighbour search (sim/grid.h). Defaults: the fastest on the 2-core CPU (docs/BENCHMARKS.md).
 struct SearchParams {
-    // auto | support (27 cells) | half_support (125) | double_support (8). auto: the fastest
-    // measured, half_support on the CPU and on CUDA (docs/BENCHMARKS.md).
-    std::string cellSize = "auto";
+    SearchCellSize cellSize = SearchCellSize::Auto;
     bool prune = false;       // skip the cells beyond the support ([PC17]'s pruned walk)
 };
 
+enum class IntegratorType : int { SymplecticEuler, ModakSotelino };
+template <>
+struct EnumNames<IntegratorType> {
+    using enum IntegratorType;
+    static constexpr EnumName<IntegratorType> list[] = {{SymplecticEuler, "symplectic_euler"},
+                                                        {ModakSotelino, "modak_sotelino"}};
+};
+
 struct IntegratorParams {
-    std::string type = "symplectic_euler";  // symplectic_euler | modak_sotelino
+    IntegratorType type = IntegratorType::SymplecticEuler;
     float beta0 = 1.f, beta1 = 0.757f, beta2 = 1.101f;
 };
 
+enum class TimeStep : int { Fixed, Cfl };
+template <>
+struct EnumNames<TimeStep> {
+    using enum TimeStep;
+    static constexpr EnumName<TimeStep> list[] = {{Fixed, "fixed"}, {Cfl, "cfl"}};
+};
+
+// A switch whose default depends on the rest of the scene.
+enum class AutoOnOff : int { Auto, On, Off };
+template <>
+struct EnumNames<AutoOnOff> {
+    using enum AutoOnOff;
+    static constexpr EnumName<AutoOnOff> list[] = {{Auto, "auto"}, {On, "on"}, {Off, "off"}};
+};
+
 struct TimeParams {
-    std::string step = "cfl";  // fixed | cfl
+    TimeStep step = TimeStep::Cfl;
     float dt = 1e-3f;          // the fixed step, or the largest step in cfl mode [s]
     float cfl = 0.4f;          // factor of the CFL limit
     double duration = 1.0;     // simulated time [s]
@@ -60,7 +114,7 @@ struct TimeParams {
     // is redone at half the step, up to maxRejections times; the step then grows back by
     // `growth` per accepted step. auto: on for cfl steps, off for fixed ones (a fixed step is a
     // measurement at that step).
-    std::string rejection = "auto";  // auto | on | off
+    AutoOnOff rejection = AutoOnOff::Auto;
     int maxRejections = 6;           // the smallest step is dt / 2^maxRejections
     float cflMax = 1.f;              // guard: max |v_{n+1}| dt / h_M
     float maxDensityError = 0.3f;    // guard: max (rho / rho0 - 1) of the solve
@@ -73,65 +127,225 @@ struct DampingParams {
     double timeScale = 0.05;
 };
 
+// Where a model takes the walls from: the exact geometry, or the boundary samples (planes fitted
+// to them, or the spheres around them).
+enum class WallGeometry : int { Exact, Samples };
+template <>
+struct EnumNames<WallGeometry> {
+    using enum WallGeometry;
+    static constexpr EnumName<WallGeometry> list[] = {{Exact, "exact"}, {Samples, "samples"}};
+};
+
+enum class GhostSlip : int { FreeSlip, NoSlip };
+template <>
+struct EnumNames<GhostSlip> {
+    using enum GhostSlip;
+    static constexpr EnumName<GhostSlip> list[] = {{FreeSlip, "free_slip"}, {NoSlip, "no_slip"}};
+};
+
 // Oger 2006 ghost particles (docs/baselines.md, "Oger 2006").
 struct Oger2006Params {
-    std::string slip = "free_slip";  // | no_slip: the ghosts' tangential velocity
-    float alpha = 0.02f;             // Monaghan alpha of the ghost pairs
-    bool hydrostatic = true;         // p_G = p_j + rho0 g.(x_G - x_j) (off: p_G = p_j)
-    std::string planes = "exact";    // | samples: the mirror planes from the exact geometry or fitted to the samples
+    GhostSlip slip = GhostSlip::FreeSlip;  // | no_slip: the ghosts' tangential velocity
+    float alpha = 0.02f;                   // Monaghan alpha of the ghost pairs
+    bool hydrostatic = true;               // p_G = p_j + rho0 g.(x_G - x_j) (off: p_G = p_j)
+    // exact | samples: the mirror planes from the exact geometry or fitted to the samples
+    WallGeometry planes = WallGeometry::Exact;
+};
+
+// Becker 2009's near-wall density (becker2009.h): the fluid sum over the kernel's fluid fraction,
+// or the published Shepard form.
+enum class BeckerDensity : int { KernelFraction, Shepard };
+template <>
+struct EnumNames<BeckerDensity> {
+    using enum BeckerDensity;
+    static constexpr EnumName<BeckerDensity> list[] = {{KernelFraction, "kernel_fraction"},
+                                                       {Shepard, "shepard"}};
 };
 
 // Becker 2009 direct forcing (docs/baselines.md, "Becker 2009").
 struct Becker2009Params {
-    std::string density = "kernel_fraction";  // | shepard (as published): the near-wall density
+    BeckerDensity density = BeckerDensity::KernelFraction;  // | shepard (as published): the near-wall density
     float restitution = 0.f;  // eps: the approaching normal velocity becomes -eps v_n
     float slip = 1.f;         // c_slip: the tangential velocity becomes c_slip v_t (1 = free slip)
     int maxIterations = 2;    // detection passes of the predictor-corrector
     bool solverContact = true;  // the PCISPH prediction holds particles at contact
-    std::string planes = "exact";  // | samples: the contact planes from the exact geometry or fitted to the samples
+    // exact | samples: the contact planes from the exact geometry or fitted to the samples
+    WallGeometry planes = WallGeometry::Exact;
+};
+
+enum class AkinciPressure : int { Single, Mirrored };
+template <>
+struct EnumNames<AkinciPressure> {
+    using enum AkinciPressure;
+    static constexpr EnumName<AkinciPressure> list[] = {{Single, "single"}, {Mirrored, "mirrored"}};
 };
 
 struct Akinci2012Params {
     float viscosity = 0.f;  // boundary friction sigma (0 = free slip)
-    std::string pressure = "single";  // single (p_i/rho_i^2, as Akinci et al. 2012 print it) | mirrored (2 p_i/rho_i^2)
+    // single (p_i/rho_i^2, as Akinci et al. 2012 print it) | mirrored (2 p_i/rho_i^2)
+    AkinciPressure pressure = AkinciPressure::Single;
+};
+
+// The choices of the Perea-Cordero switches below (perea_cordero.h uses them in its kernels).
+enum class InteractionTest : int { ContactWithinStep, ThetaOnly };
+template <>
+struct EnumNames<InteractionTest> {
+    using enum InteractionTest;
+    static constexpr EnumName<InteractionTest> list[] = {{ContactWithinStep, "contact_within_step"},
+                                                         {ThetaOnly, "theta_only"}};
+};
+
+enum class SlipForm : int { MeanNormal, PerK, AsPrinted };
+template <>
+struct EnumNames<SlipForm> {
+    using enum SlipForm;
+    static constexpr EnumName<SlipForm> list[] = {
+        {MeanNormal, "mean_normal"}, {PerK, "per_k"}, {AsPrinted, "as_printed"}};
+};
+
+enum class SlipSet : int { All, Interacting };
+template <>
+struct EnumNames<SlipSet> {
+    using enum SlipSet;
+    static constexpr EnumName<SlipSet> list[] = {{All, "all"}, {Interacting, "interacting"}};
+};
+
+enum class VelocityEstimate : int { Free, Shepard, AsPrinted };
+template <>
+struct EnumNames<VelocityEstimate> {
+    using enum VelocityEstimate;
+    static constexpr EnumName<VelocityEstimate> list[] = {
+        {Free, "free"}, {Shepard, "shepard"}, {AsPrinted, "as_printed"}};
+};
+
+enum class PositionForm : int { ContactProjection, AdvanceRate, Off };
+template <>
+struct EnumNames<PositionForm> {
+    using enum PositionForm;
+    static constexpr EnumName<PositionForm> list[] = {
+        {ContactProjection, "contact_projection"}, {AdvanceRate, "advance_rate"}, {Off, "off"}};
+};
+
+enum class Eq20Form : int { AlongGradient, Magnitude };
+template <>
+struct EnumNames<Eq20Form> {
+    using enum Eq20Form;
+    static constexpr EnumName<Eq20Form> list[] = {{AlongGradient, "along_gradient"},
+                                                  {Magnitude, "magnitude"}};
+};
+
+// The consumer of a wall's P' (eq. 20) in the next step's pressure solve; also the solver's side
+// of it (WallCoupling::pressure, boundary_model.h).
+enum class PressureConsumer : int { Off, Neighbours, Increment, Replace };
+template <>
+struct EnumNames<PressureConsumer> {
+    using enum PressureConsumer;
+    static constexpr EnumName<PressureConsumer> list[] = {
+        {Off, "off"}, {Neighbours, "neighbours"}, {Increment, "increment"}, {Replace, "replace"}};
+};
+
+enum class CollisionRadius : int { Body, Lambda };
+template <>
+struct EnumNames<CollisionRadius> {
+    using enum CollisionRadius;
+    static constexpr EnumName<CollisionRadius> list[] = {{Body, "body"}, {Lambda, "lambda"}};
+};
+
+enum class DensityConsumer : int { OutputOnly, Carry, Off };
+template <>
+struct EnumNames<DensityConsumer> {
+    using enum DensityConsumer;
+    static constexpr EnumName<DensityConsumer> list[] = {
+        {OutputOnly, "output_only"}, {Carry, "carry"}, {Off, "off"}};
+};
+
+// The near-wall density treatment (docs/method.md, "Near-wall density"): the paper's samples
+// enter no fluid sum ("no es necesario utilizar [la densidad del contorno] en nuestra propuesta",
+// paper §4), so a particle next to a wall misses the wall's share of its kernel and the solver
+// packs the first layer against the wall until the truncated sum reaches rho0 (issue 10: a film
+// of 1.6 rows, an empty strip behind it). Our correction gives the wall that share back in the
+// density only; the wall still acts on velocities and positions through the restriction alone.
+enum class WallDensity : int {
+    None,            // the paper: fluid sum only
+    KernelFraction,  // rho = sum_j m W_ij + rho0 (1 - gamma), gamma from the exact geometry
+    CalibratedFraction,  // the same with the lattice calibration of WallFraction
+    Renormalise,     // rho = sum_j m W_ij / gamma
+    SampleVolume,    // rho = sum_j m W_ij + rho0 sum_k V_k W_ik over the contour samples
+    Ghost,           // rho = sum_j m W_ij + sum_g m W_ig over the fluid mirrored across the walls
+};
+template <>
+struct EnumNames<WallDensity> {
+    using enum WallDensity;
+    static constexpr EnumName<WallDensity> list[] = {
+        {KernelFraction, "kernel_fraction"}, {CalibratedFraction, "calibrated_fraction"},
+        {Renormalise, "renormalise"},        {SampleVolume, "sample_volume"},
+        {Ghost, "ghost"},                    {None, "none"}};
+};
+
+// The pressure force of the wall's share of the kernel (PereaCorderoTerms::pressureAccel).
+enum class WallForce : int { None, Mirrored, Hydrostatic, Ghost };
+template <>
+struct EnumNames<WallForce> {
+    using enum WallForce;
+    static constexpr EnumName<WallForce> list[] = {
+        {None, "none"}, {Mirrored, "mirrored"}, {Hydrostatic, "hydrostatic"}, {Ghost, "ghost"}};
 };
 
 // The switches of the Perea-Cordero contour-particle method (docs/scene-format.md,
 // "boundary.perea_cordero"; docs/method.md gives each reading and its measurements). Defaults: the
 // stable reading.
 struct PereaCorderoParams {
-    std::string interactionTest = "contact_within_step";  // | theta_only (paper-literal)
+    InteractionTest interactionTest = InteractionTest::ContactWithinStep;  // | theta_only (paper-literal)
     float thetaContact = 0.f;       // cos of the widest approach angle of the contact test
     float thetaMin = 0.866f;        // cos 30 deg: theta_only, K'_i and the corner passes
     float delta = 0.05f;            // contact thickness [R_f]; lambda = R_f + R_c + delta
     float contactBand = 0.5f;       // [R_f] beyond lambda: the contact layer (tangential condition)
-    std::string slipForm = "mean_normal";  // | per_k | as_printed (eq. 8)
-    std::string slipSet = "all";           // | interacting (K'_i)
-    std::string velocityEstimate = "free";  // | shepard | as_printed (eq. 6)
+    SlipForm slipForm = SlipForm::MeanNormal;  // | per_k | as_printed (eq. 8)
+    SlipSet slipSet = SlipSet::All;            // | interacting (K'_i)
+    VelocityEstimate velocityEstimate = VelocityEstimate::Free;  // | shepard | as_printed (eq. 6)
     std::optional<float> alpha;     // unset = "robin" (eqs. 10-15); a number = constant alpha
     float alphaMax = 1.f;
     std::optional<float> beta;      // unset = each boundary's beta
-    std::string positionForm = "contact_projection";  // | advance_rate (eqs. 16-17) | off
-    std::string contactSurface = "exact";  // | samples: what the contact projection keeps lambda from
+    PositionForm positionForm = PositionForm::ContactProjection;  // | advance_rate (eqs. 16-17) | off
+    WallGeometry contactSurface = WallGeometry::Exact;  // | samples: what contact keeps lambda from
     bool eq20Dt = true;             // eq. 20 with the 1/dt it drops as printed
-    std::string eq20Form = "along_gradient";  // | magnitude (printed): which part of dv P' produces
-    std::string pressureRestriction = "off";  // | neighbours | increment | replace
-    std::string collisionRadius = "body";     // R_c + delta | lambda
-    std::string densityRestriction = "output_only";  // | carry | off
+    Eq20Form eq20Form = Eq20Form::AlongGradient;  // | magnitude (printed): which part of dv P' produces
+    PressureConsumer pressureRestriction = PressureConsumer::Off;  // | neighbours | increment | replace
+    CollisionRadius collisionRadius = CollisionRadius::Body;       // R_c + delta | lambda
+    DensityConsumer densityRestriction = DensityConsumer::OutputOnly;  // | carry | off
     bool collisionPass = true;      // Algorithm 3
     int cornerPasses = 3;           // normal removals per step (1 = no corner passes)
     // Near-wall treatment (docs/method.md, "Near-wall density"): our correction of the paper, chosen
     // by measurement (the wall's share of the kernel in the density, its pressure force, the
     // prediction at contact, the contact layer); paper_literal and `none` keep the paper's.
-    std::string wallDensity = "ghost";  // | kernel_fraction | calibrated_fraction | renormalise | sample_volume | none
+    WallDensity wallDensity = WallDensity::Ghost;
     bool solverContact = true;         // the PCISPH prediction keeps particles at contact
-    std::string wallForce = "ghost";  // | hydrostatic | mirrored | none: the wall region's pressure force
+    WallForce wallForce = WallForce::Ghost;   // the wall region's pressure force
     float wallForceRamp = 0.f;         // [dp] beyond contact over which the wall force fades in
 };
 
+enum class BoundaryMethod : int { Akinci2012, PereaCordero, Oger2006, Becker2009 };
+template <>
+struct EnumNames<BoundaryMethod> {
+    using enum BoundaryMethod;
+    static constexpr EnumName<BoundaryMethod> list[] = {{Akinci2012, "akinci2012"},
+                                                        {PereaCordero, "perea_cordero"},
+                                                        {Oger2006, "oger2006"},
+                                                        {Becker2009, "becker2009"}};
+};
+
+// A reading of a method's paper: default (ours, docs/method.md) or paper_literal (perea_cordero:
+// the switches as printed, applyPaperLiteralReading).
+enum class Reading : int { Default, PaperLiteral };
+template <>
+struct EnumNames<Reading> {
+    using enum Reading;
+    static constexpr EnumName<Reading> list[] = {{Default, "default"}, {PaperLiteral, "paper_literal"}};
+};
+
 struct BoundaryMethodParams {
-    std::string method = "akinci2012";
-    std::string reading = "default";
+    BoundaryMethod method = BoundaryMethod::Akinci2012;
+    Reading reading = Reading::Default;
     float spacing = 1.9f;       // sample spacing in units of R_f (the paper's printed 1.9 R_f)
     float radiusFactor = 2.f;   // R_c / R_f
     std::optional<float> sampleOffset;  // [R_f] behind the surface; unset = the method's default
@@ -141,8 +355,16 @@ struct BoundaryMethodParams {
     PereaCorderoParams pereaCordero;
 };
 
+enum class ConditionType : int { Dirichlet, Neumann, Robin };
+template <>
+struct EnumNames<ConditionType> {
+    using enum ConditionType;
+    static constexpr EnumName<ConditionType> list[] = {
+        {Dirichlet, "dirichlet"}, {Neumann, "neumann"}, {Robin, "robin"}};
+};
+
 struct BoundaryCondition {
-    std::string type = "dirichlet";  // dirichlet | neumann | robin
+    ConditionType type = ConditionType::Dirichlet;
     float gamma = 0.f, sigma = 1.f, value = 0.f;
 };
 
@@ -154,21 +376,43 @@ struct MeshTransform {
     Vec3 translation;
 };
 
+enum class BoundaryShape : int { Box, Mesh };
+template <>
+struct EnumNames<BoundaryShape> {
+    using enum BoundaryShape;
+    static constexpr EnumName<BoundaryShape> list[] = {{Box, "box"}, {Mesh, "mesh"}};
+};
+
+enum class Orientation : int { Inside, Outside };
+template <>
+struct EnumNames<Orientation> {
+    using enum Orientation;
+    static constexpr EnumName<Orientation> list[] = {{Inside, "inside"}, {Outside, "outside"}};
+};
+
+// The sides of a mesh that are walls: auto (two for an open mesh, one for a closed one) | one |
+// two (an open sheet: offset 0).
+enum class MeshSides : int { Auto, One, Two };
+template <>
+struct EnumNames<MeshSides> {
+    using enum MeshSides;
+    static constexpr EnumName<MeshSides> list[] = {{Auto, "auto"}, {One, "one"}, {Two, "two"}};
+};
+
 struct BoundaryDesc {
     std::string name;
-    std::string type = "box";
+    BoundaryShape type = BoundaryShape::Box;
     Box box;
-    std::string orientation = "inside";  // inside: fluid within (container); outside: obstacle
+    Orientation orientation = Orientation::Inside;  // inside: fluid within (container); outside: obstacle
     std::vector<std::string> faces{"-x", "+x", "-y", "+y", "-z", "+z"};
     BoundaryCondition bc;
     float beta = 1.f;  // tangential factor (1 free slip, 0 no slip)
     Vec3 velocity;     // rigid velocity of the surface [m/s]
     // type "mesh": the file (resolved against the scene's folder by the loader, which also sets
-    // `box` to the transformed bounding box), its transform, and the sides that are walls:
-    // auto (two for an open mesh, one for a closed one) | one | two (an open sheet: offset 0).
+    // `box` to the transformed bounding box), its transform, and the sides that are walls.
     std::string mesh;
     MeshTransform transform;
-    std::string sides = "auto";
+    MeshSides sides = MeshSides::Auto;
 };
 
 struct FluidBlock {
@@ -178,10 +422,22 @@ struct FluidBlock {
     MeshTransform transform;
 };
 
+// sim/probes.h says what each measures.
+enum class ProbeType : int { Pressure, Height, SurgeFront, WallPressure, WallForce, WallProfile };
+template <>
+struct EnumNames<ProbeType> {
+    using enum ProbeType;
+    static constexpr EnumName<ProbeType> list[] = {{Pressure, "pressure"},
+                                                   {Height, "height"},
+                                                   {SurgeFront, "surge_front"},
+                                                   {WallPressure, "wall_pressure"},
+                                                   {WallForce, "wall_force"},
+                                                   {WallProfile, "wall_profile"}};
+};
+
 struct ProbeDesc {
     std::string name;
-    // pressure | height | surge_front | wall_pressure | wall_profile (sim/probes.h)
-    std::string type;
+    std::optional<ProbeType> type;  // required: the loader refuses a probe without one
     Vec3 position;     // pressure: the point; height: x, y of the vertical line; wall_*: a wall point
     float origin = 0.f;    // surge_front: x of the back wall (front = x_max - origin)
     float floor = 0.f;     // surge_front: z of the floor
@@ -195,13 +451,25 @@ struct CameraDesc {
     float distance = 2.5f, azimuth = -60.f, elevation = 25.f, fov = 40.f;  // degrees
 };
 
+// The scalar that colours the particles (render/particle_pack.h).
+enum class ColorField : int { Velocity, Pressure, Density, DensityError, Boundary };
+template <>
+struct EnumNames<ColorField> {
+    using enum ColorField;
+    static constexpr EnumName<ColorField> list[] = {{Velocity, "velocity"},
+                                                    {Pressure, "pressure"},
+                                                    {Density, "density"},
+                                                    {DensityError, "density_error"},
+                                                    {Boundary, "boundary"}};
+};
+
 struct OutputDesc {
     double snapshotEvery = 0.0;  // [s] of simulated time; 0 = only at the end
     double probeInterval = 0.0;  // [s]; 0 = every step
     double profileInterval = 0.1;  // [s] between rows of profiles.csv (wall_profile probes)
     int fps = 30;
     int width = 1280, height = 720;
-    std::string color = "velocity";
+    ColorField color = ColorField::Velocity;
 };
 
 struct RunLimits {

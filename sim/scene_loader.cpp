@@ -57,32 +57,42 @@ void validate(SceneDesc& s, const std::string& src) {
         if (b.name.empty()) b.name = "boundary" + std::to_string(i);
         if (!names.insert(b.name).second) fail(at(ptr + "/name"), "duplicate name '" + b.name + "'");
         if (b.faces.empty()) fail(at(ptr + "/faces"), "a boundary needs at least one face");
-        if (b.bc.type == "dirichlet" && (b.bc.gamma != 0.f || b.bc.sigma != 1.f))
-            fail(at(ptr + "/bc"), "a dirichlet condition has gamma 0 and sigma 1");
-        if (b.bc.type == "neumann" && (b.bc.gamma != 1.f || b.bc.sigma != 0.f))
-            fail(at(ptr + "/bc"), "a neumann condition has gamma 1 and sigma 0");
-        if (b.bc.type == "robin" && b.bc.gamma == 0.f && b.bc.sigma == 0.f)
-            fail(at(ptr + "/bc"), "a robin condition needs gamma or sigma non-zero");
+        switch (b.bc.type) {
+            case ConditionType::Dirichlet:
+                if (b.bc.gamma != 0.f || b.bc.sigma != 1.f)
+                    fail(at(ptr + "/bc"), "a dirichlet condition has gamma 0 and sigma 1");
+                break;
+            case ConditionType::Neumann:
+                if (b.bc.gamma != 1.f || b.bc.sigma != 0.f)
+                    fail(at(ptr + "/bc"), "a neumann condition has gamma 1 and sigma 0");
+                break;
+            case ConditionType::Robin:
+                if (b.bc.gamma == 0.f && b.bc.sigma == 0.f)
+                    fail(at(ptr + "/bc"), "a robin condition needs gamma or sigma non-zero");
+                break;
+        }
     }
     names.clear();
     for (size_t i = 0; i < s.probes.size(); ++i) {
         ProbeDesc& p = s.probes[i];
         const std::string ptr = "/probes/" + std::to_string(i);
-        if (p.type.empty()) fail(at(ptr + "/type"), "missing (pressure, height or surge_front)");
-        if (p.name.empty()) p.name = p.type + std::to_string(i);
+        if (!p.type) fail(at(ptr + "/type"), "missing (pressure, height or surge_front)");
+        if (p.name.empty()) p.name = enumName(*p.type) + std::to_string(i);
         for (char c : p.name)
             if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
                 fail(at(ptr + "/name"), "use letters, digits, '_', '-' or '.' (it is a file name)");
         if (!names.insert(p.name).second) fail(at(ptr + "/name"), "duplicate name '" + p.name + "'");
-        if ((p.type == "wall_profile" || p.type == "wall_force") && !(p.halfWidth > 0.f))
-            fail(at(ptr + "/half_width"), "a " + p.type + " needs the half-width of its wall patch (> 0)");
+        if ((p.type == ProbeType::WallProfile || p.type == ProbeType::WallForce) && !(p.halfWidth > 0.f))
+            fail(at(ptr + "/half_width"),
+                 std::string("a ") + enumName(*p.type) + " needs the half-width of its wall patch (> 0)");
     }
     if (s.solver.minIterations > s.solver.maxIterations)
         fail(at("/solver/min_iterations"), "exceeds solver.max_iterations");
     if (s.domain && !boxValid(*s.domain, s.dimension))
         fail(at("/domain"), "max must exceed min on every axis");
-    if (s.boundary.reading != "default" && s.boundary.method != "perea_cordero")
-        fail(at("/boundary/reading"), "the " + s.boundary.method + " model has no other reading");
+    if (s.boundary.reading != Reading::Default && s.boundary.method != BoundaryMethod::PereaCordero)
+        fail(at("/boundary/reading"),
+             std::string("the ") + enumName(s.boundary.method) + " model has no other reading");
     // Impossible sizes are user errors, not out-of-memory crashes.
     double particles = 0;
     for (const auto& b : s.fluidBlocks) {
@@ -138,7 +148,7 @@ void resolveMeshes(SceneDesc& s, const Json& doc, const std::string& src) {
     for (size_t i = 0; i < s.boundaries.size(); ++i) {
         BoundaryDesc& b = s.boundaries[i];
         const std::string ptr = "/boundaries/" + std::to_string(i);
-        const bool isMesh = b.type == "mesh";
+        const bool isMesh = b.type == BoundaryShape::Mesh;
         exclusive("boundaries", i, isMesh, {"min", "max", "faces"});
         if (!isMesh) continue;
         if (b.mesh.empty()) fail(src + ": " + ptr + "/mesh", "missing (the mesh file)");
@@ -159,21 +169,21 @@ void resolveMeshes(SceneDesc& s, const Json& doc, const std::string& src) {
 // docs/scene-format.md, "boundary.perea_cordero").
 void applyPaperLiteralReading(BoundaryMethodParams& b) {
     PereaCorderoParams& p = b.pereaCordero;
-    p.interactionTest = "theta_only";
-    p.slipForm = "as_printed";
-    p.slipSet = "interacting";
-    p.velocityEstimate = "as_printed";
-    p.positionForm = "advance_rate";
+    p.interactionTest = InteractionTest::ThetaOnly;
+    p.slipForm = SlipForm::AsPrinted;
+    p.slipSet = SlipSet::Interacting;
+    p.velocityEstimate = VelocityEstimate::AsPrinted;
+    p.positionForm = PositionForm::AdvanceRate;
     p.eq20Dt = false;
-    p.eq20Form = "magnitude";
-    p.pressureRestriction = "replace";
-    p.densityRestriction = "carry";
-    p.collisionRadius = "lambda";
-    p.wallDensity = "none";
+    p.eq20Form = Eq20Form::Magnitude;
+    p.pressureRestriction = PressureConsumer::Replace;
+    p.densityRestriction = DensityConsumer::Carry;
+    p.collisionRadius = CollisionRadius::Lambda;
+    p.wallDensity = WallDensity::None;
     p.solverContact = false;
-    p.wallForce = "none";
+    p.wallForce = WallForce::None;
     p.contactBand = 0.f;
-    p.contactSurface = "samples";
+    p.contactSurface = WallGeometry::Samples;
     b.sampleOffset = 0.f;
 }
 
@@ -239,10 +249,12 @@ SceneDesc parseScene(Json doc, const std::string& source,
         scalars[k] = it.value();
     }
     // A reading is a preset of switches: it sets their defaults, and switches the scene (or
-    // --set) names explicitly still win.
-    if (scalars.contains("boundary") && scalars["boundary"].is_object() &&
-        scalars["boundary"].value("reading", Json("default")) == Json("paper_literal"))
-        applyPaperLiteralReading(s.boundary);
+    // --set) names explicitly still win. (A bad reading is the table's error below.)
+    if (scalars.contains("boundary") && scalars["boundary"].is_object()) {
+        const Json reading = scalars["boundary"].value("reading", Json());
+        if (reading.is_string() && enumFromName<Reading>(reading.get<std::string>()) == Reading::PaperLiteral)
+            applyPaperLiteralReading(s.boundary);
+    }
     readObject(scalars, sceneParamTable(), &s, source, "");
     readArray(doc, "fluid_blocks", fluidBlockParamTable(), s.fluidBlocks, source);
     readArray(doc, "boundaries", boundaryParamTable(), s.boundaries, source);
@@ -292,8 +304,9 @@ Json sceneToJson(const SceneDesc& s) {
         for (const auto& k : s.fluidBlocks[i].mesh.empty() ? Keys{"mesh", "transform"} : Keys{"min", "max"})
             out["fluid_blocks"][i].erase(k);
     for (size_t i = 0; i < s.boundaries.size(); ++i)
-        for (const auto& k : s.boundaries[i].type == "mesh" ? Keys{"min", "max", "faces"}
-                                                             : Keys{"mesh", "transform", "sides"})
+        for (const auto& k : s.boundaries[i].type == BoundaryShape::Mesh
+                                 ? Keys{"min", "max", "faces"}
+                                 : Keys{"mesh", "transform", "sides"})
             out["boundaries"][i].erase(k);
     out["probes"] = arrays(probeParamTable(), s.probes);
     return out;

@@ -58,9 +58,12 @@ float pcisphDeltaFactor(const CubicSpline& k, float spacing, int dimension, floa
 }  // namespace
 
 GridGeometry::CellSize cellSizeOf(const SearchParams& s) {
-    if (s.cellSize == "support") return GridGeometry::CellSize::Support;
-    if (s.cellSize == "double_support") return GridGeometry::CellSize::DoubleSupport;
-    if (s.cellSize == "half_support") return GridGeometry::CellSize::HalfSupport;
+    switch (s.cellSize) {
+        case SearchCellSize::Support: return GridGeometry::CellSize::Support;
+        case SearchCellSize::DoubleSupport: return GridGeometry::CellSize::DoubleSupport;
+        case SearchCellSize::HalfSupport: return GridGeometry::CellSize::HalfSupport;
+        case SearchCellSize::Auto: break;
+    }
     // auto: the fastest measured — half-support cells on the 2-core CPU and on the H100 (1M
     // particles: 2.95 against 3.85 ms/step for the 27-cell walk, docs/BENCHMARKS.md).
     return GridGeometry::CellSize::HalfSupport;
@@ -244,10 +247,10 @@ void Simulation::timed(const char* pass, F&& f) {
 // WCSPH: 0.4 h_M / (c0 + v_max); PCISPH: 0.4 h_M / max(v_max, sqrt(2 g H)); never above time.dt.
 float Simulation::chooseDt() const {
     const TimeParams& t = m_scene.time;
-    if (t.step == "fixed") return t.dt;
+    if (t.step == TimeStep::Fixed) return t.dt;
     const float h = m_derived.smoothingLength;
     float limit;
-    if (m_scene.solver.type == "wcsph") {
+    if (m_scene.solver.type == SolverType::Wcsph) {
         limit = t.cfl * h / (m_derived.soundSpeed + m_speedMax);
     } else {
         const float floorSpeed =
@@ -263,8 +266,8 @@ namespace {
 Integrator makeIntegrator(const SceneDesc& s, float dt) {
     const IntegratorParams& p = s.integrator;
     Integrator in;
-    in.modakSotelino = p.type == "modak_sotelino";
-    in.implicitPressure = s.solver.type == "pcisph";
+    in.modakSotelino = p.type == IntegratorType::ModakSotelino;
+    in.implicitPressure = s.solver.type == SolverType::Pcisph;
     in.beta0 = p.beta0;
     in.beta1 = p.beta1;
     in.beta2 = p.beta2;
@@ -357,7 +360,7 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
     // Non-pressure accelerations at (xEval, vEval): gravity, Monaghan's artificial viscosity
     // [Monaghan 1992, eq. 4.1: Pi_ij = -alpha c0 h mu_ij / rho_ij], and the model's viscosity.
     const Vec3 gravity = gravityOf(m_scene);
-    const bool artificial = m_scene.fluid.viscosity == "artificial";
+    const bool artificial = m_scene.fluid.viscosity == Viscosity::Artificial;
     const float alphaVisc = m_scene.fluid.viscosityAlpha, c0 = m_derived.soundSpeed;
     timed("non_pressure", [&] {
         parallelFor(m_backend, "non_pressure", n, SPH_LAMBDA(int i) {
@@ -388,7 +391,7 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
     // (method.md, eq. 20): p_j + P'_j in the j-term, p_i alone in the i-term.
     const WallCoupling coupling = m_model->coupling();
     const float* pushThrough =
-        coupling.pressure == WallCoupling::Pressure::Neighbours ? f.pWall : nullptr;
+        coupling.pressure == PressureConsumer::Neighbours ? f.pWall : nullptr;
     auto pressureForces = [&](const float* dens) {
         parallelFor(m_backend, "pressure_force", n, SPH_LAMBDA(int i) {
             const Vec3 xi = xyz(f.xEval[i]);
@@ -408,16 +411,16 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
 
     const bool clampP = m_scene.solver.clampNegativePressure;
     // P' of the last step added to (increment) or replacing (replace) a particle's pressure.
-    const float* wallSeed = coupling.pressure == WallCoupling::Pressure::Increment ||
-                                    coupling.pressure == WallCoupling::Pressure::Replace
+    const float* wallSeed = coupling.pressure == PressureConsumer::Increment ||
+                                    coupling.pressure == PressureConsumer::Replace
                                 ? f.pWall
                                 : nullptr;
-    const bool replaceP = coupling.pressure == WallCoupling::Pressure::Replace;
+    const bool replaceP = coupling.pressure == PressureConsumer::Replace;
     const float* carriedDensity = coupling.carryDensity ? f.rhoWall : nullptr;
     int iterations = 1;
     bool converged = true;
     float solveMaxError = 0;  // max rho / rho0 - 1 of the solve (the guard)
-    if (m_scene.solver.type == "wcsph") {
+    if (m_scene.solver.type == SolverType::Wcsph) {
         const float gamma = m_scene.solver.gamma, B = c0 * c0 * rho0 / gamma;
         timed("pressure", [&] {
             parallelFor(m_backend, "eos", n, SPH_LAMBDA(int i) {
@@ -507,7 +510,7 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
     // converged, its density error did not explode, and the end velocity keeps the CFL number
     // and the speed below their limits.
     if (guarded) {
-        if (m_scene.solver.type == "wcsph")
+        if (m_scene.solver.type == SolverType::Wcsph)
             solveMaxError = reduce(
                 m_backend, "guard.density", n, -kHuge,
                 SPH_LAMBDA(int i) { return f.rho[i] / rho0 - 1.f; },
@@ -558,7 +561,7 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
 
     // XSPH velocity smoothing [Monaghan 1989; Macklin & Mueller 2013, eq. 17], applied to
     // v_{n+1} after the position update: v_i += eps sum_j (m / rho_j) (v_j - v_i) W_ij.
-    if (m_scene.fluid.viscosity == "xsph") {
+    if (m_scene.fluid.viscosity == Viscosity::Xsph) {
         const float eps = m_scene.fluid.xsphEpsilon;
         Vec4* out = m_fluid.scratch4.data();
         timed("xsph", [&] {
@@ -683,7 +686,8 @@ void Simulation::step() {
     // but the pressure, which the next attempt recomputes); the smallest step is accepted as it
     // is, and the divergence check below decides about it.
     const TimeParams& tp = m_scene.time;
-    const bool rejection = tp.rejection == "on" || (tp.rejection == "auto" && tp.step == "cfl");
+    const bool rejection =
+        tp.rejection == AutoOnOff::On || (tp.rejection == AutoOnOff::Auto && tp.step == TimeStep::Cfl);
     const float dtFull = chooseDt();
     float dt = dtFull;
     m_stats.rejected = 0;

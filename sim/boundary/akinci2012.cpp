@@ -58,7 +58,7 @@ public:
 
     BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const override {
         return Akinci2012Terms{wall, kernel, m_restDensity, m_params.viscosity, m_soundSpeed,
-                               m_params.pressure == "single" ? 1.f : 2.f};
+                               m_params.pressure == AkinciPressure::Single ? 1.f : 2.f};
     }
 
 private:

@@ -61,7 +61,8 @@ public:
     BoundaryTerms terms(const BoundaryView&, const CubicSpline& kernel) const override {
         Becker2009Terms t;
         t.mode = density();
-        t.solverContact = m_scene.boundary.becker2009.solverContact && m_scene.solver.type == "pcisph";
+        t.solverContact =
+            m_scene.boundary.becker2009.solverContact && m_scene.solver.type == SolverType::Pcisph;
         t.restDensity = m_scene.fluid.restDensity;
         t.mass = m_fluid.mass;
         t.contact = contactDistance();
@@ -91,10 +92,7 @@ public:
     std::vector<double> metrics() const override { return m_metrics; }
 
 private:
-    BeckerDensity density() const {
-        return m_scene.boundary.becker2009.density == "shepard" ? BeckerDensity::Shepard
-                                                                : BeckerDensity::KernelFraction;
-    }
+    BeckerDensity density() const { return m_scene.boundary.becker2009.density; }
     float contactDistance() const { return 0.5f * m_scene.fluid.spacing; }  // d_c = R_f
 
     SceneDesc m_scene;
@@ -125,7 +123,7 @@ void Becker2009Model::afterWallsMoved(StepContext& ctx) {
     const int maxIter = p.maxIterations;
     const bool flat = ctx.dimension == 2;
     const bool shepard = density() == BeckerDensity::Shepard;
-    const bool fitted = p.planes == "samples";  // the walls as particles (plane_fit.h)
+    const bool fitted = p.planes == WallGeometry::Samples;  // the walls as particles (plane_fit.h)
     const BoundaryView wall = ctx.boundary;
     const CubicSpline kernel = ctx.kernel;
     parallelFor(ctx.backend, "becker2009.direct_forcing", f.n, SPH_LAMBDA(int i) {

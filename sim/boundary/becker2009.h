@@ -17,8 +17,6 @@
 
 namespace orilla {
 
-enum class BeckerDensity : int { KernelFraction, Shepard };
-
 struct Becker2009Terms {
     BeckerDensity mode = BeckerDensity::KernelFraction;
     bool solverContact = false;

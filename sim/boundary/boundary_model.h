@@ -62,9 +62,8 @@ struct StepContext {
 // How a model's per-particle wall fields (FluidView::pWall, rhoWall, written by restrict and
 // carried through the sort) enter the next step's pressure solve (method.md, eqs. 20 and 22).
 struct WallCoupling {
-    enum class Pressure { None, Neighbours, Increment, Replace };
     bool usesWallFields = false;  // allocate pWall, rhoWall, wallFlags
-    Pressure pressure = Pressure::None;
+    PressureConsumer pressure = PressureConsumer::Off;  // boundary.perea_cordero.pressure_restriction
     bool carryDensity = false;    // rho' starts the first PCISPH density evaluation
 };
 

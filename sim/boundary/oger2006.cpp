@@ -21,7 +21,7 @@ public:
         m_nearest.setBackend(backend);
         m_fitted.setBackend(backend);
     }
-    bool fittedPlanes() const { return m_scene.boundary.oger2006.planes == "samples"; }
+    bool fittedPlanes() const { return m_scene.boundary.oger2006.planes == WallGeometry::Samples; }
     void prepare(Backend backend, const FluidView& f, const GridView& fluidGrid,
                  const BoundaryView& wall) override {
         m_fluid = f;
@@ -58,7 +58,7 @@ public:
         if (fittedPlanes()) t.ghosts.fitted = m_fitted.data();
         t.v = m_fluid.v;
         t.rho = m_fluid.rho;
-        t.noSlip = p.slip == "no_slip";
+        t.noSlip = p.slip == GhostSlip::NoSlip;
         t.alpha = p.alpha;
         t.soundSpeed = m_soundSpeed;
         return t;

@@ -26,53 +26,37 @@ const char* const kMetricNames[kWallFlagCount] = {
 ContourConfig makeConfig(const SceneDesc& s, float particleRadius) {
     const PereaCorderoParams& p = s.boundary.pereaCordero;
     ContourConfig c;
-    c.thetaOnly = p.interactionTest == "theta_only";
+    c.thetaOnly = p.interactionTest == InteractionTest::ThetaOnly;
     c.thetaContact = p.thetaContact;
     c.thetaMin = p.thetaMin;
     const float rc = s.boundary.radiusFactor * particleRadius, delta = p.delta * particleRadius;
     c.lambda = particleRadius + rc + delta;
     c.contactBand = p.contactBand * particleRadius;
-    c.hitRadius = p.collisionRadius == "lambda" ? c.lambda : rc + delta;
-    c.slip = p.slipForm == "per_k" ? SlipForm::PerK
-             : p.slipForm == "as_printed" ? SlipForm::AsPrinted : SlipForm::MeanNormal;
-    c.slipInteracting = p.slipSet == "interacting";
-    c.estimate = p.velocityEstimate == "shepard" ? VelocityEstimate::Shepard
-                 : p.velocityEstimate == "as_printed" ? VelocityEstimate::AsPrinted
-                                                      : VelocityEstimate::Free;
+    c.hitRadius = p.collisionRadius == CollisionRadius::Lambda ? c.lambda : rc + delta;
+    c.slip = p.slipForm;
+    c.slipInteracting = p.slipSet == SlipSet::Interacting;
+    c.estimate = p.velocityEstimate;
     c.alphaRobin = !p.alpha.has_value();
     c.alphaConstant = p.alpha.value_or(0.f);
     c.alphaMax = p.alphaMax;
     c.betaOverride = p.beta.value_or(-1.f);
-    c.position = p.positionForm == "advance_rate" ? PositionForm::AdvanceRate
-                 : p.positionForm == "off" ? PositionForm::Off : PositionForm::ContactProjection;
-    c.exactContact = p.contactSurface == "exact";
+    c.position = p.positionForm;
+    c.exactContact = p.contactSurface == WallGeometry::Exact;
     c.eq20Dt = p.eq20Dt;
-    c.eq20AlongGradient = p.eq20Form == "along_gradient";
-    c.pressure = p.pressureRestriction == "neighbours" ? PressureConsumer::Neighbours
-                 : p.pressureRestriction == "increment" ? PressureConsumer::Increment
-                 : p.pressureRestriction == "replace" ? PressureConsumer::Replace
-                                                      : PressureConsumer::Off;
-    c.density = p.densityRestriction == "carry" ? DensityConsumer::Carry
-                : p.densityRestriction == "off" ? DensityConsumer::Off : DensityConsumer::OutputOnly;
+    c.eq20AlongGradient = p.eq20Form == Eq20Form::AlongGradient;
+    c.pressure = p.pressureRestriction;
+    c.density = p.densityRestriction;
     c.collisionPass = p.collisionPass;
     c.cornerPasses = p.cornerPasses;
     // Modak-Sotelino: x_{n+1} = x_n + dt v_n + dt^2/2 alpha with alpha = (v_{n+1} - v_n)/dt, so a
     // change dv of the end velocity moves the end position by dt dv / 2.
-    c.positionGain = s.integrator.type == "modak_sotelino" ? 0.5f : 1.f;
+    c.positionGain = s.integrator.type == IntegratorType::ModakSotelino ? 0.5f : 1.f;
     c.eta = s.solver.eta;
-    c.wallDensity = p.wallDensity == "renormalise"     ? WallDensity::Renormalise
-                    : p.wallDensity == "calibrated_fraction" ? WallDensity::CalibratedFraction
-                    : p.wallDensity == "sample_volume" ? WallDensity::SampleVolume
-                    : p.wallDensity == "none"          ? WallDensity::None
-                    : p.wallDensity == "ghost"         ? WallDensity::Ghost
-                                                       : WallDensity::KernelFraction;
-    c.wallForce = p.wallForce == "mirrored"      ? WallForce::Mirrored
-                  : p.wallForce == "hydrostatic" ? WallForce::Hydrostatic
-                  : p.wallForce == "ghost"       ? WallForce::Ghost
-                                                 : WallForce::None;
+    c.wallDensity = p.wallDensity;
+    c.wallForce = p.wallForce;
     c.wallForceRamp = p.wallForceRamp * s.fluid.spacing;
     // The prediction only matters to PCISPH; WCSPH has none.
-    c.solverContact = p.solverContact && s.solver.type == "pcisph";
+    c.solverContact = p.solverContact && s.solver.type == SolverType::Pcisph;
     for (const BoundaryDesc& b : s.boundaries)
         if (length2(b.velocity) > 0.f) c.movingWalls = true;
     return c;
@@ -148,10 +132,7 @@ public:
         const ContourConfig& c = m_config;
         WallCoupling w;
         w.usesWallFields = true;
-        w.pressure = c.pressure == PressureConsumer::Neighbours ? WallCoupling::Pressure::Neighbours
-                     : c.pressure == PressureConsumer::Increment ? WallCoupling::Pressure::Increment
-                     : c.pressure == PressureConsumer::Replace ? WallCoupling::Pressure::Replace
-                                                               : WallCoupling::Pressure::None;
+        w.pressure = c.pressure;
         w.carryDensity = c.density == DensityConsumer::Carry;
         return w;
     }

@@ -25,27 +25,10 @@
 
 namespace orilla {
 
-// The near-wall density treatment (docs/method.md, "Near-wall density"): the paper's samples
-// enter no fluid sum ("no es necesario utilizar [la densidad del contorno] en nuestra propuesta",
-// paper §4), so a particle next to a wall misses the wall's share of its kernel and the solver
-// packs the first layer against the wall until the truncated sum reaches rho0 (issue 10: a film
-// of 1.6 rows, an empty strip behind it). Our correction gives the wall that share back in the
-// density only; the wall still acts on velocities and positions through the restriction alone.
-enum class WallDensity : int {
-    None,            // the paper: fluid sum only
-    KernelFraction,  // rho = sum_j m W_ij + rho0 (1 - gamma), gamma from the exact geometry
-    CalibratedFraction,  // the same with the lattice calibration of WallFraction
-    Renormalise,     // rho = sum_j m W_ij / gamma
-    SampleVolume,    // rho = sum_j m W_ij + rho0 sum_k V_k W_ik over the contour samples
-    Ghost,           // rho = sum_j m W_ij + sum_g m W_ig over the fluid mirrored across the walls
-};
-
 // The kernel terms: no wall force ("the wall acts kinematically"); the density gets the wall's
-// share (WallDensity); the PCISPH prediction keeps particles at contact (solverContact), as the
-// restriction will: without it the prediction lets a first-layer particle sink into the wall
-// under its own pressure and its predicted density falls, so the solver never loads it.
-enum class WallForce : int { None, Mirrored, Hydrostatic, Ghost };
-
+// share (WallDensity, scene.h); the PCISPH prediction keeps particles at contact (solverContact),
+// as the restriction will: without it the prediction lets a first-layer particle sink into the
+// wall under its own pressure and its predicted density falls, so the solver never loads it.
 struct PereaCorderoTerms {
     WallDensity mode = WallDensity::None;
     WallForce force = WallForce::None;
@@ -138,12 +121,6 @@ enum WallFlag : uint32_t {
 };
 static_assert((kWallInteracting | kWallCollision) == kWallRestricted, "the renderer reads these as 'restricted'");
 constexpr int kWallFlagCount = 11;  // bits 0..10 above, one metrics.csv column each
-
-enum class SlipForm : int { MeanNormal, PerK, AsPrinted };
-enum class VelocityEstimate : int { Free, Shepard, AsPrinted };
-enum class PositionForm : int { ContactProjection, AdvanceRate, Off };
-enum class PressureConsumer : int { Off, Neighbours, Increment, Replace };
-enum class DensityConsumer : int { OutputOnly, Carry, Off };
 
 // Per-boundary condition of eqs. 10-15 (indexed by boundary id).
 struct WallCondition {

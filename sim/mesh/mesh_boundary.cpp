@@ -10,8 +10,11 @@
 namespace orilla::mesh {
 
 bool isTwoSided(const BoundaryDesc& d, const MeshReport& r) {
-    if (d.sides == "two") return true;
-    if (d.sides == "one") return false;
+    switch (d.sides) {
+        case MeshSides::Two: return true;
+        case MeshSides::One: return false;
+        case MeshSides::Auto: break;
+    }
     return r.boundaryEdges > 0;
 }
 
@@ -29,7 +32,7 @@ MeshBoundary buildMeshBoundary(const BoundaryDesc& d, float spacing, float offse
     b.offset = b.twoSided ? 0.f : offset;
     DistanceOptions dopt;
     dopt.twoSided = b.twoSided;
-    dopt.obstacle = d.orientation == "outside";
+    dopt.obstacle = d.orientation == Orientation::Outside;
     dopt.exactBand = exactBand;
     dopt.cellHint = spacing;
     b.distance = buildDistance(b.mesh->mesh, dopt);

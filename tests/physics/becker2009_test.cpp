@@ -24,9 +24,9 @@ SceneDesc baseScene(int dimension, float dt, bool gravity) {
     s.fluid.spacing = kSpacing;
     if (!gravity) s.fluid.gravity = Vec3{};
     s.solver.soundSpeed = 20.f;
-    s.time.step = "fixed";
+    s.time.step = TimeStep::Fixed;
     s.time.dt = dt;
-    s.boundary.method = "becker2009";
+    s.boundary.method = BoundaryMethod::Becker2009;
     s.limits.maxSpeedFactor = 100.f;  // 144 m/s is 7 c0: a shot, not a divergence
     s.limits.maxLostFraction = 1.f;   // a crushed blob may splash out of the domain
     return s;
@@ -38,7 +38,7 @@ TEST(Becker2009Shots, ParticlesAtThreeSupportsPerStepStopAtAFloorAndAThinPlate) 
     // taken at the segment's first point within the support, so a step that starts far above the
     // plate and ends below it is still caught; with the exact planes and with those fitted to
     // the samples.
-    for (const char* planes : {"exact", "samples"})
+    for (WallGeometry planes : {WallGeometry::Exact, WallGeometry::Samples})
     for (int dim : {2, 3})
         for (bool plate : {false, true})
             for (float deg : {0.f, 45.f}) {
@@ -53,10 +53,10 @@ TEST(Becker2009Shots, ParticlesAtThreeSupportsPerStepStopAtAFloorAndAThinPlate) 
                     test::boxBlock(Box{lo, lo + Vec3{side, dim == 3 ? side : 0.f, side}}, v));
                 if (plate)
                     s.boundaries.push_back(test::boxWall("plate", Box{Vec3{-1.f, -1.f, -kSpacing}, Vec3{1.f, 1.f, 0.f}},
-                                                {"-x", "+x", "-y", "+y", "-z", "+z"}, "outside"));
+                                                {"-x", "+x", "-y", "+y", "-z", "+z"}, Orientation::Outside));
                 else
                     s.boundaries.push_back(test::boxWall("floor", Box{Vec3{-1.f, -1.f, 0.f}, Vec3{1.f, 1.f, 1.f}},
-                                                {"-z"}, "inside"));
+                                                {"-z"}, Orientation::Inside));
                 s.domain = Box{Vec3{-1.1f, -1.1f, -0.5f}, Vec3{1.1f, 1.1f, 1.1f}};
                 Simulation sim(s, Backend::Cpu);
                 long worst = 0;
@@ -67,8 +67,8 @@ TEST(Becker2009Shots, ParticlesAtThreeSupportsPerStepStopAtAFloorAndAThinPlate) 
                     contacts += sim.stats().modelMetrics[0];  // becker_contacts
                 }
                 std::printf("  planes %s, %d-D, %s, %g deg, %d particles at %.0f m/s: max penetrating %ld\n",
-                            planes, dim, plate ? "plate" : "floor", deg, sim.fluidCount(), speed, worst);
-                EXPECT_EQ(worst, 0) << planes << " " << dim << "-D " << (plate ? "plate " : "floor ") << deg << " deg";
+                            enumName(planes), dim, plate ? "plate" : "floor", deg, sim.fluidCount(), speed, worst);
+                EXPECT_EQ(worst, 0) << enumName(planes) << " " << dim << "-D " << (plate ? "plate " : "floor ") << deg << " deg";
                 EXPECT_GT(contacts, 0) << "the direct forcing never fired";
             }
 }
@@ -84,7 +84,7 @@ TEST(Becker2009Contact, RestitutionAndSlipScaleTheNormalAndTangentialVelocity) {
             const Vec3 v{0.3f, 0.f, -1.f};
             const float z = kRf + 0.5f * 1.f * s.time.dt;  // half a step above contact
             s.fluidBlocks.push_back(test::boxBlock(Box{Vec3{0.f, 0.f, z - kRf}, Vec3{kSpacing, 0.f, z + kRf}}, v));
-            s.boundaries.push_back(test::boxWall("floor", Box{Vec3{-1.f, 0.f, 0.f}, Vec3{1.f, 0.f, 1.f}}, {"-z"}, "inside"));
+            s.boundaries.push_back(test::boxWall("floor", Box{Vec3{-1.f, 0.f, 0.f}, Vec3{1.f, 0.f, 1.f}}, {"-z"}, Orientation::Inside));
             s.domain = Box{Vec3{-1.1f, 0.f, -0.5f}, Vec3{1.1f, 0.f, 1.1f}};
             Simulation sim(s, Backend::Cpu);
             ASSERT_EQ(sim.fluidCount(), 1);

@@ -63,7 +63,7 @@ TankResult runTank(const std::vector<std::string>& overrides) {
         const std::vector<double> v = probes.sample(sim);
         for (size_t i = 0; i < v.size(); ++i) {
             const ProbeDesc& p = scene.probes[i];
-            if (p.type == "height") surfaceSum += v[i];
+            if (p.type == ProbeType::Height) surfaceSum += v[i];
             else if (std::isfinite(v[i])) sum[p.position.z] += v[i];
         }
         ++samples;

@@ -53,7 +53,7 @@ long checkSurgeFront(const std::vector<std::string>& overrides, bool bands = tru
     const ProbeSet probes(scene);
     const double a = 0.05715, scale = std::sqrt(2 * 9.81 / a);
     size_t front = 0;
-    while (scene.probes[front].type != "surge_front") ++front;
+    while (scene.probes[front].type != ProbeType::SurgeFront) ++front;
     Curve simulated;
     long maxPenetrating = 0;
     while (sim.time() < scene.time.duration) {

@@ -93,23 +93,23 @@ TankProfile runTank(const std::vector<std::string>& overrides, const std::string
     for (float z : {dp, 2 * dp, 0.03f, 0.06f, 0.09f, 0.12f, 0.15f, 0.18f, 0.21f, 0.24f, 0.27f, H - 3 * dp}) {
         ProbeDesc p;
         p.name = "p" + std::to_string(z);
-        p.type = "pressure";
+        p.type = ProbeType::Pressure;
         p.position = Vec3{0.3f, yc, z};
         scene.probes.push_back(p);
     }
     ProbeDesc wall;
     wall.name = "wall_floor";
-    wall.type = "wall_pressure";
+    wall.type = ProbeType::WallPressure;
     wall.position = Vec3{0.3f, yc, 0.f};
     scene.probes.push_back(wall);
     ProbeDesc gauge;
     gauge.name = "surface";
-    gauge.type = "height";
+    gauge.type = ProbeType::Height;
     gauge.position = Vec3{0.3f, yc, 0.f};
     scene.probes.push_back(gauge);
     ProbeDesc floor;
     floor.name = "floor";
-    floor.type = "wall_profile";
+    floor.type = ProbeType::WallProfile;
     floor.position = Vec3{0.3f, yc, 0.f};
     // In 3-D the slab is 10 dp deep: the patch keeps 2 dp from its y walls, so that the
     // profile's n0 normalisation (a full patch) holds.
@@ -160,9 +160,9 @@ TankProfile runTank(const std::vector<std::string>& overrides, const std::string
         const std::vector<double> v = probes.sample(sim);
         for (size_t i = 0; i < v.size(); ++i) {
             const ProbeDesc& p = scene.probes[i];
-            if (p.type == "pressure") sum[p.position.z] += v[i];
-            else if (p.type == "height") surface += v[i];
-            else if (p.type == "wall_pressure") wallSum += v[i];
+            if (p.type == ProbeType::Pressure) sum[p.position.z] += v[i];
+            else if (p.type == ProbeType::Height) surface += v[i];
+            else if (p.type == ProbeType::WallPressure) wallSum += v[i];
         }
         ++samples;
     }

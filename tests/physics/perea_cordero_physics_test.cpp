@@ -29,9 +29,9 @@ SceneDesc baseScene(float dt, bool gravity = true) {
     s.fluid.spacing = kSpacing;
     if (!gravity) s.fluid.gravity = Vec3{};
     s.solver.soundSpeed = 20.f;
-    s.time.step = "fixed";
+    s.time.step = TimeStep::Fixed;
     s.time.dt = dt;
-    s.boundary.method = "perea_cordero";
+    s.boundary.method = BoundaryMethod::PereaCordero;
     return s;
 }
 
@@ -64,7 +64,7 @@ float worstStartHeight(float stepLength) {
     return -2.05f * kRf + 1.1f * 2.4f * kSpacing + stepLength;
 }
 
-class Consumers : public ::testing::TestWithParam<const char*> {};
+class Consumers : public ::testing::TestWithParam<PressureConsumer> {};
 
 }  // namespace
 
@@ -105,7 +105,7 @@ TEST_P(Consumers, FreeSlipSliderKeepsItsSpeedAtContact) {
     for (int i = 0; i < n; ++i) vx += st.v[i].x / n;
     std::printf("  %s: mean v_x after 2000 steps %.4f m/s; bottom row %.3f .. %.3f R_f from the nearest "
                 "centre, %.3f .. %.3f R_f above the centres' plane (lambda = 3.05 R_f)\n",
-                GetParam(), vx, minGap / kRf, maxGap / kRf, minHeight / kRf, maxHeight / kRf);
+                enumName(GetParam()), vx, minGap / kRf, maxGap / kRf, minHeight / kRf, maxHeight / kRf);
     EXPECT_NEAR(vx, 1.0, 0.01);
     EXPECT_GE(minGap, kLambda - 0.01f * kRf);
     EXPECT_GE(minHeight, kLambda - 0.01f * kRf - 0.15f * kRf) << "deeper than the dip between samples";
@@ -134,14 +134,16 @@ TEST_P(Consumers, CornerBoxStaysStable) {
         if (step >= 800) late = std::max(late, k);
     }
     std::printf("  %s: peak kinetic energy first 400 steps %.4g J, last 400 %.4g J, first-layer gap %.2f R_f\n",
-                GetParam(), early, late, sim.stats().firstLayerGap);
+                enumName(GetParam()), early, late, sim.stats().firstLayerGap);
     EXPECT_EQ(r.maxPenetrating, 0);
     EXPECT_EQ(r.maxLost, 0);
     EXPECT_LT(late, early);
 }
 
-INSTANTIATE_TEST_SUITE_P(PereaCordero, Consumers, ::testing::Values("off", "neighbours", "increment"),
-                         [](const auto& info) { return std::string(info.param); });
+INSTANTIATE_TEST_SUITE_P(PereaCordero, Consumers,
+                         ::testing::Values(PressureConsumer::Off, PressureConsumer::Neighbours,
+                                           PressureConsumer::Increment),
+                         [](const auto& info) { return std::string(enumName(info.param)); });
 
 TEST(PereaCorderoShots, ParticleAndBlobAtThreeSupportsPerStepDoNotTunnel) {
     // Shot straight and at 45 degrees into a floor one sample thick at 3 support radii per step:
@@ -188,7 +190,7 @@ TEST(PereaCorderoShots, WithoutTheCollisionPassAFastParticleTunnels) {
     // printed; method.md: "Without this pass a particle moving 3 h per step tunnels"). The
     // exact-surface projection (the default) sees a particle behind a box face (phi < 0) and
     // brings it back even without the pass.
-    for (const char* contact : {"samples", "exact"}) {
+    for (WallGeometry contact : {WallGeometry::Samples, WallGeometry::Exact}) {
         SceneDesc s = baseScene(1e-3f, false);
         s.limits.maxSpeedFactor = 100.f;
         s.limits.maxLostFraction = 1.f;
@@ -202,7 +204,7 @@ TEST(PereaCorderoShots, WithoutTheCollisionPassAFastParticleTunnels) {
         s.domain = Box{Vec3{-1.1f, 0.f, -1.5f}, Vec3{1.1f, 0.f, 1.1f}};
         Simulation sim(s, Backend::Cpu);
         const RunSummary r = runSteps(sim, 12);
-        if (std::string(contact) == "samples") EXPECT_GT(r.maxPenetrating, 0);
+        if (contact == WallGeometry::Samples) EXPECT_GT(r.maxPenetrating, 0);
         else EXPECT_EQ(r.maxPenetrating, 0);
     }
 }
@@ -240,7 +242,7 @@ TEST(PereaCorderoWalls, MovingPistonPushesThroughTheRelativeVelocity) {
     const float U = 0.5f;
     s.fluidBlocks.push_back(test::boxBlock(Box{Vec3{0.1f, 0.f, 0.f}, Vec3{0.3f, 0.f, 0.1f}}, Vec3{}));
     BoundaryDesc piston = boxWall("piston", Box{Vec3{0.f, 0.f, -0.05f}, Vec3{0.1f - 2 * kRf, 0.f, 0.15f}},
-                                  {"-x", "+x", "-z", "+z"}, "outside");
+                                  {"-x", "+x", "-z", "+z"}, Orientation::Outside);
     piston.velocity = Vec3{U, 0.f, 0.f};
     s.boundaries.push_back(piston);
     s.domain = Box{Vec3{-0.1f, 0.f, -0.2f}, Vec3{0.8f, 0.f, 0.3f}};

@@ -20,7 +20,7 @@ using namespace orilla;
 
 namespace {
 
-ProbeDesc probe(const std::string& name, const std::string& type, Vec3 at, Vec3 normal = {}, float halfWidth = 0) {
+ProbeDesc probe(const std::string& name, ProbeType type, Vec3 at, Vec3 normal = {}, float halfWidth = 0) {
     ProbeDesc p;
     p.name = name, p.type = type, p.position = at, p.normal = normal, p.halfWidth = halfWidth;
     return p;
@@ -29,11 +29,11 @@ ProbeDesc probe(const std::string& name, const std::string& type, Vec3 at, Vec3 
 TEST(WallForce, IntegratesTheWallSensorOverItsPatch) {
     SceneDesc s = loadScene(test::sourcePath("assets/scenes/validation/hydrostatic_2d.json"),
                             {"fluid.spacing=0.015", "boundary.method=perea_cordero"});
-    s.probes = {probe("dry", "wall_force", {0.f, 0.f, 0.4f}, {1, 0, 0}, 0.02f),
-                probe("floor_mid", "wall_force", {0.3f, 0.f, 0.f}, {0, 0, 1}, 0.1f),
-                probe("sensor_mid", "wall_pressure", {0.3f, 0.f, 0.f}, {0, 0, 1}),
-                probe("side", "wall_force", {0.f, 0.f, 0.2f}, {1, 0, 0}, 0.2f),  // z 0 to 0.4: the whole wetted wall
-                probe("surface", "height", {0.3f, 0.f, 0.f})};
+    s.probes = {probe("dry", ProbeType::WallForce, {0.f, 0.f, 0.4f}, {1, 0, 0}, 0.02f),
+                probe("floor_mid", ProbeType::WallForce, {0.3f, 0.f, 0.f}, {0, 0, 1}, 0.1f),
+                probe("sensor_mid", ProbeType::WallPressure, {0.3f, 0.f, 0.f}, {0, 0, 1}),
+                probe("side", ProbeType::WallForce, {0.f, 0.f, 0.2f}, {1, 0, 0}, 0.2f),  // z 0 to 0.4: the whole wetted wall
+                probe("surface", ProbeType::Height, {0.3f, 0.f, 0.f})};
     Simulation sim(s, Backend::Cpu);
     const ProbeSet probes(s);
     double sum[5] = {};

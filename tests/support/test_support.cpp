@@ -88,7 +88,7 @@ int interruptOrilla(const std::string& args, const std::string& readyFile, std::
 }
 
 BoundaryDesc boxWall(const std::string& name, Box box, std::vector<std::string> faces,
-                     const std::string& orientation) {
+                     Orientation orientation) {
     BoundaryDesc b;
     b.name = name;
     b.box = box;

@@ -23,6 +23,6 @@ int interruptOrilla(const std::string& args, const std::string& readyFile, std::
 FluidBlock boxBlock(const Box& box, Vec3 velocity = Vec3{});
 // A box boundary with the given wall faces ("-z", ...); orientation inside (a container) or outside.
 BoundaryDesc boxWall(const std::string& name, Box box, std::vector<std::string> faces,
-                     const std::string& orientation = "inside");
+                     Orientation orientation = Orientation::Inside);
 
 }  // namespace orilla::test

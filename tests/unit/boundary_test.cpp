@@ -21,7 +21,7 @@ using namespace orilla;
 
 namespace {
 
-BoundaryDesc box(Vec3 lo, Vec3 hi, const char* orientation = "inside") {
+BoundaryDesc box(Vec3 lo, Vec3 hi, Orientation orientation = Orientation::Inside) {
     BoundaryDesc b;
     b.name = "b";
     b.box = Box{lo, hi};

@@ -484,9 +484,9 @@ TEST(MeshCache, StoresReusesAndSkips) {
     setCacheEnabled(true);
     writeObj(makeSphere(0.2f, 3), dir + "/s.obj");
     BoundaryDesc d;
-    d.type = "mesh";
+    d.type = BoundaryShape::Mesh;
     d.mesh = dir + "/s.obj";
-    d.orientation = "outside";
+    d.orientation = Orientation::Outside;
     const MeshBoundary a = buildMeshBoundary(d, 0.02f, 0.f, 0.08f);
     size_t files = 0;
     for (auto& e : fs::directory_iterator(dir + "/orilla/samples")) files += e.path().extension() == ".bin";

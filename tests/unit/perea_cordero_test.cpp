@@ -32,11 +32,11 @@ SceneDesc wallScene(int dimension, Vec3 blockMin, Vec3 blockMax, Vec3 velocity, 
     s.dimension = dimension;
     s.fluid.spacing = kSpacing;
     s.fluid.gravity = Vec3{0.f, 0.f, 0.f};
-    s.fluid.viscosity = "none";
+    s.fluid.viscosity = Viscosity::None;
     s.solver.soundSpeed = 20.f;
-    s.time.step = "fixed";
+    s.time.step = TimeStep::Fixed;
     s.time.dt = dt;
-    s.boundary.method = "perea_cordero";
+    s.boundary.method = BoundaryMethod::PereaCordero;
     BoundaryDesc floor;
     floor.name = "floor";
     floor.box = Box{Vec3{-0.3f, -0.3f, 0.f}, Vec3{0.3f, 0.3f, 0.5f}};
@@ -158,9 +158,9 @@ TEST(PereaCordero, PerSampleFormMatchesItsLatticeAverage) {
     const Vec3 v{speed * std::sin(a), 0.f, -speed * std::cos(a)};
     const Vec3 at{0.3f * kRf, 0.5f * kRf, lambda - 2.05f * kRf};
     SceneDesc s = oneParticle(3, at, v, dt);
-    s.boundary.pereaCordero.slipForm = "per_k";
+    s.boundary.pereaCordero.slipForm = SlipForm::PerK;
     s.boundary.pereaCordero.cornerPasses = 1;  // the per-k average alone
-    s.boundary.pereaCordero.positionForm = "off";
+    s.boundary.pereaCordero.positionForm = PositionForm::Off;
     s.boundary.pereaCordero.collisionPass = false;
     Simulation sim(s, Backend::Cpu);
     const SimState before = sim.state();
@@ -202,8 +202,8 @@ TEST(PereaCordero, WallPressureOfEq20AndItsTimeStepFactor) {
         s.boundary.pereaCordero.eq20Dt = withDt;
         // eq. 20 alone, on the paper's near-wall reading: the wall's share of the density and
         // its force would change v* before the restriction, so |dv| != 0.5.
-        s.boundary.pereaCordero.wallForce = "none";
-        s.boundary.pereaCordero.wallDensity = "none";
+        s.boundary.pereaCordero.wallForce = WallForce::None;
+        s.boundary.pereaCordero.wallDensity = WallDensity::None;
         s.boundary.pereaCordero.solverContact = false;
         Simulation sim(s, Backend::Cpu);
         const SimState st = sim.state();
@@ -254,25 +254,25 @@ TEST(PereaCordero, ReadingPresets) {
     const SceneDesc literal =
         loadScene(path, {"boundary.method=perea_cordero", "boundary.reading=paper_literal"});
     const PereaCorderoParams& p = literal.boundary.pereaCordero;
-    EXPECT_EQ(p.interactionTest, "theta_only");
-    EXPECT_EQ(p.slipForm, "as_printed");
-    EXPECT_EQ(p.slipSet, "interacting");
-    EXPECT_EQ(p.velocityEstimate, "as_printed");
-    EXPECT_EQ(p.positionForm, "advance_rate");
+    EXPECT_EQ(p.interactionTest, InteractionTest::ThetaOnly);
+    EXPECT_EQ(p.slipForm, SlipForm::AsPrinted);
+    EXPECT_EQ(p.slipSet, SlipSet::Interacting);
+    EXPECT_EQ(p.velocityEstimate, VelocityEstimate::AsPrinted);
+    EXPECT_EQ(p.positionForm, PositionForm::AdvanceRate);
     EXPECT_FALSE(p.eq20Dt);
-    EXPECT_EQ(p.pressureRestriction, "replace");
-    EXPECT_EQ(p.densityRestriction, "carry");
-    EXPECT_EQ(p.collisionRadius, "lambda");
+    EXPECT_EQ(p.pressureRestriction, PressureConsumer::Replace);
+    EXPECT_EQ(p.densityRestriction, DensityConsumer::Carry);
+    EXPECT_EQ(p.collisionRadius, CollisionRadius::Lambda);
     ASSERT_TRUE(literal.boundary.sampleOffset.has_value());
     EXPECT_EQ(*literal.boundary.sampleOffset, 0.f);
     // An explicit switch still wins over the preset.
     const SceneDesc mixed = loadScene(path, {"boundary.method=perea_cordero",
                                              "boundary.reading=paper_literal",
                                              "boundary.perea_cordero.pressure_restriction=off"});
-    EXPECT_EQ(mixed.boundary.pereaCordero.pressureRestriction, "off");
-    EXPECT_EQ(mixed.boundary.pereaCordero.slipForm, "as_printed");
+    EXPECT_EQ(mixed.boundary.pereaCordero.pressureRestriction, PressureConsumer::Off);
+    EXPECT_EQ(mixed.boundary.pereaCordero.slipForm, SlipForm::AsPrinted);
     const SceneDesc def = loadScene(path, {"boundary.method=perea_cordero"});
-    EXPECT_EQ(def.boundary.pereaCordero.slipForm, "mean_normal");
+    EXPECT_EQ(def.boundary.pereaCordero.slipForm, SlipForm::MeanNormal);
     EXPECT_FALSE(def.boundary.sampleOffset.has_value());
     // The other models have no other reading.
     EXPECT_THROW(loadScene(path, {"boundary.reading=paper_literal"}), Error);

@@ -50,9 +50,9 @@ TEST(SceneLoader, AcceptsEveryPreset) {
     }
     const SceneDesc dam = test::loadPreset("dam_break");
     EXPECT_EQ(dam.dimension, 3);
-    EXPECT_EQ(dam.boundary.method, "akinci2012");
+    EXPECT_EQ(dam.boundary.method, BoundaryMethod::Akinci2012);
     EXPECT_EQ(test::loadPreset("martin_moyce").dimension, 2);
-    EXPECT_EQ(test::loadPreset("paper").integrator.type, "modak_sotelino");
+    EXPECT_EQ(test::loadPreset("paper").integrator.type, IntegratorType::ModakSotelino);
 }
 
 TEST(SceneLoader, MinimalSceneGetsTheDocumentedDefaults) {
@@ -60,7 +60,7 @@ TEST(SceneLoader, MinimalSceneGetsTheDocumentedDefaults) {
     const std::string path = test::tempDir("loader_min") + "/scene.json";
     std::ofstream(path) << kMinimal;
     const SceneDesc s = loadScene(path);
-    EXPECT_EQ(s.solver.type, "pcisph");
+    EXPECT_EQ(s.solver.type, SolverType::Pcisph);
     EXPECT_FLOAT_EQ(s.solver.eta, 0.01f);
     EXPECT_EQ(s.solver.minIterations, 3);
     EXPECT_EQ(s.solver.maxIterations, 100);
@@ -172,24 +172,72 @@ TEST(SceneLoader, DomainRoundTrips) {
     EXPECT_FLOAT_EQ(back.domain->max.z, 0.6f);
 }
 
-// A scene built in code is validated like a file (checkScene, called by Simulation): an unknown
-// choice is an error naming the parameter, never a model's silent default.
+// A scene built in code is validated like a file (checkScene, called by Simulation): a choice
+// without a name (only a cast makes one) or a missing one is an error naming the parameter, never
+// a model's silent default.
 TEST(SceneLoader, SceneBuiltInCodeIsValidatedLikeAFile) {
     SceneDesc s = test::loadPreset("hydrostatic");
     EXPECT_NO_THROW(checkScene(s));
-    s.solver.type = "pcisp";
+    s.solver.type = static_cast<SolverType>(7);
     try {
         Simulation sim(s, Backend::Cpu);
-        FAIL() << "a solver named 'pcisp' was accepted";
+        FAIL() << "a solver without a name was accepted";
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("/solver/type"), std::string::npos) << e.what();
     }
     s = test::loadPreset("hydrostatic");
-    s.boundary.pereaCordero.wallDensity = "mirror";  // not one of its choices
+    s.boundary.pereaCordero.wallDensity = static_cast<WallDensity>(-1);  // not one of its choices
     EXPECT_THROW(checkScene(s), Error);
+    s = test::loadPreset("hydrostatic");
+    s.probes.push_back(ProbeDesc{});  // no type
+    try {
+        checkScene(s);
+        FAIL() << "a probe without a type was accepted";
+    } catch (const Error& e) {
+        const std::string where = "/probes/" + std::to_string(s.probes.size() - 1) + "/type";
+        EXPECT_NE(std::string(e.what()).find(where), std::string::npos) << e.what();
+    }
     s = test::loadPreset("hydrostatic");
     s.solver.eta = -1;
     EXPECT_THROW(checkScene(s), Error);
+}
+
+// The table reads and writes every choice by the names of its enum (EnumNames, scene.h): each
+// name sets a value that is written back as the same name, and the choices are exactly the names.
+TEST(Params, ChoicesReadAndWriteTheirEnumsByName) {
+    SceneDesc scene;
+    FluidBlock block;
+    BoundaryDesc boundary;
+    ProbeDesc probe;
+    const std::pair<const ParamTable*, void*> tables[] = {{&sceneParamTable(), &scene},
+                                                          {&fluidBlockParamTable(), &block},
+                                                          {&boundaryParamTable(), &boundary},
+                                                          {&probeParamTable(), &probe}};
+    int choices = 0;
+    for (const auto& [table, object] : tables)
+        for (const ParamInfo& e : table->entries) {
+            if (e.kind != ParamKind::Choice) continue;
+            ASSERT_FALSE(e.choices.empty()) << e.key;
+            for (const std::string& name : e.choices) {
+                e.assign(object, Json(name), e.key);
+                EXPECT_EQ(e.get(object), Json(name)) << e.key;
+            }
+            EXPECT_THROW(e.assign(object, Json("no_such_choice"), e.key), Error) << e.key;
+            ++choices;
+        }
+    EXPECT_GE(choices, 30);
+    const ParamInfo* wall = sceneParamTable().find("boundary.perea_cordero.wall_density");
+    ASSERT_NE(wall, nullptr);
+    EXPECT_EQ(wall->choices, (std::vector<std::string>{"kernel_fraction", "calibrated_fraction",
+                                                       "renormalise", "sample_volume", "ghost", "none"}));
+    try {
+        wall->assign(&scene, Json("mirror"), "scene.json: /boundary/perea_cordero/wall_density");
+        FAIL() << "an unknown wall density was accepted";
+    } catch (const Error& e) {
+        EXPECT_EQ(std::string(e.what()),
+                  "scene.json: /boundary/perea_cordero/wall_density: unknown value 'mirror' (expected one "
+                  "of: kernel_fraction, calibrated_fraction, renormalise, sample_volume, ghost, none)");
+    }
 }
 
 }  // namespace
