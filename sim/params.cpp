@@ -96,16 +96,20 @@ double decimal(float v) {
     return std::strtod(std::string(buf, r.ptr).c_str(), nullptr);
 }
 
-// Builds entries from accessors returning a reference into the table's object type.
+// Builds entries from accessors returning a reference into the table's object type. Every entry
+// has a label and takes the current group.
 template <class Obj>
 struct Builder {
     ParamTable& table;
+    std::string group;
 
     template <class Access>
-    ParamInfo& entry(std::string key, ParamKind kind, Access access, std::string help,
-                     std::string unit) {
+    ParamInfo& entry(std::string key, std::string label, ParamKind kind, Access access,
+                     std::string help, std::string unit) {
         ParamInfo p;
         p.key = std::move(key);
+        p.group = group;
+        p.label = std::move(label);
         p.kind = kind;
         p.help = std::move(help);
         p.unit = std::move(unit);
@@ -162,9 +166,9 @@ struct Builder {
     }
 
     template <class Access>
-    ParamInfo& number(std::string key, Access a, double lo, double hi,
+    ParamInfo& number(std::string key, std::string label, Access a, double lo, double hi,
                       std::string unit, std::string help, bool loExclusive = false) {
-        ParamInfo& p = entry(std::move(key), ParamKind::Number, a, std::move(help),
+        ParamInfo& p = entry(std::move(key), std::move(label), ParamKind::Number, a, std::move(help),
                              std::move(unit));
         p.minValue = lo;
         p.maxValue = hi;
@@ -172,61 +176,62 @@ struct Builder {
         return p;
     }
     template <class Access>
-    ParamInfo& positive(std::string key, Access a, std::string unit, std::string help) {
-        return number(std::move(key), a, 0.0, std::numeric_limits<double>::infinity(),
+    ParamInfo& positive(std::string key, std::string label, Access a, std::string unit, std::string help) {
+        return number(std::move(key), std::move(label), a, 0.0, std::numeric_limits<double>::infinity(),
                       std::move(unit), std::move(help), true);
     }
     template <class Access>
-    ParamInfo& integer(std::string key, Access a, double lo, double hi,
+    ParamInfo& integer(std::string key, std::string label, Access a, double lo, double hi,
                        std::string help) {
-        ParamInfo& p = entry(std::move(key), ParamKind::Integer, a, std::move(help), "");
+        ParamInfo& p = entry(std::move(key), std::move(label), ParamKind::Integer, a, std::move(help), "");
         p.minValue = lo;
         p.maxValue = hi;
         return p;
     }
     // A choice enum (or a required one, std::optional<E>): the choices are its EnumNames.
     template <class Access>
-    ParamInfo& choice(std::string key, Access a, std::string help) {
+    ParamInfo& choice(std::string key, std::string label, Access a, std::string help) {
         using T = std::decay_t<decltype(a(std::declval<Obj&>()))>;
         using E = std::conditional_t<std::is_enum_v<T>, T, typename OptionalOf<T>::type>;
         static_assert(std::is_enum_v<E>, "a choice is an enum with EnumNames (scene.h)");
-        ParamInfo& p = entry(std::move(key), ParamKind::Choice, a, std::move(help), "");
+        ParamInfo& p = entry(std::move(key), std::move(label), ParamKind::Choice, a, std::move(help), "");
         for (const EnumName<E>& n : EnumNames<E>::list) p.choices.push_back(n.name);
         return p;
     }
     // A list of distinct strings out of `choices`.
     template <class Access>
-    ParamInfo& choiceList(std::string key, Access a, std::vector<std::string> choices,
+    ParamInfo& choiceList(std::string key, std::string label, Access a, std::vector<std::string> choices,
                           std::string help) {
-        ParamInfo& p = entry(std::move(key), ParamKind::ChoiceList, a, std::move(help), "");
+        ParamInfo& p = entry(std::move(key), std::move(label), ParamKind::ChoiceList, a, std::move(help), "");
         p.choices = std::move(choices);
         return p;
     }
     template <class Access>
-    ParamInfo& text(std::string key, Access a, std::string help) {
-        return entry(std::move(key), ParamKind::Text, a, std::move(help), "");
+    ParamInfo& text(std::string key, std::string label, Access a, std::string help) {
+        return entry(std::move(key), std::move(label), ParamKind::Text, a, std::move(help), "");
     }
     template <class Access>
-    ParamInfo& vec3(std::string key, Access a, std::string unit, std::string help) {
-        return entry(std::move(key), ParamKind::Vector3, a, std::move(help),
+    ParamInfo& vec3(std::string key, std::string label, Access a, std::string unit, std::string help) {
+        return entry(std::move(key), std::move(label), ParamKind::Vector3, a, std::move(help),
                      std::move(unit));
     }
     // The transform.* keys of a mesh (boundaries and fluid blocks alike).
     template <class Access>
     void meshTransform(Access transform) {
-        vec3("transform.scale", [transform](Obj& o) -> auto& { return transform(o).scale; }, "",
-             "mesh scale per axis");
-        vec3("transform.rotation", [transform](Obj& o) -> auto& { return transform(o).rotation; },
-             "deg", "mesh rotation about x, then y, then z");
-        vec3("transform.translation",
+        vec3("transform.scale", "Mesh scale", [transform](Obj& o) -> auto& { return transform(o).scale; },
+             "", "mesh scale per axis");
+        vec3("transform.rotation", "Mesh rotation",
+             [transform](Obj& o) -> auto& { return transform(o).rotation; }, "deg",
+             "mesh rotation about x, then y, then z");
+        vec3("transform.translation", "Mesh translation",
              [transform](Obj& o) -> auto& { return transform(o).translation; }, "m",
              "mesh translation (applied last)");
     }
     // A number, or a keyword standing for "not set" (an unset std::optional<float>).
     template <class Access>
-    ParamInfo& numberOr(std::string key, Access access, std::string word, double lo,
+    ParamInfo& numberOr(std::string key, std::string label, Access access, std::string word, double lo,
                         double hi, std::string unit, std::string help) {
-        ParamInfo& p = entry(std::move(key), ParamKind::NumberOrAuto, access,
+        ParamInfo& p = entry(std::move(key), std::move(label), ParamKind::NumberOrAuto, access,
                              std::move(help), std::move(unit));
         p.minValue = lo;
         p.maxValue = hi;
@@ -245,8 +250,8 @@ struct Builder {
         return p;
     }
     template <class Access>
-    ParamInfo& flag(std::string key, Access a, std::string help) {
-        return entry(std::move(key), ParamKind::Boolean, a, std::move(help), "");
+    ParamInfo& flag(std::string key, std::string label, Access a, std::string help) {
+        return entry(std::move(key), std::move(label), ParamKind::Boolean, a, std::move(help), "");
     }
 };
 
@@ -256,214 +261,242 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 ParamTable makeSceneTable() {
     ParamTable t;
-    Builder<SceneDesc> b{t};
-    b.text("name", ACCESS(SceneDesc, name), "scene name (output file names)");
-    b.text("description", ACCESS(SceneDesc, description), "free text");
-    b.integer("dimension", ACCESS(SceneDesc, dimension), 2, 3,
+    Builder<SceneDesc> b{t, "Scene"};
+    b.text("name", "Name", ACCESS(SceneDesc, name), "scene name (output file names)");
+    b.text("description", "Description", ACCESS(SceneDesc, description), "free text");
+    b.integer("dimension", "Dimension", ACCESS(SceneDesc, dimension), 2, 3,
               "2 (the x-z plane, y ignored) or 3");
 
-    b.positive("fluid.spacing", ACCESS(SceneDesc, fluid.spacing), "m",
+    b.group = "Fluid";
+    b.positive("fluid.spacing", "Spacing s", ACCESS(SceneDesc, fluid.spacing), "m",
                "fluid particle spacing s = 2 R_f");
-    b.positive("fluid.rest_density", ACCESS(SceneDesc, fluid.restDensity), "kg/m^3", "rho0");
-    b.number("fluid.support_factor", ACCESS(SceneDesc, fluid.supportFactor), 1.0, 6.0, "",
+    b.positive("fluid.rest_density", "Rest density ρ0", ACCESS(SceneDesc, fluid.restDensity), "kg/m^3",
+               "rho0");
+    b.number("fluid.support_factor", "Support factor", ACCESS(SceneDesc, fluid.supportFactor), 1.0, 6.0, "",
              "support radius in particle spacings (cubic spline)");
-    b.vec3("fluid.gravity", ACCESS(SceneDesc, fluid.gravity), "m/s^2", "gravity");
-    b.choice("fluid.viscosity", ACCESS(SceneDesc, fluid.viscosity),
+    b.vec3("fluid.gravity", "Gravity g", ACCESS(SceneDesc, fluid.gravity), "m/s^2", "gravity");
+    b.choice("fluid.viscosity", "Viscosity", ACCESS(SceneDesc, fluid.viscosity),
              "artificial: Monaghan's artificial viscosity; xsph: XSPH velocity smoothing");
-    b.number("fluid.viscosity_alpha", ACCESS(SceneDesc, fluid.viscosityAlpha), 0, 10, "",
+    b.number("fluid.viscosity_alpha", "Viscosity α", ACCESS(SceneDesc, fluid.viscosityAlpha), 0, 10, "",
              "Monaghan artificial-viscosity alpha");
-    b.number("fluid.xsph_epsilon", ACCESS(SceneDesc, fluid.xsphEpsilon), 0, 1, "",
+    b.number("fluid.xsph_epsilon", "XSPH ε", ACCESS(SceneDesc, fluid.xsphEpsilon), 0, 1, "",
              "XSPH velocity-smoothing factor");
-    b.number("fluid.reference_height", ACCESS(SceneDesc, fluid.referenceHeight), 0, kInf, "m",
-             "H for c0 = 10 sqrt(2 g H) and the PCISPH CFL floor; 0 = the fluid column height");
+    b.number("fluid.reference_height", "Reference height H", ACCESS(SceneDesc, fluid.referenceHeight), 0,
+             kInf, "m", "H for c0 = 10 sqrt(2 g H) and the PCISPH CFL floor; 0 = the fluid column height");
 
-    b.choice("solver.type", ACCESS(SceneDesc, solver.type), "pressure solver");
-    b.number("solver.eta", ACCESS(SceneDesc, solver.eta), 0, 1, "",
+    b.group = "Solver";
+    b.choice("solver.type", "Solver", ACCESS(SceneDesc, solver.type), "pressure solver");
+    b.number("solver.eta", "Target density error η", ACCESS(SceneDesc, solver.eta), 0, 1, "",
              "PCISPH target on the mean positive density error (fraction of rho0)", true);
-    b.integer("solver.min_iterations", ACCESS(SceneDesc, solver.minIterations), 1, 1000,
+    b.integer("solver.min_iterations", "Min iterations", ACCESS(SceneDesc, solver.minIterations), 1, 1000,
               "PCISPH minimum iterations");
-    b.integer("solver.max_iterations", ACCESS(SceneDesc, solver.maxIterations), 1, 1000,
+    b.integer("solver.max_iterations", "Max iterations", ACCESS(SceneDesc, solver.maxIterations), 1, 1000,
               "PCISPH maximum iterations");
-    b.number("solver.relaxation", ACCESS(SceneDesc, solver.relaxation), 0, 1, "",
+    b.number("solver.relaxation", "Relaxation", ACCESS(SceneDesc, solver.relaxation), 0, 1, "",
              "PCISPH: fraction of the delta correction applied per iteration", true);
-    b.number("solver.sound_speed", ACCESS(SceneDesc, solver.soundSpeed), 0, kInf, "m/s",
+    b.number("solver.sound_speed", "Sound speed c0", ACCESS(SceneDesc, solver.soundSpeed), 0, kInf, "m/s",
              "c0; 0 = 10 sqrt(2 g H)");
-    b.number("solver.gamma", ACCESS(SceneDesc, solver.gamma), 1, 10, "", "Tait EOS exponent");
-    b.flag("solver.clamp_negative_pressure", ACCESS(SceneDesc, solver.clampNegativePressure),
+    b.number("solver.gamma", "Tait exponent γ", ACCESS(SceneDesc, solver.gamma), 1, 10, "",
+             "Tait EOS exponent");
+    b.flag("solver.clamp_negative_pressure", "Clamp p ≥ 0", ACCESS(SceneDesc, solver.clampNegativePressure),
            "clamp p >= 0 (no tensile forces at the free surface)");
 
-    b.choice("search.cell_size", ACCESS(SceneDesc, search.cellSize),
+    b.group = "Neighbour search";
+    b.choice("search.cell_size", "Cell size", ACCESS(SceneDesc, search.cellSize),
              "grid cell edge: the support radius (27-cell walk), half of it (125-cell walk) or "
              "twice it (8-cell block); auto: half (the fastest on the CPU and the H100)");
-    b.flag("search.prune", ACCESS(SceneDesc, search.prune),
+    b.flag("search.prune", "Pruned walk", ACCESS(SceneDesc, search.prune),
            "skip the grid cells beyond the support radius (pruned walk)");
 
-    b.choice("integrator.type", ACCESS(SceneDesc, integrator.type), "time integrator");
-    b.positive("integrator.beta0", ACCESS(SceneDesc, integrator.beta0), "", "Modak-Sotelino beta0");
-    b.number("integrator.beta1", ACCESS(SceneDesc, integrator.beta1), 0, 2, "",
+    b.group = "Integrator";
+    b.choice("integrator.type", "Integrator", ACCESS(SceneDesc, integrator.type), "time integrator");
+    b.positive("integrator.beta0", "β0", ACCESS(SceneDesc, integrator.beta0), "", "Modak-Sotelino beta0");
+    b.number("integrator.beta1", "β1", ACCESS(SceneDesc, integrator.beta1), 0, 2, "",
              "Modak-Sotelino beta1 (velocity weight)");
-    b.number("integrator.beta2", ACCESS(SceneDesc, integrator.beta2), 0, 4, "",
+    b.number("integrator.beta2", "β2", ACCESS(SceneDesc, integrator.beta2), 0, 4, "",
              "Modak-Sotelino beta2 (displacement weight)");
 
-    b.choice("time.step", ACCESS(SceneDesc, time.step),
-             "fixed: dt; cfl: the CFL limit, at most dt");
-    b.positive("time.dt", ACCESS(SceneDesc, time.dt), "s", "the fixed step, or the largest step");
-    b.number("time.cfl", ACCESS(SceneDesc, time.cfl), 0, 2, "", "CFL factor", true);
-    b.positive("time.duration", ACCESS(SceneDesc, time.duration), "s", "simulated time");
-    b.choice("time.rejection", ACCESS(SceneDesc, time.rejection),
+    b.group = "Time step";
+    b.choice("time.step", "Step", ACCESS(SceneDesc, time.step), "fixed: dt; cfl: the CFL limit, at most dt");
+    b.positive("time.dt", "dt", ACCESS(SceneDesc, time.dt), "s", "the fixed step, or the largest step");
+    b.number("time.cfl", "CFL factor", ACCESS(SceneDesc, time.cfl), 0, 2, "", "CFL factor", true);
+    b.positive("time.duration", "Duration", ACCESS(SceneDesc, time.duration), "s", "simulated time");
+    b.choice("time.rejection", "Step rejection", ACCESS(SceneDesc, time.rejection),
              "redo a failing step at half the step (auto: on for cfl steps, off for fixed)");
-    b.integer("time.max_rejections", ACCESS(SceneDesc, time.maxRejections), 0, 20,
+    b.integer("time.max_rejections", "Max rejections", ACCESS(SceneDesc, time.maxRejections), 0, 20,
               "halvings allowed per step (the smallest step is dt / 2^N)");
-    b.positive("time.cfl_max", ACCESS(SceneDesc, time.cflMax), "",
+    b.positive("time.cfl_max", "Max CFL number", ACCESS(SceneDesc, time.cflMax), "",
                "rejection guard: max |v| dt / h_M at the end of the step");
-    b.positive("time.max_density_error", ACCESS(SceneDesc, time.maxDensityError), "",
+    b.positive("time.max_density_error", "Max density error", ACCESS(SceneDesc, time.maxDensityError), "",
                "rejection guard: max rho / rho0 - 1 of the pressure solve");
-    b.number("time.growth", ACCESS(SceneDesc, time.growth), 1, 10, "",
+    b.number("time.growth", "Step growth", ACCESS(SceneDesc, time.growth), 1, 10, "",
              "step growth per accepted step after a rejection");
 
-    b.number("damping.until", ACCESS(SceneDesc, damping.until), 0, kInf, "s",
+    b.group = "Damping";
+    b.number("damping.until", "Until", ACCESS(SceneDesc, damping.until), 0, kInf, "s",
              "damped settling phase ends at this time (0 = none)");
-    b.positive("damping.time_scale", ACCESS(SceneDesc, damping.timeScale), "s",
+    b.positive("damping.time_scale", "Time scale", ACCESS(SceneDesc, damping.timeScale), "s",
                "velocity decay time of the settling phase");
 
-    b.choice("boundary.method", ACCESS(SceneDesc, boundary.method),
+    b.group = "Boundary";
+    b.choice("boundary.method", "Method", ACCESS(SceneDesc, boundary.method),
              "boundary model: Akinci 2012 samples, the Perea-Cordero contour particles, Oger 2006 "
              "ghost particles, Becker 2009 direct forcing");
-    b.choice("boundary.reading", ACCESS(SceneDesc, boundary.reading),
+    b.choice("boundary.reading", "Reading", ACCESS(SceneDesc, boundary.reading),
              "reading of the method's paper: default (the stable reading of "
              "docs/method.md) or paper_literal (perea_cordero: the switches as printed)");
-    b.positive("boundary.spacing", ACCESS(SceneDesc, boundary.spacing), "R_f",
+    b.positive("boundary.spacing", "Sample spacing", ACCESS(SceneDesc, boundary.spacing), "R_f",
                "boundary sample spacing in units of R_f (printed: 1.9)");
-    b.positive("boundary.radius_factor", ACCESS(SceneDesc, boundary.radiusFactor), "R_f",
+    b.positive("boundary.radius_factor", "Sample radius R_c", ACCESS(SceneDesc, boundary.radiusFactor), "R_f",
                "boundary particle radius R_c in units of R_f");
     {
-        ParamInfo& p = b.entry("boundary.sample_offset", ParamKind::NumberOrAuto,
+        ParamInfo& p = b.entry("boundary.sample_offset", "Sample offset", ParamKind::NumberOrAuto,
                                ACCESS(SceneDesc, boundary.sampleOffset),
                                "samples lie this far behind the surface; auto = the method's",
                                "R_f");
         p.minValue = -10;
         p.maxValue = 10;
     }
-    b.number("boundary.akinci2012.viscosity", ACCESS(SceneDesc, boundary.akinci2012.viscosity), 0,
-             10, "", "Akinci boundary friction sigma (0 = free slip)");
-    b.choice("boundary.akinci2012.pressure", ACCESS(SceneDesc, boundary.akinci2012.pressure),
+
+    b.group = "Boundary: Akinci 2012";
+    b.number("boundary.akinci2012.viscosity", "Friction σ", ACCESS(SceneDesc, boundary.akinci2012.viscosity),
+             0, 10, "", "Akinci boundary friction sigma (0 = free slip)");
+    b.choice("boundary.akinci2012.pressure", "Pressure term", ACCESS(SceneDesc, boundary.akinci2012.pressure),
              "single: p_i/rho_i^2 as Akinci et al. 2012 print it; mirrored: p_k = p_i in the symmetric "
              "term (2 p_i/rho_i^2)");
 
-    b.choice("boundary.oger2006.slip", ACCESS(SceneDesc, boundary.oger2006.slip),
+    b.group = "Boundary: Oger 2006";
+    b.choice("boundary.oger2006.slip", "Ghost velocity", ACCESS(SceneDesc, boundary.oger2006.slip),
              "ghost velocity: the normal part mirrored (free slip) or 2 U_w - u_j (no slip)");
-    b.number("boundary.oger2006.alpha", ACCESS(SceneDesc, boundary.oger2006.alpha), 0, 10, "",
-             "Monaghan artificial-viscosity alpha of the fluid-ghost pairs");
-    b.flag("boundary.oger2006.hydrostatic", ACCESS(SceneDesc, boundary.oger2006.hydrostatic),
+    b.number("boundary.oger2006.alpha", "Ghost viscosity α", ACCESS(SceneDesc, boundary.oger2006.alpha), 0,
+             10, "", "Monaghan artificial-viscosity alpha of the fluid-ghost pairs");
+    b.flag("boundary.oger2006.hydrostatic", "Hydrostatic ghost pressure",
+           ACCESS(SceneDesc, boundary.oger2006.hydrostatic),
            "ghost pressure p_j + rho0 g.(x_G - x_j) (off: p_j)");
-    b.choice("boundary.oger2006.planes", ACCESS(SceneDesc, boundary.oger2006.planes),
-             "mirror planes: the exact geometry's, or least-squares fits to the boundary samples per surface");
+    b.choice("boundary.oger2006.planes", "Mirror planes", ACCESS(SceneDesc, boundary.oger2006.planes),
+             "mirror planes: the exact geometry's, or least-squares fits to the boundary samples per "
+             "surface");
 
-    b.choice("boundary.becker2009.density", ACCESS(SceneDesc, boundary.becker2009.density),
+    b.group = "Boundary: Becker 2009";
+    b.choice("boundary.becker2009.density", "Near-wall density",
+             ACCESS(SceneDesc, boundary.becker2009.density),
              "near-wall density: the fluid sum over the kernel's fluid fraction, or the published "
              "Shepard form sum m W / sum (m / rho_j) W");
-    b.number("boundary.becker2009.restitution", ACCESS(SceneDesc, boundary.becker2009.restitution),
-             0, 1, "", "coefficient of restitution eps (0: inelastic)");
-    b.number("boundary.becker2009.slip", ACCESS(SceneDesc, boundary.becker2009.slip), 0, 1, "",
+    b.number("boundary.becker2009.restitution", "Restitution ε",
+             ACCESS(SceneDesc, boundary.becker2009.restitution), 0, 1, "",
+             "coefficient of restitution eps (0: inelastic)");
+    b.number("boundary.becker2009.slip", "Slip c_slip", ACCESS(SceneDesc, boundary.becker2009.slip), 0, 1, "",
              "coefficient of slip: the tangential velocity kept at contact (1: free slip)");
-    b.integer("boundary.becker2009.max_iterations", ACCESS(SceneDesc, boundary.becker2009.maxIterations),
-              1, 10, "detection passes of the direct forcing's predictor-corrector");
-    b.flag("boundary.becker2009.solver_contact", ACCESS(SceneDesc, boundary.becker2009.solverContact),
+    b.integer("boundary.becker2009.max_iterations", "Detection passes",
+              ACCESS(SceneDesc, boundary.becker2009.maxIterations), 1, 10,
+              "detection passes of the direct forcing's predictor-corrector");
+    b.flag("boundary.becker2009.solver_contact", "Solver contact",
+           ACCESS(SceneDesc, boundary.becker2009.solverContact),
            "the PCISPH prediction holds particles at the contact distance");
-    b.choice("boundary.becker2009.planes", ACCESS(SceneDesc, boundary.becker2009.planes),
-             "contact planes: the exact geometry's, or least-squares fits to the boundary samples per surface");
+    b.choice("boundary.becker2009.planes", "Contact planes", ACCESS(SceneDesc, boundary.becker2009.planes),
+             "contact planes: the exact geometry's, or least-squares fits to the boundary samples per "
+             "surface");
 
     // Perea-Cordero switches (docs/scene-format.md, "boundary.perea_cordero"; docs/method.md).
+    b.group = "Boundary: Perea-Cordero";
 #define PC(field) ACCESS(SceneDesc, boundary.pereaCordero.field)
-    b.choice("boundary.perea_cordero.interaction_test", PC(interactionTest),
+    b.choice("boundary.perea_cordero.interaction_test", "Interaction test", PC(interactionTest),
              "eq. 1: approach and contact within the step, or theta >= theta_min within h (printed)");
-    b.number("boundary.perea_cordero.theta_contact", PC(thetaContact), -1, 1, "",
+    b.number("boundary.perea_cordero.theta_contact", "θ_contact", PC(thetaContact), -1, 1, "",
              "cos of the widest approach angle of the contact test (0 = any approach)");
-    b.number("boundary.perea_cordero.theta_min", PC(thetaMin), -1, 1, "",
+    b.number("boundary.perea_cordero.theta_min", "θ_min", PC(thetaMin), -1, 1, "",
              "cos theta_min of eq. 1 (theta_only, K'_i, corner passes)");
-    b.number("boundary.perea_cordero.delta", PC(delta), 0, 1, "R_f",
+    b.number("boundary.perea_cordero.delta", "δ", PC(delta), 0, 1, "R_f",
              "contact thickness; lambda = R_f + R_c + delta");
-    b.number("boundary.perea_cordero.contact_band", PC(contactBand), 0, 2, "R_f",
+    b.number("boundary.perea_cordero.contact_band", "Contact band", PC(contactBand), 0, 2, "R_f",
              "contact layer beyond lambda whose particles get the wall's tangential condition "
              "(beta) without reaching contact: the wall force holds the first layer just off it");
-    b.choice("boundary.perea_cordero.slip_form", PC(slipForm),
+    b.choice("boundary.perea_cordero.slip_form", "Slip form", PC(slipForm),
              "eqs. 2-9: one normal from the boundary neighbours, per-sample projections (eq. 8), "
              "or eq. 8 with its printed prefactor");
-    b.choice("boundary.perea_cordero.slip_set", PC(slipSet),
+    b.choice("boundary.perea_cordero.slip_set", "Slip set", PC(slipSet),
              "samples of the slip term: all within h, or K'_i");
-    b.choice("boundary.perea_cordero.velocity_estimate", PC(velocityEstimate),
+    b.choice("boundary.perea_cordero.velocity_estimate", "Velocity estimate", PC(velocityEstimate),
              "velocity the restriction acts on: v*, its Shepard average, or printed eq. 6");
-    b.numberOr("boundary.perea_cordero.alpha", PC(alpha), "robin", 0, 1e6, "",
+    b.numberOr("boundary.perea_cordero.alpha", "α", PC(alpha), "robin", 0, 1e6, "",
                "normal factor: robin (eqs. 10-15 from each boundary's bc) or a constant");
-    b.number("boundary.perea_cordero.alpha_max", PC(alphaMax), 0, 1e6, "", "clamp of alpha");
-    b.numberOr("boundary.perea_cordero.beta", PC(beta), "per_boundary", 0, 1, "",
+    b.number("boundary.perea_cordero.alpha_max", "α_max", PC(alphaMax), 0, 1e6, "", "clamp of alpha");
+    b.numberOr("boundary.perea_cordero.beta", "β", PC(beta), "per_boundary", 0, 1, "",
                "tangential factor for every boundary, or each boundary's beta");
-    b.choice("boundary.perea_cordero.position_form", PC(positionForm),
+    b.choice("boundary.perea_cordero.position_form", "Position form", PC(positionForm),
              "restricted position: projection to lambda, eqs. 16-17, or none");
-    b.choice("boundary.perea_cordero.contact_surface", PC(contactSurface),
+    b.choice("boundary.perea_cordero.contact_surface", "Contact surface", PC(contactSurface),
              "contact projection: onto the contact distance from the exact surface (flat, as the "
              "wall force assumes), or to lambda from every sample (the spheres' egg-crate envelope, "
              "printed)");
-    b.flag("boundary.perea_cordero.eq20_dt", PC(eq20Dt), "eq. 20 with the 1/dt it drops as printed");
-    b.choice("boundary.perea_cordero.eq20_form", PC(eq20Form),
+    b.flag("boundary.perea_cordero.eq20_dt", "Eq. 20 with 1/dt", PC(eq20Dt),
+           "eq. 20 with the 1/dt it drops as printed");
+    b.choice("boundary.perea_cordero.eq20_form", "Eq. 20 form", PC(eq20Form),
              "eq. 20 matches |dv| (printed: magnitude) or the part of dv along sum grad W, the only "
              "direction a pressure at i can push");
-    b.choice("boundary.perea_cordero.pressure_restriction", PC(pressureRestriction),
+    b.choice("boundary.perea_cordero.pressure_restriction", "P′ consumer", PC(pressureRestriction),
              "consumer of P' (eq. 20): output only, neighbours' forces, added to p, replaces p");
-    b.choice("boundary.perea_cordero.collision_radius", PC(collisionRadius),
+    b.choice("boundary.perea_cordero.collision_radius", "Collision radius", PC(collisionRadius),
              "Algorithm 3 hit distance: R_c + delta, or lambda");
-    b.choice("boundary.perea_cordero.density_restriction", PC(densityRestriction),
+    b.choice("boundary.perea_cordero.density_restriction", "ρ′ consumer", PC(densityRestriction),
              "consumer of rho' (eq. 22): output field, next step's first PCISPH density, none");
-    b.flag("boundary.perea_cordero.collision_pass", PC(collisionPass), "Algorithm 3 segment test");
-    b.integer("boundary.perea_cordero.corner_passes", PC(cornerPasses), 1, 3,
+    b.flag("boundary.perea_cordero.collision_pass", "Collision pass", PC(collisionPass),
+           "Algorithm 3 segment test");
+    b.integer("boundary.perea_cordero.corner_passes", "Corner passes", PC(cornerPasses), 1, 3,
               "normal removals per step (passes 2-3 handle corners)");
-    b.choice("boundary.perea_cordero.wall_density", PC(wallDensity),
+    b.choice("boundary.perea_cordero.wall_density", "Wall density", PC(wallDensity),
              "near-wall density: the wall's share of the kernel as rho0 (1 - gamma) from the exact "
              "geometry, the fluid sum over gamma, the samples' volumes, the fluid mirrored across "
              "the wall planes, or none (the paper)");
-    b.flag("boundary.perea_cordero.solver_contact", PC(solverContact),
+    b.flag("boundary.perea_cordero.solver_contact", "Solver contact", PC(solverContact),
            "the PCISPH prediction keeps particles at contact distance from the walls");
-    b.choice("boundary.perea_cordero.wall_force", PC(wallForce),
+    b.choice("boundary.perea_cordero.wall_force", "Wall force", PC(wallForce),
              "pressure force of the wall's share of the kernel: none (the wall acts through the "
              "restriction only), a virtual fluid at p_i, or at its hydrostatic continuation, or the "
              "fluid mirrored across the wall planes with hydrostatic ghost pressures");
-    b.number("boundary.perea_cordero.wall_force_ramp", PC(wallForceRamp), 0, 4, "dp",
+    b.number("boundary.perea_cordero.wall_force_ramp", "Wall force ramp", PC(wallForceRamp), 0, 4, "dp",
              "distance beyond contact over which the wall force fades in (0: full force at "
              "contact); the restriction alone holds the first layer at contact");
 #undef PC
 
-    b.vec3("camera.target", ACCESS(SceneDesc, camera.target), "m", "orbit centre");
-    b.positive("camera.distance", ACCESS(SceneDesc, camera.distance), "m", "orbit radius");
-    b.number("camera.azimuth", ACCESS(SceneDesc, camera.azimuth), -360, 360, "deg", "azimuth");
-    b.number("camera.elevation", ACCESS(SceneDesc, camera.elevation), -90, 90, "deg", "elevation");
-    b.number("camera.fov", ACCESS(SceneDesc, camera.fov), 1, 170, "deg", "vertical field of view");
+    b.group = "Camera";
+    b.vec3("camera.target", "Target", ACCESS(SceneDesc, camera.target), "m", "orbit centre");
+    b.positive("camera.distance", "Distance", ACCESS(SceneDesc, camera.distance), "m", "orbit radius");
+    b.number("camera.azimuth", "Azimuth", ACCESS(SceneDesc, camera.azimuth), -360, 360, "deg", "azimuth");
+    b.number("camera.elevation", "Elevation", ACCESS(SceneDesc, camera.elevation), -90, 90, "deg",
+             "elevation");
+    b.number("camera.fov", "Field of view", ACCESS(SceneDesc, camera.fov), 1, 170, "deg",
+             "vertical field of view");
 
-    b.number("output.snapshot_every", ACCESS(SceneDesc, output.snapshotEvery), 0, kInf, "s",
-             "snapshot interval of simulated time (0 = only at the end)");
-    b.number("output.probe_interval", ACCESS(SceneDesc, output.probeInterval), 0, kInf, "s",
+    b.group = "Output";
+    b.number("output.snapshot_every", "Snapshot interval", ACCESS(SceneDesc, output.snapshotEvery), 0, kInf,
+             "s", "snapshot interval of simulated time (0 = only at the end)");
+    b.number("output.probe_interval", "Probe interval", ACCESS(SceneDesc, output.probeInterval), 0, kInf, "s",
              "probe sampling interval (0 = every step)");
-    b.number("output.profile_interval", ACCESS(SceneDesc, output.profileInterval), 0, kInf, "s",
-             "interval of the near-wall profile rows of profiles.csv (0 = every step)");
-    b.integer("output.fps", ACCESS(SceneDesc, output.fps), 1, 1000, "rendered frames per second");
-    b.integer("output.width", ACCESS(SceneDesc, output.width), 16, 16384, "frame width [px]");
-    b.integer("output.height", ACCESS(SceneDesc, output.height), 16, 16384, "frame height [px]");
-    b.choice("output.color", ACCESS(SceneDesc, output.color), "colour field");
+    b.number("output.profile_interval", "Profile interval", ACCESS(SceneDesc, output.profileInterval), 0,
+             kInf, "s", "interval of the near-wall profile rows of profiles.csv (0 = every step)");
+    b.integer("output.fps", "Frame rate", ACCESS(SceneDesc, output.fps), 1, 1000,
+              "rendered frames per second");
+    b.integer("output.width", "Width", ACCESS(SceneDesc, output.width), 16, 16384, "frame width [px]");
+    b.integer("output.height", "Height", ACCESS(SceneDesc, output.height), 16, 16384, "frame height [px]");
+    b.choice("output.color", "Colour field", ACCESS(SceneDesc, output.color), "colour field");
 
-    b.number("limits.max_lost_fraction", ACCESS(SceneDesc, limits.maxLostFraction), 0, 1, "",
-             "fraction of particles outside the domain that counts as divergence");
-    b.positive("limits.max_speed_factor", ACCESS(SceneDesc, limits.maxSpeedFactor), "",
+    b.group = "Limits";
+    b.number("limits.max_lost_fraction", "Max lost fraction", ACCESS(SceneDesc, limits.maxLostFraction), 0, 1,
+             "", "fraction of particles outside the domain that counts as divergence");
+    b.positive("limits.max_speed_factor", "Max speed / c0", ACCESS(SceneDesc, limits.maxSpeedFactor), "",
                "a particle faster than this times c0 counts as divergence");
     return t;
 }
 
 ParamTable makeFluidBlockTable() {
     ParamTable t;
-    Builder<FluidBlock> b{t};
-    b.vec3("min", ACCESS(FluidBlock, box.min), "m", "lower corner");
-    b.vec3("max", ACCESS(FluidBlock, box.max), "m", "upper corner");
-    b.vec3("velocity", ACCESS(FluidBlock, velocity), "m/s", "initial velocity");
+    Builder<FluidBlock> b{t, "Fluid blocks"};
+    b.vec3("min", "Min corner", ACCESS(FluidBlock, box.min), "m", "lower corner");
+    b.vec3("max", "Max corner", ACCESS(FluidBlock, box.max), "m", "upper corner");
+    b.vec3("velocity", "Initial velocity", ACCESS(FluidBlock, velocity), "m/s", "initial velocity");
     // --- mesh fluid blocks (issue 6, docs/meshes.md) ---
-    b.text("mesh", ACCESS(FluidBlock, mesh),
+    b.text("mesh", "Mesh file", ACCESS(FluidBlock, mesh),
            "fill this closed mesh instead of min/max (relative to the scene file)");
     b.meshTransform(ACCESS(FluidBlock, transform));
     return t;
@@ -471,28 +504,31 @@ ParamTable makeFluidBlockTable() {
 
 ParamTable makeBoundaryTable() {
     ParamTable t;
-    Builder<BoundaryDesc> b{t};
-    b.text("name", ACCESS(BoundaryDesc, name), "label");
-    b.choice("type", ACCESS(BoundaryDesc, type),
+    Builder<BoundaryDesc> b{t, "Boundaries"};
+    b.text("name", "Name", ACCESS(BoundaryDesc, name), "label");
+    b.choice("type", "Geometry", ACCESS(BoundaryDesc, type),
              "geometry: box (min, max, faces) or mesh (mesh, transform, sides)");
-    b.vec3("min", ACCESS(BoundaryDesc, box.min), "m", "lower corner");
-    b.vec3("max", ACCESS(BoundaryDesc, box.max), "m", "upper corner");
-    b.choice("orientation", ACCESS(BoundaryDesc, orientation),
+    b.vec3("min", "Min corner", ACCESS(BoundaryDesc, box.min), "m", "lower corner");
+    b.vec3("max", "Max corner", ACCESS(BoundaryDesc, box.max), "m", "upper corner");
+    b.choice("orientation", "Orientation", ACCESS(BoundaryDesc, orientation),
              "inside: a container (fluid within); outside: an obstacle");
-    b.choiceList("faces", ACCESS(BoundaryDesc, faces), {"-x", "+x", "-y", "+y", "-z", "+z"},
+    b.choiceList("faces", "Faces", ACCESS(BoundaryDesc, faces),
+                 {"-x", "+x", "-y", "+y", "-z", "+z"},
                  "the faces that are walls (e.g. leave out +z for an open top)");
-    b.choice("bc.type", ACCESS(BoundaryDesc, bc.type),
+    b.choice("bc.type", "Condition", ACCESS(BoundaryDesc, bc.type),
              "normal-velocity condition (methods that use one)");
-    b.number("bc.gamma", ACCESS(BoundaryDesc, bc.gamma), 0, kInf, "m", "Robin gamma");
-    b.number("bc.sigma", ACCESS(BoundaryDesc, bc.sigma), 0, kInf, "", "Robin sigma");
-    b.number("bc.value", ACCESS(BoundaryDesc, bc.value), -kInf, kInf, "m/s", "boundary value");
-    b.number("beta", ACCESS(BoundaryDesc, beta), 0, 1, "", "tangential factor: 1 free slip, 0 no slip");
-    b.vec3("velocity", ACCESS(BoundaryDesc, velocity), "m/s", "rigid surface velocity");
+    b.number("bc.gamma", "Robin γ", ACCESS(BoundaryDesc, bc.gamma), 0, kInf, "m", "Robin gamma");
+    b.number("bc.sigma", "Robin σ", ACCESS(BoundaryDesc, bc.sigma), 0, kInf, "", "Robin sigma");
+    b.number("bc.value", "Condition value", ACCESS(BoundaryDesc, bc.value), -kInf, kInf, "m/s",
+             "boundary value");
+    b.number("beta", "Tangential factor β", ACCESS(BoundaryDesc, beta), 0, 1, "",
+             "tangential factor: 1 free slip, 0 no slip");
+    b.vec3("velocity", "Wall velocity", ACCESS(BoundaryDesc, velocity), "m/s", "rigid surface velocity");
     // --- mesh boundaries (issue 6, docs/meshes.md) ---
-    b.text("mesh", ACCESS(BoundaryDesc, mesh),
+    b.text("mesh", "Mesh file", ACCESS(BoundaryDesc, mesh),
            "type mesh: any file assimp reads (relative to the scene file)");
     b.meshTransform(ACCESS(BoundaryDesc, transform));
-    b.choice("sides", ACCESS(BoundaryDesc, sides),
+    b.choice("sides", "Sides", ACCESS(BoundaryDesc, sides),
              "two: an open sheet, sampled with offset 0, penetration = crossing it; auto: two "
              "for an open mesh, one for a closed one");
     return t;
@@ -500,19 +536,19 @@ ParamTable makeBoundaryTable() {
 
 ParamTable makeProbeTable() {
     ParamTable t;
-    Builder<ProbeDesc> b{t};
-    b.text("name", ACCESS(ProbeDesc, name), "file name under probes/");
-    b.choice("type", ACCESS(ProbeDesc, type), "probe kind");
-    b.vec3("position", ACCESS(ProbeDesc, position), "m",
+    Builder<ProbeDesc> b{t, "Probes"};
+    b.text("name", "Name", ACCESS(ProbeDesc, name), "file name under probes/");
+    b.choice("type", "Type", ACCESS(ProbeDesc, type), "probe kind");
+    b.vec3("position", "Position", ACCESS(ProbeDesc, position), "m",
            "pressure: the point; height: x, y of the gauge line");
-    b.number("origin", ACCESS(ProbeDesc, origin), -kInf, kInf, "m",
+    b.number("origin", "Origin", ACCESS(ProbeDesc, origin), -kInf, kInf, "m",
              "surge_front: x of the back wall");
-    b.number("floor", ACCESS(ProbeDesc, floor), -kInf, kInf, "m", "surge_front: z of the floor");
-    b.vec3("normal", ACCESS(ProbeDesc, normal), "",
+    b.number("floor", "Floor", ACCESS(ProbeDesc, floor), -kInf, kInf, "m", "surge_front: z of the floor");
+    b.vec3("normal", "Wall normal", ACCESS(ProbeDesc, normal), "",
            "wall_pressure, wall_force, wall_profile: the wall normal into the fluid ([0,0,0] = from the surface)");
-    b.number("half_width", ACCESS(ProbeDesc, halfWidth), 0, kInf, "m",
+    b.number("half_width", "Half-width", ACCESS(ProbeDesc, halfWidth), 0, kInf, "m",
              "wall_force, wall_profile: lateral half-width of the wall patch");
-    b.number("depth", ACCESS(ProbeDesc, depth), 0, kInf, "m",
+    b.number("depth", "Depth", ACCESS(ProbeDesc, depth), 0, kInf, "m",
              "wall_profile: distance from the wall covered (0 = 8 spacings)");
     return t;
 }

@@ -1,9 +1,9 @@
 // The parameter table: every tunable of a scene described once (key, kind, range, choices, unit,
-// help). The scene loader, `--set`, the effective-parameters file (params.json) and the ImGui
-// panel all walk these tables, so a parameter added here is loadable, settable, dumped and shown.
-// A choice is an enum of scene.h: the table reads and writes it by the names listed next to the
-// enum (EnumNames), and its `choices` are those names. Host-only (nlohmann::json); kernels see the
-// plain structs of scene.h.
+// group, label, help). The scene loader, `--set`, the effective-parameters file (params.json) and
+// the ImGui panel all walk these tables, so a parameter added here is loadable, settable, dumped
+// and shown. A choice is an enum of scene.h: the table reads and writes it by the names listed next
+// to the enum (EnumNames), and its `choices` are those names. Host-only (nlohmann::json); kernels
+// see the plain structs of scene.h.
 #pragma once
 
 #include <functional>
@@ -25,6 +25,8 @@ struct ParamInfo {
     std::string key;  // dotted path inside its table: "solver.eta"
     ParamKind kind = ParamKind::Number;
     std::string unit, help;
+    std::string group;  // the section of a panel or a help listing: "Boundary: Perea-Cordero"
+    std::string label;  // human-readable name: "θ_min"
     double minValue = -std::numeric_limits<double>::infinity();
     double maxValue = std::numeric_limits<double>::infinity();
     bool minExclusive = false;

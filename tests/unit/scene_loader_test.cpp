@@ -240,4 +240,16 @@ TEST(Params, ChoicesReadAndWriteTheirEnumsByName) {
     }
 }
 
+// Every parameter has a group and a label (the ImGui panel and help listings draw the table).
+TEST(Params, EveryEntryHasAGroupAndALabel) {
+    for (const ParamTable* table :
+         {&sceneParamTable(), &fluidBlockParamTable(), &boundaryParamTable(), &probeParamTable()})
+        for (const ParamInfo& e : table->entries) {
+            EXPECT_FALSE(e.group.empty()) << e.key;
+            EXPECT_FALSE(e.label.empty()) << e.key;
+        }
+    EXPECT_EQ(sceneParamTable().find("boundary.perea_cordero.theta_min")->group, "Boundary: Perea-Cordero");
+    EXPECT_EQ(sceneParamTable().find("boundary.perea_cordero.theta_min")->label, "θ_min");
+}
+
 }  // namespace
