@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cstdlib>
 #include <cmath>
+#include <iterator>
 #include <optional>
 #include <sstream>
 #include <type_traits>
@@ -513,7 +514,7 @@ ParamTable makeBoundaryTable() {
     b.choice("orientation", "Orientation", ACCESS(BoundaryDesc, orientation),
              "inside: a container (fluid within); outside: an obstacle");
     b.choiceList("faces", "Faces", ACCESS(BoundaryDesc, faces),
-                 {"-x", "+x", "-y", "+y", "-z", "+z"},
+                 std::vector<std::string>(std::begin(kFaceNames), std::end(kFaceNames)),
                  "the faces that are walls (e.g. leave out +z for an open top)");
     b.choice("bc.type", "Condition", ACCESS(BoundaryDesc, bc.type),
              "normal-velocity condition (methods that use one)");

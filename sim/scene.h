@@ -399,6 +399,10 @@ struct EnumNames<MeshSides> {
     static constexpr EnumName<MeshSides> list[] = {{Auto, "auto"}, {One, "one"}, {Two, "two"}};
 };
 
+// The faces of a box, in the order of their bits (FaceBit, boundary/surface.h): the choices of
+// BoundaryDesc::faces (a list of names, which stays strings; faceMask reads it).
+inline constexpr const char* kFaceNames[6] = {"-x", "+x", "-y", "+y", "-z", "+z"};
+
 struct BoundaryDesc {
     std::string name;
     BoundaryShape type = BoundaryShape::Box;

@@ -11,11 +11,10 @@
 namespace orilla {
 
 unsigned faceMask(const std::vector<std::string>& faces) {
-    static const char* names[6] = {"-x", "+x", "-y", "+y", "-z", "+z"};
     unsigned mask = 0;
     for (const auto& f : faces)
         for (int k = 0; k < 6; ++k)
-            if (f == names[k]) mask |= 1u << k;
+            if (f == kFaceNames[k]) mask |= 1u << k;
     return mask;
 }
 
