@@ -1,10 +1,21 @@
 // Shared helpers of the test suite: paths, running a scene, running the orilla binary.
 #pragma once
 
+#include <ostream>
 #include <string>
 #include <vector>
 
 #include "sim/scene.h"
+
+namespace orilla {
+
+// GoogleTest prints a choice enum by its name (EnumNames, scene.h), in failures and test names.
+template <class E, class = decltype(EnumNames<E>::list)>
+std::ostream& operator<<(std::ostream& os, E e) {
+    return os << enumName(e);
+}
+
+}  // namespace orilla
 
 namespace orilla::test {
 
