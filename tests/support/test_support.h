@@ -1,10 +1,21 @@
 // Shared helpers of the test suite: paths, running a scene, running the orilla binary.
 #pragma once
 
+#include <ostream>
 #include <string>
 #include <vector>
 
 #include "sim/scene.h"
+
+namespace orilla {
+
+// GoogleTest prints a choice enum by its name (EnumNames, scene.h), in failures and test names.
+template <class E, class = decltype(EnumNames<E>::list)>
+std::ostream& operator<<(std::ostream& os, E e) {
+    return os << enumName(e);
+}
+
+}  // namespace orilla
 
 namespace orilla::test {
 
@@ -23,6 +34,6 @@ int interruptOrilla(const std::string& args, const std::string& readyFile, std::
 FluidBlock boxBlock(const Box& box, Vec3 velocity = Vec3{});
 // A box boundary with the given wall faces ("-z", ...); orientation inside (a container) or outside.
 BoundaryDesc boxWall(const std::string& name, Box box, std::vector<std::string> faces,
-                     const std::string& orientation = "inside");
+                     Orientation orientation = Orientation::Inside);
 
 }  // namespace orilla::test
