@@ -191,9 +191,10 @@ TEST(GhostFluid, ImagesCoverTheSolidAroundACornerOnce) {
                 const float coverage = images[{i, k}] / perWindow;
                 EXPECT_LT(coverage, 1.1f) << fluidAngle << " degrees: counted " << coverage << " times at "
                                           << (i + 0.5f) * window << ", " << (k + 0.5f) * window;
-                if (fluidAngle != 45.f)
+                if (fluidAngle != 45.f) {
                     EXPECT_GT(coverage, 0.9f) << fluidAngle << " degrees: a hole (" << coverage << ") at "
                                               << (i + 0.5f) * window << ", " << (k + 0.5f) * window;
+                }
                 if (coverage > 0.9f) ++covered;
             }
         EXPECT_GT(solidWindows, 20) << fluidAngle;
