@@ -438,6 +438,14 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
         const float eta = m_scene.solver.eta;
         const float relax = m_scene.solver.relaxation;
         const int minIt = m_scene.solver.minIterations, maxIt = m_scene.solver.maxIterations;
+        // A step shortened by the step rejection (m_dtScale < 1) corrects the density error it
+        // starts with at the rate of a full step instead of all of it: PCISPH removes the whole
+        // error within any step, so at 1/16 of the step it drives the particles 16 times faster
+        // (the H/160 tank: 1.9 J -> 383 J of kinetic energy in five retried steps; docs/method.md,
+        // "Step rejection"). The target keeps (1 - scale) of the evaluation state's compression;
+        // a full step targets rho0, as published.
+        const float keep = 1.f - m_dtScale;
+        const float* rhoEval = f.rho;
         timed("pressure", [&] {
             if (wallSeed) {
                 // The solve starts from the wall's P' where it has one, from 0 elsewhere.
@@ -473,7 +481,8 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
                     // density_restriction carry: rho' starts the first error evaluation.
                     if (carriedDensity && first && carriedDensity[i] > 0.f) rhoStar = carriedDensity[i];
                     f.rhoPred[i] = rhoStar;
-                    float p = f.p[i] + relax * delta * (rhoStar - rho0);
+                    const float target = keep > 0.f ? rho0 + keep * fmaxf(rhoEval[i] - rho0, 0.f) : rho0;
+                    float p = f.p[i] + relax * delta * (rhoStar - target);
                     f.p[i] = clampP ? fmaxf(p, 0.f) : p;
                 });
                 // The error comes back while the pressure forces run (the one read-back of a
@@ -481,7 +490,9 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
                 auto pendingError = reduceAsync(
                     m_backend, "pcisph.error", n, ErrorSum{},
                     SPH_LAMBDA(int i) {
-                        const float e = f.rhoPred[i] / rho0 - 1.f;
+                        const float target =
+                            keep > 0.f ? rho0 + keep * fmaxf(rhoEval[i] - rho0, 0.f) : rho0;
+                        const float e = f.rhoPred[i] / target - 1.f;
                         return ErrorSum{e > 0.f ? double(e) : 0.0, e};
                     },
                     SPH_LAMBDA(ErrorSum a, ErrorSum b) {
