@@ -399,6 +399,36 @@ TEST(StepRejection, AFailingStepIsRedoneAtHalfTheStep) {
     }
 }
 
+// A retried PCISPH step must not inject energy. PCISPH removes the whole density error within any
+// step, so a step redone at a fraction of its length drove the particles that many times faster:
+// the H/160 tank went from 1.9 J to 383 J (docs/method.md, "Step rejection"). Here a settling 2-D
+// tank with a convergence goal its iteration cap cannot always meet (about a third of its steps
+// are retried): its kinetic energy stays within twice that of the same tank solved to the
+// default tolerance. Measured (CPU): 0.84 J with the rule; 36.8 J without it (and the run diverged
+// before 0.3 s).
+TEST(StepRejection, ARetriedPcisphStepInjectsNoEnergy) {
+    auto maxKineticEnergy = [](const std::vector<std::string>& o, long& rejected) {
+        std::vector<std::string> all = {"boundary.method=perea_cordero"};
+        all.insert(all.end(), o.begin(), o.end());
+        Simulation sim(test::loadPreset("hydrostatic", all), Backend::Cpu);
+        double most = 0;
+        rejected = 0;
+        while (sim.time() < 0.3) {
+            sim.step();
+            most = std::max(most, double(sim.stats().kineticEnergy));
+            rejected += sim.stats().rejected;
+        }
+        return most;
+    };
+    long rejectedReference = 0, rejected = 0;
+    const double reference = maxKineticEnergy({}, rejectedReference);
+    const double retried = maxKineticEnergy({"solver.eta=0.002", "solver.max_iterations=4"}, rejected);
+    std::printf("  max kinetic energy %.3g J with %ld retried attempts (reference %.3g J, %ld)\n", retried,
+                rejected, reference, rejectedReference);
+    EXPECT_GT(rejected, 50);  // the case exercises the retries
+    EXPECT_LT(retried, 2 * reference);
+}
+
 // A diagnostic, not a test: ORILLA_DIAG_SCENE=path ORILLA_DIAG_TIME=T [ORILLA_DIAG_SET="k=v ..."]
 // runs a scene and prints the ten most compressed particles (rho/rho0 - 1 of the solver) with their
 // positions and distances from the surfaces, and up to ten particles behind a surface, to find
