@@ -1,7 +1,5 @@
 #include "app/compare.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -16,6 +14,7 @@
 #include "app/embedded_data.h"
 #include "app/interrupt.h"
 #include "app/methods.h"
+#include "app/progress.h"
 #include "app/render_support.h"
 #include "app/runner.h"
 #include "app/table.h"
@@ -652,8 +651,8 @@ int compareCommand(const CompareOptions& o) {
         "framed: the magnified near-wall region",
         device};
     const long frameCount = std::max(1l, long(std::floor(end * fps + 1e-6)) + 1);
-    const bool tty = isatty(STDERR_FILENO);
-    const double wall0 = wallSeconds();
+    const ProgressLine line;
+    const bool tty = line.tty();
     render::Image composite;
     auto renderFrame = [&](long k) {
         composite = render::blankImage(o.width, o.height, render::Rgb{28, 30, 36});
@@ -696,7 +695,7 @@ int compareCommand(const CompareOptions& o) {
         renderFrame(k);
         if (!o.run.quiet) {
             std::fprintf(stderr, "%sframe %ld/%ld  t %.3f s  %.0f s wall%s", tty ? "\r" : "", k + 1, frames, next,
-                         wallSeconds() - wall0, tty ? "   " : "\n");
+                         line.elapsed(), tty ? "   " : "\n");
         }
     }
     if (tty && !o.run.quiet) std::fprintf(stderr, "\n");
@@ -737,11 +736,11 @@ int compareCommand(const CompareOptions& o) {
     info["region"] = {{"centre", {region.centre.x, region.centre.y, region.centre.z}}, {"half_height", region.halfHeight}};
     info["device"] = device;
     info["gl"] = gl.description();
-    info["wall_seconds"] = wallSeconds() - wall0;
+    info["wall_seconds"] = line.elapsed();
     writeFileAtomic(out + "/compare.json", info.dump(2) + "\n");
     if (!o.run.quiet)
         std::fprintf(stderr, "compared %zu methods over %ld frames in %.1f s -> %s/report.md, compare.png%s\n",
-                     methods.size(), frames, wallSeconds() - wall0, out.c_str(), video ? ", compare.mp4" : "");
+                     methods.size(), frames, line.elapsed(), out.c_str(), video ? ", compare.mp4" : "");
     return 0;
 }
 

@@ -444,8 +444,14 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
         // (the H/160 tank: 1.9 J -> 383 J of kinetic energy in five retried steps; docs/method.md,
         // "Step rejection"). The target keeps (1 - scale) of the evaluation state's compression;
         // a full step targets rho0, as published.
-        const float keep = 1.f - m_dtScale;
-        const float* rhoEval = f.rho;
+        struct Target {
+            float rho0, keep;
+            const float* rhoEval;
+            SPH_HOST_DEVICE float at(int i) const {
+                return keep > 0.f ? rho0 + keep * fmaxf(rhoEval[i] - rho0, 0.f) : rho0;
+            }
+        };
+        const Target target{rho0, 1.f - m_dtScale, f.rho};
         timed("pressure", [&] {
             if (wallSeed) {
                 // The solve starts from the wall's P' where it has one, from 0 elsewhere.
@@ -481,8 +487,7 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
                     // density_restriction carry: rho' starts the first error evaluation.
                     if (carriedDensity && first && carriedDensity[i] > 0.f) rhoStar = carriedDensity[i];
                     f.rhoPred[i] = rhoStar;
-                    const float target = keep > 0.f ? rho0 + keep * fmaxf(rhoEval[i] - rho0, 0.f) : rho0;
-                    float p = f.p[i] + relax * delta * (rhoStar - target);
+                    float p = f.p[i] + relax * delta * (rhoStar - target.at(i));
                     f.p[i] = clampP ? fmaxf(p, 0.f) : p;
                 });
                 // The error comes back while the pressure forces run (the one read-back of a
@@ -490,9 +495,7 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
                 auto pendingError = reduceAsync(
                     m_backend, "pcisph.error", n, ErrorSum{},
                     SPH_LAMBDA(int i) {
-                        const float target =
-                            keep > 0.f ? rho0 + keep * fmaxf(rhoEval[i] - rho0, 0.f) : rho0;
-                        const float e = f.rhoPred[i] / target - 1.f;
+                        const float e = f.rhoPred[i] / target.at(i) - 1.f;
                         return ErrorSum{e > 0.f ? double(e) : 0.0, e};
                     },
                     SPH_LAMBDA(ErrorSum a, ErrorSum b) {

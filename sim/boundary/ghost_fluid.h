@@ -54,23 +54,24 @@ struct WallPlanes {
             if ((mask & (1 << a)) && dot(n[a], y) - c[a] < 0.f) return false;
         return true;
     }
+    // Planes a and b meet at an angle other than 90 degrees (1e-3: the sample fits of two box faces
+    // are orthogonal to float rounding).
+    SPH_HOST_DEVICE bool meetSkew(int a, int b) const { return fabsf(dot(n[a], n[b])) > 1e-3f; }
     // Corner ghosts only across orthogonal planes (box faces); a mesh plane meeting a face at
-    // another angle gets its single images. (1e-3: the sample fits of two box faces are
-    // orthogonal to float rounding.)
+    // another angle gets its single images.
     SPH_HOST_DEVICE bool orthogonal(int mask) const {
         for (int a = 0; a < count; ++a)
             for (int b = a + 1; b < count; ++b)
-                if ((mask & (1 << a)) && (mask & (1 << b)) && fabsf(dot(n[a], n[b])) > 1e-3f)
-                    return false;
+                if ((mask & (1 << a)) && (mask & (1 << b)) && meetSkew(a, b)) return false;
         return true;
     }
     // The planes that meet another plane of the set at an angle other than 90 degrees (bit a).
     SPH_HOST_DEVICE int skewPlanes() const {
-        int skew = 0;
+        int planes = 0;
         for (int a = 0; a < count; ++a)
             for (int b = a + 1; b < count; ++b)
-                if (fabsf(dot(n[a], n[b])) > 1e-3f) skew |= (1 << a) | (1 << b);
-        return skew;
+                if (meetSkew(a, b)) planes |= (1 << a) | (1 << b);
+        return planes;
     }
     // Where two planes meet at an obtuse fluid angle (the 135 degree toe of a ramp on the floor)
     // the solid behind both is covered by the images across either: the reflections of a
@@ -85,8 +86,7 @@ struct WallPlanes {
             if (!(mask & skew & (1 << a))) continue;
             const float behindA = c[a] - dot(n[a], g);
             for (int b = 0; b < count; ++b) {
-                if ((mask & (1 << b)) || !(skew & (1 << b)) || !(fabsf(dot(n[a], n[b])) > 1e-3f))
-                    continue;
+                if ((mask & (1 << b)) || !meetSkew(a, b)) continue;
                 const float behindB = c[b] - dot(n[b], g);
                 if (behindB > 0.f && behindB < behindA &&
                     inFront(g + n[b] * (2.f * behindB), (1 << count) - 1))
