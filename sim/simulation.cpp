@@ -36,6 +36,21 @@ Box sceneBounds(const SceneDesc& s, float margin) {
     return Box{lo - m, hi + m};
 }
 
+// The density PCISPH drives particle i to. A step shortened by the step rejection (scale < 1)
+// corrects the density error it starts with at the rate of a full step instead of all of it:
+// PCISPH removes the whole error within any step, so at 1/16 of the step it drives the particles
+// 16 times faster (the H/160 tank: 1.9 J -> 383 J of kinetic energy in five retried steps;
+// docs/method.md, "Step rejection"). The target keeps (1 - scale) of the evaluation state's
+// compression; a full step targets rho0, as published. (At namespace scope: nvcc refuses a local
+// type captured by a device lambda.)
+struct PcisphTarget {
+    float rho0, keep;       // keep = 1 - scale
+    const float* rhoEval;   // the density at the evaluation state
+    SPH_HOST_DEVICE float at(int i) const {
+        return keep > 0.f ? rho0 + keep * fmaxf(rhoEval[i] - rho0, 0.f) : rho0;
+    }
+};
+
 // PCISPH's delta for a full neighbourhood on the initial lattice [Solenthaler & Pajarola 2009,
 // eq. 8]: delta = 1 / (dt^2 gain * 2 m^2/rho0^2 * (|sum grad W|^2 + sum |grad W|^2)).
 float pcisphDeltaFactor(const CubicSpline& k, float spacing, int dimension, float mass, float rho0) {
@@ -438,20 +453,7 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
         const float eta = m_scene.solver.eta;
         const float relax = m_scene.solver.relaxation;
         const int minIt = m_scene.solver.minIterations, maxIt = m_scene.solver.maxIterations;
-        // A step shortened by the step rejection (m_dtScale < 1) corrects the density error it
-        // starts with at the rate of a full step instead of all of it: PCISPH removes the whole
-        // error within any step, so at 1/16 of the step it drives the particles 16 times faster
-        // (the H/160 tank: 1.9 J -> 383 J of kinetic energy in five retried steps; docs/method.md,
-        // "Step rejection"). The target keeps (1 - scale) of the evaluation state's compression;
-        // a full step targets rho0, as published.
-        struct Target {
-            float rho0, keep;
-            const float* rhoEval;
-            SPH_HOST_DEVICE float at(int i) const {
-                return keep > 0.f ? rho0 + keep * fmaxf(rhoEval[i] - rho0, 0.f) : rho0;
-            }
-        };
-        const Target target{rho0, 1.f - m_dtScale, f.rho};
+        const PcisphTarget target{rho0, 1.f - m_dtScale, f.rho};
         timed("pressure", [&] {
             if (wallSeed) {
                 // The solve starts from the wall's P' where it has one, from 0 elsewhere.
