@@ -257,7 +257,8 @@ struct ColumnLayer {
     double speedRatio = 0;   // mean v_z of the wall strip / that of the bulk at the same heights
     double numberDensity = 0;  // wall strip: particles per dp^2, over n0
     double solverDensity = 0;  // wall strip: the solver's mean rho / rho0
-    std::vector<double> profile = std::vector<double>(20);  // n(x)/n0 in bins of 0.1 dp, 0-2 dp
+    std::vector<double> profile = std::vector<double>(60);  // n(x)/n0 in bins of 0.1 dp, 0-6 dp
+    std::vector<double> countWithin;  // k = 1..6: the count within k dp of the wall / k dp of n0
 };
 
 ColumnLayer runColumn(const std::vector<std::string>& overrides) {
@@ -283,7 +284,7 @@ ColumnLayer runColumn(const std::vector<std::string>& overrides) {
         for (int i = 0; i < f.n; ++i) {
             const int b = int((f.x[i].z - lo) / bin);
             if (f.x[i].z < lo || b >= bins) continue;
-            if (f.x[i].x < 2 * dp) ++r.profile[std::min(19, int(f.x[i].x / (0.1f * dp)))];
+            if (f.x[i].x < 6 * dp) ++r.profile[std::min(59, int(f.x[i].x / (0.1f * dp)))];
             if (f.x[i].x < dp) {
                 sw[b] += f.v[i].z, ++nw[b];
                 rho += f.rho[i] / rho0, ++count;
@@ -302,6 +303,16 @@ ColumnLayer runColumn(const std::vector<std::string>& overrides) {
                 "solver density %.3f rho0\n    n(x)/n0 per 0.1 dp from the wall:", r.speedRatio,
                 r.numberDensity, r.solverDensity);
     for (double& n : r.profile) std::printf(" %.2f", n /= 0.1 * area);
+    // The integrated counts within k dp against n0, as the tank's bands count them (so that the
+    // rows' positions do not matter).
+    std::printf("\n    count within k dp against n0:");
+    double within = 0;
+    for (int b = 0; b < 60; ++b) {
+        within += 0.1 * r.profile[b];
+        if (b % 10 != 9) continue;
+        r.countWithin.push_back(within / ((b + 1) / 10));
+        std::printf(" %+.1f%%", 100 * (r.countWithin.back() - 1));
+    }
     std::printf("\n");
     return r;
 }
@@ -340,10 +351,15 @@ TEST(NearWall, CollapsingColumnWallStripFallsWithTheBulk) {
     const ColumnLayer paper = runColumn(kPaperNearWall);
     EXPECT_LT(paper.speedRatio, 0.8);  // the metric sees the paper's film
     EXPECT_GT(paper.numberDensity, 1.3);
+    EXPECT_GT(paper.countWithin[1], 1.1);  // +21 % within 2 dp
     const ColumnLayer r = runColumn({});
     EXPECT_GE(r.speedRatio, 0.8);
     EXPECT_LE(r.speedRatio, 1.2);
     EXPECT_NEAR(r.solverDensity, 1.0, 0.10);
+    // The tank's band on integrated counts, from k = 2: within 1 dp the first row holds 1.24 rows'
+    // worth, as every wall method's first row does in this collapse (Akinci's, at its stand-off,
+    // 1.22; docs/method.md, "Near-wall density"), so k = 1 is reported, not asserted.
+    for (int k = 2; k <= 6; ++k) EXPECT_NEAR(r.countWithin[k - 1], 1.0, 0.10) << "k = " << k;
 }
 
 // A measurement tool, not a test: the tank with the overrides in ORILLA_NEARWALL_SET
