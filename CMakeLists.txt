@@ -62,6 +62,9 @@ add_library(orilla_options INTERFACE)
 target_compile_options(orilla_options INTERFACE
   $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wno-unused-parameter>
   $<$<COMPILE_LANGUAGE:CUDA>:--extended-lambda --expt-relaxed-constexpr -Xcompiler=-Wall>)
+# A choice enum reaches JSON by its name (EnumNames, sim/core/enum_names.h), never as the number
+# nlohmann-json would write by default: that is a compile error (nlohmann-json >= 3.11).
+target_compile_definitions(orilla_options INTERFACE JSON_DISABLE_ENUM_SERIALIZATION=1)
 if(ORILLA_CUDA_FMAD)
   target_compile_options(orilla_options INTERFACE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=true>)
 else()

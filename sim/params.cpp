@@ -330,6 +330,9 @@ ParamTable makeSceneTable() {
                "rejection guard: max |v| dt / h_M at the end of the step");
     b.positive("time.max_density_error", "Max density error", ACCESS(SceneDesc, time.maxDensityError), "",
                "rejection guard: max rho / rho0 - 1 of the pressure solve");
+    b.number("time.unconverged_tolerance", "Unconverged tolerance", ACCESS(SceneDesc, time.unconvergedTolerance),
+             1, kInf, "", "rejection guard: a PCISPH solve that ends at its iteration cap fails only if "
+             "its mean density error is above this many times eta (1: any unconverged solve)");
     b.number("time.growth", "Step growth", ACCESS(SceneDesc, time.growth), 1, 10, "",
              "step growth per accepted step after a rejection");
 

@@ -76,7 +76,7 @@ void validate(SceneDesc& s, const std::string& src) {
     for (size_t i = 0; i < s.probes.size(); ++i) {
         ProbeDesc& p = s.probes[i];
         const std::string ptr = "/probes/" + std::to_string(i);
-        if (!p.type) fail(at(ptr + "/type"), "missing (pressure, height or surge_front)");
+        if (!p.type) fail(at(ptr + "/type"), "missing (one of " + enumNameList<ProbeType>() + ")");
         if (p.name.empty()) p.name = enumName(*p.type) + std::to_string(i);
         for (char c : p.name)
             if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))

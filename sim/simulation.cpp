@@ -435,6 +435,7 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
     int iterations = 1;
     bool converged = true;
     float solveMaxError = 0;  // max rho / rho0 - 1 of the solve (the guard)
+    double solveMeanError = 0;  // PCISPH: the mean positive error of its last iteration
     if (m_scene.solver.type == SolverType::Wcsph) {
         const float gamma = m_scene.solver.gamma, B = c0 * c0 * rho0 / gamma;
         timed("pressure", [&] {
@@ -506,6 +507,7 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
                 pressureForces(nullptr);
                 const ErrorSum err = pendingError.get();
                 solveMaxError = err.maxError;
+                solveMeanError = err.positiveSum / n;
                 if (iterations >= minIt && err.positiveSum / n < eta) {
                     converged = true;
                     break;
@@ -540,7 +542,13 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
             SPH_LAMBDA(float a, float b) { return fmaxf(a, b); });
         std::ostringstream why;
         const float cfl = vmax * dt / k.smoothingLength;
-        if (!converged) why << "PCISPH did not converge in " << iterations << " iterations";
+        // A solve that stalls just above eta is stuck on the slow mode of a uniform compression
+        // (a uniform pressure pushes nowhere but at the free surface: the resting H/80 tank's
+        // mean error falls from 1.0096 % to 1.0024 % in 100 iterations); a shorter step does not
+        // help it, so only a solve further off fails (docs/method.md, "Step rejection").
+        if (!converged && solveMeanError > m_scene.time.unconvergedTolerance * m_scene.solver.eta)
+            why << "PCISPH did not converge in " << iterations << " iterations (mean density error "
+                << solveMeanError << ")";
         else if (!(solveMaxError <= m_scene.time.maxDensityError))
             why << "density error " << solveMaxError << " above time.max_density_error";
         else if (!(cfl <= m_scene.time.cflMax))

@@ -422,6 +422,30 @@ TEST(StepRejection, AFailingStepIsRedoneAtHalfTheStep) {
 // are retried): its kinetic energy stays within twice that of the same tank solved to the
 // default tolerance. Measured (CPU): 0.84 J with the rule; 36.8 J without it (and the run diverged
 // before 0.3 s).
+TEST(StepRejection, AStalledPcisphSolveIsNotRedone) {
+    // The resting tank at H/dp = 80 settles to a mean density error just above eta, where PCISPH
+    // stalls (a uniform compression: 1.0096 % to 1.0024 % in 100 iterations). With the old rule
+    // (tolerance 1) every such step was redone at half the step, which helps nothing; with the
+    // default tolerance (2 eta) the stalled step is accepted, unconverged, as it is.
+    auto run = [](const char* tolerance, long& rejected, long& unconverged) {
+        Simulation sim(test::loadPreset("hydrostatic", {"boundary.method=perea_cordero", "fluid.spacing=0.00375",
+                                                        std::string("time.unconverged_tolerance=") + tolerance}),
+                       Backend::Cpu);
+        rejected = unconverged = 0;
+        while (sim.time() < 0.04) {
+            sim.step();
+            rejected += sim.stats().rejected;
+            if (!sim.stats().converged) ++unconverged;
+        }
+    };
+    long rejected = 0, unconverged = 0;
+    run("1", rejected, unconverged);
+    EXPECT_GT(rejected, 0) << "the case no longer stalls: it tests nothing";
+    run("2", rejected, unconverged);
+    EXPECT_EQ(rejected, 0);
+    EXPECT_GT(unconverged, 0);
+}
+
 TEST(StepRejection, ARetriedPcisphStepInjectsNoEnergy) {
     auto maxKineticEnergy = [](const std::vector<std::string>& o, long& rejected) {
         std::vector<std::string> all = {"boundary.method=perea_cordero"};
