@@ -62,8 +62,6 @@ double truncateCsv(const fs::path& path, const std::function<bool(double)>& keep
 
 }  // namespace
 
-Runner::Runner(const RunOptions& options) : Runner(options, loadScene(options.scenePath, options.overrides)) {}
-
 Runner::Runner(const RunOptions& options, SceneDesc scene) : m_opt(options), m_scene(std::move(scene)) {
     const Backend backend = parseBackend(options.backend);
     m_sim = std::make_unique<Simulation>(m_scene, backend);
@@ -286,8 +284,8 @@ bool Runner::advance() {
     return !finished();
 }
 
-// run.json says how the run ended: completed (with the steps and time reached) or diverged (with
-// the message), so that an output folder describes itself.
+// run.json says how the run ended: completed (with the steps and time reached), diverged,
+// interrupted or failed (with the message), so that an output folder describes itself.
 void Runner::writeStatus(const std::string& status, const std::string& message) {
     Json run = Json::parse(m_runInfo);
     run["status"] = status;
@@ -336,6 +334,11 @@ void Runner::markInterrupted() {
     writeStatus("interrupted", "stopped by a signal; continue with --resume " + m_out);
 }
 
+void Runner::markFailed(const std::string& message) {
+    flushOutputs();
+    writeStatus("failed", message);
+}
+
 int Runner::run() {
     try {
         while (advance()) {
@@ -346,6 +349,8 @@ int Runner::run() {
                          m_sim->stepIndex(), m_sim->time(), m_out.c_str());
             return kInterruptedExit;
         }
+        finish();
+        return 0;
     } catch (const DivergenceError& e) {
         if (m_progress.tty() && !m_opt.quiet) std::fprintf(stderr, "\n");
         std::fprintf(stderr, "orilla run: %s: %s\n", m_opt.scenePath.c_str(), e.what());
@@ -353,13 +358,15 @@ int Runner::run() {
                      m_out.c_str());
         markDiverged(e.what());
         return 3;
+    } catch (const std::exception& e) {
+        if (m_progress.tty() && !m_opt.quiet) std::fprintf(stderr, "\n");
+        markFailed(e.what());
+        throw;
     }
-    finish();
-    return 0;
 }
 
 int runCommand(const RunOptions& options) {
-    Runner runner(options);
+    Runner runner(options, loadScene(options.scenePath, options.overrides));  // loaded once
     return runner.run();
 }
 

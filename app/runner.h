@@ -18,15 +18,16 @@ namespace orilla::app {
 
 class Runner {
 public:
-    explicit Runner(const RunOptions& options);  // loads options.scenePath with its overrides
-    // With the scene already loaded from options.scenePath and options.overrides (run.json and
-    // params.json record those).
+    // With the scene loaded from options.scenePath and options.overrides (run.json and
+    // params.json record those; loadScene, app/cli.h).
     Runner(const RunOptions& options, SceneDesc scene);
     ~Runner();
 
     // Steps until the target (steps or time) is reached. Returns the process exit code:
     // 0 done, 3 diverged (the message is printed, the last good snapshot kept), kInterruptedExit
-    // after a signal.
+    // after a signal. Any other error of a step (a device error, a file that cannot be written)
+    // is rethrown after run.json says "failed" with its message: run.json always tells how the
+    // run ended.
     int run();
     // One step with its outputs; false when the target is reached.
     bool advance();
@@ -38,6 +39,8 @@ public:
     // After a signal (app/interrupt.h): a snapshot of the state after the last step (to --resume
     // from), the files flushed, run.json says interrupted.
     void markInterrupted();
+    // After any other error of a step: the files flushed, run.json says failed (with the message).
+    void markFailed(const std::string& message);
 
     Simulation& simulation() { return *m_sim; }
     const std::string& outDir() const { return m_out; }

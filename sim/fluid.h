@@ -20,10 +20,12 @@ struct FluidView {
     Vec4* a = nullptr;   // acceleration of the last step (Modak-Sotelino's predictor uses it)
     float* p = nullptr;  // pressure of the last solve (a boundary model may seed the next one)
     uint32_t* id = nullptr;  // stable particle id (outputs are written in id order)
-    // Per-step scratch (not reordered).
+    // Per-step arrays of the solve (not reordered). After integration aOther, aPressure and xPred
+    // are free and hold the restriction's arrays instead (RestrictionView): the end-of-step view
+    // (FluidArrays::endOfStepView) has them null, so that nothing reads them by their old name.
     Vec4* xEval = nullptr;   // positions where forces are evaluated (= x for symplectic Euler)
     Vec4* aOther = nullptr;  // non-pressure acceleration (gravity, viscosity)
-    Vec4* aPressure = nullptr;
+    Vec4* aPressure = nullptr;  // pressure acceleration of the solve
     Vec4* xPred = nullptr;   // PCISPH predicted end positions
     float* rho = nullptr;    // density at xEval
     float* rhoPred = nullptr;  // PCISPH predicted density
@@ -36,6 +38,17 @@ struct FluidView {
     uint32_t* wallFlags = nullptr;
 };
 
+// What a restricting boundary model reads and writes after the solve (docs/method.md, "Time
+// step"): the start state that integration saves, and the restricted end state the model writes,
+// which the simulation then swaps in as x and v. The four arrays reuse storage of the solve that
+// is free once integration has read it (FluidArrays::restrictionView says which, in one place).
+struct RestrictionView {
+    Vec4* startPosition = nullptr;       // r^n (saved by integration)
+    Vec4* startVelocity = nullptr;       // v^n (saved by integration)
+    Vec4* restrictedPosition = nullptr;  // r', becomes x
+    Vec4* restrictedVelocity = nullptr;  // v', becomes v
+};
+
 // The bits of FluidView::wallFlags that any reader may rely on (the renderer's "boundary" colour):
 // the wall restricted the particle's motion in the last step. A model's other bits are its own
 // (Perea-Cordero's WallFlag).
@@ -45,18 +58,18 @@ class FluidArrays {
 public:
     void allocate(Backend b, int n) {
         m_n = n;
-        for (Buffer<Vec4>* buf : {&x, &v, &a, &xEval, &aOther, &aPressure, &xPred, &scratch4}) {
+        for (Buffer<Vec4>* buf : {&x, &v, &a, &xEval, &aOther, &aPressure, &xPred, &swap4}) {
             buf->setBackend(b);
             buf->resize(n);
         }
-        for (Buffer<float>* buf : {&p, &rho, &rhoPred, &scratch1}) {
+        for (Buffer<float>* buf : {&p, &rho, &rhoPred, &swap1}) {
             buf->setBackend(b);
             buf->resize(n);
         }
         id.setBackend(b);
         id.resize(n);
-        scratchId.setBackend(b);
-        scratchId.resize(n);
+        swapId.setBackend(b);
+        swapId.resize(n);
         neighbours.setBackend(b);
         neighbours.resize(n);
     }
@@ -96,6 +109,24 @@ public:
         }
         return f;
     }
+    // The view of the end of a step, once integration has run: the solve's arrays that the
+    // restriction reuses are null (their content is gone).
+    FluidView endOfStepView(float mass) {
+        FluidView f = view(mass);
+        f.aOther = f.aPressure = f.xPred = nullptr;
+        return f;
+    }
+    // Where the restriction's arrays live: storage of the solve that integration has read (the
+    // non-pressure and pressure accelerations, the PCISPH prediction) and the swap target (free
+    // outside the sort and the XSPH pass, which both swap it in before the restriction runs).
+    RestrictionView restrictionView() {
+        return RestrictionView{xPred.data(), aPressure.data(), aOther.data(), swap4.data()};
+    }
+    // x <- r', v <- v' (the storage of restrictionView().restricted*).
+    void acceptRestricted() {
+        x.swap(aOther);
+        v.swap(swap4);
+    }
 
     Buffer<Vec4> x, v, a, xEval, aOther, aPressure, xPred;
     Buffer<float> p, rho, rhoPred;
@@ -103,10 +134,11 @@ public:
     Buffer<int> neighbours;
     Buffer<float> pWall, rhoWall;
     Buffer<uint32_t> wallFlags;
-    // Targets of the gathers after a sort (swapped in).
-    Buffer<Vec4> scratch4;
-    Buffer<float> scratch1;
-    Buffer<uint32_t> scratchId;
+    // Out-of-place targets, swapped in after the pass: the sort's gathers, the XSPH velocity, the
+    // restricted velocity (swap4), the stats' per-particle phi (swap1, free between sorts).
+    Buffer<Vec4> swap4;
+    Buffer<float> swap1;
+    Buffer<uint32_t> swapId;
 
 private:
     int m_n = 0;

@@ -41,6 +41,11 @@ struct Integrator {
         const float wp = implicitPressure ? 1.f : 0.5f;
         return x + v * dt + alphaOther * (0.5f * dt * dt) + alphaPressure * (wp * dt * dt);
     }
+    // d x_{n+1} / d (dt v_{n+1}) when a wall changes the end velocity after the step: 1 for
+    // symplectic Euler; for Modak-Sotelino x_{n+1} = x_n + dt v_n + dt^2/2 alpha with
+    // alpha = (v_{n+1} - v_n)/dt, so a change dv of the end velocity moves the end position by
+    // dt dv / 2 (Perea-Cordero's position update).
+    float restrictedVelocityGain() const { return modakSotelino ? 0.5f : 1.f; }
     // d x_{n+1} / d (pressure force per mass) in units of dt^2: PCISPH scales its delta by it.
     float pressureGain() const {
         if (!modakSotelino) return 1.f;

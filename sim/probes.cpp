@@ -192,7 +192,9 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
                 return (x.z - floorZ < limit && f.neighbours[j] >= 5) ? x.x : -kHuge;
             },
             SPH_LAMBDA(float a, float b) { return fmaxf(a, b); });
-        out[i] = front > -kHuge ? front + 0.5 * spacing - m_probes[i].origin : std::nan("");
+        // The front: the outermost centre plus the particle's radius R_f.
+        out[i] = front > -kHuge ? front + double(sim.derived().particleRadius) - m_probes[i].origin
+                                : std::nan("");
     }
     return out;
 }
@@ -206,7 +208,7 @@ std::vector<WallProfile> ProbeSet::profiles(Simulation& sim) const {
     if (m_profiles.empty()) return out;
     const FluidView f = sim.fluidView();
     const SceneDesc& scene = sim.scene();
-    const float spacing = scene.fluid.spacing, rf = 0.5f * spacing;
+    const float spacing = scene.fluid.spacing, rf = sim.derived().particleRadius;
     const int dim = scene.dimension;
     const float g = length(scene.fluid.gravity), rho0 = scene.fluid.restDensity;
     const Vec3 up = g > 0.f ? scene.fluid.gravity / -g : Vec3{0.f, 0.f, 1.f};

@@ -10,10 +10,13 @@
 
 #include "sim/boundary/boundary_model.h"
 #include "sim/boundary/boundary_set.h"
+#include "sim/derived_params.h"
 #include "sim/fluid.h"
 #include "sim/grid.h"
 #include "sim/kernel.h"
 #include "sim/scene.h"
+#include "sim/solver/pass_context.h"
+#include "sim/solver/pressure_solve.h"
 
 namespace orilla {
 
@@ -54,18 +57,7 @@ struct SimState {
     float dtScale = 1.f;  // step rejection: the fraction of chooseDt() the next step starts from
 };
 
-// Parameters derived from a scene (written to run.json).
-struct DerivedParams {
-    float mass = 0, supportRadius = 0, smoothingLength = 0, soundSpeed = 0, referenceHeight = 0;
-    float boundarySpacing = 0, boundarySampleOffset = 0, particleRadius = 0;
-    float pcisphDeltaFactor = 0;  // delta * gain * dt^2 (PCISPH)
-    float fillClearance = 0;      // no fluid particle is created closer than this to a wall
-    Box domain;
-};
-
 GridGeometry::CellSize cellSizeOf(const SearchParams& search);
-// Everything but the sample offset, which the boundary model sets.
-DerivedParams deriveParams(const SceneDesc& scene);
 // The fluid particles of the scene's blocks: a lattice at the spacing with each block's velocity,
 // in id order (before the wall clearance is applied).
 struct FluidSeed {
@@ -108,12 +100,12 @@ public:
     void setState(const SimState& s);  // throws Error when it does not fit the scene
 
     // Accumulated wall time per pass [ms] when profiling (synchronises the device per pass).
-    void setProfiling(bool on) { m_profiling = on; }
-    const std::map<std::string, double>& passTimes() const { return m_passTimes; }
+    void setProfiling(bool on) { m_timer.enable(on); }
+    const std::map<std::string, double>& passTimes() const { return m_timer.totals(); }
     // Fluid pairs within the support in the last density pass (bench: interactions/s).
     long long lastPairCount() const { return m_pairCount; }
 
-    // The passes of step(). Public only because nvcc's extended (__host__ __device__) lambdas
+    // The parts of step(). Public only because nvcc's extended (__host__ __device__) lambdas
     // may not be defined inside private member functions.
     // Returns false when the step fails a rejection guard (nothing integrated: redo it).
     template <class Terms>
@@ -121,8 +113,8 @@ public:
     float chooseDt() const;
     void sortAndEvaluate(float dt);
     void computeStats(float dt);
-    template <class F>
-    void timed(const char* pass, F&& f);
+    PassContext passContext(float dt);
+    WallInputs wallInputs(const FluidView& f) const;
 
 private:
 
@@ -140,8 +132,7 @@ private:
     float m_speedMax = 0;  // of the current velocities (CFL step)
     float m_dtScale = 1;   // step rejection: the step is chooseDt() * m_dtScale
     long long m_pairCount = 0;
-    bool m_profiling = false;
-    std::map<std::string, double> m_passTimes;
+    PassTimer m_timer;
 };
 
 }  // namespace orilla

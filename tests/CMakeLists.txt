@@ -31,6 +31,7 @@ add_executable(orilla_tests
 target_link_libraries(orilla_tests PRIVATE orilla_app assimp::assimp GTest::gtest GTest::gtest_main)
 target_compile_definitions(orilla_tests PRIVATE
   ORILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ORILLA_BINARY="$<TARGET_FILE:orilla>"
+  ORILLA_SIM_KERNEL_LIST="${CMAKE_BINARY_DIR}/sim_kernel_sources.txt"
   ORILLA_ASSIMP_MODELS="/usr/share/assimp/models")  # Debian's assimp-testmodels
 add_dependencies(orilla_tests orilla)
 # GCC 12 reports a false -Wrestrict inside std::string (GCC bug 105329).

@@ -26,8 +26,9 @@ public:
     // Solves F_1 + B(d) = F_bulk for d by bisection, on the initial lattice and a flat sheet of
     // samples: F_1 is the fluid sum of a first-layer particle (its half space, own row included),
     // F_bulk the full-lattice sum, B(d) = sum_k V_k W at distance d with V_k = 1 / sum_l W_kl.
-    float restDistance(const CubicSpline& k, float spacing, int dimension,
-                       float sampleSpacing) const override {
+    float restDistance(const CubicSpline& k, const DerivedParams& derived, float spacing,
+                       int dimension) const override {
+        const float sampleSpacing = derived.boundarySpacing;
         const int r = static_cast<int>(std::ceil(k.supportRadius / std::min(spacing, sampleSpacing))) + 1;
         const int ry = dimension == 3 ? r : 0;
         double bulk = 0, first = 0;
@@ -83,9 +84,9 @@ void storeSampleVolumes(Backend backend, BoundarySet& boundary, const CubicSplin
     parallelFor(backend, "akinci.store_volume", wall.n, SPH_LAMBDA(int i) { x[i].w = vol[i]; });
 }
 
-std::unique_ptr<BoundaryModel> makeAkinci2012(const SceneDesc& scene, float soundSpeed) {
+std::unique_ptr<BoundaryModel> makeAkinci2012(const SceneDesc& scene, const DerivedParams& derived) {
     return std::make_unique<Akinci2012Model>(scene.boundary.akinci2012, scene.fluid.restDensity,
-                                             soundSpeed);
+                                             derived.soundSpeed);
 }
 
 }  // namespace orilla

@@ -23,13 +23,13 @@ constexpr uint32_t kBeckerContact = 1u;  // wallFlags: the direct forcing moved 
 
 class Becker2009Model : public BoundaryModel {
 public:
-    explicit Becker2009Model(const SceneDesc& s) : m_scene(s) {}
+    Becker2009Model(const SceneDesc& s, const DerivedParams& d) : m_scene(s), m_particleRadius(d.particleRadius) {}
     const char* name() const override { return "becker2009"; }
     // The samples only draw the walls (the planes come from the exact geometry).
     float defaultSampleOffset(float) const override { return 0.f; }
     // The first layer starts at the contact distance d_c = R_f (baselines.md, step 3).
-    float restDistance(const CubicSpline&, float spacing, int, float) const override {
-        return 0.5f * spacing;
+    float restDistance(const CubicSpline&, const DerivedParams& d, float, int) const override {
+        return d.particleRadius;
     }
     void initialize(Backend backend, BoundarySet&, const CubicSpline& kernel) override {
         m_kernel = kernel;
@@ -93,9 +93,10 @@ public:
 
 private:
     BeckerDensity density() const { return m_scene.boundary.becker2009.density; }
-    float contactDistance() const { return 0.5f * m_scene.fluid.spacing; }  // d_c = R_f
+    float contactDistance() const { return m_particleRadius; }  // d_c = R_f
 
     SceneDesc m_scene;
+    float m_particleRadius = 0;
     CubicSpline m_kernel;
     WallFraction m_table;
     FluidView m_fluid;
@@ -113,10 +114,10 @@ private:
 void Becker2009Model::afterWallsMoved(StepContext& ctx) {
     const Becker2009Params& p = m_scene.boundary.becker2009;
     const FluidView f = ctx.fluid;
-    const Vec4* xStart = ctx.xStart;
-    const Vec4* vStart = ctx.vStart;
-    Vec4* xOut = ctx.xOut;
-    Vec4* vOut = ctx.vOut;
+    const Vec4* xStart = ctx.end.startPosition;
+    const Vec4* vStart = ctx.end.startVelocity;
+    Vec4* xOut = ctx.end.restrictedPosition;
+    Vec4* vOut = ctx.end.restrictedVelocity;
     const SurfaceList surfaces = ctx.boundary.surfaces;
     const float far = ctx.kernel.supportRadius, e = 1e-3f * far, dt = ctx.dt;
     const float contact = contactDistance(), restitution = p.restitution, slip = p.slip;
@@ -206,8 +207,8 @@ void Becker2009Model::afterWallsMoved(StepContext& ctx) {
 
 }  // namespace
 
-std::unique_ptr<BoundaryModel> makeBecker2009(const SceneDesc& scene, float) {
-    return std::make_unique<Becker2009Model>(scene);
+std::unique_ptr<BoundaryModel> makeBecker2009(const SceneDesc& scene, const DerivedParams& derived) {
+    return std::make_unique<Becker2009Model>(scene, derived);
 }
 
 }  // namespace orilla

@@ -4,17 +4,17 @@
 
 namespace orilla {
 
-std::unique_ptr<BoundaryModel> makeAkinci2012(const SceneDesc& scene, float soundSpeed);
-std::unique_ptr<BoundaryModel> makePereaCordero(const SceneDesc& scene, float soundSpeed);
-std::unique_ptr<BoundaryModel> makeOger2006(const SceneDesc& scene, float soundSpeed);
-std::unique_ptr<BoundaryModel> makeBecker2009(const SceneDesc& scene, float soundSpeed);
+std::unique_ptr<BoundaryModel> makeAkinci2012(const SceneDesc& scene, const DerivedParams& derived);
+std::unique_ptr<BoundaryModel> makePereaCordero(const SceneDesc& scene, const DerivedParams& derived);
+std::unique_ptr<BoundaryModel> makeOger2006(const SceneDesc& scene, const DerivedParams& derived);
+std::unique_ptr<BoundaryModel> makeBecker2009(const SceneDesc& scene, const DerivedParams& derived);
 
-std::unique_ptr<BoundaryModel> makeBoundaryModel(const SceneDesc& scene, float soundSpeed) {
+std::unique_ptr<BoundaryModel> makeBoundaryModel(const SceneDesc& scene, const DerivedParams& derived) {
     switch (scene.boundary.method) {
-        case BoundaryMethod::Akinci2012: return makeAkinci2012(scene, soundSpeed);
-        case BoundaryMethod::PereaCordero: return makePereaCordero(scene, soundSpeed);
-        case BoundaryMethod::Oger2006: return makeOger2006(scene, soundSpeed);
-        case BoundaryMethod::Becker2009: return makeBecker2009(scene, soundSpeed);
+        case BoundaryMethod::Akinci2012: return makeAkinci2012(scene, derived);
+        case BoundaryMethod::PereaCordero: return makePereaCordero(scene, derived);
+        case BoundaryMethod::Oger2006: return makeOger2006(scene, derived);
+        case BoundaryMethod::Becker2009: return makeBecker2009(scene, derived);
     }
     throw Error(scene.sourcePath + ": /boundary/method: unknown boundary model " +
                 std::to_string(static_cast<int>(scene.boundary.method)));

@@ -10,15 +10,15 @@
 //     viscosityAccel(i, xi, vi, rhoi)     -> a_i        with the non-pressure forces
 //   host hooks (each launches its own passes):
 //     prepare(...)      per-particle data of the kernel terms, on the evaluation state
-//     restrictMotion(ctx) post-solve restriction (v*, r*) -> (v', r') into ctx.vOut / ctx.xOut,
+//     restrictMotion(ctx) post-solve restriction (v*, r*) -> (v', r') into ctx.end,
 //                       reading the walls at t_n                        Perea-Cordero, Becker
 //     afterWallsMoved(ctx) after the walls moved to t_{n+1}: projection, accelerations
 //     coupling()        how the wall fields (P', rho') feed the next step's solve
 //     metrics           per-step counters, appended to metrics.csv
 //
-// Adding a model: a Terms struct with the three functions, a BoundaryModel subclass, an entry in
-// BoundaryTerms and in makeBoundaryModel() (boundary_model.cpp). The solvers are templates over the
-// Terms type and stay untouched.
+// Adding a model: a Terms struct with the four functions, a BoundaryModel subclass, an entry in
+// BoundaryTerms, ORILLA_FOR_EACH_BOUNDARY_TERMS and makeBoundaryModel() (boundary_model.cpp). The
+// solver passes (sim/solver/) are templates over the Terms type and stay untouched.
 #pragma once
 
 #include <memory>
@@ -31,6 +31,7 @@
 #include "sim/boundary/oger2006.h"
 #include "sim/boundary/perea_cordero.h"
 #include "sim/boundary/boundary_set.h"
+#include "sim/derived_params.h"
 #include "sim/fluid.h"
 #include "sim/kernel.h"
 #include "sim/scene.h"
@@ -41,11 +42,22 @@ namespace orilla {
 using BoundaryTerms =
     std::variant<Akinci2012Terms, PereaCorderoTerms, Oger2006Terms, Becker2009Terms>;
 
-// What the host hooks see of a step. For a restricting model the simulation saves the start state
-// (xStart = r^n, vStart = v^n) during integration and swaps xOut / vOut in as x / v afterwards.
+// X(T) for every alternative of BoundaryTerms: the explicit instantiations of the solver passes
+// (sim/solver/*.cpp) are written once with it.
+#define ORILLA_FOR_EACH_BOUNDARY_TERMS(X) \
+    X(Akinci2012Terms) X(PereaCorderoTerms) X(Oger2006Terms) X(Becker2009Terms)
+#define ORILLA_COUNT_TERMS_(T) +1
+static_assert(0 ORILLA_FOR_EACH_BOUNDARY_TERMS(ORILLA_COUNT_TERMS_) == std::variant_size_v<BoundaryTerms>,
+              "ORILLA_FOR_EACH_BOUNDARY_TERMS lists every alternative of BoundaryTerms");
+
+// What the host hooks see of a step. For a restricting model integration saves the start state
+// into `end` and the simulation swaps end.restrictedPosition / restrictedVelocity in as x / v
+// afterwards.
 struct StepContext {
     Backend backend;
-    FluidView fluid;  // x = r*, v = v* (the free end state), rho and p of the solve
+    // x = r*, v = v* (the free end state), rho and p of the solve; the solve's accelerations and
+    // prediction are null (their storage holds `end`).
+    FluidView fluid;
     BoundaryView boundary;
     GridView fluidGrid;  // on xEval
     CubicSpline kernel;
@@ -53,10 +65,7 @@ struct StepContext {
     float restDensity = 0;
     Vec3 gravity;
     int dimension = 3;
-    const Vec4* xStart = nullptr;
-    const Vec4* vStart = nullptr;
-    Vec4* xOut = nullptr;
-    Vec4* vOut = nullptr;
+    RestrictionView end{};  // r^n, v^n in; r', v' out
 };
 
 // How a model's per-particle wall fields (FluidView::pWall, rhoWall, written by restrict and
@@ -76,9 +85,9 @@ public:
     virtual float defaultSampleOffset(float radiusFactor) const = 0;
     // Distance from a flat sheet of samples at which a resting first fluid layer has rho0 (the
     // initial fill keeps fluid at least this far from the samples). Default: contact, R_f.
-    virtual float restDistance(const CubicSpline& kernel, float spacing, int dimension,
-                               float sampleSpacing) const {
-        return 0.5f * spacing;
+    virtual float restDistance(const CubicSpline& kernel, const DerivedParams& derived, float spacing,
+                               int dimension) const {
+        return derived.particleRadius;
     }
     // Once, after the samples exist (e.g. Akinci's per-sample volumes).
     virtual void initialize(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) = 0;
@@ -96,7 +105,9 @@ public:
     virtual std::vector<double> metrics() const { return {}; }
 };
 
-// The model named by scene.boundary.method; soundSpeed is the c0 the solver uses.
-std::unique_ptr<BoundaryModel> makeBoundaryModel(const SceneDesc& scene, float soundSpeed);
+// The model named by scene.boundary.method, with the scene's derived values (c0, R_f, the
+// integrator's position gain; all but the sample offset and the fill clearance, which depend on
+// the model).
+std::unique_ptr<BoundaryModel> makeBoundaryModel(const SceneDesc& scene, const DerivedParams& derived);
 
 }  // namespace orilla

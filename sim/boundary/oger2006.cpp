@@ -80,8 +80,8 @@ private:
 
 }  // namespace
 
-std::unique_ptr<BoundaryModel> makeOger2006(const SceneDesc& scene, float soundSpeed) {
-    return std::make_unique<Oger2006Model>(scene, soundSpeed);
+std::unique_ptr<BoundaryModel> makeOger2006(const SceneDesc& scene, const DerivedParams& derived) {
+    return std::make_unique<Oger2006Model>(scene, derived.soundSpeed);
 }
 
 }  // namespace orilla

@@ -23,7 +23,8 @@ const char* const kMetricNames[kWallFlagCount] = {
     "pc_guard_gradient", "pc_guard_alpha", "pc_alpha_clamped", "pc_density_clamped",
     "pc_projected", "pc_pressure_restricted", "pc_contact_layer"};
 
-ContourConfig makeConfig(const SceneDesc& s, float particleRadius) {
+ContourConfig makeConfig(const SceneDesc& s, const DerivedParams& d) {
+    const float particleRadius = d.particleRadius;
     const PereaCorderoParams& p = s.boundary.pereaCordero;
     ContourConfig c;
     c.thetaOnly = p.interactionTest == InteractionTest::ThetaOnly;
@@ -48,9 +49,7 @@ ContourConfig makeConfig(const SceneDesc& s, float particleRadius) {
     c.density = p.densityRestriction;
     c.collisionPass = p.collisionPass;
     c.cornerPasses = p.cornerPasses;
-    // Modak-Sotelino: x_{n+1} = x_n + dt v_n + dt^2/2 alpha with alpha = (v_{n+1} - v_n)/dt, so a
-    // change dv of the end velocity moves the end position by dt dv / 2.
-    c.positionGain = s.integrator.type == IntegratorType::ModakSotelino ? 0.5f : 1.f;
+    c.positionGain = d.positionGain;  // Integrator::restrictedVelocityGain()
     c.eta = s.solver.eta;
     c.wallDensity = p.wallDensity;
     c.wallForce = p.wallForce;
@@ -64,8 +63,8 @@ ContourConfig makeConfig(const SceneDesc& s, float particleRadius) {
 
 class PereaCorderoModel : public BoundaryModel {
 public:
-    explicit PereaCorderoModel(const SceneDesc& s)
-        : m_scene(s), m_config(makeConfig(s, 0.5f * s.fluid.spacing)) {}
+    PereaCorderoModel(const SceneDesc& s, const DerivedParams& d)
+        : m_scene(s), m_config(makeConfig(s, d)) {}
     const char* name() const override { return "perea_cordero"; }
     // Centres R_c + 2 delta behind the surface: contact (lambda from a centre) lies at R_f - delta
     // from the surface, delta inside the first layer's resting distance R_f (where the ghost fluid
@@ -77,9 +76,8 @@ public:
     }
     // Contact, lambda from the sample centres (the fill keeps the first layer at least R_f from
     // the surface).
-    float restDistance(const CubicSpline&, float spacing, int, float) const override {
-        const float rf = 0.5f * spacing;
-        return rf * (1.f + m_scene.boundary.radiusFactor + m_scene.boundary.pereaCordero.delta);
+    float restDistance(const CubicSpline&, const DerivedParams& d, float, int) const override {
+        return d.particleRadius * (1.f + m_scene.boundary.radiusFactor + m_scene.boundary.pereaCordero.delta);
     }
     void initialize(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) override {
         m_backend = backend;
@@ -237,9 +235,9 @@ void PereaCorderoModel::restrictMotion(StepContext& ctx) {
     const ContourConfig c = K.cfg;
     const FluidView f = ctx.fluid;
     const GridView fluid = ctx.fluidGrid;
-    const Vec4* xStart = ctx.xStart;
-    Vec4* xOut = ctx.xOut;
-    Vec4* vOut = ctx.vOut;
+    const Vec4* xStart = ctx.end.startPosition;
+    Vec4* xOut = ctx.end.restrictedPosition;
+    Vec4* vOut = ctx.end.restrictedVelocity;
     const CubicSpline W = K.kernel;
     const float h2 = W.supportRadius2, dt = K.dt, m = K.mass, rho0 = K.restDensity;
     const float gAbs = length(K.gravity);
@@ -467,9 +465,9 @@ void PereaCorderoModel::afterWallsMoved(StepContext& ctx) {
     const ContourKernel K = kernelFor(ctx);
     const ContourConfig c = K.cfg;
     const FluidView f = ctx.fluid;
-    Vec4* xOut = ctx.xOut;
-    Vec4* vOut = ctx.vOut;
-    const Vec4* vStart = ctx.vStart;
+    Vec4* xOut = ctx.end.restrictedPosition;
+    Vec4* vOut = ctx.end.restrictedVelocity;
+    const Vec4* vStart = ctx.end.startVelocity;
     const float lambda2 = c.lambda * c.lambda, dt = K.dt, contact = m_contact;
     const bool project = c.position == PositionForm::ContactProjection;
     const bool exact = project && c.exactContact && K.wall.surfaces.count > 0;
@@ -540,8 +538,8 @@ void PereaCorderoModel::afterWallsMoved(StepContext& ctx) {
     for (int b = 0; b < kWallFlagCount; ++b) m_metrics[b] = static_cast<double>(counts.c[b]);
 }
 
-std::unique_ptr<BoundaryModel> makePereaCordero(const SceneDesc& scene, float) {
-    return std::make_unique<PereaCorderoModel>(scene);
+std::unique_ptr<BoundaryModel> makePereaCordero(const SceneDesc& scene, const DerivedParams& derived) {
+    return std::make_unique<PereaCorderoModel>(scene, derived);
 }
 
 }  // namespace orilla

@@ -1,7 +1,9 @@
 // The CUDA build cannot forget a file: a source that launches device work (an SPH_LAMBDA, or a
-// parallelFor/reduce on a backend that is not literally Backend::Cpu) must be in the kernel
-// source list of its CMakeLists.txt, or a CUDA build compiles it with the host compiler and the
-// launch throws only at run time on a GPU — which CI, having none, would never see.
+// parallelFor/reduce on a backend that is not literally Backend::Cpu) must be compiled by nvcc,
+// or a CUDA build compiles it with the host compiler and the launch throws only at run time on a
+// GPU — which CI, having none, would never see. sim/CMakeLists.txt derives its kernel sources
+// from the sources themselves (written to the build's sim_kernel_sources.txt, in every build,
+// CUDA or not); render/CMakeLists.txt keeps a list. This scan checks both against the files.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -42,18 +44,32 @@ std::string launchesDeviceWork(const std::string& path) {
     return "";
 }
 
+// The lines of the build's list of sim kernel sources (sim/CMakeLists.txt writes it at configure time).
+std::set<std::string> generatedList(const std::string& path) {
+    std::ifstream in(path);
+    EXPECT_TRUE(in.good()) << path << " is missing: sim/CMakeLists.txt writes it when configured";
+    std::set<std::string> files;
+    for (std::string line; std::getline(in, line);)
+        if (!line.empty()) files.insert(line);
+    return files;
+}
+
 TEST(BuildRules, EveryDeviceLaunchIsCompiledAsCuda) {
     struct Library {
         const char* folder;
-        const char* list;  // its kernel sources; null: a library never compiled as CUDA
+        std::set<std::string> kernels;  // the sources its build compiles as CUDA
+        std::string from;               // where that list comes from
     };
-    const Library libraries[] = {{"sim", "ORILLA_KERNEL_SOURCES"}, {"render", "ORILLA_RENDER_KERNEL_SOURCES"},
-                                 {"app", nullptr}};
+    const std::string renderCmake = test::sourcePath("render") + "/CMakeLists.txt";
+    const Library libraries[] = {
+        {"sim", generatedList(ORILLA_SIM_KERNEL_LIST), std::string(ORILLA_SIM_KERNEL_LIST) + " (sim/CMakeLists.txt's rule)"},
+        {"render", cmakeList(renderCmake, "ORILLA_RENDER_KERNEL_SOURCES"), "ORILLA_RENDER_KERNEL_SOURCES of render/CMakeLists.txt"},
+        {"app", {}, "a library compiled as CUDA (app has none)"}};
     int scanned = 0, kernels = 0;
     for (const Library& lib : libraries) {
         const std::string root = test::sourcePath(lib.folder);
-        const std::set<std::string> listed =
-            lib.list ? cmakeList(root + "/CMakeLists.txt", lib.list) : std::set<std::string>{};
+        for (const std::string& listed : lib.kernels)
+            EXPECT_TRUE(fs::exists(root + "/" + listed)) << lib.folder << "/" << listed << " is listed but missing";
         for (const auto& e : fs::recursive_directory_iterator(root)) {
             if (e.path().extension() != ".cpp") continue;
             ++scanned;
@@ -61,14 +77,12 @@ TEST(BuildRules, EveryDeviceLaunchIsCompiledAsCuda) {
             const std::string why = launchesDeviceWork(e.path().string());
             if (why.empty()) continue;
             ++kernels;
-            EXPECT_TRUE(listed.count(rel))
-                << lib.folder << "/" << rel << " " << why << " but is not in "
-                << (lib.list ? std::string(lib.list) + " of " + lib.folder + "/CMakeLists.txt"
-                             : std::string("a library compiled as CUDA"));
+            EXPECT_TRUE(lib.kernels.count(rel))
+                << lib.folder << "/" << rel << " " << why << " but is not in " << lib.from;
         }
     }
     EXPECT_GT(scanned, 30);
-    EXPECT_GE(kernels, 8);  // the rule sees the kernels that exist
+    EXPECT_GE(kernels, 14);  // the rule sees the kernels that exist
 }
 
 }  // namespace

@@ -1,0 +1,33 @@
+#include "sim/solver/density.h"
+
+#include "sim/boundary/boundary_model.h"
+#include "sim/core/parallel.h"
+
+namespace orilla {
+
+template <class Terms>
+void computeDensity(const PassContext& ctx, const Terms& terms) {
+    const FluidView f = ctx.f;
+    const GridView grid = ctx.grid;
+    const CubicSpline k = ctx.kernel;
+    const float m = f.mass;
+    ctx.timed("density", [&] {
+        parallelFor(ctx.backend, "density", f.n, SPH_LAMBDA(int i) {
+            const Vec3 xi = xyz(f.xEval[i]);
+            float sum = 0;
+            int count = 0;
+            grid.forEachNeighbor(xi, k.supportRadius2, [&](int, Vec3, float r2) {
+                sum += k.W(sqrtf(r2));
+                ++count;
+            });
+            f.rho[i] = terms.density(i, xi, m * sum, f.xEval);
+            f.neighbours[i] = count - 1;  // without i itself
+        });
+    });
+}
+
+#define ORILLA_INSTANTIATE(T) template void computeDensity<T>(const PassContext&, const T&);
+ORILLA_FOR_EACH_BOUNDARY_TERMS(ORILLA_INSTANTIATE)
+#undef ORILLA_INSTANTIATE
+
+}  // namespace orilla

@@ -1,0 +1,77 @@
+#include "sim/solver/forces.h"
+
+#include "sim/boundary/boundary_model.h"
+#include "sim/core/parallel.h"
+
+namespace orilla {
+
+// Non-pressure accelerations at (xEval, vEval): gravity, Monaghan's artificial viscosity
+// [Monaghan 1992, eq. 4.1: Pi_ij = -alpha c0 h mu_ij / rho_ij], and the model's viscosity.
+template <class Terms>
+void computeNonPressureForces(const PassContext& ctx, const Terms& terms, const NonPressureParams& params) {
+    const FluidView f = ctx.f;
+    const GridView grid = ctx.grid;
+    const CubicSpline k = ctx.kernel;
+    const Integrator integ = ctx.integ;
+    const float m = f.mass;
+    const Vec3 gravity = params.gravity;
+    const bool artificial = params.artificialViscosity;
+    const float alphaVisc = params.viscosityAlpha, c0 = params.soundSpeed;
+    ctx.timed("non_pressure", [&] {
+        parallelFor(ctx.backend, "non_pressure", f.n, SPH_LAMBDA(int i) {
+            const Vec3 xi = xyz(f.xEval[i]);
+            const Vec3 vi = integ.evalVelocity(xyz(f.v[i]), xyz(f.a[i]));
+            const float rhoi = f.rho[i];
+            Vec3 acc = gravity;
+            if (artificial) {
+                const float h = k.smoothingLength, eps = 0.01f * h * h;
+                grid.forEachNeighbor(xi, k.supportRadius2, [&](int j, Vec3 rij, float r2) {
+                    const Vec3 vij = vi - integ.evalVelocity(xyz(f.v[j]), xyz(f.a[j]));
+                    const float vr = dot(vij, rij);
+                    if (vr >= 0.f) return;
+                    const float mu = h * vr / (r2 + eps);
+                    const float pij = -alphaVisc * c0 * mu / (0.5f * (rhoi + f.rho[j]));
+                    acc -= k.gradW(rij, sqrtf(r2)) * (m * pij);
+                });
+            }
+            acc += terms.viscosityAccel(i, xi, vi, rhoi);
+            f.aOther[i] = toVec4(acc);
+        });
+    });
+}
+
+// Pressure acceleration from the current p: a_i = -sum_j m (p_i/rho_i^2 + p_j/rho_j^2) grad W_ij
+// plus the model's term. WCSPH divides by the particles' densities; PCISPH by rho0^2, as in
+// its derivation of delta [Solenthaler & Pajarola 2009, eq. 5] (and in SPlisHSPlasH).
+// A wall's P' with the `neighbours` consumer pushes through particle j on its neighbours only
+// (method.md, eq. 20): p_j + P'_j in the j-term, p_i alone in the i-term.
+template <class Terms>
+void computePressureForces(const PassContext& ctx, const Terms& terms, const float* dens,
+                           const float* pushThrough) {
+    const FluidView f = ctx.f;
+    const GridView grid = ctx.grid;
+    const CubicSpline k = ctx.kernel;
+    const float m = f.mass, rho0 = ctx.restDensity;
+    parallelFor(ctx.backend, "pressure_force", f.n, SPH_LAMBDA(int i) {
+        const Vec3 xi = xyz(f.xEval[i]);
+        const float pi = f.p[i], rhoi = dens ? dens[i] : rho0;
+        const float fi = pi / (rhoi * rhoi);
+        Vec3 acc;
+        grid.forEachNeighbor(xi, k.supportRadius2, [&](int j, Vec3 rij, float r2) {
+            const float rhoj = dens ? dens[j] : rho0;
+            const float pj = pushThrough ? f.p[j] + fmaxf(pushThrough[j], 0.f) : f.p[j];
+            const float fj = pj / (rhoj * rhoj);
+            acc -= k.gradW(rij, sqrtf(r2)) * (m * (fi + fj));
+        });
+        acc += terms.pressureAccel(i, xi, pi, rhoi, dens);
+        f.aPressure[i] = toVec4(acc);
+    });
+}
+
+#define ORILLA_INSTANTIATE(T)                                                                      \
+    template void computeNonPressureForces<T>(const PassContext&, const T&, const NonPressureParams&); \
+    template void computePressureForces<T>(const PassContext&, const T&, const float*, const float*);
+ORILLA_FOR_EACH_BOUNDARY_TERMS(ORILLA_INSTANTIATE)
+#undef ORILLA_INSTANTIATE
+
+}  // namespace orilla

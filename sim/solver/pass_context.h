@@ -1,0 +1,57 @@
+// What every pass of a time step sees (sim/solver/*): the backend, the fluid's arrays, the
+// neighbour grid on the evaluation state, the kernel and this step's integrator; and the timer
+// that accumulates their wall times when profiling. Trivially copyable but for the timer's pointer.
+#pragma once
+
+#include <chrono>
+#include <map>
+#include <string>
+
+#include "sim/core/backend.h"
+#include "sim/core/memory.h"
+#include "sim/fluid.h"
+#include "sim/grid.h"
+#include "sim/integrator.h"
+#include "sim/kernel.h"
+
+namespace orilla {
+
+// Accumulated wall time per pass [ms] when on (it synchronises the device after every pass).
+class PassTimer {
+public:
+    explicit PassTimer(Backend backend = Backend::Cpu) : m_backend(backend) {}
+    void enable(bool on) { m_on = on; }
+    const std::map<std::string, double>& totals() const { return m_totals; }
+
+    template <class F>
+    void operator()(const char* pass, F&& f) {
+        if (!m_on) return f();
+        const auto t0 = std::chrono::steady_clock::now();
+        f();
+        memory::synchronize(m_backend);
+        m_totals[pass] +=
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    }
+
+private:
+    Backend m_backend;
+    bool m_on = false;
+    std::map<std::string, double> m_totals;
+};
+
+struct PassContext {
+    Backend backend;
+    FluidView f;
+    GridView grid;  // the fluid's, on f.xEval
+    CubicSpline kernel;
+    Integrator integ;  // this step's (dt)
+    float restDensity = 0;
+    PassTimer* timer = nullptr;
+
+    template <class F>
+    void timed(const char* pass, F&& f) const {
+        (*timer)(pass, static_cast<F&&>(f));
+    }
+};
+
+}  // namespace orilla
