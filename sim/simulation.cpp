@@ -15,6 +15,7 @@
 #include "sim/solver/forces.h"
 #include "sim/solver/integration.h"
 #include "sim/solver/pcisph.h"
+#include "sim/solver/statistics.h"
 #include "sim/solver/wcsph.h"
 
 namespace orilla {
@@ -192,24 +193,6 @@ float Simulation::chooseDt() const {
     return std::min(t.dt, limit);
 }
 
-namespace {
-
-// The reduction of computeStats(). At namespace scope: nvcc's extended lambdas may not use a type
-// local to a function in their parameter or return types.
-struct StatsSum {
-    double densityErrorSum = 0, kinetic = 0;
-    float densityErrorMax = -kHuge, speedMax = 0;
-    float nearWallErrorMax = 0, bulkErrorMax = 0;  // max(rho/rho0 - 1, 0) within / beyond 2 dp of a wall
-    long long penetrating = 0, lost = 0, nonFinite = 0, pairs = 0, overlapping = 0;
-    float minPhi = kHuge;  // the smallest phi >= 0 (the first layer's distance)
-};
-
-struct LayerSum {
-    long long count = 0;
-    double phi = 0;
-};
-
-}  // namespace
 
 void Simulation::sortAndEvaluate(float dt) {
     const Integrator integ = makeIntegrator(m_scene, dt);
@@ -306,97 +289,24 @@ WallInputs Simulation::wallInputs(const FluidView& f) const {
     w.carriedDensity = c.carryDensity ? f.rhoWall : nullptr;
     return w;
 }
+
+// The end state's statistics (sim/solver/statistics.*) and the divergence check.
 void Simulation::computeStats(float dt) {
-    const FluidView f = fluidView();
-    const float rho0 = m_scene.fluid.restDensity, m = f.mass, h = m_derived.smoothingLength;
-    const float rf = m_derived.particleRadius;
-    const SurfaceList surfaces = m_boundary.surfaces();
-    const Box dom = m_derived.domain;
-    const bool flat = m_scene.dimension == 2;
-    // phi of every particle, kept for the first-layer pass below (a mesh's distance is a BVH
-    // query: evaluate it once). swap1 is free between the sorts.
-    float* phiOf = m_fluid.swap1.data();
-    const float nearWall = 2.f * m_scene.fluid.spacing;  // the near-wall zone of the issue-10 bands
-    const StatsSum acc = reduce(
-        m_backend, "stats", f.n, StatsSum{},
-        SPH_LAMBDA(int i) {
-            StatsSum a;
-            const Vec3 x = xyz(f.x[i]), v = xyz(f.v[i]);
-            const float e = f.rho[i] / rho0 - 1.f;
-            a.densityErrorSum = e > 0.f ? e : 0.f;
-            a.densityErrorMax = e;
-            const float s2 = length2(v);
-            a.kinetic = 0.5 * m * s2;
-            a.speedMax = sqrtf(s2);
-            if (!isFinite(x) || !isFinite(v)) a.nonFinite = 1;
-            if (surfaces.count) {
-                const float phi = surfaces.signedDistance(x);
-                phiOf[i] = phi;
-                if (phi < 0.f) a.penetrating = 1;
-                if (phi < rf) a.overlapping = 1;
-                if (phi >= 0.f) a.minPhi = phi;
-                const float compression = e > 0.f ? e : 0.f;
-                if (phi < nearWall) a.nearWallErrorMax = compression;
-                else a.bulkErrorMax = compression;
-            }
-            const bool outside = x.x < dom.min.x || x.x > dom.max.x || x.z < dom.min.z ||
-                                 x.z > dom.max.z || (!flat && (x.y < dom.min.y || x.y > dom.max.y));
-            if (outside) a.lost = 1;
-            a.pairs = f.neighbours[i];
-            return a;
-        },
-        SPH_LAMBDA(StatsSum a, StatsSum b) {
-            StatsSum c;
-            c.densityErrorSum = a.densityErrorSum + b.densityErrorSum;
-            c.kinetic = a.kinetic + b.kinetic;
-            c.densityErrorMax = fmaxf(a.densityErrorMax, b.densityErrorMax);
-            c.nearWallErrorMax = fmaxf(a.nearWallErrorMax, b.nearWallErrorMax);
-            c.bulkErrorMax = fmaxf(a.bulkErrorMax, b.bulkErrorMax);
-            c.speedMax = fmaxf(a.speedMax, b.speedMax);
-            c.penetrating = a.penetrating + b.penetrating;
-            c.overlapping = a.overlapping + b.overlapping;
-            c.minPhi = fminf(a.minPhi, b.minPhi);
-            c.lost = a.lost + b.lost;
-            c.nonFinite = a.nonFinite + b.nonFinite;
-            c.pairs = a.pairs + b.pairs;
-            return c;
-        });
-    m_stats.densityErrorMean = acc.densityErrorSum / f.n;
-    m_stats.densityErrorMax = acc.densityErrorMax;
-    m_stats.densityErrorMaxNearWall = acc.nearWallErrorMax;
-    m_stats.densityErrorMaxBulk = acc.bulkErrorMax;
-    m_stats.kineticEnergy = acc.kinetic;
-    m_stats.speedMax = acc.speedMax;
-    m_stats.cflMax = acc.speedMax * dt / h;
-    m_stats.penetrating = static_cast<long>(acc.penetrating);
-    m_stats.overlapping = static_cast<long>(acc.overlapping);
-    // The first fluid layer: the particles within R_f of the closest one's distance to a surface
-    // (docs/method.md, "What to measure", separation); its mean phi in units of R_f.
-    m_stats.firstLayerGap = 0;
-    if (surfaces.count && acc.minPhi < kHuge) {
-        const float upTo = acc.minPhi + rf;
-        const LayerSum layer = reduce(
-            m_backend, "stats.first_layer", f.n, LayerSum{},
-            SPH_LAMBDA(int i) {
-                const float phi = phiOf[i];
-                LayerSum l;
-                if (phi >= 0.f && phi < upTo) l.count = 1, l.phi = phi / rf;
-                return l;
-            },
-            SPH_LAMBDA(LayerSum a, LayerSum b) { return LayerSum{a.count + b.count, a.phi + b.phi}; });
-        if (layer.count) m_stats.firstLayerGap = layer.phi / layer.count;
-    }
-    m_stats.lost = static_cast<long>(acc.lost);
-    m_pairCount = acc.pairs;
-    m_speedMax = acc.speedMax;
+    const PassContext ctx = passContext(dt);
+    const EndStateParams params{m_derived.particleRadius, 2.f * m_scene.fluid.spacing,
+                                m_boundary.surfaces(), m_derived.domain, m_scene.dimension == 2};
+    // swap1 is free between the sorts: the per-particle phi of the first-layer pass.
+    const EndStateTotals t = measureEndState(ctx, params, m_fluid.swap1.data(), m_stats);
+    m_pairCount = t.pairs;
+    m_speedMax = t.speedMax;
 
     std::ostringstream why;
-    if (acc.nonFinite) why << acc.nonFinite << " particles have a non-finite position or velocity";
-    else if (acc.lost > m_scene.limits.maxLostFraction * f.n)
-        why << acc.lost << " of " << f.n << " particles left the domain (limits.max_lost_fraction = "
+    if (t.nonFinite) why << t.nonFinite << " particles have a non-finite position or velocity";
+    else if (t.lost > m_scene.limits.maxLostFraction * t.n)
+        why << t.lost << " of " << t.n << " particles left the domain (limits.max_lost_fraction = "
             << m_scene.limits.maxLostFraction << ")";
-    else if (acc.speedMax > m_scene.limits.maxSpeedFactor * m_derived.soundSpeed)
-        why << "a particle reached " << acc.speedMax << " m/s, above "
+    else if (t.speedMax > m_scene.limits.maxSpeedFactor * m_derived.soundSpeed)
+        why << "a particle reached " << t.speedMax << " m/s, above "
             << m_scene.limits.maxSpeedFactor << " c0 = "
             << m_scene.limits.maxSpeedFactor * m_derived.soundSpeed << " m/s";
     if (!why.str().empty()) {

@@ -106,7 +106,7 @@ struct SurfaceList {
                     signedDistance(p + ez) - signedDistance(p - ez)} / (2.f * e);
     }
     // The nearest surface's plane at p: (unit normal into the fluid, phi), and that surface's
-    // index into *which when given; (0, 0, 0, 3.4e38) and -1 where no surface lies within `far`.
+    // index into *which when given; (0, 0, 0, kHuge) and -1 where no surface lies within `far`.
     SPH_HOST_DEVICE Vec4 nearestPlane(Vec3 p, float e, bool flat, float far, int* which = nullptr) const {
         float phi;
         const int s = nearest(p, &phi);

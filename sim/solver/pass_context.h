@@ -1,6 +1,7 @@
 // What every pass of a time step sees (sim/solver/*): the backend, the fluid's arrays, the
 // neighbour grid on the evaluation state, the kernel and this step's integrator; and the timer
-// that accumulates their wall times when profiling. Trivially copyable but for the timer's pointer.
+// that accumulates their wall times when profiling. Passes copy what their kernels capture out of
+// it (views by value), never the context itself.
 #pragma once
 
 #include <chrono>

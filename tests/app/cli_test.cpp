@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "app/runner.h"
+#include "sim/core/error.h"
 #include "sim/scene_loader.h"
 #include "tests/support/test_support.h"
 
@@ -127,9 +129,33 @@ TEST(Cli, DivergenceIsCaughtCleanly) {
     EXPECT_NE(log.find("last good snapshot"), std::string::npos) << log;
     EXPECT_TRUE(fs::exists(out + "/snapshots/step_000000000.bin"));
     EXPECT_TRUE(fs::exists(out + "/params.json"));
+    const Json run = Json::parse(test::readText(out + "/run.json"));
+    EXPECT_EQ(run.value("status", ""), "diverged");
+    EXPECT_NE(run.value("message", "").find("diverged at step"), std::string::npos) << run.dump();
     // No snapshot of the diverged state, and no half-written file.
     for (const auto& e : fs::directory_iterator(out + "/snapshots"))
         EXPECT_EQ(e.path().extension(), ".bin") << e.path();
+}
+
+// Any other error of a step (here the snapshot of the first step cannot be written: its folder
+// became a file) reaches the caller, and run.json still says how the run ended.
+TEST(Cli, AFailedStepLeavesRunJsonSayingFailed) {
+    const std::string out = test::tempDir("cli_failed");
+    app::RunOptions o;
+    o.scenePath = test::presetPath("hydrostatic");
+    o.overrides = {"output.snapshot_every=1e-6"};
+    o.steps = 5;
+    o.backend = "cpu";
+    o.outDir = out;
+    o.quiet = true;
+    app::Runner runner(o, loadScene(o.scenePath, o.overrides));
+    fs::remove_all(out + "/snapshots");
+    std::ofstream(out + "/snapshots") << "a file where the snapshots folder was\n";
+    EXPECT_THROW(runner.run(), Error);
+    const Json run = Json::parse(test::readText(out + "/run.json"));
+    EXPECT_EQ(run.value("status", ""), "failed");
+    EXPECT_NE(run.value("message", "").find("snapshot"), std::string::npos) << run.dump();
+    EXPECT_EQ(run.value("steps", 0l), 1);
 }
 
 }  // namespace

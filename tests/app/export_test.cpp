@@ -256,7 +256,7 @@ TEST(Export, FramesHoldTheSimulationsParticlesBitForBit) {
     o.outDir = out;
     o.quiet = true;
     o.exports.vtu = o.exports.ply = true;
-    app::Runner runner(o);
+    app::Runner runner(o, loadScene(o.scenePath, o.overrides));
     Simulation& sim = runner.simulation();
     const fs::path dir = fs::path(out) / "exports";
     long next = 0;

@@ -53,7 +53,7 @@ RunSummary runSteps(Simulation& sim, int steps) {
 
 // Distance from p to the nearest boundary sample.
 float nearestSample(const BoundaryView& wall, Vec3 p) {
-    float best = 3.4e38f;
+    float best = kHuge;
     for (int k = 0; k < wall.n; ++k) best = std::min(best, length(xyz(wall.x[k]) - p));
     return best;
 }
