@@ -193,8 +193,8 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
             },
             SPH_LAMBDA(float a, float b) { return fmaxf(a, b); });
         // The front: the outermost centre plus the particle's radius R_f.
-        out[i] = front > -kHuge ? front + double(sim.derived().particleRadius) - m_probes[i].origin
-                                : std::nan("");
+        out[i] =
+            front > -kHuge ? front + double(sim.derived().particleRadius) - m_probes[i].origin : std::nan("");
     }
     return out;
 }

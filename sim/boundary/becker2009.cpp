@@ -23,7 +23,8 @@ constexpr uint32_t kBeckerContact = 1u;  // wallFlags: the direct forcing moved 
 
 class Becker2009Model : public BoundaryModel {
 public:
-    Becker2009Model(const SceneDesc& s, const DerivedParams& d) : m_scene(s), m_particleRadius(d.particleRadius) {}
+    Becker2009Model(const SceneDesc& s, const DerivedParams& d)
+        : m_scene(s), m_particleRadius(d.particleRadius) {}
     const char* name() const override { return "becker2009"; }
     // The samples only draw the walls (the planes come from the exact geometry).
     float defaultSampleOffset(float) const override { return 0.f; }

@@ -28,9 +28,9 @@
 
 #include "sim/boundary/akinci2012.h"
 #include "sim/boundary/becker2009.h"
+#include "sim/boundary/boundary_set.h"
 #include "sim/boundary/oger2006.h"
 #include "sim/boundary/perea_cordero.h"
-#include "sim/boundary/boundary_set.h"
 #include "sim/derived_params.h"
 #include "sim/fluid.h"
 #include "sim/kernel.h"

@@ -63,8 +63,7 @@ ContourConfig makeConfig(const SceneDesc& s, const DerivedParams& d) {
 
 class PereaCorderoModel : public BoundaryModel {
 public:
-    PereaCorderoModel(const SceneDesc& s, const DerivedParams& d)
-        : m_scene(s), m_config(makeConfig(s, d)) {}
+    PereaCorderoModel(const SceneDesc& s, const DerivedParams& d) : m_scene(s), m_config(makeConfig(s, d)) {}
     const char* name() const override { return "perea_cordero"; }
     // Centres R_c + 2 delta behind the surface: contact (lambda from a centre) lies at R_f - delta
     // from the surface, delta inside the first layer's resting distance R_f (where the ghost fluid

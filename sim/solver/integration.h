@@ -23,7 +23,8 @@ struct StepGuards {
 // Why the step fails a rejection guard before anything is written ("" when it passes): the solve
 // converged, its density error did not explode, and the end velocity keeps the CFL number and
 // the speed below their limits.
-std::string rejectionReason(const PassContext& ctx, const PressureSolveResult& solve, const StepGuards& guards);
+std::string rejectionReason(const PassContext& ctx, const PressureSolveResult& solve,
+                            const StepGuards& guards);
 
 // x, v, a <- the end state of the step (v damped by `damping`; y = 0 in 2-D). With a restriction
 // view (a restricting boundary model) r^n and v^n are saved into it first.

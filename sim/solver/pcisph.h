@@ -7,11 +7,11 @@
 namespace orilla {
 
 struct PcisphParams {
-    float delta = 0;        // DerivedParams::pcisphDeltaFactor / (gain dt^2)
-    float eta = 0.01f;      // target on the mean positive density error
+    float delta = 0;    // DerivedParams::pcisphDeltaFactor / (gain dt^2)
+    float eta = 0.01f;  // target on the mean positive density error
     float relaxation = 0.5f;
     int minIterations = 3, maxIterations = 100;
-    float keep = 0;         // 1 - the step rejection's scale: the compression a shortened step keeps
+    float keep = 0;  // 1 - the step rejection's scale: the compression a shortened step keeps
     bool clampNegative = true;
 };
 

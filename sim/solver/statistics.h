@@ -14,8 +14,8 @@ struct EndStateParams {
     float particleRadius = 0;  // R_f: overlapping = phi < R_f, the first layer's width and unit
     float nearWall = 0;        // the near-wall zone of the density-error split
     SurfaceList surfaces;
-    Box domain;                // outside it a particle is lost
-    bool flat = false;         // 2-D: y is not checked
+    Box domain;         // outside it a particle is lost
+    bool flat = false;  // 2-D: y is not checked
 };
 
 struct EndStateTotals {
@@ -26,6 +26,7 @@ struct EndStateTotals {
 
 // Fills the measured fields of stats (not step, time, dt, iterations, rejections or the model's
 // metrics). phi: n floats of scratch.
-EndStateTotals measureEndState(const PassContext& ctx, const EndStateParams& params, float* phi, StepStats& stats);
+EndStateTotals measureEndState(const PassContext& ctx, const EndStateParams& params, float* phi,
+                               StepStats& stats);
 
 }  // namespace orilla

@@ -61,15 +61,17 @@ TEST(BuildRules, EveryDeviceLaunchIsCompiledAsCuda) {
         std::string from;               // where that list comes from
     };
     const std::string renderCmake = test::sourcePath("render") + "/CMakeLists.txt";
-    const Library libraries[] = {
-        {"sim", generatedList(ORILLA_SIM_KERNEL_LIST), std::string(ORILLA_SIM_KERNEL_LIST) + " (sim/CMakeLists.txt's rule)"},
-        {"render", cmakeList(renderCmake, "ORILLA_RENDER_KERNEL_SOURCES"), "ORILLA_RENDER_KERNEL_SOURCES of render/CMakeLists.txt"},
-        {"app", {}, "a library compiled as CUDA (app has none)"}};
+    const Library libraries[] = {{"sim", generatedList(ORILLA_SIM_KERNEL_LIST),
+                                  std::string(ORILLA_SIM_KERNEL_LIST) + " (sim/CMakeLists.txt's rule)"},
+                                 {"render", cmakeList(renderCmake, "ORILLA_RENDER_KERNEL_SOURCES"),
+                                  "ORILLA_RENDER_KERNEL_SOURCES of render/CMakeLists.txt"},
+                                 {"app", {}, "a library compiled as CUDA (app has none)"}};
     int scanned = 0, kernels = 0;
     for (const Library& lib : libraries) {
         const std::string root = test::sourcePath(lib.folder);
         for (const std::string& listed : lib.kernels)
-            EXPECT_TRUE(fs::exists(root + "/" + listed)) << lib.folder << "/" << listed << " is listed but missing";
+            EXPECT_TRUE(fs::exists(root + "/" + listed))
+                << lib.folder << "/" << listed << " is listed but missing";
         for (const auto& e : fs::recursive_directory_iterator(root)) {
             if (e.path().extension() != ".cpp") continue;
             ++scanned;
