@@ -5,6 +5,7 @@ find_package(GTest REQUIRED)
 add_executable(orilla_tests
   support/test_support.cpp
   unit/kernel_test.cpp
+  unit/derived_params_test.cpp
   unit/build_rules_test.cpp
   unit/grid_test.cpp
   unit/scene_loader_test.cpp
