@@ -5,6 +5,7 @@ find_package(GTest REQUIRED)
 add_executable(orilla_tests
   support/test_support.cpp
   unit/kernel_test.cpp
+  unit/derived_params_test.cpp
   unit/build_rules_test.cpp
   unit/grid_test.cpp
   unit/scene_loader_test.cpp
@@ -31,6 +32,7 @@ add_executable(orilla_tests
 target_link_libraries(orilla_tests PRIVATE orilla_app assimp::assimp GTest::gtest GTest::gtest_main)
 target_compile_definitions(orilla_tests PRIVATE
   ORILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ORILLA_BINARY="$<TARGET_FILE:orilla>"
+  ORILLA_SIM_KERNEL_LIST="${CMAKE_BINARY_DIR}/sim_kernel_sources.txt"
   ORILLA_ASSIMP_MODELS="/usr/share/assimp/models")  # Debian's assimp-testmodels
 add_dependencies(orilla_tests orilla)
 # GCC 12 reports a false -Wrestrict inside std::string (GCC bug 105329).
