@@ -17,12 +17,30 @@ add_custom_target(orilla_build_info
   BYPRODUCTS ${ORILLA_BUILD_INFO}
   COMMENT "Recording the commit")
 add_library(orilla_app STATIC runner.cpp bench.cpp cli.cpp mesh_info.cpp render_command.cpp
-            render_support.cpp compare.cpp table.cpp methods.cpp expression.cpp validate.cpp interrupt.cpp golden.cpp progress.cpp exports.cpp
+            render_support.cpp compare.cpp table.cpp methods.cpp expression.cpp validate.cpp interrupt.cpp golden.cpp progress.cpp exports.cpp interactive.cpp view.cpp serve.cpp
             build_info_today.cpp ${ORILLA_BUILD_INFO} ${ORILLA_EMBEDDED_DATA})
 add_dependencies(orilla_app orilla_build_info)
 # `orilla validate` finds its cases here when not run from a checkout (docs/validation.md).
 target_compile_definitions(orilla_app PRIVATE ORILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(orilla_app PUBLIC orilla_sim orilla_render)
+# `orilla view`: a window through GLFW (Debian libglfw3-dev), optional; without it the command
+# says so and `orilla serve` shows the same panel in a browser.
+find_package(glfw3 QUIET)
+if(glfw3_FOUND)
+  set_source_files_properties(view.cpp PROPERTIES COMPILE_DEFINITIONS ORILLA_WITH_GLFW=1)
+  target_link_libraries(orilla_app PRIVATE glfw)
+endif()
+message(STATUS "orilla: orilla view (GLFW window) ${glfw3_FOUND}")
+# `orilla serve`: HTTP through cpp-httplib (Debian libcpp-httplib-dev, a shared library), optional.
+find_package(PkgConfig)
+if(PkgConfig_FOUND)
+  pkg_check_modules(ORILLA_HTTPLIB IMPORTED_TARGET cpp-httplib)
+endif()
+if(ORILLA_HTTPLIB_FOUND)
+  set_source_files_properties(serve.cpp PROPERTIES COMPILE_DEFINITIONS ORILLA_WITH_HTTPLIB=1)
+  target_link_libraries(orilla_app PUBLIC PkgConfig::ORILLA_HTTPLIB)
+endif()
+message(STATUS "orilla: orilla serve (cpp-httplib) ${ORILLA_HTTPLIB_FOUND}")
 add_executable(orilla main.cpp)
 target_link_libraries(orilla PRIVATE orilla_app)
 # Writes the procedural meshes of assets/meshes/ (orilla_meshgen assets/meshes).

@@ -12,7 +12,9 @@
 #include "app/mesh_info.h"
 #include "app/render_command.h"
 #include "app/runner.h"
+#include "app/serve.h"
 #include "app/validate.h"
+#include "app/view.h"
 #include "sim/core/error.h"
 
 namespace {
@@ -50,6 +52,20 @@ const CommandHelp kCommands[] = {
         "      --surface               screen-space fluid surface (smoothed depth, thickness, refraction)\n"
         "      --supersample N         render at N times the size and filter down (anti-aliasing, 1..4)\n"
         "      --no-colorbar  --timing (median times of pack, interop map/unmap, impostor pass...)\n"},
+    {"view",
+        "  view SCENE    the interactive panel in a window (GLFW; needs a display): play, pause, step,\n"
+        "                reset, the scene's parameters live or on reset, colours, camera, plots, recording\n"
+        "      --backend cpu|cuda|auto  --set key=value  --size WxH (default 1280x720)\n"
+        "      --out DIR               screenshots and recordings (default out/<scene>/interactive)\n"
+        "      --paused                start paused\n"
+        "      --script FILE           timed input: [{\"frame\": 30, \"click\": \"Pause\"}, ...] (docs/interactive.md)\n"
+        "      --frames N  --report FILE   quit after N frames; write the final state as JSON\n"},
+    {"serve",
+        "  serve SCENE   the same panel in a browser: renders headlessly (EGL) and serves the frames and\n"
+        "                the input over HTTP; one client controls, the others watch (README, Interactive)\n"
+        "      --port P (default 8080; 0: any free port)  --bind ADDR (default 127.0.0.1)\n"
+        "      --fps F (default 30)  --quality Q (JPEG, default 80)\n"
+        "      --backend  --set  --size  --out  --paused  --frames N  --report FILE   as for view\n"},
     {"bench",
         "  bench         time the dam break per pass\n"
         "      --particles 10000,100000  --support 2,2.4  --steps 20  --warmup 5\n"
@@ -148,6 +164,8 @@ int main(int argc, char** argv) {
         if (command == "run") return runMain(argc, argv);
         if (command == "render")
             return orilla::app::renderCommand(orilla::app::parseRenderOptions(argc, argv));
+        if (command == "view") return orilla::app::viewCommand(argc, argv);
+        if (command == "serve") return orilla::app::serveCommand(argc, argv);
         if (command == "bench") return orilla::app::benchCommand(argc, argv);
         if (command == "compare")
             return orilla::app::compareCommand(orilla::app::parseCompareOptions(argc, argv));

@@ -1,6 +1,7 @@
 #include "app/render_support.h"
 
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include "sim/core/memory.h"
@@ -9,7 +10,7 @@ namespace orilla::app {
 
 // Boundary samples on the host with their fluid-side normals (the gradient of the signed distance
 // of their own boundary's surface), for the renderer's wall culling.
-void uploadBoundary(render::Renderer& r, Simulation& sim) {
+BoundarySamples boundarySamples(Simulation& sim) {
     const BoundaryView bv = sim.boundaryView();
     std::vector<Vec4> x(bv.n);
     std::vector<int> id(bv.n);
@@ -34,7 +35,12 @@ void uploadBoundary(render::Renderer& r, Simulation& sim) {
         const float len = length(g);
         n[i] = len > 0 ? g / len : Vec3{};
     }
-    r.setBoundary(x, n, 0.5f * sim.derived().boundarySpacing);
+    return {std::move(x), std::move(n), 0.5f * sim.derived().boundarySpacing};
+}
+
+void uploadBoundary(render::Renderer& r, Simulation& sim) {
+    const BoundarySamples b = boundarySamples(sim);
+    r.setBoundary(b.x, b.normal, b.radius);
 }
 
 // Fixed over the animation (colours compare between frames), from the scene: hydrostatic scales.

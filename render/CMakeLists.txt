@@ -26,6 +26,7 @@ add_library(orilla_render STATIC
   shader.cpp
   video_writer.cpp
   overlay.cpp
+  panel.cpp
   ${ORILLA_EMBEDDED_SHADERS})
 target_link_libraries(orilla_render PUBLIC orilla_sim PRIVATE OpenGL::OpenGL OpenGL::EGL)
 if(ORILLA_CUDA_ENABLED)

@@ -257,6 +257,18 @@ void Renderer::setFluid(Backend backend, const FluidView& fluid, ColorField fiel
     m_timings.uploadMs = nowMs() - t;
 }
 
+void Renderer::setPackedFluid(const std::vector<Vec4>& packed, float radius) {
+    const int n = static_cast<int>(packed.size());
+    ensureFluidCapacity(n);
+    m_fluidCount = n;
+    m_fluidRadius = radius;
+    m_timings = FrameTimings{};
+    const double t = nowMs();
+    glBindBuffer(GL_ARRAY_BUFFER, m_fluidVbo);
+    if (n) glBufferSubData(GL_ARRAY_BUFFER, 0, size_t(n) * sizeof(Vec4), packed.data());
+    m_timings.uploadMs = nowMs() - t;
+}
+
 void Renderer::bindFramebuffer() {
     glBindFramebuffer(GL_FRAMEBUFFER, m_fbo);
     glViewport(0, 0, m_width, m_height);

@@ -60,6 +60,9 @@ public:
     // CUDA-GL interop on the CUDA backend when the GL device is the CUDA device, else a host copy.
     void setFluid(Backend backend, const FluidView& fluid, ColorField field, float restDensity,
                   float radius);
+    // The fluid already packed on the host (packFluid's layout), e.g. by a simulation thread.
+    void setPackedFluid(const std::vector<Vec4>& packed, float radius);
+    unsigned framebuffer() const { return m_fbo; }  // the offscreen target draw() fills
     // Draws into the framebuffer; overlay callbacks may draw after it (same framebuffer bound).
     void draw(const Camera& camera, const FrameStyle& style);
     Image readColor();

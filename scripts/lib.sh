@@ -8,7 +8,10 @@ ORILLA_PACKAGES=(cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev libg
                  # renderer: EGL + GL 4.3 (glvnd), Mesa's llvmpipe for machines without a GPU,
                  # Dear ImGui, stb, and FFmpeg's libraries for MP4 output
                  libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libimgui-dev libstb-dev
-                 libavcodec-dev libavformat-dev libswscale-dev libavutil-dev)
+                 libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
+                 # interactive: a window (GLFW), HTTP for `orilla serve`, a font with Greek letters
+                 # for the panel, and Xvfb for the window's test
+                 libglfw3-dev libcpp-httplib-dev fonts-dejavu-core xvfb xauth)
 
 orilla_install_packages() {
   local missing=()

@@ -103,6 +103,7 @@ template <class Obj>
 struct Builder {
     ParamTable& table;
     std::string group;
+    ParamApply apply = ParamApply::OnReset;  // taken by the entries that follow, like the group
 
     template <class Access>
     ParamInfo& entry(std::string key, std::string label, ParamKind kind, Access access,
@@ -110,6 +111,7 @@ struct Builder {
         ParamInfo p;
         p.key = std::move(key);
         p.group = group;
+        p.apply = apply;
         p.label = std::move(label);
         p.kind = kind;
         p.help = std::move(help);
@@ -262,19 +264,25 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 ParamTable makeSceneTable() {
     ParamTable t;
+    // How the panel applies each entry (ParamApply) is decided here, next to the entry: Live
+    // where the current particles stay valid under the new value (forces, solver, step, boundary
+    // model), OnReset where they do not (the lattice, the mass, the wall samples).
     Builder<SceneDesc> b{t, "Scene"};
+    b.apply = ParamApply::Hidden;
     b.text("name", "Name", ACCESS(SceneDesc, name), "scene name (output file names)");
     b.text("description", "Description", ACCESS(SceneDesc, description), "free text");
     b.integer("dimension", "Dimension", ACCESS(SceneDesc, dimension), 2, 3,
               "2 (the x-z plane, y ignored) or 3");
 
     b.group = "Fluid";
+    b.apply = ParamApply::OnReset;
     b.positive("fluid.spacing", "Spacing s", ACCESS(SceneDesc, fluid.spacing), "m",
                "fluid particle spacing s = 2 R_f");
     b.positive("fluid.rest_density", "Rest density ρ0", ACCESS(SceneDesc, fluid.restDensity), "kg/m^3",
                "rho0");
     b.number("fluid.support_factor", "Support factor", ACCESS(SceneDesc, fluid.supportFactor), 1.0, 6.0, "",
              "support radius in particle spacings (cubic spline)");
+    b.apply = ParamApply::Live;
     b.vec3("fluid.gravity", "Gravity g", ACCESS(SceneDesc, fluid.gravity), "m/s^2", "gravity");
     b.choice("fluid.viscosity", "Viscosity", ACCESS(SceneDesc, fluid.viscosity),
              "artificial: Monaghan's artificial viscosity; xsph: XSPH velocity smoothing");
@@ -285,7 +293,7 @@ ParamTable makeSceneTable() {
     b.number("fluid.reference_height", "Reference height H", ACCESS(SceneDesc, fluid.referenceHeight), 0,
              kInf, "m", "H for c0 = 10 sqrt(2 g H) and the PCISPH CFL floor; 0 = the fluid column height");
 
-    b.group = "Solver";
+    b.group = "Solver";  // live, like every group down to Damping
     b.choice("solver.type", "Solver", ACCESS(SceneDesc, solver.type), "pressure solver");
     b.number("solver.eta", "Target density error η", ACCESS(SceneDesc, solver.eta), 0, 1, "",
              "PCISPH target on the mean positive density error (fraction of rho0)", true);
@@ -321,7 +329,8 @@ ParamTable makeSceneTable() {
     b.choice("time.step", "Step", ACCESS(SceneDesc, time.step), "fixed: dt; cfl: the CFL limit, at most dt");
     b.positive("time.dt", "dt", ACCESS(SceneDesc, time.dt), "s", "the fixed step, or the largest step");
     b.number("time.cfl", "CFL factor", ACCESS(SceneDesc, time.cfl), 0, 2, "", "CFL factor", true);
-    b.positive("time.duration", "Duration", ACCESS(SceneDesc, time.duration), "s", "simulated time");
+    b.positive("time.duration", "Duration", ACCESS(SceneDesc, time.duration), "s", "simulated time")
+        .apply = ParamApply::Hidden;  // an interactive session runs until it is closed
     b.choice("time.rejection", "Step rejection", ACCESS(SceneDesc, time.rejection),
              "redo a failing step at half the step (auto: on for cfl steps, off for fixed)");
     b.integer("time.max_rejections", "Max rejections", ACCESS(SceneDesc, time.maxRejections), 0, 20,
@@ -339,7 +348,8 @@ ParamTable makeSceneTable() {
     b.positive("damping.time_scale", "Time scale", ACCESS(SceneDesc, damping.timeScale), "s",
                "velocity decay time of the settling phase");
 
-    b.group = "Boundary";
+    b.group = "Boundary";  // on reset: each method fills the tank to its own wall clearance
+    b.apply = ParamApply::OnReset;
     b.choice("boundary.method", "Method", ACCESS(SceneDesc, boundary.method),
              "boundary model: Akinci 2012 samples, the Perea-Cordero contour particles, Oger 2006 "
              "ghost particles, Becker 2009 direct forcing");
@@ -359,7 +369,8 @@ ParamTable makeSceneTable() {
         p.maxValue = 10;
     }
 
-    b.group = "Boundary: Akinci 2012";
+    b.group = "Boundary: Akinci 2012";  // the methods' switches: live
+    b.apply = ParamApply::Live;
     b.number("boundary.akinci2012.viscosity", "Friction σ", ACCESS(SceneDesc, boundary.akinci2012.viscosity),
              0, 10, "", "Akinci boundary friction sigma (0 = free slip)");
     b.choice("boundary.akinci2012.pressure", "Pressure term", ACCESS(SceneDesc, boundary.akinci2012.pressure),
@@ -461,6 +472,7 @@ ParamTable makeSceneTable() {
 #undef PC
 
     b.group = "Camera";
+    b.apply = ParamApply::View;
     b.vec3("camera.target", "Target", ACCESS(SceneDesc, camera.target), "m", "orbit centre");
     b.positive("camera.distance", "Distance", ACCESS(SceneDesc, camera.distance), "m", "orbit radius");
     b.number("camera.azimuth", "Azimuth", ACCESS(SceneDesc, camera.azimuth), -360, 360, "deg", "azimuth");
@@ -470,6 +482,7 @@ ParamTable makeSceneTable() {
              "vertical field of view");
 
     b.group = "Output";
+    b.apply = ParamApply::Hidden;
     b.number("output.snapshot_every", "Snapshot interval", ACCESS(SceneDesc, output.snapshotEvery), 0, kInf,
              "s", "snapshot interval of simulated time (0 = only at the end)");
     b.number("output.probe_interval", "Probe interval", ACCESS(SceneDesc, output.probeInterval), 0, kInf, "s",
@@ -480,9 +493,11 @@ ParamTable makeSceneTable() {
               "rendered frames per second");
     b.integer("output.width", "Width", ACCESS(SceneDesc, output.width), 16, 16384, "frame width [px]");
     b.integer("output.height", "Height", ACCESS(SceneDesc, output.height), 16, 16384, "frame height [px]");
-    b.choice("output.color", "Colour field", ACCESS(SceneDesc, output.color), "colour field");
+    b.choice("output.color", "Colour field", ACCESS(SceneDesc, output.color), "colour field").apply =
+        ParamApply::View;
 
     b.group = "Limits";
+    b.apply = ParamApply::Live;
     b.number("limits.max_lost_fraction", "Max lost fraction", ACCESS(SceneDesc, limits.maxLostFraction), 0, 1,
              "", "fraction of particles outside the domain that counts as divergence");
     b.positive("limits.max_speed_factor", "Max speed / c0", ACCESS(SceneDesc, limits.maxSpeedFactor), "",

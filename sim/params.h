@@ -21,12 +21,19 @@ using Json = nlohmann::ordered_json;
 
 enum class ParamKind { Number, Integer, Boolean, Choice, Text, Vector3, NumberOrAuto, ChoiceList };
 
+// How the interactive panel (render/panel.h) applies a change. Live: between two steps, the
+// simulation rebuilt around its current particles (positions, velocities, time carried over);
+// OnReset: the simulation restarts from the scene's initial state; View: the picture only (camera,
+// colour field), the simulation untouched; Hidden: not on the panel (names, output files).
+enum class ParamApply { OnReset, Live, View, Hidden };
+
 struct ParamInfo {
     std::string key;  // dotted path inside its table: "solver.eta"
     ParamKind kind = ParamKind::Number;
     std::string unit, help;
     std::string group;  // the section of a panel or a help listing: "Boundary: Perea-Cordero"
     std::string label;  // human-readable name: "θ_min"
+    ParamApply apply = ParamApply::OnReset;
     double minValue = -std::numeric_limits<double>::infinity();
     double maxValue = std::numeric_limits<double>::infinity();
     bool minExclusive = false;

@@ -19,6 +19,8 @@ add_executable(orilla_tests
   app/compare_test.cpp
   app/validate_test.cpp
   app/export_test.cpp
+  app/interactive_test.cpp
+  app/serve_test.cpp
   physics/wall_force_test.cpp
   physics/parity_test.cpp
   physics/perea_cordero_physics_test.cpp
