@@ -358,7 +358,11 @@ void InteractiveFrontEnd::frame(double seconds) {
         m_view.rangeMax = m_frame.defaultRange.hi;
         m_rangeFromField = false;
     }
-    if (seconds > 0) m_fps = m_fps > 0 ? 0.9 * m_fps + 0.1 / seconds : 1 / seconds;
+    // The frame rate over about the last ten frames (the mean interval, not the mean of rates).
+    if (seconds > 0) {
+        m_frameSeconds = m_frameSeconds > 0 ? 0.9 * m_frameSeconds + 0.1 * seconds : seconds;
+        m_fps = 1 / m_frameSeconds;
+    }
 
     m_renderer->setPackedFluid(m_frame.packed, m_frame.radius);
     const int w = m_renderer->width(), h = m_renderer->height();
@@ -586,6 +590,10 @@ Json sessionReport(const InteractiveFrontEnd& view, const SimulationThread& sim,
     const SessionStatus s = sim.status();
     Json j;
     j["frames"] = view.framesDrawn();
+    j["frames_per_second"] = view.framesPerSecond();
+    j["steps_per_second"] = s.stepsPerSecond;
+    j["ms_step"] = s.msStep.empty() ? 0.0 : double(s.msStep.back());
+    j["fluid_particles"] = f.fluidCount;
     j["playing"] = s.playing;
     j["time"] = f.time;
     j["step"] = f.step;

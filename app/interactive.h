@@ -138,6 +138,7 @@ public:
     const render::ViewSettings& view() const { return m_view; }
     const std::string& outDir() const { return m_out; }
     long framesDrawn() const { return m_frames; }
+    double framesPerSecond() const { return m_fps; }  // smoothed over the last frames
     int width() const { return m_renderer->width(); }
     int height() const { return m_renderer->height(); }
     bool inputPending() const { return m_panel->inputPending(); }
@@ -162,7 +163,7 @@ private:
     std::string m_out;
     std::vector<std::string> m_presets;
     long m_frames = 0;
-    double m_fps = 0;
+    double m_fps = 0, m_frameSeconds = 0;
     bool m_screenshot = false;
     std::string m_note;
     // Recording: PNG frames into a folder and an MP4 beside it.

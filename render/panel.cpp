@@ -209,23 +209,25 @@ void Panel::input(const InputEvent& e) { m_queue.push_back(e); }
 float Panel::width() const { return m_panelWidth; }
 
 // ImGui 1.86 reads the input as a state per frame: a press and a release in the same frame would
-// be lost. Events are applied in order up to the first button or key transition; the rest wait
-// for the next frame, so a scripted click (move, down, up) takes three frames as a real one does.
+// be lost. A button or key transition gets a frame of its own, after the events before it, so a
+// scripted click (move, press, release) takes three frames as a real one does, and a drag's moves
+// are seen with the button down.
 void Panel::feedInput() {
     ImGuiIO& io = ImGui::GetIO();
+    bool applied = false;
     while (!m_queue.empty()) {
         const InputEvent e = m_queue.front();
+        const bool transition = e.type == InputEvent::Type::MouseDown || e.type == InputEvent::Type::MouseUp ||
+                                e.type == InputEvent::Type::KeyDown || e.type == InputEvent::Type::KeyUp;
+        if (transition && applied) break;  // the frame sees the moves before it, then the press
         m_queue.pop_front();
-        bool transition = false;
+        applied = true;
         switch (e.type) {
             case InputEvent::Type::MouseMove: io.MousePos = ImVec2(e.x, e.y); break;
             case InputEvent::Type::MouseDown:
             case InputEvent::Type::MouseUp:
                 io.MousePos = ImVec2(e.x, e.y);
-                if (e.button >= 0 && e.button < 3) {
-                    io.MouseDown[e.button] = e.type == InputEvent::Type::MouseDown;
-                    transition = true;
-                }
+                if (e.button >= 0 && e.button < 3) io.MouseDown[e.button] = e.type == InputEvent::Type::MouseDown;
                 break;
             case InputEvent::Type::Wheel: io.MouseWheel += e.wheel; break;
             case InputEvent::Type::KeyDown:
@@ -235,7 +237,6 @@ void Panel::feedInput() {
                 else if (e.key == PanelKey::Shift) io.KeyShift = down;
                 else if (e.key == PanelKey::Alt) io.KeyAlt = down;
                 else if (e.key != PanelKey::Count) io.KeysDown[int(e.key)] = down;
-                transition = true;
                 break;
             }
             case InputEvent::Type::Char:
@@ -276,9 +277,12 @@ void Panel::cameraGestures(ViewSettings& view, int height) {
         c.distance = std::clamp(c.distance * std::pow(0.9f, io.MouseWheel), 1e-3f, 1e3f);
 }
 
-void Panel::remember(const std::string& name) {
+void Panel::remember(const std::string& name, bool valueOnly) {
+    if (!ImGui::IsItemVisible()) return;  // scrolled out of the panel: not clickable now
     const ImVec2 a = ImGui::GetItemRectMin(), b = ImGui::GetItemRectMax();
-    m_widgets[name] = WidgetRect{a.x, a.y, b.x, b.y};
+    // A value widget's item includes its label; a click at a fraction of a slider means the frame.
+    const float x1 = valueOnly ? std::min(b.x, a.x + ImGui::CalcItemWidth()) : b.x;
+    m_widgets[name] = WidgetRect{a.x, a.y, x1, b.y};
 }
 
 PanelActions Panel::frame(int width, int height, float seconds, const PanelStatus& status, ViewSettings& view) {
@@ -431,7 +435,7 @@ void Panel::parameters(ViewSettings& view, PanelActions& actions) {
         bool continuous = false;
         const std::optional<Json> changed = widget(p, p.get(&target), label + "##" + p.key, continuous);
         const bool released = ImGui::IsItemDeactivatedAfterEdit();
-        remember(p.key);
+        remember(p.key, p.kind != ParamKind::Boolean);
         if (ImGui::IsItemHovered())
             ImGui::SetTooltip("%s\n%s%s  (%s)", p.key.c_str(), p.help.c_str(),
                               p.kind == ParamKind::Number || p.kind == ParamKind::Integer

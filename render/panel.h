@@ -110,7 +110,7 @@ private:
     void cameraGestures(ViewSettings& view, int height);
     void layout(const PanelStatus& status, ViewSettings& view, PanelActions& actions);
     void parameters(ViewSettings& view, PanelActions& actions);
-    void remember(const std::string& name);
+    void remember(const std::string& name, bool valueOnly = false);
 
     ImGuiContext* m_context = nullptr;
     float m_scale = 1;

@@ -141,7 +141,8 @@ TEST(InteractivePanel, ALiveParameterKeepsTheStateAnOnResetOneRestarts) {
     s.click("Fluid");  // opens the section
     const float before = s.view->shown().scene.fluid.supportFactor;
     s.click("fluid.support_factor", 0.9f);  // a slider: on reset
-    ASSERT_TRUE(s.waitFor([&](const SimFrame& f) { return f.scene.fluid.supportFactor != before; }));
+    ASSERT_TRUE(s.waitFor([&](const SimFrame& f) { return f.scene.fluid.supportFactor != before; }))
+        << s.sim->status().message;
     EXPECT_EQ(s.view->shown().step, 0);  // restarted
     EXPECT_GT(s.view->shown().scene.fluid.supportFactor, before);
     const ParamInfo* p = sceneParamTable().find("fluid.support_factor");
