@@ -10,8 +10,8 @@ ORILLA_PACKAGES=(cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev libg
                  libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libimgui-dev libstb-dev
                  libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
                  # interactive: a window (GLFW), HTTP for `orilla serve`, a font with Greek letters
-                 # for the panel, and Xvfb for the window's test
-                 libglfw3-dev libcpp-httplib-dev fonts-dejavu-core xvfb xauth)
+                 # for the panel; Xvfb and headless Chromium for the window's and the page's tests
+                 libglfw3-dev libcpp-httplib-dev fonts-dejavu-core xvfb xauth chromium python3)
 
 orilla_install_packages() {
   local missing=()

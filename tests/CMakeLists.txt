@@ -40,6 +40,14 @@ target_compile_options(orilla_tests PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-restri
 include(GoogleTest)
 gtest_discover_tests(orilla_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
+# `orilla serve` in headless Chromium (Debian chromium, installed by scripts/test): a real click
+# on the page's panel pauses the simulation (tests/app/serve_chromium.py).
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME serve_chromium_click
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/app/serve_chromium.py $<TARGET_FILE:orilla>
+                 ${PROJECT_SOURCE_DIR}/assets/scenes/hydrostatic.json ${CMAKE_CURRENT_BINARY_DIR}/serve_chromium)
+set_tests_properties(serve_chromium_click PROPERTIES TIMEOUT 600)
+
 # Micro-benchmarks (not tests): build/tests/orilla_microbench
 find_package(benchmark REQUIRED)
 add_executable(orilla_microbench bench/micro_benchmarks.cpp)
