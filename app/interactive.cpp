@@ -45,6 +45,7 @@ SimulationThread::SimulationThread(const InteractiveOptions& options, bool playi
     m_sim = std::make_unique<Simulation>(m_scene, m_backend);
     m_field = m_scene.output.color;
     m_boundary = std::make_shared<BoundarySamples>(boundarySamples(*m_sim));
+    findHand();
     m_staging.setBackend(m_backend);
     m_playing = playing;
     m_status.scenePath = m_scenePath;
@@ -77,6 +78,12 @@ void SimulationThread::reset() { post({Command::Kind::Reset, {}, {}}); }
 void SimulationThread::load(const std::string& path) { post({Command::Kind::Load, path, {}}); }
 void SimulationThread::applyLive(const SceneDesc& s) { post({Command::Kind::Live, {}, s}); }
 void SimulationThread::applyRestart(const SceneDesc& s) { post({Command::Kind::Restart, {}, s}); }
+void SimulationThread::setHandVelocity(Vec3 v) {
+    Command c{Command::Kind::Hand, {}, {}};
+    c.velocity = v;
+    post(c);
+}
+
 void SimulationThread::setField(ColorField f) {
     Command c{Command::Kind::Field, {}, {}};
     c.field = f;
@@ -125,6 +132,7 @@ void SimulationThread::rebuild(const SceneDesc& scene, bool carryState) {
     m_sim = std::move(next);
     m_scene = scene;
     ++m_generation;
+    findHand();
     m_boundary = std::make_shared<BoundarySamples>(boundarySamples(*m_sim));
     std::lock_guard<std::mutex> lock(m_mutex);
     if (!carryState || !note.empty()) {
@@ -159,6 +167,26 @@ void SimulationThread::publish() {
     f.method = m_sim->boundaryModelName();
     f.device = deviceDescription(m_backend);
     f.defaultRange = defaultRange(m_field, *m_sim);
+    if (m_hand >= 0) {
+        if (m_boundaryMoved) {
+            m_boundary = std::make_shared<BoundarySamples>(boundarySamples(*m_sim));
+            m_boundaryMoved = false;
+        }
+        f.boundary = m_boundary;
+        const std::vector<Surface> surfaces = m_sim->hostSurfaces();
+        f.hasHand = true;
+        f.hand = Box{surfaces[m_hand].min, surfaces[m_hand].max};
+        const Vec3 half = 0.5f * (f.hand.max - f.hand.min);
+        const Vec3 margin = half + Vec3{1, 1, 1} * m_scene.fluid.spacing;
+        f.handLimits = Box{Vec3{-1e9f, -1e9f, -1e9f}, Vec3{1e9f, 1e9f, 1e9f}};
+        for (size_t b = 0; b < m_scene.boundaries.size(); ++b) {
+            const BoundaryDesc& d = m_scene.boundaries[b];
+            if (int(b) != m_hand && d.type == BoundaryShape::Box && d.orientation == Orientation::Inside) {
+                f.handLimits = Box{surfaces[b].min + margin, surfaces[b].max - margin};
+                break;
+            }
+        }
+    }
     std::lock_guard<std::mutex> lock(m_mutex);
     f.sequence = m_frame.sequence + 1;
     m_frame = std::move(f);
@@ -212,6 +240,18 @@ void SimulationThread::loop() {
                         break;
                     }
                     case Command::Kind::Restart: rebuild(*c.scene, false); break;
+                    case Command::Kind::Hand: {
+                        // Of several queued (a drag), the last holds.
+                        const bool later = std::any_of(commands.begin() + long(k) + 1, commands.end(), [](const Command& n) {
+                            return n.kind == Command::Kind::Hand;
+                        });
+                        if (later || m_hand < 0) break;
+                        Vec3 v = c.velocity;
+                        if (m_scene.dimension == 2) v.y = 0;
+                        m_sim->setBoundaryVelocity(m_hand, v);
+                        m_handVelocity = v;
+                        break;
+                    }
                     case Command::Kind::Field: {
                         m_field = c.field;
                         std::lock_guard<std::mutex> lock(m_mutex);
@@ -233,6 +273,7 @@ void SimulationThread::loop() {
         if (playing || stepOnce) {
             try {
                 m_sim->step();
+                if (length2(m_handVelocity) > 0) m_boundaryMoved = true;
                 const StepStats& s = m_sim->stats();
                 const double now = wallSeconds();
                 std::lock_guard<std::mutex> lock(m_mutex);
@@ -258,6 +299,13 @@ void SimulationThread::loop() {
         }
         if (due) publish();
     }
+}
+
+void SimulationThread::findHand() {
+    m_hand = -1;
+    m_handVelocity = Vec3{};
+    for (size_t b = 0; b < m_scene.boundaries.size(); ++b)
+        if (m_scene.boundaries[b].name == "hand") m_hand = int(b);
 }
 
 // [SECTION] the front end ---------------------------------------------------------------------
@@ -304,6 +352,32 @@ void InteractiveFrontEnd::stopRecording() {
              (render::VideoWriter::available() ? " and " + m_recordDir + ".mp4" : "");
 }
 
+// The cursor's point in the plane through the hand's centre facing the camera; the hand heads for
+// it at (distance / kHandResponse), at most kHandMaxSpeed, its centre kept inside the tank.
+void InteractiveFrontEnd::dragHand(float px, float py) {
+    if (!m_frame.hasHand) return;
+    const int w = m_renderer->width(), h = m_renderer->height();
+    const render::Camera c = render::Camera::orbit(m_view.camera, float(w) / float(h));
+    const Vec3 f = (c.target - c.eye) / length(c.target - c.eye);
+    const Vec3 s = cross(f, c.up) / length(cross(f, c.up));
+    const Vec3 u = cross(s, f);
+    const float t = std::tan(0.5f * c.fovY);
+    const float ndcX = (px + 0.5f) / w * 2.f - 1.f, ndcY = 1.f - (py + 0.5f) / h * 2.f;
+    const Vec3 ray = f + s * (ndcX * t * c.aspect) + u * (ndcY * t);
+    const Vec3 centre = 0.5f * (m_frame.hand.min + m_frame.hand.max);
+    const float along = dot(ray, f);
+    if (along <= 1e-6f) return;
+    Vec3 target = c.eye + ray * (dot(centre - c.eye, f) / along);
+    const Box& lim = m_frame.handLimits;
+    target = Vec3{std::clamp(target.x, lim.min.x, std::max(lim.min.x, lim.max.x)),
+                  std::clamp(target.y, lim.min.y, std::max(lim.min.y, lim.max.y)),
+                  std::clamp(target.z, lim.min.z, std::max(lim.min.z, lim.max.z))};
+    Vec3 v = (target - centre) / kHandResponse;
+    const float speed = length(v);
+    if (speed > kHandMaxSpeed) v = v * (kHandMaxSpeed / speed);
+    m_session.setHandVelocity(v);
+}
+
 void InteractiveFrontEnd::act(const render::PanelActions& a) {
     if (a.play) m_session.play(true);
     if (a.pause) m_session.play(false);
@@ -320,6 +394,8 @@ void InteractiveFrontEnd::act(const render::PanelActions& a) {
         m_session.setField(m_view.field);
         m_rangeFromField = true;
     }
+    if (a.handCursor) dragHand(a.handCursor->first, a.handCursor->second);
+    if (a.handReleased) m_session.setHandVelocity(Vec3{});
     if (a.screenshot) m_screenshot = true;
     if (a.toggleRecording) {
         if (m_recording) {
@@ -341,9 +417,10 @@ void InteractiveFrontEnd::frame(double seconds) {
     const uint64_t before = m_frame.sequence;
     m_session.latest(m_frame);
     const bool fresh = m_frame.sequence != before;
-    if (m_frame.generation != m_boundaryGeneration && m_frame.boundary) {
+    if (m_frame.boundary && (m_frame.generation != m_boundaryGeneration || m_frame.boundary.get() != m_boundaryShown)) {
         m_renderer->setBoundary(m_frame.boundary->x, m_frame.boundary->normal, m_frame.boundary->radius);
         m_boundaryGeneration = m_frame.generation;
+        m_boundaryShown = m_frame.boundary.get();  // a moving hand: new samples
     }
     if (m_viewFromScene && m_frame.generation > m_viewAfter) {
         // A scene loaded (or the first): its camera, colour field and the field's range.
@@ -409,6 +486,7 @@ void InteractiveFrontEnd::frame(double seconds) {
     ps.presets = m_presets;
     ps.recording = m_recording;
     ps.recordedFrames = m_recorded;
+    ps.hasHand = m_frame.hasHand;
     m_renderer->bindFramebuffer();
     const render::PanelActions actions = m_panel->frame(w, h, float(seconds), ps, m_view);
     ++m_frames;

@@ -31,6 +31,12 @@ class VideoWriter;
 
 namespace orilla::app {
 
+// The hand: the scene's boundary named "hand", dragged with the mouse in Hand mode. Its velocity
+// follows the cursor (the distance to it over kHandResponse of simulated time), at most
+// kHandMaxSpeed; tests/physics/hand_test.cpp drags it at that speed through the fluid.
+constexpr float kHandMaxSpeed = 1.0f;   // m/s
+constexpr float kHandResponse = 0.05f;  // s
+
 struct InteractiveOptions {
     std::string scenePath;
     std::vector<std::string> overrides;  // --set: the first scene only
@@ -53,6 +59,10 @@ struct SimFrame {
     int fluidCount = 0, boundaryCount = 0;
     std::string method, device;
     Range defaultRange{0, 1};  // of `field`, for this scene
+    // The hand (the boundary named "hand"), if the scene has one: where its box is now, and the
+    // box its centre must stay in (the tank, less the hand's half size and a spacing).
+    bool hasHand = false;
+    Box hand, handLimits;
 };
 
 struct SessionStatus {
@@ -79,6 +89,7 @@ public:
     void applyLive(const SceneDesc& scene);     // rebuilt around the current particles
     void applyRestart(const SceneDesc& scene);  // rebuilt from the initial state
     void setField(ColorField field);
+    void setHandVelocity(Vec3 velocity);  // the hand's velocity from the next step on
 
     uint64_t published() const;  // the latest frame's sequence
     // Copies the latest frame into `frame` when it is newer than frame.sequence.
@@ -89,15 +100,17 @@ public:
 
 private:
     struct Command {
-        enum class Kind { Play, Pause, Step, Reset, Load, Live, Restart, Field } kind;
+        enum class Kind { Play, Pause, Step, Reset, Load, Live, Restart, Field, Hand } kind;
         std::string path;
         std::optional<SceneDesc> scene;
         ColorField field = ColorField::Velocity;
+        Vec3 velocity;
     };
     void post(Command c);
     void loop();
     void rebuild(const SceneDesc& scene, bool carryState);
     void publish();  // simulation thread, between steps
+    void findHand();
 
     InteractiveOptions m_options;
     Backend m_backend;
@@ -108,6 +121,9 @@ private:
     uint64_t m_generation = 1;
     std::shared_ptr<const BoundarySamples> m_boundary;
     Buffer<Vec4> m_staging;  // packFluid's output on the simulation's backend
+    int m_hand = -1;          // the index of the boundary named "hand", or -1
+    Vec3 m_handVelocity;
+    bool m_boundaryMoved = false;  // the samples moved since m_boundary was taken
 
     mutable std::mutex m_mutex;
     std::condition_variable m_wake, m_idle;
@@ -146,6 +162,7 @@ public:
 
 private:
     void act(const render::PanelActions& a);
+    void dragHand(float x, float y);
     std::string nextName(const std::string& stem, const std::string& ext);
 
     SimulationThread& m_session;
@@ -154,6 +171,7 @@ private:
     std::unique_ptr<render::Panel> m_panel;
     SimFrame m_frame;
     uint64_t m_boundaryGeneration = 0;
+    const BoundarySamples* m_boundaryShown = nullptr;
     render::ViewSettings m_view;
     // The camera and colours follow a newly loaded scene: the first frame of a generation
     // after m_viewAfter.

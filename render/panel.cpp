@@ -248,12 +248,20 @@ void Panel::feedInput() {
 }
 
 // Orbit (left drag), pan (right or middle drag) and zoom (wheel) where the panel is not.
-void Panel::cameraGestures(ViewSettings& view, int height) {
+void Panel::cameraGestures(ViewSettings& view, int height, PanelActions& actions) {
     ImGuiIO& io = ImGui::GetIO();
     for (int b = 0; b < 3; ++b)
         if (ImGui::IsMouseClicked(b) && !io.WantCaptureMouse && m_dragButton < 0) m_dragButton = b;
     CameraDesc& c = view.camera;
-    if (m_dragButton >= 0) {
+    if (m_dragButton == 0 && view.dragHand) {
+        // Hand mode: the left drag is the hand's, the camera stays.
+        if (ImGui::IsMouseDown(0)) {
+            actions.handCursor = std::make_pair(io.MousePos.x, io.MousePos.y);
+        } else {
+            actions.handReleased = true;
+            m_dragButton = -1;
+        }
+    } else if (m_dragButton >= 0) {
         if (!ImGui::IsMouseDown(m_dragButton)) {
             m_dragButton = -1;
         } else {
@@ -301,7 +309,7 @@ PanelActions Panel::frame(int width, int height, float seconds, const PanelStatu
     ImGui_ImplOpenGL3_NewFrame();
     ImGui::NewFrame();
     m_widgets.clear();
-    cameraGestures(view, height);
+    cameraGestures(view, height, actions);
     if (status.scene) layout(status, view, actions);
     if (m_first) {
         // The first frame sizes the window unseen (ImGui shows an auto-sized window from the
@@ -355,6 +363,10 @@ void Panel::layout(const PanelStatus& s, ViewSettings& view, PanelActions& actio
     const char* record = s.recording ? "Stop recording" : "Record";
     if (ImGui::Button(record)) actions.toggleRecording = true;
     remember(record);
+    if (s.hasHand) {
+        ImGui::Checkbox("Hand: the left drag moves it", &view.dragHand);
+        remember("Hand");
+    }
     if (s.recording) ImGui::TextColored(ImVec4(1, 0.3f, 0.3f, 1), "recording: %ld frames", s.recordedFrames);
     if (!s.message.empty()) ImGui::TextWrapped("%s", s.message.c_str());
     if (!m_error.empty()) ImGui::TextColored(ImVec4(1, 0.5f, 0.3f, 1), "%s", m_error.c_str());

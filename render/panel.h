@@ -57,6 +57,7 @@ struct PanelStatus {
     std::vector<std::string> presets;  // scene files the picker offers
     bool recording = false;
     long recordedFrames = 0;
+    bool hasHand = false;  // the scene has a boundary named "hand" (app/interactive.h)
 };
 
 // What the picture shows (the panel's View entries and the mouse gestures edit it).
@@ -64,6 +65,7 @@ struct ViewSettings {
     CameraDesc camera;
     ColorField field = ColorField::Velocity;
     float rangeMin = 0, rangeMax = 1;
+    bool dragHand = false;  // Hand mode: the left drag moves the hand instead of the camera
 };
 
 struct PanelActions {
@@ -73,6 +75,10 @@ struct PanelActions {
     std::optional<std::string> loadScene;
     std::optional<SceneDesc> live;     // live parameters changed: rebuild, the state carried over
     std::optional<SceneDesc> restart;  // on-reset parameters changed: restart with them
+    // Hand mode: the cursor while the left button drags the hand (every frame of the drag), and
+    // its release.
+    std::optional<std::pair<float, float>> handCursor;
+    bool handReleased = false;
 };
 
 // A widget's rectangle in the last frame, in frame pixels: scripts and tests find buttons and
@@ -107,7 +113,7 @@ public:
 
 private:
     void feedInput();
-    void cameraGestures(ViewSettings& view, int height);
+    void cameraGestures(ViewSettings& view, int height, PanelActions& actions);
     void layout(const PanelStatus& status, ViewSettings& view, PanelActions& actions);
     void parameters(ViewSettings& view, PanelActions& actions);
     void remember(const std::string& name, bool valueOnly = false);

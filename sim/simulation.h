@@ -100,6 +100,8 @@ public:
     // The geometric surfaces on the host (probes find wall normals from them).
     std::vector<Surface> hostSurfaces() const { return m_boundary.hostSurfaces(); }
     double evalTime() const { return m_evalTime; }
+    // A boundary's rigid velocity from the next step on (BoundarySet::setVelocity), between steps.
+    void setBoundaryVelocity(int boundary, Vec3 velocity) { m_boundary.setVelocity(boundary, velocity); }
     const CubicSpline& kernel() const { return m_kernel; }
 
     SimState state() const;

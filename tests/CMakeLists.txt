@@ -26,6 +26,7 @@ add_executable(orilla_tests
   physics/perea_cordero_physics_test.cpp
   physics/becker2009_test.cpp
   physics/near_wall_test.cpp
+  physics/hand_test.cpp
   render/render_test.cpp
   render/plot_test.cpp
 )

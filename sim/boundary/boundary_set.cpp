@@ -192,6 +192,22 @@ void BoundarySet::advance(float dt) {
     }
 }
 
+void BoundarySet::setVelocity(int boundary, Vec3 velocity) {
+    std::vector<Vec3> v = m_velocity.download();
+    if (boundary < 0 || boundary >= static_cast<int>(v.size()))
+        throw Error("boundary " + std::to_string(boundary) + ": no such boundary (the scene has " +
+                    std::to_string(v.size()) + ")");
+    v[boundary] = velocity;
+    m_velocity.upload(v);
+    m_hostSurfaces[boundary].velocity = velocity;
+    // The backend's surfaces carry the backend's mesh pointers: only their velocity changes.
+    std::vector<Surface> device = m_surfaces.download();
+    device[boundary].velocity = velocity;
+    m_surfaces.upload(device);
+    m_moving = false;
+    for (const Vec3& u : v) m_moving = m_moving || length2(u) > 0.f;
+}
+
 BoundaryView BoundarySet::view() const {
     BoundaryView v;
     v.n = m_n;

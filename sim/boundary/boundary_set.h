@@ -66,6 +66,9 @@ public:
     // Rigid motion over one step: every boundary with a velocity moves its samples and surface by
     // velocity * dt, and the samples are sorted by cell again. Static scenes: nothing to do.
     void advance(float dt);
+    // Sets boundary `boundary`'s rigid velocity from the next step on (a kinematic boundary driven
+    // from outside between steps: the interactive hand). Throws Error for an index out of range.
+    void setVelocity(int boundary, Vec3 velocity);
 
 private:
     int m_n = 0;

@@ -32,8 +32,10 @@ struct Session {
     std::unique_ptr<SimulationThread> sim;
     std::unique_ptr<InteractiveFrontEnd> view;
 
-    explicit Session(bool playing, const std::string& scene = "hydrostatic") {
+    explicit Session(bool playing, const std::string& scene = "hydrostatic",
+                     std::vector<std::string> overrides = {}) {
         options.scenePath = test::presetPath(scene);
+        options.overrides = std::move(overrides);
         options.backend = "cpu";
         options.outDir = test::tempDir("interactive_" + scene);
         sim = std::make_unique<SimulationThread>(options, playing);
@@ -189,6 +191,40 @@ TEST(InteractivePanel, ScreenshotAndRecordingWriteFrames) {
     const render::Image img = render::readPng((fs::path(s.options.outDir) / "recording_0001" / "frame_000000.png").string());
     EXPECT_EQ(img.width, 960);
     EXPECT_EQ(img.height, 720);
+}
+
+TEST(InteractivePanel, InHandModeALeftDragMovesTheHandAndTheReleaseStopsIt) {
+    Session s(true, "hand", {"dimension=2"});
+    ASSERT_TRUE(s.view->shown().hasHand);
+    s.click("Hand");
+    ASSERT_TRUE(s.view->view().dragHand);
+    const CameraDesc camera = s.view->view().camera;
+    const Box start = s.view->shown().hand;
+    // Press beside the panel and drag to the right (the camera looks at the x-z plane from -y).
+    const float x = s.view->panel().width() + 100, y = 400;
+    InputEvent e;
+    e.type = InputEvent::Type::MouseMove;
+    e.x = x;
+    e.y = y;
+    s.view->input(e);
+    e.type = InputEvent::Type::MouseDown;
+    s.view->input(e);
+    e.type = InputEvent::Type::MouseMove;
+    e.x = x + 300;
+    s.view->input(e);
+    s.pump();
+    ASSERT_TRUE(s.waitFor([&](const SimFrame& f) { return f.hand.min.x > start.min.x + 0.02f; }));
+    e.type = InputEvent::Type::MouseUp;
+    s.view->input(e);
+    s.pump();
+    s.sim->settle();
+    const long stepAtRelease = s.view->shown().step;
+    ASSERT_TRUE(s.waitFor([&](const SimFrame& f) { return f.step > stepAtRelease + 3; }));
+    const Box stopped = s.view->shown().hand;
+    ASSERT_TRUE(s.waitFor([&](const SimFrame& f) { return f.step > stepAtRelease + 10; }));
+    EXPECT_EQ(s.view->shown().hand.min.x, stopped.min.x);  // released: it stays
+    EXPECT_GE(s.view->shown().hand.min.z, 0.f);  // its centre is kept inside the tank
+    EXPECT_EQ(s.view->view().camera.azimuth, camera.azimuth);  // the drag was the hand's
 }
 
 // `orilla view` in a window on a virtual display (Xvfb, installed by scripts/test): it opens,
