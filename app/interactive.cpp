@@ -126,7 +126,8 @@ void SimulationThread::rebuild(const SceneDesc& scene, bool carryState) {
         try {
             next->setState(m_sim->state());
         } catch (const Error& e) {
-            note = std::string("restarted: the current particles do not fit the new parameters (") + e.what() + ")";
+            note = std::string("restarted: the current particles do not fit the new parameters (") +
+                   e.what() + ")";
         }
     }
     m_sim = std::move(next);
@@ -220,8 +221,12 @@ void SimulationThread::loop() {
                         m_playing = false;
                         break;
                     }
-                    case Command::Kind::Step: stepOnce = true; break;
-                    case Command::Kind::Reset: rebuild(m_scene, false); break;
+                    case Command::Kind::Step:
+                        stepOnce = true;
+                        break;
+                    case Command::Kind::Reset:
+                        rebuild(m_scene, false);
+                        break;
                     case Command::Kind::Load: {
                         SceneDesc s = loadScene(c.path);
                         rebuild(s, false);
@@ -233,18 +238,20 @@ void SimulationThread::loop() {
                     }
                     case Command::Kind::Live: {
                         // Of several live edits queued (a slider dragged), the last one holds them all.
-                        const bool later = std::any_of(commands.begin() + long(k) + 1, commands.end(), [](const Command& n) {
-                            return n.kind == Command::Kind::Live;
-                        });
+                        const bool later =
+                            std::any_of(commands.begin() + long(k) + 1, commands.end(),
+                                        [](const Command& n) { return n.kind == Command::Kind::Live; });
                         if (!later) rebuild(*c.scene, true);
                         break;
                     }
-                    case Command::Kind::Restart: rebuild(*c.scene, false); break;
+                    case Command::Kind::Restart:
+                        rebuild(*c.scene, false);
+                        break;
                     case Command::Kind::Hand: {
                         // Of several queued (a drag), the last holds.
-                        const bool later = std::any_of(commands.begin() + long(k) + 1, commands.end(), [](const Command& n) {
-                            return n.kind == Command::Kind::Hand;
-                        });
+                        const bool later =
+                            std::any_of(commands.begin() + long(k) + 1, commands.end(),
+                                        [](const Command& n) { return n.kind == Command::Kind::Hand; });
                         if (later || m_hand < 0) break;
                         Vec3 v = c.velocity;
                         if (m_scene.dimension == 2) v.y = 0;
@@ -288,7 +295,8 @@ void SimulationThread::loop() {
             } catch (const std::exception& e) {
                 std::lock_guard<std::mutex> lock(m_mutex);
                 m_playing = false;
-                m_status.message = fmt("paused at t = %.4f s: ", m_sim->time()) + e.what() + " (Reset restarts)";
+                m_status.message =
+                    fmt("paused at t = %.4f s: ", m_sim->time()) + e.what() + " (Reset restarts)";
             }
         }
         bool due = false;
@@ -310,16 +318,18 @@ void SimulationThread::findHand() {
 
 // [SECTION] the front end ---------------------------------------------------------------------
 
-InteractiveFrontEnd::InteractiveFrontEnd(SimulationThread& session, const InteractiveOptions& options, int width,
-                                         int height)
+InteractiveFrontEnd::InteractiveFrontEnd(SimulationThread& session, const InteractiveOptions& options,
+                                         int width, int height)
     : m_session(session), m_options(options) {
     m_renderer = std::make_unique<render::Renderer>(width, height);
     m_panel = std::make_unique<render::Panel>(height >= 1400 ? 2.f : 1.f);
     m_session.latest(m_frame);
-    m_out = options.outDir.empty() ? (fs::path("out") / m_frame.scene.name / "interactive").string() : options.outDir;
+    m_out = options.outDir.empty() ? (fs::path("out") / m_frame.scene.name / "interactive").string()
+                                   : options.outDir;
     std::string presets = options.presetDir;
-    if (presets.empty()) presets = fs::is_directory("assets/scenes") ? "assets/scenes"
-                                                                      : fs::path(options.scenePath).parent_path().string();
+    if (presets.empty())
+        presets = fs::is_directory("assets/scenes") ? "assets/scenes"
+                                                    : fs::path(options.scenePath).parent_path().string();
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(presets.empty() ? "." : presets, ec))
         if (e.path().extension() == ".json") m_presets.push_back(e.path().string());
@@ -383,8 +393,10 @@ void InteractiveFrontEnd::act(const render::PanelActions& a) {
     if (a.pause) m_session.play(false);
     if (a.step) m_session.stepOnce();
     if (a.reset) m_session.reset();
-    if (a.restart) m_session.applyRestart(*a.restart);
-    else if (a.live) m_session.applyLive(*a.live);
+    if (a.restart)
+        m_session.applyRestart(*a.restart);
+    else if (a.live)
+        m_session.applyLive(*a.live);
     if (a.loadScene) {
         m_session.load(*a.loadScene);
         m_viewFromScene = true;
@@ -417,7 +429,8 @@ void InteractiveFrontEnd::frame(double seconds) {
     const uint64_t before = m_frame.sequence;
     m_session.latest(m_frame);
     const bool fresh = m_frame.sequence != before;
-    if (m_frame.boundary && (m_frame.generation != m_boundaryGeneration || m_frame.boundary.get() != m_boundaryShown)) {
+    if (m_frame.boundary &&
+        (m_frame.generation != m_boundaryGeneration || m_frame.boundary.get() != m_boundaryShown)) {
         m_renderer->setBoundary(m_frame.boundary->x, m_frame.boundary->normal, m_frame.boundary->radius);
         m_boundaryGeneration = m_frame.generation;
         m_boundaryShown = m_frame.boundary.get();  // a moving hand: new samples
@@ -448,7 +461,8 @@ void InteractiveFrontEnd::frame(double seconds) {
     style.field = m_frame.field;
     style.rangeMin = m_view.rangeMin;
     style.rangeMax = m_view.rangeMax;
-    style.barTitle = std::string(enumName(m_frame.field)) + " [" + render::colorFieldUnit(m_frame.field) + "]";
+    style.barTitle =
+        std::string(enumName(m_frame.field)) + " [" + render::colorFieldUnit(m_frame.field) + "]";
     m_renderer->draw(camera, style);
     if (m_screenshot || (m_recording && fresh)) {
         const render::Image img = m_renderer->readColor();  // the picture, without the panel
@@ -505,14 +519,22 @@ void parseFrontEndArgs(int argc, char** argv, FrontEndOptions& o,
     while (!args.done()) {
         const std::string a = args.next();
         try {
-            if (a == "--backend") o.session.backend = args.value(a);
-            else if (a == "--set") o.session.overrides.push_back(args.value(a));
-            else if (a == "--out") o.session.outDir = args.value(a);
-            else if (a == "--size") std::tie(o.width, o.height) = parseSize(a, args.value(a), 64);
-            else if (a == "--paused") o.paused = true;
-            else if (a == "--frames") o.frames = args.integer(a, 1);
-            else if (a == "--report") o.report = args.value(a);
-            else if (a == "--script") o.script = args.value(a);
+            if (a == "--backend")
+                o.session.backend = args.value(a);
+            else if (a == "--set")
+                o.session.overrides.push_back(args.value(a));
+            else if (a == "--out")
+                o.session.outDir = args.value(a);
+            else if (a == "--size")
+                std::tie(o.width, o.height) = parseSize(a, args.value(a), 64);
+            else if (a == "--paused")
+                o.paused = true;
+            else if (a == "--frames")
+                o.frames = args.integer(a, 1);
+            else if (a == "--report")
+                o.report = args.value(a);
+            else if (a == "--script")
+                o.script = args.value(a);
             else if (!a.empty() && a[0] == '-') {
                 if (!own(a, args)) throw UsageError("unknown option '" + a + "'");
             } else {
@@ -532,9 +554,13 @@ render::InputEvent parseInputEvent(const Json& j, int width, int height, const s
     using T = render::InputEvent::Type;
     if (!j.is_object()) throw Error(where + ": expected an object");
     if (!j.contains("type") || !j["type"].is_string()) throw Error(where + "/type: expected a string");
-    static const std::pair<const char*, T> kTypes[] = {
-        {"mousemove", T::MouseMove}, {"mousedown", T::MouseDown}, {"mouseup", T::MouseUp}, {"wheel", T::Wheel},
-        {"keydown", T::KeyDown},     {"keyup", T::KeyUp},         {"char", T::Char}};
+    static const std::pair<const char*, T> kTypes[] = {{"mousemove", T::MouseMove},
+                                                       {"mousedown", T::MouseDown},
+                                                       {"mouseup", T::MouseUp},
+                                                       {"wheel", T::Wheel},
+                                                       {"keydown", T::KeyDown},
+                                                       {"keyup", T::KeyUp},
+                                                       {"char", T::Char}};
     render::InputEvent e;
     const std::string type = j["type"].get<std::string>();
     bool known = false;
@@ -551,7 +577,8 @@ render::InputEvent parseInputEvent(const Json& j, int width, int height, const s
             throw Error(where + "/" + key + ": must be in [" + fmt("%g", lo) + ", " + fmt("%g", hi) + "]");
         return v;
     };
-    const bool mouse = e.type == T::MouseMove || e.type == T::MouseDown || e.type == T::MouseUp || e.type == T::Wheel;
+    const bool mouse =
+        e.type == T::MouseMove || e.type == T::MouseDown || e.type == T::MouseUp || e.type == T::Wheel;
     if (mouse) {
         e.x = float(number("x", 0, width));
         e.y = float(number("y", 0, height));
@@ -627,11 +654,12 @@ std::vector<ScriptStep> readScript(const std::string& path, int width, int heigh
             } else if (k == "text") {
                 if (!it->is_string()) throw Error(where + "/text: expected a string");
                 for (char c : it->get<std::string>())
-                    step.events.push_back(parseInputEvent({{"type", "char"}, {"char", std::string(1, c)}}, width,
-                                                          height, where + "/text"));
+                    step.events.push_back(parseInputEvent({{"type", "char"}, {"char", std::string(1, c)}},
+                                                          width, height, where + "/text"));
                 ++actions;
             } else {
-                throw Error(where + ": unknown key '" + k + "' (expected frame, click, at, event, key or text)");
+                throw Error(where + ": unknown key '" + k +
+                            "' (expected frame, click, at, event, key or text)");
             }
         }
         if (actions != 1) throw Error(where + ": expected one of click, event, key or text");
@@ -648,7 +676,8 @@ void playScript(const std::vector<ScriptStep>& script, long frame, InteractiveFr
         const auto& widgets = view.panel().widgets();
         const auto it = widgets.find(s.click);
         if (it == widgets.end()) {
-            std::fprintf(stderr, "orilla: script: frame %ld: no widget '%s' on the panel now\n", frame, s.click.c_str());
+            std::fprintf(stderr, "orilla: script: frame %ld: no widget '%s' on the panel now\n", frame,
+                         s.click.c_str());
             continue;
         }
         render::InputEvent e;
@@ -681,8 +710,11 @@ Json sessionReport(const InteractiveFrontEnd& view, const SimulationThread& sim,
     j["gl"] = gl;
     j["size"] = {view.width(), view.height()};
     const CameraDesc& c = view.view().camera;
-    j["camera"] = {{"target", {c.target.x, c.target.y, c.target.z}}, {"distance", c.distance},
-                   {"azimuth", c.azimuth}, {"elevation", c.elevation}, {"fov", c.fov}};
+    j["camera"] = {{"target", {c.target.x, c.target.y, c.target.z}},
+                   {"distance", c.distance},
+                   {"azimuth", c.azimuth},
+                   {"elevation", c.elevation},
+                   {"fov", c.fov}};
     j["color"] = enumName(view.view().field);
     j["range"] = {view.view().rangeMin, view.view().rangeMax};
     j["params"] = writeObject(sceneParamTable(), &f.scene);

@@ -41,14 +41,14 @@ struct InteractiveOptions {
     std::string scenePath;
     std::vector<std::string> overrides;  // --set: the first scene only
     std::string backend = "auto";
-    std::string outDir;                  // screenshots and recordings; default out/<scene>/interactive
-    std::string presetDir;               // the picker's presets; default assets/scenes beside the scene
+    std::string outDir;     // screenshots and recordings; default out/<scene>/interactive
+    std::string presetDir;  // the picker's presets; default assets/scenes beside the scene
 };
 
 // The latest state for drawing, published by the simulation thread.
 struct SimFrame {
-    uint64_t sequence = 0;    // one more per published frame
-    uint64_t generation = 0;  // one more per rebuilt or restarted simulation
+    uint64_t sequence = 0;     // one more per published frame
+    uint64_t generation = 0;   // one more per rebuilt or restarted simulation
     std::vector<Vec4> packed;  // fluid particles in render::packFluid's layout
     float radius = 0;
     ColorField field = ColorField::Velocity;
@@ -84,8 +84,8 @@ public:
 
     void play(bool on);
     void stepOnce();
-    void reset();                           // the current parameters, from the initial state
-    void load(const std::string& path);     // another scene file
+    void reset();                               // the current parameters, from the initial state
+    void load(const std::string& path);         // another scene file
     void applyLive(const SceneDesc& scene);     // rebuilt around the current particles
     void applyRestart(const SceneDesc& scene);  // rebuilt from the initial state
     void setField(ColorField field);
@@ -121,7 +121,7 @@ private:
     uint64_t m_generation = 1;
     std::shared_ptr<const BoundarySamples> m_boundary;
     Buffer<Vec4> m_staging;  // packFluid's output on the simulation's backend
-    int m_hand = -1;          // the index of the boundary named "hand", or -1
+    int m_hand = -1;         // the index of the boundary named "hand", or -1
     Vec3 m_handVelocity;
     bool m_boundaryMoved = false;  // the samples moved since m_boundary was taken
 
@@ -196,10 +196,10 @@ private:
 struct FrontEndOptions {
     InteractiveOptions session;
     int width = 1280, height = 720;
-    bool paused = false;   // --paused: start paused
-    long frames = -1;      // --frames N: quit after N frames (scripts, tests)
-    std::string report;    // --report FILE: the session's state at exit (JSON)
-    std::string script;    // --script FILE: timed input events (view)
+    bool paused = false;  // --paused: start paused
+    long frames = -1;     // --frames N: quit after N frames (scripts, tests)
+    std::string report;   // --report FILE: the session's state at exit (JSON)
+    std::string script;   // --script FILE: timed input events (view)
 };
 // SCENE --backend --set --out --size --paused --frames --report --script, and the command's own
 // flags through `own` (as parseSceneCommand). Throws UsageError naming the flag.
@@ -222,7 +222,8 @@ struct ScriptStep {
     float at = 0.5f;
     std::vector<render::InputEvent> events;
 };
-std::vector<ScriptStep> readScript(const std::string& path, int width, int height);  // throws Error naming the file
+std::vector<ScriptStep> readScript(const std::string& path, int width,
+                                   int height);  // throws Error naming the file
 // Queues the steps due at `frame` (clicks need the panel's widgets of the frames before).
 void playScript(const std::vector<ScriptStep>& script, long frame, InteractiveFrontEnd& view);
 

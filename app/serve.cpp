@@ -122,8 +122,8 @@ struct Server::Impl {
     uint64_t sequence = 0;
     std::string status = "{}";
     std::deque<render::InputEvent> input;
-    std::string controller;        // the controlling client's token ("" = none)
-    double controllerSeen = 0;     // wall seconds of its last request
+    std::string controller;                                 // the controlling client's token ("" = none)
+    double controllerSeen = 0;                              // wall seconds of its last request
     double bucket = kMaxMessagesPerSecond, bucketTime = 0;  // the input rate limit (token bucket)
     bool stop = false, done = false;
     int exitCode = 0;
@@ -157,7 +157,8 @@ struct Server::Impl {
                 const double t = now();
                 // A frame when there is something new to show; one every half second regardless
                 // (the panel's own state: a message, a text cursor).
-                const bool due = gotInput || view.inputPending() || sim->published() != shownSim || t - lastFrame > 0.5;
+                const bool due =
+                    gotInput || view.inputPending() || sim->published() != shownSim || t - lastFrame > 0.5;
                 if (!due || t - lastFrame < period) {
                     std::this_thread::sleep_for(std::chrono::milliseconds(3));
                     continue;
@@ -167,7 +168,8 @@ struct Server::Impl {
                 last = t;
                 lastFrame = t;
                 auto encoded = std::make_shared<std::string>();
-                const std::vector<unsigned char> bytes = render::encodeJpeg(view.renderer().readColor(), serve.quality);
+                const std::vector<unsigned char> bytes =
+                    render::encodeJpeg(view.renderer().readColor(), serve.quality);
                 encoded->assign(bytes.begin(), bytes.end());
                 const std::string report = sessionReport(view, *sim, gl).dump();
                 {
@@ -178,7 +180,8 @@ struct Server::Impl {
                 }
                 frameReady.notify_all();
                 if (options.frames > 0 && ++frame >= options.frames) {
-                    if (!options.report.empty()) writeFileAtomic(options.report, sessionReport(view, *sim, gl).dump(2) + "\n");
+                    if (!options.report.empty())
+                        writeFileAtomic(options.report, sessionReport(view, *sim, gl).dump(2) + "\n");
                     break;
                 }
             }
@@ -220,7 +223,8 @@ struct Server::Impl {
             }
             std::unique_lock<std::mutex> lock(mutex);
             if (req.has_param("token")) isController(req.get_param_value("token"));
-            frameReady.wait_for(lock, std::chrono::seconds(2), [&] { return (jpeg && sequence > after) || done; });
+            frameReady.wait_for(lock, std::chrono::seconds(2),
+                                [&] { return (jpeg && sequence > after) || done; });
             if (!jpeg || sequence <= after) {
                 res.status = 204;
                 return;
@@ -236,7 +240,8 @@ struct Server::Impl {
             Json j = Json::parse(status);
             j["frame"] = sequence;
             j["controlled"] = !controller.empty() && now() - controllerSeen < kControlTimeout;
-            j["you_control"] = req.has_param("token") && !controller.empty() && req.get_param_value("token") == controller;
+            j["you_control"] =
+                req.has_param("token") && !controller.empty() && req.get_param_value("token") == controller;
             res.set_header("Cache-Control", "no-store");
             res.set_content(j.dump(), "application/json");
         });
@@ -246,7 +251,8 @@ struct Server::Impl {
             const bool mine = req.has_param("token") && isController(req.get_param_value("token"));
             if (!mine && !controller.empty() && now() - controllerSeen < kControlTimeout) {
                 res.status = 409;
-                res.set_content(errorJson("another client controls the session: watching"), "application/json");
+                res.set_content(errorJson("another client controls the session: watching"),
+                                "application/json");
                 return;
             }
             if (!mine) {
@@ -289,9 +295,12 @@ struct Server::Impl {
             if (!isController(j["token"].get<std::string>()))
                 return reject(403, "input: this client does not control the session (POST /control)");
             const double t = now();
-            bucket = std::min<double>(kMaxMessagesPerSecond, bucket + (t - bucketTime) * kMaxMessagesPerSecond);
+            bucket =
+                std::min<double>(kMaxMessagesPerSecond, bucket + (t - bucketTime) * kMaxMessagesPerSecond);
             bucketTime = t;
-            if (bucket < 1) return reject(429, "input: more than " + std::to_string(kMaxMessagesPerSecond) + " messages per second");
+            if (bucket < 1)
+                return reject(429, "input: more than " + std::to_string(kMaxMessagesPerSecond) +
+                                       " messages per second");
             if (input.size() + events.size() > 8 * kMaxEventsPerMessage)
                 return reject(429, "input: the panel is behind; message dropped");
             bucket -= 1;
@@ -349,11 +358,16 @@ int serveCommand(int argc, char** argv) {
     FrontEndOptions o;
     ServeOptions s;
     parseFrontEndArgs(argc, argv, o, [&](const std::string& a, Args& args) {
-        if (a == "--port") s.port = int(args.integer(a, 0));
-        else if (a == "--bind") s.bind = args.value(a);
-        else if (a == "--fps") s.fps = int(args.integer(a, 1));
-        else if (a == "--quality") s.quality = int(args.integer(a, 1));
-        else return false;
+        if (a == "--port")
+            s.port = int(args.integer(a, 0));
+        else if (a == "--bind")
+            s.bind = args.value(a);
+        else if (a == "--fps")
+            s.fps = int(args.integer(a, 1));
+        else if (a == "--quality")
+            s.quality = int(args.integer(a, 1));
+        else
+            return false;
         if (s.port > 65535) throw UsageError("--port: at most 65535");
         if (s.quality > 100) throw UsageError("--quality: at most 100");
         return true;
@@ -362,11 +376,15 @@ int serveCommand(int argc, char** argv) {
     Server server(o, s);
     std::fprintf(stderr, "orilla serve: http://%s:%d/  (Ctrl-C stops)\n", s.bind.c_str(), server.port());
     if (s.bind == "127.0.0.1" || s.bind == "localhost")
-        std::fprintf(stderr, "  from another machine: ssh -N -L %d:localhost:%d THIS_HOST, then open http://localhost:%d/\n",
-                     server.port(), server.port(), server.port());
+        std::fprintf(
+            stderr,
+            "  from another machine: ssh -N -L %d:localhost:%d THIS_HOST, then open http://localhost:%d/\n",
+            server.port(), server.port(), server.port());
     else
-        std::fprintf(stderr, "  note: listening on %s: whoever reaches it can watch, and take control when it is free\n",
-                     s.bind.c_str());
+        std::fprintf(
+            stderr,
+            "  note: listening on %s: whoever reaches it can watch, and take control when it is free\n",
+            s.bind.c_str());
     while (!server.waitUntilDone(0.2))
         if (interrupted()) return kInterruptedExit;
     return server.exitCode();

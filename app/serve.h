@@ -14,9 +14,9 @@ namespace orilla::app {
 
 struct ServeOptions {
     std::string bind = "127.0.0.1";
-    int port = 8080;  // 0: any free port
-    int fps = 30;     // the most frames per second rendered and offered
-    int quality = 80; // JPEG quality
+    int port = 8080;   // 0: any free port
+    int fps = 30;      // the most frames per second rendered and offered
+    int quality = 80;  // JPEG quality
 };
 
 // Limits on input messages (POST /input).

@@ -32,35 +32,61 @@ struct WindowInput {
 std::optional<render::PanelKey> keyOf(int key) {
     using K = render::PanelKey;
     switch (key) {
-        case GLFW_KEY_TAB: return K::Tab;
-        case GLFW_KEY_LEFT: return K::Left;
-        case GLFW_KEY_RIGHT: return K::Right;
-        case GLFW_KEY_UP: return K::Up;
-        case GLFW_KEY_DOWN: return K::Down;
-        case GLFW_KEY_PAGE_UP: return K::PageUp;
-        case GLFW_KEY_PAGE_DOWN: return K::PageDown;
-        case GLFW_KEY_HOME: return K::Home;
-        case GLFW_KEY_END: return K::End;
-        case GLFW_KEY_INSERT: return K::Insert;
-        case GLFW_KEY_DELETE: return K::Delete;
-        case GLFW_KEY_BACKSPACE: return K::Backspace;
-        case GLFW_KEY_SPACE: return K::Space;
-        case GLFW_KEY_ENTER: return K::Enter;
-        case GLFW_KEY_ESCAPE: return K::Escape;
-        case GLFW_KEY_KP_ENTER: return K::KeypadEnter;
-        case GLFW_KEY_A: return K::A;
-        case GLFW_KEY_C: return K::C;
-        case GLFW_KEY_V: return K::V;
-        case GLFW_KEY_X: return K::X;
-        case GLFW_KEY_Y: return K::Y;
-        case GLFW_KEY_Z: return K::Z;
+        case GLFW_KEY_TAB:
+            return K::Tab;
+        case GLFW_KEY_LEFT:
+            return K::Left;
+        case GLFW_KEY_RIGHT:
+            return K::Right;
+        case GLFW_KEY_UP:
+            return K::Up;
+        case GLFW_KEY_DOWN:
+            return K::Down;
+        case GLFW_KEY_PAGE_UP:
+            return K::PageUp;
+        case GLFW_KEY_PAGE_DOWN:
+            return K::PageDown;
+        case GLFW_KEY_HOME:
+            return K::Home;
+        case GLFW_KEY_END:
+            return K::End;
+        case GLFW_KEY_INSERT:
+            return K::Insert;
+        case GLFW_KEY_DELETE:
+            return K::Delete;
+        case GLFW_KEY_BACKSPACE:
+            return K::Backspace;
+        case GLFW_KEY_SPACE:
+            return K::Space;
+        case GLFW_KEY_ENTER:
+            return K::Enter;
+        case GLFW_KEY_ESCAPE:
+            return K::Escape;
+        case GLFW_KEY_KP_ENTER:
+            return K::KeypadEnter;
+        case GLFW_KEY_A:
+            return K::A;
+        case GLFW_KEY_C:
+            return K::C;
+        case GLFW_KEY_V:
+            return K::V;
+        case GLFW_KEY_X:
+            return K::X;
+        case GLFW_KEY_Y:
+            return K::Y;
+        case GLFW_KEY_Z:
+            return K::Z;
         case GLFW_KEY_LEFT_CONTROL:
-        case GLFW_KEY_RIGHT_CONTROL: return K::Ctrl;
+        case GLFW_KEY_RIGHT_CONTROL:
+            return K::Ctrl;
         case GLFW_KEY_LEFT_SHIFT:
-        case GLFW_KEY_RIGHT_SHIFT: return K::Shift;
+        case GLFW_KEY_RIGHT_SHIFT:
+            return K::Shift;
         case GLFW_KEY_LEFT_ALT:
-        case GLFW_KEY_RIGHT_ALT: return K::Alt;
-        default: return std::nullopt;
+        case GLFW_KEY_RIGHT_ALT:
+            return K::Alt;
+        default:
+            return std::nullopt;
     }
 }
 
@@ -78,11 +104,14 @@ void installCallbacks(GLFWwindow* window) {
     });
     glfwSetMouseButtonCallback(window, [](GLFWwindow* w, int button, int action, int) {
         WindowInput& in = inputOf(w);
-        const int b = button == GLFW_MOUSE_BUTTON_LEFT ? 0 : button == GLFW_MOUSE_BUTTON_RIGHT ? 1
-                    : button == GLFW_MOUSE_BUTTON_MIDDLE ? 2 : -1;
+        const int b = button == GLFW_MOUSE_BUTTON_LEFT     ? 0
+                      : button == GLFW_MOUSE_BUTTON_RIGHT  ? 1
+                      : button == GLFW_MOUSE_BUTTON_MIDDLE ? 2
+                                                           : -1;
         if (b < 0 || !in.view) return;
         render::InputEvent e;
-        e.type = action == GLFW_PRESS ? render::InputEvent::Type::MouseDown : render::InputEvent::Type::MouseUp;
+        e.type =
+            action == GLFW_PRESS ? render::InputEvent::Type::MouseDown : render::InputEvent::Type::MouseUp;
         e.x = float(in.x);
         e.y = float(in.y);
         e.button = b;
@@ -125,11 +154,13 @@ int viewCommand(int argc, char** argv) {
     const char* display = std::getenv("DISPLAY");
     const char* wayland = std::getenv("WAYLAND_DISPLAY");
     if ((!display || !*display) && (!wayland || !*wayland))
-        throw Error("no display (DISPLAY is not set): on a machine without one, run `orilla serve SCENE` and "
-                    "open its page, through an SSH tunnel from a remote machine (README, \"Interactive\")");
+        throw Error(
+            "no display (DISPLAY is not set): on a machine without one, run `orilla serve SCENE` and "
+            "open its page, through an SSH tunnel from a remote machine (README, \"Interactive\")");
     glfwSetErrorCallback([](int, const char* what) { g_glfwError = what; });
     if (!glfwInit())
-        throw Error(std::string("cannot open the display ") + (display ? display : wayland) + ": " + g_glfwError);
+        throw Error(std::string("cannot open the display ") + (display ? display : wayland) + ": " +
+                    g_glfwError);
     struct Terminate {
         ~Terminate() { glfwTerminate(); }
     } terminate;
@@ -190,8 +221,9 @@ int viewCommand(int argc, char** argv) {
 int viewCommand(int argc, char** argv) {
     FrontEndOptions o;
     parseFrontEndArgs(argc, argv, o, [](const std::string&, Args&) { return false; });
-    throw Error("this orilla was built without GLFW (libglfw3-dev): no window; `orilla serve SCENE` shows the "
-                "same panel in a browser");
+    throw Error(
+        "this orilla was built without GLFW (libglfw3-dev): no window; `orilla serve SCENE` shows the "
+        "same panel in a browser");
 }
 
 #endif

@@ -22,14 +22,30 @@ namespace orilla::render {
 
 std::optional<PanelKey> panelKeyFromName(const std::string& name) {
     static const std::pair<const char*, PanelKey> kNames[] = {
-        {"Tab", PanelKey::Tab},         {"ArrowLeft", PanelKey::Left},   {"ArrowRight", PanelKey::Right},
-        {"ArrowUp", PanelKey::Up},      {"ArrowDown", PanelKey::Down},   {"PageUp", PanelKey::PageUp},
-        {"PageDown", PanelKey::PageDown}, {"Home", PanelKey::Home},      {"End", PanelKey::End},
-        {"Insert", PanelKey::Insert},   {"Delete", PanelKey::Delete},    {"Backspace", PanelKey::Backspace},
-        {" ", PanelKey::Space},         {"Enter", PanelKey::Enter},      {"Escape", PanelKey::Escape},
-        {"a", PanelKey::A},             {"c", PanelKey::C},              {"v", PanelKey::V},
-        {"x", PanelKey::X},             {"y", PanelKey::Y},              {"z", PanelKey::Z},
-        {"Control", PanelKey::Ctrl},    {"Shift", PanelKey::Shift},      {"Alt", PanelKey::Alt},
+        {"Tab", PanelKey::Tab},
+        {"ArrowLeft", PanelKey::Left},
+        {"ArrowRight", PanelKey::Right},
+        {"ArrowUp", PanelKey::Up},
+        {"ArrowDown", PanelKey::Down},
+        {"PageUp", PanelKey::PageUp},
+        {"PageDown", PanelKey::PageDown},
+        {"Home", PanelKey::Home},
+        {"End", PanelKey::End},
+        {"Insert", PanelKey::Insert},
+        {"Delete", PanelKey::Delete},
+        {"Backspace", PanelKey::Backspace},
+        {" ", PanelKey::Space},
+        {"Enter", PanelKey::Enter},
+        {"Escape", PanelKey::Escape},
+        {"a", PanelKey::A},
+        {"c", PanelKey::C},
+        {"v", PanelKey::V},
+        {"x", PanelKey::X},
+        {"y", PanelKey::Y},
+        {"z", PanelKey::Z},
+        {"Control", PanelKey::Ctrl},
+        {"Shift", PanelKey::Shift},
+        {"Alt", PanelKey::Alt},
     };
     for (const auto& [n, k] : kNames)
         if (name == n) return k;
@@ -76,8 +92,7 @@ constexpr float kPi = 3.14159265358979f;
 void loadFont(ImGuiIO& io, float scale) {
     const char* kFont = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
     if (std::filesystem::exists(kFont)) {
-        static const ImWchar kRanges[] = {0x0020, 0x00FF, 0x0370, 0x03FF, 0x2000, 0x206F,
-                                          0x2190, 0x22FF, 0};
+        static const ImWchar kRanges[] = {0x0020, 0x00FF, 0x0370, 0x03FF, 0x2000, 0x206F, 0x2190, 0x22FF, 0};
         if (io.Fonts->AddFontFromFileTTF(kFont, 15.f * scale, nullptr, kRanges)) return;
     }
     ImFontConfig font;
@@ -87,10 +102,14 @@ void loadFont(ImGuiIO& io, float scale) {
 
 const char* applyText(ParamApply a) {
     switch (a) {
-        case ParamApply::Live: return "live";
-        case ParamApply::OnReset: return "reset";
-        case ParamApply::View: return "view";
-        case ParamApply::Hidden: break;
+        case ParamApply::Live:
+            return "live";
+        case ParamApply::OnReset:
+            return "reset";
+        case ParamApply::View:
+            return "view";
+        case ParamApply::Hidden:
+            break;
     }
     return "";
 }
@@ -118,7 +137,8 @@ std::optional<Json> widget(const ParamInfo& p, const Json& value, const std::str
                 if (ImGui::SliderScalar(id.c_str(), ImGuiDataType_Double, &x, &lo, &p.maxValue, "%.4g",
                                         ImGuiSliderFlags_AlwaysClamp))
                     return Json(x);
-            } else if (ImGui::InputDouble(id.c_str(), &x, 0, 0, "%.6g", ImGuiInputTextFlags_EnterReturnsTrue)) {
+            } else if (ImGui::InputDouble(id.c_str(), &x, 0, 0, "%.6g",
+                                          ImGuiInputTextFlags_EnterReturnsTrue)) {
                 return Json(x);
             }
             return std::nullopt;
@@ -165,12 +185,12 @@ std::optional<Json> widget(const ParamInfo& p, const Json& value, const std::str
         case ParamKind::Vector3: {
             float v[3] = {value[0].get<float>(), value[1].get<float>(), value[2].get<float>()};
             continuous = true;
-            if (ImGui::DragFloat3(id.c_str(), v, 0.01f, 0, 0, "%.3g"))
-                return Json::array({v[0], v[1], v[2]});
+            if (ImGui::DragFloat3(id.c_str(), v, 0.01f, 0, 0, "%.3g")) return Json::array({v[0], v[1], v[2]});
             return std::nullopt;
         }
         case ParamKind::Text:
-        case ParamKind::ChoiceList: break;  // names and face lists are the scene file's
+        case ParamKind::ChoiceList:
+            break;  // names and face lists are the scene file's
     }
     return std::nullopt;
 }
@@ -217,26 +237,36 @@ void Panel::feedInput() {
     bool applied = false;
     while (!m_queue.empty()) {
         const InputEvent e = m_queue.front();
-        const bool transition = e.type == InputEvent::Type::MouseDown || e.type == InputEvent::Type::MouseUp ||
-                                e.type == InputEvent::Type::KeyDown || e.type == InputEvent::Type::KeyUp;
+        const bool transition = e.type == InputEvent::Type::MouseDown ||
+                                e.type == InputEvent::Type::MouseUp || e.type == InputEvent::Type::KeyDown ||
+                                e.type == InputEvent::Type::KeyUp;
         if (transition && applied) break;  // the frame sees the moves before it, then the press
         m_queue.pop_front();
         applied = true;
         switch (e.type) {
-            case InputEvent::Type::MouseMove: io.MousePos = ImVec2(e.x, e.y); break;
+            case InputEvent::Type::MouseMove:
+                io.MousePos = ImVec2(e.x, e.y);
+                break;
             case InputEvent::Type::MouseDown:
             case InputEvent::Type::MouseUp:
                 io.MousePos = ImVec2(e.x, e.y);
-                if (e.button >= 0 && e.button < 3) io.MouseDown[e.button] = e.type == InputEvent::Type::MouseDown;
+                if (e.button >= 0 && e.button < 3)
+                    io.MouseDown[e.button] = e.type == InputEvent::Type::MouseDown;
                 break;
-            case InputEvent::Type::Wheel: io.MouseWheel += e.wheel; break;
+            case InputEvent::Type::Wheel:
+                io.MouseWheel += e.wheel;
+                break;
             case InputEvent::Type::KeyDown:
             case InputEvent::Type::KeyUp: {
                 const bool down = e.type == InputEvent::Type::KeyDown;
-                if (e.key == PanelKey::Ctrl) io.KeyCtrl = down;
-                else if (e.key == PanelKey::Shift) io.KeyShift = down;
-                else if (e.key == PanelKey::Alt) io.KeyAlt = down;
-                else if (e.key != PanelKey::Count) io.KeysDown[int(e.key)] = down;
+                if (e.key == PanelKey::Ctrl)
+                    io.KeyCtrl = down;
+                else if (e.key == PanelKey::Shift)
+                    io.KeyShift = down;
+                else if (e.key == PanelKey::Alt)
+                    io.KeyAlt = down;
+                else if (e.key != PanelKey::Count)
+                    io.KeysDown[int(e.key)] = down;
                 break;
             }
             case InputEvent::Type::Char:
@@ -273,7 +303,8 @@ void Panel::cameraGestures(ViewSettings& view, int height, PanelActions& actions
                 } else {
                     // A pixel at the target's depth, in metres.
                     const float az = c.azimuth * kPi / 180, el = c.elevation * kPi / 180;
-                    const float perPixel = 2 * c.distance * std::tan(0.5f * c.fov * kPi / 180) / float(height);
+                    const float perPixel =
+                        2 * c.distance * std::tan(0.5f * c.fov * kPi / 180) / float(height);
                     const Vec3 right{-std::sin(az), std::cos(az), 0};
                     const Vec3 up{-std::sin(el) * std::cos(az), -std::sin(el) * std::sin(az), std::cos(el)};
                     c.target = c.target - right * (dx * perPixel) + up * (dy * perPixel);
@@ -293,7 +324,8 @@ void Panel::remember(const std::string& name, bool valueOnly) {
     m_widgets[name] = WidgetRect{a.x, a.y, x1, b.y};
 }
 
-PanelActions Panel::frame(int width, int height, float seconds, const PanelStatus& status, ViewSettings& view) {
+PanelActions Panel::frame(int width, int height, float seconds, const PanelStatus& status,
+                          ViewSettings& view) {
     ImGui::SetCurrentContext(m_context);
     ImGuiIO& io = ImGui::GetIO();
     io.DisplaySize = ImVec2(float(width), float(height));
@@ -427,8 +459,8 @@ void Panel::parameters(ViewSettings& view, PanelActions& actions) {
         if (p.group != group) {
             group = p.group;
             // The ones a user touches first start open: the solver, the active method, the view.
-            const bool first = group == "Solver" || group == "Output" ||
-                               group.rfind(std::string("Boundary: "), 0) == 0;
+            const bool first =
+                group == "Solver" || group == "Output" || group.rfind(std::string("Boundary: "), 0) == 0;
             ImGui::SetNextItemOpen(first, ImGuiCond_Once);
             const std::string title = group == "Output" ? "Colour" : group;  // its one shown entry
             open = ImGui::CollapsingHeader(title.c_str());
@@ -436,8 +468,8 @@ void Panel::parameters(ViewSettings& view, PanelActions& actions) {
             if (open && group == "Output") {
                 // The range is the view's, not a scene parameter.
                 ImGui::DragFloatRange2("Range", &view.rangeMin, &view.rangeMax,
-                                       0.005f * std::max(1e-6f, std::fabs(view.rangeMax - view.rangeMin)), 0, 0,
-                                       "%.4g", "%.4g");
+                                       0.005f * std::max(1e-6f, std::fabs(view.rangeMax - view.rangeMin)), 0,
+                                       0, "%.4g", "%.4g");
                 remember("Range");
             }
         }
@@ -470,7 +502,8 @@ void Panel::parameters(ViewSettings& view, PanelActions& actions) {
             if (p.apply == ParamApply::View && p.key == "output.color") actions.fieldChanged = true;
         }
         // An on-reset value restarts once, when the drag ends (not on every frame of it).
-        if (p.apply == ParamApply::OnReset && ((changed && !continuous) || released)) actions.restart = m_edit;
+        if (p.apply == ParamApply::OnReset && ((changed && !continuous) || released))
+            actions.restart = m_edit;
     }
     ImGui::PopItemWidth();
     view.camera = viewScene.camera;

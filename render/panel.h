@@ -23,8 +23,32 @@ namespace orilla::render {
 
 // The keys the panel reacts to (text editing, navigation); the order is ImGuiKey_'s (1.86).
 enum class PanelKey {
-    Tab, Left, Right, Up, Down, PageUp, PageDown, Home, End, Insert, Delete, Backspace, Space,
-    Enter, Escape, KeypadEnter, A, C, V, X, Y, Z, Ctrl, Shift, Alt, Count
+    Tab,
+    Left,
+    Right,
+    Up,
+    Down,
+    PageUp,
+    PageDown,
+    Home,
+    End,
+    Insert,
+    Delete,
+    Backspace,
+    Space,
+    Enter,
+    Escape,
+    KeypadEnter,
+    A,
+    C,
+    V,
+    X,
+    Y,
+    Z,
+    Ctrl,
+    Shift,
+    Alt,
+    Count
 };
 // By the browser's KeyboardEvent.key names ("ArrowLeft", "Enter", "a", "Control"...).
 std::optional<PanelKey> panelKeyFromName(const std::string& name);
@@ -33,9 +57,9 @@ std::optional<PanelKey> panelKeyFromName(const std::string& name);
 struct InputEvent {
     enum class Type { MouseMove, MouseDown, MouseUp, Wheel, KeyDown, KeyUp, Char };
     Type type = Type::MouseMove;
-    float x = 0, y = 0;      // the pointer (every mouse event carries it)
-    int button = 0;          // 0 left, 1 right, 2 middle
-    float wheel = 0;         // notches; > 0 away from the user (zooms in)
+    float x = 0, y = 0;  // the pointer (every mouse event carries it)
+    int button = 0;      // 0 left, 1 right, 2 middle
+    float wheel = 0;     // notches; > 0 away from the user (zooms in)
     PanelKey key = PanelKey::Count;
     unsigned codepoint = 0;  // Char: a Unicode code point
 };
@@ -96,7 +120,7 @@ std::vector<unsigned char> encodeJpeg(const Image& image, int quality);
 
 class Panel {
 public:
-    static bool available();  // built with ImGui
+    static bool available();      // built with ImGui
     explicit Panel(float scale);  // needs a current GL context; throws Error without ImGui
     ~Panel();
     Panel(const Panel&) = delete;
@@ -105,8 +129,7 @@ public:
     void input(const InputEvent& e);  // queued; frame() consumes it
     // Lays out and draws the panel into the bound framebuffer of width x height. Mouse gestures
     // outside the panel orbit (left), pan (right or middle) and zoom (wheel) view.camera.
-    PanelActions frame(int width, int height, float seconds, const PanelStatus& status,
-                       ViewSettings& view);
+    PanelActions frame(int width, int height, float seconds, const PanelStatus& status, ViewSettings& view);
     const std::map<std::string, WidgetRect>& widgets() const { return m_widgets; }
     bool inputPending() const { return !m_queue.empty(); }
     float width() const;  // the panel window's width in pixels (the view is beside it)

@@ -329,8 +329,8 @@ ParamTable makeSceneTable() {
     b.choice("time.step", "Step", ACCESS(SceneDesc, time.step), "fixed: dt; cfl: the CFL limit, at most dt");
     b.positive("time.dt", "dt", ACCESS(SceneDesc, time.dt), "s", "the fixed step, or the largest step");
     b.number("time.cfl", "CFL factor", ACCESS(SceneDesc, time.cfl), 0, 2, "", "CFL factor", true);
-    b.positive("time.duration", "Duration", ACCESS(SceneDesc, time.duration), "s", "simulated time")
-        .apply = ParamApply::Hidden;  // an interactive session runs until it is closed
+    b.positive("time.duration", "Duration", ACCESS(SceneDesc, time.duration), "s", "simulated time").apply =
+        ParamApply::Hidden;  // an interactive session runs until it is closed
     b.choice("time.rejection", "Step rejection", ACCESS(SceneDesc, time.rejection),
              "redo a failing step at half the step (auto: on for cfl steps, off for fixed)");
     b.integer("time.max_rejections", "Max rejections", ACCESS(SceneDesc, time.maxRejections), 0, 20,

@@ -7,8 +7,8 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <thread>
@@ -188,7 +188,8 @@ TEST(InteractivePanel, ScreenshotAndRecordingWriteFrames) {
         return fs::exists(fs::path(s.options.outDir) / "recording_0001" / "frame_000002.png");
     }));
     s.click("Stop recording");
-    const render::Image img = render::readPng((fs::path(s.options.outDir) / "recording_0001" / "frame_000000.png").string());
+    const render::Image img =
+        render::readPng((fs::path(s.options.outDir) / "recording_0001" / "frame_000000.png").string());
     EXPECT_EQ(img.width, 960);
     EXPECT_EQ(img.height, 720);
 }
@@ -222,8 +223,8 @@ TEST(InteractivePanel, InHandModeALeftDragMovesTheHandAndTheReleaseStopsIt) {
     ASSERT_TRUE(s.waitFor([&](const SimFrame& f) { return f.step > stepAtRelease + 3; }));
     const Box stopped = s.view->shown().hand;
     ASSERT_TRUE(s.waitFor([&](const SimFrame& f) { return f.step > stepAtRelease + 10; }));
-    EXPECT_EQ(s.view->shown().hand.min.x, stopped.min.x);  // released: it stays
-    EXPECT_GE(s.view->shown().hand.min.z, 0.f);  // its centre is kept inside the tank
+    EXPECT_EQ(s.view->shown().hand.min.x, stopped.min.x);      // released: it stays
+    EXPECT_GE(s.view->shown().hand.min.z, 0.f);                // its centre is kept inside the tank
     EXPECT_EQ(s.view->view().camera.azimuth, camera.azimuth);  // the drag was the hand's
 }
 
@@ -242,27 +243,31 @@ TEST(InteractiveView, AScriptedClickUnderXvfbPausesAndChangesAParameter) {
     }
     const SceneDesc scene = test::loadPreset("hydrostatic");
     std::string out;
-    const int code = test::runOrilla("view " + test::presetPath("hydrostatic") + " --backend cpu --size 800x600 --out " +
-                                         dir + " --script " + script + " --frames 45 --report " + report,
-                                     &out, "xvfb-run -a -s '-screen 0 1024x768x24'");
+    const int code =
+        test::runOrilla("view " + test::presetPath("hydrostatic") + " --backend cpu --size 800x600 --out " +
+                            dir + " --script " + script + " --frames 45 --report " + report,
+                        &out, "xvfb-run -a -s '-screen 0 1024x768x24'");
     ASSERT_EQ(code, 0) << out;
     const Json r = Json::parse(test::readText(report));
     EXPECT_EQ(r["frames"].get<long>(), 45);
     EXPECT_FALSE(r["playing"].get<bool>()) << out;
-    EXPECT_NE(r["params"]["solver"]["clamp_negative_pressure"].get<bool>(), scene.solver.clampNegativePressure);
+    EXPECT_NE(r["params"]["solver"]["clamp_negative_pressure"].get<bool>(),
+              scene.solver.clampNegativePressure);
     EXPECT_GT(r["step"].get<long>(), 0);  // it ran before the pause, and the live change kept the state
     const render::Image shot = render::readPng(dir + "/screenshot_0001.png");
     ASSERT_EQ(shot.width, 800);
     // Rendered, not blank: the fluid's colours differ from the background's.
     int distinct = 0;
     for (int y = 0; y < shot.height; y += 7)
-        for (int x = 0; x < shot.width; x += 7) distinct += std::memcmp(shot.pixel(x, y), shot.pixel(0, 0), 3) != 0;
+        for (int x = 0; x < shot.width; x += 7)
+            distinct += std::memcmp(shot.pixel(x, y), shot.pixel(0, 0), 3) != 0;
     EXPECT_GT(distinct, 100);
 }
 
 TEST(InteractiveView, WithoutADisplaySaysSoAndNamesServe) {
     std::string out;
-    const int code = test::runOrilla("view " + test::presetPath("hydrostatic"), &out, "env -u DISPLAY -u WAYLAND_DISPLAY");
+    const int code =
+        test::runOrilla("view " + test::presetPath("hydrostatic"), &out, "env -u DISPLAY -u WAYLAND_DISPLAY");
     EXPECT_EQ(code, 1) << out;
     EXPECT_NE(out.find("no display"), std::string::npos) << out;
     EXPECT_NE(out.find("orilla serve"), std::string::npos) << out;

@@ -103,7 +103,8 @@ TEST(Serve, TheControllingClientPausesWithAClickOthersOnlyWatch) {
     ASSERT_TRUE(st["playing"].get<bool>());
     ASSERT_TRUE(st["widgets"].contains("Pause"));
     const Json click = clickAt(st["widgets"]["Pause"]);
-    EXPECT_EQ(s.postInput(Json{{"token", "0123456789abcdef0123456789abcdef"}, {"events", click}}.dump()), 403);
+    EXPECT_EQ(s.postInput(Json{{"token", "0123456789abcdef0123456789abcdef"}, {"events", click}}.dump()),
+              403);
     EXPECT_EQ(s.postInput(Json{{"token", token}, {"events", click}}.dump()), 200);
     bool paused = false;
     for (int k = 0; k < 50 && !paused; ++k) {
@@ -119,19 +120,22 @@ TEST(Serve, RejectsMalformedOversizedAndRapidFireInputAndStaysUp) {
     auto control = s.client->Post("/control");
     ASSERT_TRUE(control && control->status == 200);
     const std::string token = Json::parse(control->body)["token"].get<std::string>();
-    const auto message = [&](const Json& events) { return Json{{"token", token}, {"events", events}}.dump(); };
+    const auto message = [&](const Json& events) {
+        return Json{{"token", token}, {"events", events}}.dump();
+    };
 
-    EXPECT_EQ(s.postInput("{\"token\": "), 400);                           // not JSON
-    EXPECT_EQ(s.postInput("[1, 2, 3]"), 400);                              // not the message's shape
-    EXPECT_EQ(s.postInput(message({{{"type", "teleport"}}})), 400);        // an unknown event
+    EXPECT_EQ(s.postInput("{\"token\": "), 400);                     // not JSON
+    EXPECT_EQ(s.postInput("[1, 2, 3]"), 400);                        // not the message's shape
+    EXPECT_EQ(s.postInput(message({{{"type", "teleport"}}})), 400);  // an unknown event
     EXPECT_EQ(s.postInput(message({{{"type", "mousemove"}, {"x", 1e9}, {"y", 0}}})), 400);  // off the frame
     EXPECT_EQ(s.postInput(message({{{"type", "mousedown"}, {"x", 1}, {"y", 1}, {"button", 7}}})), 400);
     EXPECT_EQ(s.postInput(message({{{"type", "keydown"}, {"key", "F13"}}})), 400);
     EXPECT_EQ(s.postInput(message({{{"type", "char"}, {"char", "ab"}}})), 400);
     EXPECT_EQ(s.postInput(std::string(kMaxInputBytes + 1, ' ')), 413);
-    EXPECT_EQ(s.postInput(std::string(8 * kMaxInputBytes, 'x')), 413);   // beyond httplib's limit too
+    EXPECT_EQ(s.postInput(std::string(8 * kMaxInputBytes, 'x')), 413);  // beyond httplib's limit too
     Json many = Json::array();
-    for (size_t i = 0; i <= kMaxEventsPerMessage; ++i) many.push_back({{"type", "mousemove"}, {"x", 1}, {"y", 1}});
+    for (size_t i = 0; i <= kMaxEventsPerMessage; ++i)
+        many.push_back({{"type", "mousemove"}, {"x", 1}, {"y", 1}});
     EXPECT_EQ(s.postInput(message(many)), 413);
 
     // Rapid fire: ten times the messages the rate allows per second, back to back. Whatever the
