@@ -72,23 +72,14 @@ void SimulationThread::post(Command c) {
     m_wake.notify_all();
 }
 
-void SimulationThread::play(bool on) { post({on ? Command::Kind::Play : Command::Kind::Pause, {}, {}}); }
-void SimulationThread::stepOnce() { post({Command::Kind::Step, {}, {}}); }
-void SimulationThread::reset() { post({Command::Kind::Reset, {}, {}}); }
-void SimulationThread::load(const std::string& path) { post({Command::Kind::Load, path, {}}); }
-void SimulationThread::applyLive(const SceneDesc& s) { post({Command::Kind::Live, {}, s}); }
-void SimulationThread::applyRestart(const SceneDesc& s) { post({Command::Kind::Restart, {}, s}); }
-void SimulationThread::setHandVelocity(Vec3 v) {
-    Command c{Command::Kind::Hand, {}, {}};
-    c.velocity = v;
-    post(c);
-}
-
-void SimulationThread::setField(ColorField f) {
-    Command c{Command::Kind::Field, {}, {}};
-    c.field = f;
-    post(c);
-}
+void SimulationThread::play(bool on) { post({.kind = on ? Command::Kind::Play : Command::Kind::Pause}); }
+void SimulationThread::stepOnce() { post({.kind = Command::Kind::Step}); }
+void SimulationThread::reset() { post({.kind = Command::Kind::Reset}); }
+void SimulationThread::load(const std::string& path) { post({.kind = Command::Kind::Load, .path = path}); }
+void SimulationThread::applyLive(const SceneDesc& s) { post({.kind = Command::Kind::Live, .scene = s}); }
+void SimulationThread::applyRestart(const SceneDesc& s) { post({.kind = Command::Kind::Restart, .scene = s}); }
+void SimulationThread::setHandVelocity(Vec3 v) { post({.kind = Command::Kind::Hand, .velocity = v}); }
+void SimulationThread::setField(ColorField f) { post({.kind = Command::Kind::Field, .field = f}); }
 
 uint64_t SimulationThread::published() const {
     std::lock_guard<std::mutex> lock(m_mutex);
@@ -142,6 +133,7 @@ void SimulationThread::rebuild(const SceneDesc& scene, bool carryState) {
         m_status.msStep.clear();
     }
     m_status.message = note;
+    m_status.step = m_sim->stepIndex();
     m_dirty = true;
 }
 
@@ -284,6 +276,7 @@ void SimulationThread::loop() {
                 const StepStats& s = m_sim->stats();
                 const double now = wallSeconds();
                 std::lock_guard<std::mutex> lock(m_mutex);
+                m_status.step = m_sim->stepIndex();
                 pushBounded(m_status.densityErrorMax, float(s.densityErrorMax));
                 pushBounded(m_status.iterations, float(s.iterations));
                 pushBounded(m_status.msStep, float(s.msStep));
@@ -704,6 +697,7 @@ Json sessionReport(const InteractiveFrontEnd& view, const SimulationThread& sim,
     j["playing"] = s.playing;
     j["time"] = f.time;
     j["step"] = f.step;
+    j["simulation_step"] = s.step;
     j["generation"] = f.generation;
     j["scene_path"] = s.scenePath;
     j["message"] = s.message;

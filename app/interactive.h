@@ -71,6 +71,7 @@ struct SessionStatus {
     std::string scenePath;
     std::vector<float> densityErrorMax, iterations, msStep;  // the last steps, oldest first
     double stepsPerSecond = 0;
+    long step = 0;  // the simulation's own step (the shown frame may be one behind)
 };
 
 class SimulationThread {
@@ -101,10 +102,10 @@ public:
 private:
     struct Command {
         enum class Kind { Play, Pause, Step, Reset, Load, Live, Restart, Field, Hand } kind;
-        std::string path;
-        std::optional<SceneDesc> scene;
+        std::string path{};
+        std::optional<SceneDesc> scene{};
         ColorField field = ColorField::Velocity;
-        Vec3 velocity;
+        Vec3 velocity{};
     };
     void post(Command c);
     void loop();

@@ -118,6 +118,9 @@ TEST(InteractivePanel, AClickOnPausePausesTheSimulationAndStepAdvancesOneStep) {
     s.click("Pause");
     EXPECT_FALSE(s.sim->status().playing);
     ASSERT_TRUE(s.waitFor([&](const SimFrame&) { return s.view->panel().widgets().count("Play") > 0; }));
+    // The step under way when the pause came finishes: wait until the view shows it.
+    s.sim->settle();
+    ASSERT_TRUE(s.waitFor([&](const SimFrame& f) { return f.step == s.sim->status().step; }));
     const long paused = s.view->shown().step;
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     s.view->frame(1 / 60.0);

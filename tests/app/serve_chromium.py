@@ -156,7 +156,9 @@ def main():
         time.sleep(0.2)  # the page posts its input every 30 ms: press and release in their own posts
         page.call("Input.dispatchMouseEvent", type="mouseReleased", x=cx, y=cy, button="left", clickCount=1)
         wait_for("the click to pause the simulation", lambda: not json.loads(get(base + "/status")[2])["playing"])
-        paused_step = json.loads(get(base + "/status")[2])["step"]
+        # The step under way when the pause came finishes; the page shows it a frame later.
+        paused_step = wait_for("the last step's frame", lambda: (lambda st: st["step"] == st["simulation_step"]
+                                                                and st["step"])(json.loads(get(base + "/status")[2])))
         # The page shows frames after the click (the panel now offers Play), then a screenshot.
         shown = frames_shown(page)
         wait_for("a frame after the click", lambda: frames_shown(page) > shown)
@@ -164,8 +166,10 @@ def main():
         with open(os.path.join(out, "page.png"), "wb") as f:
             f.write(base64.b64decode(shot))
         time.sleep(1.0)
-        if json.loads(get(base + "/status")[2])["step"] != paused_step:
-            fail("the simulation steps while paused")
+        after = json.loads(get(base + "/status")[2])
+        if after["step"] != paused_step:
+            fail(f"the simulation steps while paused (step {paused_step}, then {after['step']}, "
+                 f"playing {after['playing']}, message '{after['message']}')")
         print(f"passed: a click on Pause at ({cx:.0f}, {cy:.0f}) paused at step {paused_step}; "
               f"screenshot {os.path.join(out, 'page.png')}")
         return 0
