@@ -1,15 +1,18 @@
 #include "app/render_command.h"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 
 #include "app/golden.h"
-#include "app/progress.h"
 #include "app/interrupt.h"
+#include "app/progress.h"
+#include "app/render_output.h"
 #include "app/render_support.h"
 #include "app/runner.h"
 #include "app/text.h"
@@ -29,12 +32,6 @@ namespace fs = std::filesystem;
 namespace orilla::app {
 
 namespace {
-
-std::string frameName(long k) {
-    char buf[32];
-    std::snprintf(buf, sizeof(buf), "frame_%06ld.png", k);
-    return buf;
-}
 
 render::OverlayRows overlayRows(const Simulation& sim, const std::string& gl) {
     const StepStats& s = sim.stats();
@@ -116,6 +113,15 @@ RenderOptions parseRenderOptions(int argc, char** argv) {
             o.colorBar = false;
         } else if (a == "--video") {
             o.video = args.value("--video");
+            std::string ext = fs::path(o.video).extension().string();
+            for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+            if (ext != ".mp4")
+                throw UsageError("--video " + o.video +
+                                 ": only .mp4 can be written (H.264 in an MP4 container)");
+        } else if (a == "--overwrite") {
+            o.overwrite = true;
+        } else if (a == "--update-golden") {
+            o.updateGolden = true;
         } else if (a == "--compare") {
             o.compareDir = args.value("--compare");
         } else if (a == "--tolerance") {
@@ -137,7 +143,9 @@ RenderOptions parseRenderOptions(int argc, char** argv) {
     });
     if (o.frames && (o.run.time || o.run.steps))
         throw UsageError("--frames excludes --time and --steps");
-    if (!o.compareDir.empty() && !fs::is_directory(o.compareDir))
+    if (o.updateGolden && o.compareDir.empty())
+        throw UsageError("--update-golden: needs --compare DIR (the folder of golden frames to write)");
+    if (!o.compareDir.empty() && !o.updateGolden && !fs::is_directory(o.compareDir))
         throw Error("--compare " + o.compareDir + ": not a folder of golden frames");
     return o;
 }
@@ -145,31 +153,20 @@ RenderOptions parseRenderOptions(int argc, char** argv) {
 // [SECTION] the frame loop --------------------------------------------------------------------
 
 int renderCommand(const RenderOptions& o) {
+    // A reader of the output that went away (Ctrl-C on `orilla render ... | tee log` ends tee too)
+    // makes a write fail instead of ending the process before the video is finished.
+    std::signal(SIGPIPE, SIG_IGN);
     // Everything that can fail on input fails before an output exists.
     const SceneDesc scene = loadScene(o.run.scenePath, o.run.overrides);
     const ColorField field = o.color ? render::parseColorField(*o.color) : scene.output.color;
-    const int width = o.width.value_or(scene.output.width);
-    const int height = o.height.value_or(scene.output.height);
-    const int fps = o.fps.value_or(scene.output.fps);
+    const std::string out = Runner::outDirFor(o.run, scene);
+    const RenderPlan plan = planRender(o, scene, out);
+    const int width = plan.width, height = plan.height, fps = plan.fps;
     render::EglContext gl;
     const int ss = o.supersample;
     render::Renderer renderer(width * ss, height * ss);  // shaders compile before any output exists
-
-    std::unique_ptr<render::VideoWriter> video;
-    std::string videoNote;
-    if (!o.video.empty()) {
-        if (render::VideoWriter::available()) {
-            video = std::make_unique<render::VideoWriter>(o.video, width, height, fps);
-            videoNote = video->codec();
-            if (videoNote.rfind("libx264", 0) != 0)
-                std::fprintf(stderr, "orilla render: note: %s\n", videoNote.c_str());
-        } else {
-            videoNote = "not written: built without FFmpeg's libraries";
-            std::fprintf(stderr, "orilla render: --video %s: this orilla was built without FFmpeg's "
-                                 "libraries (libavcodec-dev libavformat-dev libswscale-dev): frames only\n",
-                         o.video.c_str());
-        }
-    }
+    FrameSink sink(out, plan);  // the video opens (and, continuing, takes the earlier frames)
+    if (plan.framesToRemove) clearEarlierFrames(out);
 
     RunOptions runOpt = o.run;
     runOpt.quiet = true;    // the render loop prints its own progress
@@ -178,11 +175,6 @@ int renderCommand(const RenderOptions& o) {
     runOpt.exports.fps = fps;  // --export: this render's frame times
     Runner runner(runOpt, scene);  // the scene loaded above (once)
     Simulation& sim = runner.simulation();
-    const std::string out = runner.outDir();
-    const fs::path framesDir = fs::path(out) / "frames";
-    fs::create_directories(framesDir);
-    for (const auto& e : fs::directory_iterator(framesDir))  // a render owns its frames folder
-        if (e.path().extension() == ".png") fs::remove(e.path());
 
     uploadBoundary(renderer, sim);
     const render::Camera camera = render::Camera::orbit(scene.camera, float(width) / height);
@@ -210,22 +202,44 @@ int renderCommand(const RenderOptions& o) {
     else if (o.overlay)
         std::fprintf(stderr, "orilla render: built without Dear ImGui: the overlay is plain text\n");
 
-    // Which frames: --frames N from now, else every 1/fps up to --time / the scene's duration, or
-    // up to --steps (absolute, as in `orilla run`) plus the final state.
-    const double t0 = sim.time();
-    long frameCount = -1;
-    if (o.frames) frameCount = *o.frames;
+    // Frame k shows the first state at or after t0 + k/fps. A fresh render starts at the current
+    // state; one that continues keeps the earlier render's t0 (a render.json without one: the
+    // snapshot holds the state of its last frame).
+    long k = plan.firstFrame;
+    const double t0 = plan.t0 ? *plan.t0 : plan.continuing ? sim.time() - double(k - 1) / fps : sim.time();
+    // Which frames: --frames N more, else every 1/fps up to --time / the scene's duration, or up
+    // to --steps (absolute, as in `orilla run`) plus the final state. endFrame: one past the last.
+    long endFrame = -1;
+    if (o.frames)
+        endFrame = k + *o.frames;
     else if (!o.run.steps) {
         const double end = o.run.time.value_or(scene.time.duration);
-        frameCount = std::max(1l, long(std::floor((end - t0) * fps + 1e-6)) + 1);
+        endFrame = std::max(plan.continuing ? k : 1l, long(std::floor((end - t0) * fps + 1e-6)) + 1);
     }
+    Json info;
+    info["gl"] = gl.description();
+    info["size"] = {width, height};
+    info["fps"] = fps;
+    info["t0"] = t0;
+    info["first_frame"] = k;
+    info["frames"] = k;
+    info["color"] = enumName(field);
+    info["range"] = {style.rangeMin, style.rangeMax};
+    info["fluid_particles"] = sim.fluidCount();
+    info["boundary_particles"] = sim.boundaryCount();
+    if (!plan.video.empty()) info["video"] = {{"file", plan.video}, {"codec", sink.videoNote()}};
+    info["status"] = "rendering";
+    writeRenderInfo(out, info);  // a render killed outright still says how to continue it
+
     ProgressLine line;
     const bool tty = line.tty();
     long lastShown = -1;
     std::map<std::string, std::vector<double>> timings;
     std::unique_ptr<GoldenCheck> golden;
-    if (!o.compareDir.empty()) golden = std::make_unique<GoldenCheck>(o.compareDir, out, o.tolerance);
+    if (!o.compareDir.empty())
+        golden = std::make_unique<GoldenCheck>(o.compareDir, out, o.tolerance, o.updateGolden);
     int exitCode = 0;
+    std::string status = "completed";
 
     auto renderFrame = [&](long k) {
         const double f0 = wallSeconds();
@@ -240,8 +254,7 @@ int renderCommand(const RenderOptions& o) {
         if (imgui) imgui->draw(width * ss, height * ss, 1.f / fps, "orilla " + scene.name, overlayRows(sim, gl.description()));
         const render::Image img = render::downsample(renderer.readColor(), ss);
         const double w0 = wallSeconds();
-        render::writePng((framesDir / frameName(k)).string(), img);
-        if (video) video->add(img);
+        sink.write(k, img);
         const render::FrameTimings& t = renderer.timings();
         timings["pack_ms"].push_back(t.packMs);
         timings["map_ms"].push_back(t.mapMs);
@@ -255,34 +268,36 @@ int renderCommand(const RenderOptions& o) {
             std::string why;
             const bool ok = golden->check(frameName(k), img, why);
             std::fprintf(stderr, "%scompare %s: %s: %s\n", tty && !o.run.quiet ? "\r" : "",
-                         frameName(k).c_str(), ok ? "ok" : "DIFFERS", why.c_str());
+                         frameName(k).c_str(),
+                         golden->updating() ? "updated"
+                         : ok               ? "ok"
+                                            : "DIFFERS",
+                         why.c_str());
         }
     };
+    const long first = k;
     auto progress = [&](long k, bool force) {
         if (o.run.quiet || (force && lastShown == k) || !line.due(force)) return;
         lastShown = k;
         const double fraction =
-            std::clamp(frameCount > 0 ? double(k) / frameCount
-                                      : double(sim.stepIndex()) / std::max(1l, *o.run.steps),
+            std::clamp(endFrame > 0 ? double(k - first) / std::max(1l, endFrame - first)
+                                    : double(sim.stepIndex()) / std::max(1l, *o.run.steps),
                        1e-9, 1.0);
         const int bar = 24, filled = int(fraction * bar);
         std::string b(filled, '#');
         b += std::string(bar - filled, '.');
-        std::fprintf(stderr, "%s[%s] %3.0f%%  frame %ld%s  t %.3f s  step %ld  ETA %s%s",
-                     tty ? "\r" : "", b.c_str(), 100 * fraction, k,
-                     frameCount > 0 ? ("/" + std::to_string(frameCount)).c_str() : "", sim.time(),
+        std::fprintf(stderr, "%s[%s] %3.0f%%  frame %ld%s  t %.3f s  step %ld  ETA %s%s", tty ? "\r" : "",
+                     b.c_str(), 100 * fraction, k,
+                     endFrame > 0 ? ("/" + std::to_string(endFrame)).c_str() : "", sim.time(),
                      sim.stepIndex(), line.remaining(fraction).c_str(), tty ? "  " : "\n");
     };
 
-    long k = 0;
     try {
-        renderFrame(k++);
-        progress(k, false);
         for (;;) {
-            if (frameCount > 0 && k >= frameCount) break;
-            const double next = t0 + double(k) / fps;
+            if (endFrame >= 0 && k >= endFrame) break;
+            const double due = t0 + double(k) / fps;
             bool stepsDone = false;
-            while (sim.time() < next - 1e-9 && !interrupted()) {
+            while (sim.time() < due - 1e-9 && !interrupted()) {
                 if (o.run.steps && sim.stepIndex() >= *o.run.steps) {
                     stepsDone = true;
                     break;
@@ -292,10 +307,14 @@ int renderCommand(const RenderOptions& o) {
             if (interrupted()) {
                 // The frames so far stay, the video is finished below so that it plays.
                 if (tty && !o.run.quiet) std::fprintf(stderr, "\n");
-                std::fprintf(stderr, "orilla render: interrupted at t = %.6g s; the %ld frames%s so far are kept in %s\n",
-                             sim.time(), k, video ? " and the video" : "", out.c_str());
+                std::fprintf(
+                    stderr,
+                    "orilla render: interrupted at t = %.6g s; the %ld frames%s so far are kept in %s; "
+                    "continue with --resume %s\n",
+                    sim.time(), k, sink.hasVideo() ? " and the video" : "", out.c_str(), out.c_str());
                 runner.markInterrupted();
                 exitCode = kInterruptedExit;
+                status = "interrupted";
                 break;
             }
             renderFrame(k++);
@@ -309,32 +328,29 @@ int renderCommand(const RenderOptions& o) {
                      k, out.c_str());
         runner.markDiverged(e.what());
         exitCode = 3;
+        status = "diverged";
     }
     if (exitCode == 0) runner.finish();
     if (sim.backend() == Backend::Cuda && !renderer.usesInterop())
         std::fprintf(stderr, "orilla render: note: no CUDA-GL interop (%s): particles went through the host\n",
                      renderer.interopNote().c_str());
-    if (video) video->finish();
-    progress(k, true);
+    sink.finish();
+    if (exitCode != kInterruptedExit) progress(k, true);
     if (tty && !o.run.quiet) std::fprintf(stderr, "\n");
 
-    Json info;
-    info["gl"] = gl.description();
     info["interop"] = renderer.usesInterop();
     if (!renderer.interopNote().empty()) info["interop_note"] = renderer.interopNote();
-    info["size"] = {width, height};
-    info["fps"] = fps;
     info["frames"] = k;
-    info["color"] = enumName(field);
-    info["range"] = {style.rangeMin, style.rangeMax};
-    info["fluid_particles"] = sim.fluidCount();
-    info["boundary_particles"] = sim.boundaryCount();
-    if (!o.video.empty()) info["video"] = {{"file", o.video}, {"codec", videoNote}};
+    info["status"] = status;
+    if (!plan.video.empty())
+        info["video"] = {{"file", plan.video}, {"codec", sink.videoNote()}, {"frames", sink.videoFrames()}};
+    if (golden) info["compare"] = golden->report();
     for (const auto& [name, v] : timings) info["median"][name] = median(v);
-    writeFileAtomic((fs::path(out) / "render.json").string(), info.dump(2) + "\n");
-    if (o.timing) {
-        std::printf("timings over %ld frames (%d x %d, %d fluid particles, %s, interop %s):\n", k, width,
-                    height, sim.fluidCount(), gl.description().c_str(), renderer.usesInterop() ? "on" : "off");
+    writeRenderInfo(out, info);
+    if (o.timing && !timings.empty()) {
+        std::printf("timings over %ld frames (%d x %d, %d fluid particles, %s, interop %s):\n", k - first,
+                    width, height, sim.fluidCount(), gl.description().c_str(),
+                    renderer.usesInterop() ? "on" : "off");
         for (const auto& [name, v] : timings) {
             // The first frame carries shader compilation and first-touch costs.
             std::vector<double> warm(v.begin() + (v.size() > 1 ? 1 : 0), v.end());
@@ -343,9 +359,9 @@ int renderCommand(const RenderOptions& o) {
         }
     }
     if (!o.run.quiet)
-        std::fprintf(stderr, "rendered %ld frames (%dx%d, %s) in %.1f s -> %s/frames%s%s\n", k, width,
-                     height, enumName(field), line.elapsed(), out.c_str(),
-                     video ? " and " : "", video ? o.video.c_str() : "");
+        std::fprintf(stderr, "rendered %ld frames (%dx%d, %s) in %.1f s -> %s/frames%s%s\n", k - first, width,
+                     height, enumName(field), line.elapsed(), out.c_str(), sink.hasVideo() ? " and " : "",
+                     sink.hasVideo() ? plan.video.c_str() : "");
     if (exitCode) return exitCode;
     if (golden && golden->differing()) {
         std::fprintf(stderr, "orilla render: %ld of %ld frames differ from %s (see %s/compare)\n",

@@ -24,12 +24,15 @@ struct RenderOptions {
     std::string video;       // FILE.mp4
     std::string compareDir;  // golden frames
     render::Tolerance tolerance;
+    bool updateGolden = false;  // write the frames into compareDir instead of comparing
+    bool overwrite = false;     // replace the frames (and the video) of an earlier render
     bool timing = false;
 };
 
 // Parses `orilla render` arguments from argv[2...]; throws Error naming the flag.
 RenderOptions parseRenderOptions(int argc, char** argv);
-// Exit codes: 0 done, 1 error, 3 the simulation diverged, 4 frames differ from the golden ones.
+// Exit codes: 0 done, 1 error, 2 usage (also: frames of an earlier render in the way), 3 the
+// simulation diverged, 4 frames differ from the golden ones, 130 interrupted.
 int renderCommand(const RenderOptions& options);
 
 }  // namespace orilla::app

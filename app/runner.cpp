@@ -68,9 +68,7 @@ Runner::Runner(const RunOptions& options, SceneDesc scene) : m_opt(options), m_s
     const Backend backend = parseBackend(options.backend);
     m_sim = std::make_unique<Simulation>(m_scene, backend);
     m_probes = std::make_unique<ProbeSet>(m_scene);
-    std::string name = m_scene.name.empty() ? fs::path(options.scenePath).stem().string() : m_scene.name;
-    m_out = !options.outDir.empty() ? options.outDir
-                                    : (!options.resumeDir.empty() ? options.resumeDir : "out/" + name);
+    m_out = outDirFor(options, m_scene);
     if (options.steps) m_targetSteps = *options.steps;
     else m_targetTime = options.time ? *options.time : m_scene.time.duration;
 
@@ -95,6 +93,12 @@ Runner::Runner(const RunOptions& options, SceneDesc scene) : m_opt(options), m_s
     if (!resuming) writeSnapshot();  // step 0: a diverging run always has a good snapshot to keep
     m_startStep = m_sim->stepIndex();
     m_progress = ProgressLine();  // the run's wall time starts here, after the set-up
+}
+
+std::string Runner::outDirFor(const RunOptions& options, const SceneDesc& scene) {
+    const std::string name = scene.name.empty() ? fs::path(options.scenePath).stem().string() : scene.name;
+    return !options.outDir.empty() ? options.outDir
+                                   : (!options.resumeDir.empty() ? options.resumeDir : "out/" + name);
 }
 
 Runner::~Runner() {

@@ -39,6 +39,9 @@ public:
     // from), the files flushed, run.json says interrupted.
     void markInterrupted();
 
+    // The folder a run writes: --out, else the --resume folder, else out/<scene name>.
+    static std::string outDirFor(const RunOptions& options, const SceneDesc& scene);
+
     Simulation& simulation() { return *m_sim; }
     const std::string& outDir() const { return m_out; }
 

@@ -53,6 +53,9 @@ struct VideoWriter::Impl {
         int e = avcodec_send_frame(enc, f);
         if (e < 0) throw Error(path + ": encoding failed (" + averr(e) + ")");
         while ((e = avcodec_receive_packet(enc, packet)) >= 0) {
+            // Every frame lasts 1/fps (the encoder's time base): without it the muxer gives the
+            // last sample no duration and the video ends one frame early.
+            if (packet->duration <= 0) packet->duration = 1;
             av_packet_rescale_ts(packet, enc->time_base, stream->time_base);
             packet->stream_index = stream->index;
             e = av_interleaved_write_frame(fmt, packet);
@@ -106,7 +109,12 @@ VideoWriter::VideoWriter(const std::string& path, int width, int height, int fps
     v.stream->time_base = v.enc->time_base;
     e = avio_open(&v.fmt->pb, v.tmp.c_str(), AVIO_FLAG_WRITE);
     if (e < 0) throw Error(path + ": cannot write (" + averr(e) + ")");
-    e = avformat_write_header(v.fmt, nullptr);
+    // The index (moov) at the start of the file, moved there by the trailer: a player or a browser
+    // starts before it has read the whole file.
+    AVDictionary* options = nullptr;
+    av_dict_set(&options, "movflags", "+faststart", 0);
+    e = avformat_write_header(v.fmt, &options);
+    av_dict_free(&options);
     if (e < 0) throw Error(path + ": cannot write the MP4 header (" + averr(e) + ")");
     v.frame = av_frame_alloc();
     v.frame->format = AV_PIX_FMT_YUV420P;
@@ -131,13 +139,15 @@ void VideoWriter::add(const Image& img) {
     sws_scale(v.sws, src, stride, 0, img.height, v.frame->data, v.frame->linesize);
     v.frame->pts = v.index++;
     v.drain(v.frame);
+    ++m_frames;
 }
 
 void VideoWriter::finish() {
     Impl& v = *m_impl;
     if (v.finished) return;
     v.drain(nullptr);
-    av_write_trailer(v.fmt);
+    const int e = av_write_trailer(v.fmt);
+    if (e < 0) throw Error(v.path + ": cannot finish the MP4 (" + averr(e) + ")");
     avio_closep(&v.fmt->pb);
     std::filesystem::rename(v.tmp, v.path);
     v.finished = true;

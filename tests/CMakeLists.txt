@@ -4,6 +4,7 @@
 find_package(GTest REQUIRED)
 add_executable(orilla_tests
   support/test_support.cpp
+  support/video_probe.cpp
   unit/kernel_test.cpp
   unit/build_rules_test.cpp
   unit/grid_test.cpp
@@ -33,6 +34,15 @@ target_compile_definitions(orilla_tests PRIVATE
   ORILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ORILLA_BINARY="$<TARGET_FILE:orilla>"
   ORILLA_ASSIMP_MODELS="/usr/share/assimp/models")  # Debian's assimp-testmodels
 add_dependencies(orilla_tests orilla)
+# FFmpeg's demuxer and decoder read the rendered videos back (tests/support/video_probe.*).
+find_package(PkgConfig)
+if(PkgConfig_FOUND)
+  pkg_check_modules(ORILLA_TEST_FFMPEG IMPORTED_TARGET libavcodec libavformat libavutil)
+endif()
+if(ORILLA_TEST_FFMPEG_FOUND)
+  target_link_libraries(orilla_tests PRIVATE PkgConfig::ORILLA_TEST_FFMPEG)
+  target_compile_definitions(orilla_tests PRIVATE ORILLA_TEST_WITH_VIDEO=1)
+endif()
 # GCC 12 reports a false -Wrestrict inside std::string (GCC bug 105329).
 target_compile_options(orilla_tests PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 include(GoogleTest)

@@ -11,8 +11,7 @@ for dir in */; do
   dir=${dir%/}
   tmp=$(mktemp -d)
   "$orilla" render "$dir/scene.json" --resume "$dir" --frames 1 --size 320x180 --backend cpu \
-    --out "$tmp" --quiet
-  cp "$tmp"/frames/frame_*.png "$dir/"
+    --out "$tmp" --quiet --compare "$dir" --update-golden
   rm -rf "$tmp"
   echo "updated $dir"
 done

@@ -16,6 +16,7 @@
 #include "render/video_writer.h"
 #include "sim/core/backend.h"
 #include "tests/support/test_support.h"
+#include "tests/support/video_probe.h"
 
 namespace fs = std::filesystem;
 using namespace orilla;
@@ -206,7 +207,7 @@ TEST(RenderCli, GoldenFrameFromAStoredSnapshot) {
     const std::string golden = test::sourcePath("tests/golden/dam_break_small");
     const std::string out = test::tempDir("render_golden");
     const std::string base = "render " + golden + "/scene.json --resume " + golden +
-                             " --frames 1 --size 320x180 --backend cpu --quiet --out " + out;
+                             " --frames 1 --size 320x180 --backend cpu --quiet --overwrite --out " + out;
     std::string log;
     ASSERT_EQ(test::runOrilla(base + " --compare " + golden, &log), 0) << log;
     EXPECT_NE(log.find("compare frame_000000.png: ok"), std::string::npos) << log;
@@ -214,11 +215,22 @@ TEST(RenderCli, GoldenFrameFromAStoredSnapshot) {
     EXPECT_TRUE(fs::exists(out + "/params.json"));
     EXPECT_TRUE(fs::exists(out + "/render.json"));
     EXPECT_FALSE(fs::exists(out + "/compare"));
+    EXPECT_NE(test::readText(out + "/render.json").find("\"passed\": true"), std::string::npos);
     // The same state coloured by pressure is a different image: exit 4 and the three images.
     ASSERT_EQ(test::runOrilla(base + " --color pressure --compare " + golden, &log), 4) << log;
     EXPECT_NE(log.find("DIFFERS"), std::string::npos) << log;
     for (const char* f : {"actual", "expected", "diff"})
         EXPECT_TRUE(fs::exists(out + "/compare/frame_000000_" + std::string(f) + ".png")) << f;
+    const std::string info = test::readText(out + "/render.json");
+    EXPECT_NE(info.find("\"differing\": 1"), std::string::npos) << info;
+    EXPECT_NE(info.find("\"passed\": false"), std::string::npos) << info;
+    // --update-golden writes the frames as the golden ones; comparing with them then passes.
+    const std::string fresh = test::tempDir("render_new_golden");
+    ASSERT_EQ(test::runOrilla(base + " --color pressure --compare " + fresh + " --update-golden", &log), 0)
+        << log;
+    EXPECT_EQ(readPng(fresh + "/frame_000000.png").rgba, readPng(out + "/frames/frame_000000.png").rgba);
+    ASSERT_EQ(test::runOrilla(base + " --color pressure --compare " + fresh, &log), 0) << log;
+    EXPECT_EQ(test::runOrilla(base + " --update-golden", &log), 2) << log;
     // A missing golden frame is a difference too, not a pass.
     const std::string empty = test::tempDir("render_empty_golden");
     EXPECT_EQ(test::runOrilla(base + " --compare " + empty, &log), 4) << log;
@@ -310,23 +322,105 @@ TEST(RenderCli, FramesAtTheFrameRateAndBadInput) {
     EXPECT_FALSE(fs::exists(bad + "/a"));
 }
 
-// Ctrl-C during a render: exit 130, the frames so far kept, the video finished (it plays), the run
-// folder marked interrupted.
-TEST(RenderCli, InterruptKeepsTheFramesAndFinishesTheVideo) {
+namespace {
+
+long countFrames(const std::string& framesDir) {
+    long n = 0;
+    for (const auto& e : fs::directory_iterator(framesDir)) n += e.path().extension() == ".png";
+    return n;
+}
+
+std::string frameFile(const std::string& out, long k) {
+    char name[48];
+    std::snprintf(name, sizeof(name), "/frames/frame_%06ld.png", k);
+    return out + name;
+}
+
+}  // namespace
+
+// Ctrl-C during a render: exit 130, every frame rendered so far kept and in the video, which plays
+// (decoded to its end) and lasts exactly its frames; --resume continues the numbering and the video,
+// and the frames are those of an uninterrupted render. Nothing rendered is replaced without
+// --overwrite.
+TEST(RenderCli, InterruptedRenderKeepsItsFramesAndResumes) {
     if (!VideoWriter::available()) GTEST_SKIP() << "built without FFmpeg's libraries";
     const std::string out = test::tempDir("render_interrupt");
+    const std::string scene = test::presetPath("dam_break");
+    const std::string common = " --set fluid.spacing=0.04 --fps 100 --backend cpu --quiet";
     std::string log;
-    const int rc = test::interruptOrilla("render " + test::presetPath("dam_break") +
-                                             " --set fluid.spacing=0.04 --time 100 --size 64x48 --backend cpu --quiet"
-                                             " --video " + out + "/v.mp4 --out " + out,
-                                         out + "/frames/frame_000003.png", &log);
+    const int rc = test::interruptOrilla(
+        "render " + scene + common + " --time 100 --size 64x48 --video " + out + "/v.mp4 --out " + out,
+        frameFile(out, 3), &log);
     ASSERT_EQ(rc, 130) << log;
-    EXPECT_TRUE(fs::exists(out + "/frames/frame_000003.png"));
-    const std::string mp4 = test::readText(out + "/v.mp4");
-    ASSERT_GT(mp4.size(), 100u) << log;
-    EXPECT_NE(mp4.find("moov"), std::string::npos) << "the video was not finished";
+    const long rendered = countFrames(out + "/frames");
+    ASSERT_GE(rendered, 4);
+    for (long k = 0; k < rendered; ++k) EXPECT_TRUE(fs::exists(frameFile(out, k))) << k;
+    test::VideoProbe v = test::probeVideo(out + "/v.mp4");
+    ASSERT_TRUE(v.available);
+    EXPECT_EQ(v.error, "") << log;
+    EXPECT_EQ(v.decodedFrames, rendered) << "every rendered frame is in the video";
+    EXPECT_NEAR(v.seconds, rendered / 100.0, 1e-6) << "the last frame lasts 1/fps too";
+    EXPECT_TRUE(v.indexFirst) << "faststart: the index before the media";
     EXPECT_FALSE(fs::exists(out + "/v.mp4.tmp"));
     EXPECT_NE(test::readText(out + "/run.json").find("\"interrupted\""), std::string::npos);
+    const std::string info = test::readText(out + "/render.json");
+    EXPECT_NE(info.find("\"status\": \"interrupted\""), std::string::npos) << info;
+    EXPECT_NE(info.find("\"frames\": " + std::to_string(rendered)), std::string::npos) << info;
+
+    // A fresh render into the folder would replace the frames: refused, nothing touched.
+    EXPECT_EQ(test::runOrilla("render " + scene + common + " --frames 1 --size 64x48 --out " + out, &log), 2);
+    EXPECT_NE(log.find("--overwrite"), std::string::npos) << log;
+    EXPECT_EQ(countFrames(out + "/frames"), rendered);
+    // Continuing at another rate would mix two animations in one numbering.
+    EXPECT_EQ(test::runOrilla("render " + scene +
+                                  " --set fluid.spacing=0.04 --fps 50 --backend cpu --quiet"
+                                  " --frames 1 --resume " +
+                                  out,
+                              &log),
+              2);
+    EXPECT_NE(log.find("--fps"), std::string::npos) << log;
+
+    // --resume goes on from frame `rendered`, size, rate and video from render.json.
+    ASSERT_EQ(test::runOrilla("render " + scene + common + " --frames 3 --resume " + out, &log), 0) << log;
+    const long total = rendered + 3;
+    EXPECT_EQ(countFrames(out + "/frames"), total);
+    v = test::probeVideo(out + "/v.mp4");
+    EXPECT_EQ(v.error, "");
+    EXPECT_EQ(v.decodedFrames, total);
+    EXPECT_NEAR(v.seconds, total / 100.0, 1e-6);
+    EXPECT_NE(test::readText(out + "/render.json").find("\"status\": \"completed\""), std::string::npos);
+
+    // The same frames as one uninterrupted render (the snapshot resumes bit-identically).
+    const std::string ref = test::tempDir("render_uninterrupted");
+    ASSERT_EQ(test::runOrilla("render " + scene + common + " --frames " + std::to_string(total) +
+                                  " --size 64x48 --out " + ref,
+                              &log),
+              0)
+        << log;
+    for (long k = 0; k < total; ++k)
+        EXPECT_EQ(readPng(frameFile(out, k)).rgba, readPng(frameFile(ref, k)).rgba) << "frame " << k;
+
+    // Ctrl-C on `orilla render ... | tee log` ends the reader of its output too: the messages
+    // after it are lost, the video is still finished.
+    const std::string piped = test::tempDir("render_interrupt_piped");
+    ASSERT_EQ(
+        test::interruptOrillaAfterClosingItsOutput("render " + scene +
+                                                       " --set fluid.spacing=0.04 --fps 100"
+                                                       " --backend cpu --time 100 --size 64x48 --video " +
+                                                       piped + "/v.mp4 --out " + piped,
+                                                   frameFile(piped, 2)),
+        130);
+    EXPECT_EQ(test::probeVideo(piped + "/v.mp4").decodedFrames, countFrames(piped + "/frames"));
+    EXPECT_FALSE(fs::exists(piped + "/v.mp4.tmp"));
+
+    // --overwrite starts over.
+    ASSERT_EQ(test::runOrilla("render " + scene + common + " --frames 2 --size 64x48 --overwrite --video " +
+                                  out + "/v.mp4 --out " + out,
+                              &log),
+              0)
+        << log;
+    EXPECT_EQ(countFrames(out + "/frames"), 2);
+    EXPECT_EQ(test::probeVideo(out + "/v.mp4").decodedFrames, 2);
 }
 
 TEST(RenderCli, VideoIsAnMp4OrAClearNote) {
@@ -346,4 +440,19 @@ TEST(RenderCli, VideoIsAnMp4OrAClearNote) {
     EXPECT_NE(mp4.find("moov"), std::string::npos);  // ... that was finished (index written)
     EXPECT_NE(mp4.find("avc1"), std::string::npos) << "not H.264";
     EXPECT_FALSE(fs::exists(out + "/v.mp4.tmp"));
+    const test::VideoProbe v = test::probeVideo(out + "/v.mp4");
+    EXPECT_EQ(v.error, "");
+    EXPECT_EQ(v.decodedFrames, 4);
+    EXPECT_NEAR(v.seconds, 4 / 30.0, 1e-6);  // the scene's 30 fps, the last frame included
+    EXPECT_TRUE(v.indexFirst);
+    EXPECT_EQ(v.width, 64);
+    EXPECT_EQ(v.height, 48);
+    // An extension the writer cannot write: a usage error before anything is simulated.
+    const std::string bad = test::tempDir("render_video_bad");
+    EXPECT_EQ(test::runOrilla("render " + test::presetPath("dam_break") + " --video " + bad +
+                                  "/v.avi --out " + bad + "/a",
+                              &log),
+              2);
+    EXPECT_NE(log.find("only .mp4"), std::string::npos) << log;
+    EXPECT_FALSE(fs::exists(bad + "/a"));
 }

@@ -87,6 +87,33 @@ int interruptOrilla(const std::string& args, const std::string& readyFile, std::
     return ready && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+int interruptOrillaAfterClosingItsOutput(const std::string& args, const std::string& readyFile) {
+    int fds[2];
+    if (pipe(fds) != 0) return -1;
+    const std::string cmd = "exec " + fromEnv("ORILLA_BINARY", ORILLA_BINARY) + " " + args;
+    const pid_t pid = fork();
+    if (pid < 0) return -1;
+    if (pid == 0) {
+        close(fds[0]);
+        dup2(fds[1], 1);
+        dup2(fds[1], 2);
+        close(fds[1]);
+        execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+        _exit(127);
+    }
+    close(fds[1]);
+    bool ready = false;
+    for (int i = 0; i < 1200 && !ready; ++i) {
+        ready = fs::exists(readyFile);
+        if (!ready) usleep(100000);
+    }
+    close(fds[0]);  // the reader is gone, as `| tee` is after Ctrl-C: writes fail from now on
+    kill(pid, ready ? SIGINT : SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    return ready && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
 BoundaryDesc boxWall(const std::string& name, Box box, std::vector<std::string> faces,
                      Orientation orientation) {
     BoundaryDesc b;

@@ -30,6 +30,9 @@ int runOrilla(const std::string& args, std::string* output = nullptr, const std:
 // Starts `orilla ARGS`, waits until `readyFile` exists (at most 120 s), sends it SIGINT and
 // returns its exit code (-1 if it never got ready or did not exit normally), its output in `output`.
 int interruptOrilla(const std::string& args, const std::string& readyFile, std::string* output = nullptr);
+// The same with orilla's stdout and stderr in a pipe whose reading end is closed just before the
+// signal (Ctrl-C on `orilla ... | tee log` ends tee too): its output is lost.
+int interruptOrillaAfterClosingItsOutput(const std::string& args, const std::string& readyFile);
 // A box fluid block with an initial velocity (no mesh).
 FluidBlock boxBlock(const Box& box, Vec3 velocity = Vec3{});
 // A box boundary with the given wall faces ("-z", ...); orientation inside (a container) or outside.
