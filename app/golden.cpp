@@ -57,6 +57,17 @@ bool GoldenCheck::check(const std::string& name, const render::Image& img, std::
     return ok;
 }
 
+bool GoldenCheck::checkAndSay(const std::string& name, const render::Image& frame, bool afterProgress) {
+    std::string why;
+    const bool ok = check(name, frame, why);
+    std::fprintf(stderr, "%scompare %s: %s: %s\n", afterProgress ? "\r" : "", name.c_str(),
+                 m_update ? "updated"
+                 : ok     ? "ok"
+                          : "DIFFERS",
+                 why.c_str());
+    return ok;
+}
+
 Json GoldenCheck::report() const {
     Json r;
     r["golden"] = m_golden;

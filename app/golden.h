@@ -17,6 +17,9 @@ public:
     // True when `frame` matches its golden frame (or was written as the golden frame); `why` says
     // how it compares.
     bool check(const std::string& name, const render::Image& frame, std::string& why);
+    // check() and a line on stderr ("compare NAME: ok|DIFFERS|updated: why"); `afterProgress`: the
+    // line starts over the progress line of a terminal.
+    bool checkAndSay(const std::string& name, const render::Image& frame, bool afterProgress);
     long compared() const { return m_compared; }
     long differing() const { return m_differing; }
     bool updating() const { return m_update; }
