@@ -52,7 +52,8 @@ const CommandHelp kCommands[] = {
         "                              a fraction F of such pixels (0.005)\n"
         "      --surface               screen-space fluid surface (smoothed depth, thickness, refraction)\n"
         "      --supersample N         render at N times the size and filter down (anti-aliasing, 1..4)\n"
-        "      --no-colorbar  --timing (median times of pack, interop map/unmap, impostor pass...)\n"},
+        "      --no-colorbar  --timing (median times of pack, interop map/unmap, impostor pass...)\n"
+        "      --encode-threads N      PNG encoders off the render path (default: the cores, 0: none)\n"},
     {"bench",
         "  bench         time the dam break per pass\n"
         "      --particles 10000,100000  --support 2,2.4  --steps 20  --warmup 5\n"

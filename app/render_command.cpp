@@ -72,6 +72,9 @@ RenderOptions parseRenderOptions(int argc, char** argv) {
             o.tolerance.fraction = f;
         } else if (a == "--timing") {
             o.timing = true;
+        } else if (a == "--encode-threads") {
+            o.encodeThreads = int(args.integer("--encode-threads", 0));
+            if (*o.encodeThreads > 64) throw UsageError("--encode-threads: at most 64");
         } else {
             return false;
         }
@@ -140,6 +143,7 @@ int renderCommand(const RenderOptions& o) {
 
     long k = schedule.first;
     int exitCode = 0;
+    const double loopStart = wallSeconds();
     try {
         for (Advance a = Advance::Due; !schedule.done(k) && a == Advance::Due;) {
             a = advanceTo(runner, schedule, schedule.due(k));
@@ -155,11 +159,11 @@ int renderCommand(const RenderOptions& o) {
                 break;
             }
             const double f0 = wallSeconds();
-            const render::Image img = drawer.draw(sim, schedule.fps);
-            const double w0 = wallSeconds();
-            sink.write(k, img);
-            timings.add(drawer.renderer().timings(), (wallSeconds() - w0) * 1e3, (wallSeconds() - f0) * 1e3);
+            render::Image img = drawer.draw(sim, schedule.fps);
             if (golden) golden->checkAndSay(frameName(k), img, progress.onTerminal());
+            const double w0 = wallSeconds();
+            sink.write(k, std::move(img));
+            timings.add(drawer.renderer().timings(), (wallSeconds() - w0) * 1e3, (wallSeconds() - f0) * 1e3);
             progress.show(++k, sim, false);
         }
     } catch (const DivergenceError& e) {
@@ -176,6 +180,7 @@ int renderCommand(const RenderOptions& o) {
                      "orilla render: note: no CUDA-GL interop (%s): particles went through the host\n",
                      drawer.renderer().interopNote().c_str());
     sink.finish();
+    timings.setThroughput(k - schedule.first, wallSeconds() - loopStart);
     if (exitCode != kInterruptedExit) progress.show(k, sim, true);
     progress.endLine();
     info.finish(exitCode == 0   ? "completed"

@@ -27,6 +27,7 @@ struct RenderOptions {
     bool updateGolden = false;  // write the frames into compareDir instead of comparing
     bool overwrite = false;     // replace the frames (and the video) of an earlier render
     bool timing = false;
+    std::optional<int> encodeThreads;  // PNG encoder threads; 0: on the render thread
 };
 
 // Parses `orilla render` arguments from argv[2...]; throws Error naming the flag.

@@ -160,6 +160,11 @@ void RenderTimings::add(const render::FrameTimings& t, double encodeMs, double f
     m_ms["frame_ms"].push_back(frameMs);
 }
 
+void RenderTimings::setThroughput(long frames, double seconds) {
+    m_frames = frames;
+    m_seconds = seconds;
+}
+
 Json RenderTimings::medians() const {
     Json j = Json::object();
     for (const auto& [name, v] : m_ms) j[name] = median(v);
@@ -177,6 +182,8 @@ void RenderTimings::print(long frames, int width, int height, const Simulation& 
         std::printf("  %-16s median %9.4f  min %9.4f\n", name.c_str(), median(warm),
                     *std::min_element(warm.begin(), warm.end()));
     }
+    std::printf("  %-16s %.3f (%ld frames in %.2f s, the encoders drained)\n", "frames/s", framesPerSecond(),
+                m_frames, m_seconds);
 }
 
 // [SECTION] render.json -----------------------------------------------------------------------
@@ -213,6 +220,7 @@ void RenderInfo::finish(const std::string& status, long frames, const FrameDrawe
     }
     if (golden) i["compare"] = golden->report();
     i["median"] = timings.medians();
+    i["frames_per_second"] = timings.framesPerSecond();
     writeRenderInfo(m_out, i);
 }
 

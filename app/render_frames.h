@@ -67,17 +67,23 @@ private:
 };
 
 // Per frame part, in milliseconds: the renderer's (pack, map, unmap, upload, impostor pass,
-// readback), encode (PNG and video) and the whole frame.
+// readback), encode (the render thread's wait to hand the frame to the PNG and video encoders)
+// and the whole frame.
 class RenderTimings {
 public:
     void add(const render::FrameTimings& renderer, double encodeMs, double frameMs);
+    // The frames of the loop over its wall time, simulation and the encoders' last frames included.
+    void setThroughput(long frames, double seconds);
     Json medians() const;
+    double framesPerSecond() const { return m_seconds > 0 ? m_frames / m_seconds : 0; }
     // The medians over the frames after the first (which carries shader compilation), and minima.
     void print(long frames, int width, int height, const Simulation& sim, const FrameDrawer& drawer) const;
     bool empty() const { return m_ms.empty(); }
 
 private:
     std::map<std::string, std::vector<double>> m_ms;
+    long m_frames = 0;
+    double m_seconds = 0;
 };
 
 class GoldenCheck;

@@ -1,10 +1,12 @@
 #include "app/render_output.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "app/cli.h"
 #include "app/render_command.h"
@@ -81,6 +83,9 @@ RenderPlan planRender(const RenderOptions& o, const SceneDesc& scene, const std:
     plan.height = setting(o.height, "--size", earlier("size", 1, scene.output.height), scene.output.height);
     plan.fps = setting(o.fps, "--fps", earlier("fps", 0, scene.output.fps), scene.output.fps);
     plan.video = o.video;
+    // As many PNG encoders as cores by default (zlib is a frame's largest cost on the CPU).
+    plan.encodeThreads =
+        o.encodeThreads.value_or(int(std::clamp(std::thread::hardware_concurrency(), 1u, 8u)));
     if (plan.continuing && plan.video.empty() && previous.contains("video") &&
         previous["video"].contains("file"))
         plan.video = previous["video"]["file"].get<std::string>();
@@ -116,6 +121,10 @@ FrameSink::FrameSink(const std::string& outDir, const RenderPlan& plan)
     : m_framesDir((fs::path(outDir) / "frames").string()) {
     openVideo(plan);
     fs::create_directories(m_framesDir);
+    // A frame or two queued for each encoder.
+    if (plan.encodeThreads > 0)
+        m_encoder =
+            std::make_unique<render::FrameEncoder>(plan.encodeThreads, m_video.get(), plan.encodeThreads + 2);
 }
 
 void FrameSink::openVideo(const RenderPlan& plan) {
@@ -146,14 +155,21 @@ void FrameSink::openVideo(const RenderPlan& plan) {
 
 FrameSink::~FrameSink() = default;
 
-void FrameSink::write(long k, const render::Image& img) {
-    render::writePng((fs::path(m_framesDir) / frameName(k)).string(), img);
-    if (m_video) m_video->add(img);
+void FrameSink::write(long k, render::Image img) {
+    const std::string path = (fs::path(m_framesDir) / frameName(k)).string();
+    if (m_encoder) {
+        m_encoder->submit(path, std::make_shared<const render::Image>(std::move(img)));
+    } else {
+        render::writePng(path, img);
+        if (m_video) m_video->add(img);
+    }
 }
 
 void FrameSink::finish() {
-    if (!m_video || m_finished) return;
+    if (m_finished) return;
     m_finished = true;
+    if (m_encoder) m_encoder->finish();
+    if (!m_video) return;
     if (m_video->frames() > 0) {
         m_video->finish();
     } else {

@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 
+#include "render/frame_encoder.h"
 #include "render/image.h"
 #include "render/video_writer.h"
 #include "sim/params.h"
@@ -27,6 +28,7 @@ struct RenderPlan {
     long firstFrame = 0;       // the index of the first frame this render writes
     std::optional<double> t0;  // frame 0's simulated time, when continuing a render that recorded it
     long framesToRemove = 0;   // --overwrite: the earlier frames that go
+    int encodeThreads = 1;     // PNG encoders off the render path; 0: on the render thread
 };
 
 // Decides from the options, the scene's defaults and the output folder's contents; throws
@@ -36,14 +38,17 @@ RenderPlan planRender(const RenderOptions& options, const SceneDesc& scene, cons
 // --overwrite: removes the earlier frames and comparison images (after every input check).
 void clearEarlierFrames(const std::string& outDir);
 
-// The PNG frames and the video of one render. Continuing, the video is re-encoded from the frames
-// already on disk before the new ones, so it holds every frame from 0.
+// The PNG frames and the video of one render, encoded off the render path (render::FrameEncoder:
+// PNG on worker threads, the video in order on its own). Continuing, the video is re-encoded
+// from the frames already on disk before the new ones, so it holds every frame from 0.
 class FrameSink {
 public:
     FrameSink(const std::string& outDir, const RenderPlan& plan);
     ~FrameSink();
-    void write(long k, const render::Image& frame);
-    // Closes the video so that it plays (a render that wrote no frame writes none). Idempotent.
+    // Queues frame k (waits while the encoders are a few frames behind); throws an encoder's error.
+    void write(long k, render::Image frame);
+    // Waits for the encoders and closes the video so that it plays (a render that wrote no frame
+    // writes none). Idempotent.
     void finish();
     bool hasVideo() const { return m_video != nullptr; }
     const std::string& videoNote() const { return m_videoNote; }
@@ -54,6 +59,7 @@ private:
     std::string m_framesDir;
     bool m_finished = false;
     std::unique_ptr<render::VideoWriter> m_video;
+    std::unique_ptr<render::FrameEncoder> m_encoder;  // after m_video: it goes first
     std::string m_videoNote;
 };
 

@@ -25,6 +25,7 @@ add_library(orilla_render STATIC
   renderer.cpp
   shader.cpp
   video_writer.cpp
+  frame_encoder.cpp
   overlay.cpp
   ${ORILLA_EMBEDDED_SHADERS})
 target_link_libraries(orilla_render PUBLIC orilla_sim PRIVATE OpenGL::OpenGL OpenGL::EGL)

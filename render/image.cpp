@@ -15,9 +15,14 @@ namespace orilla::render {
 void writePng(const std::string& path, const Image& image) {
     // Encoding dominates a frame on the CPU machine. zlib level 4 and the Sub filter on every row
     // (instead of level 8 and trying all five filters per row): ~40 % less time on a 1080p frame
-    // of the dam break (200 -> 118 ms), and a 3 % smaller file.
-    stbi_write_png_compression_level = 4;
-    stbi_write_force_png_filter = 1;
+    // of the dam break (200 -> 118 ms), and a 3 % smaller file. stb's settings are globals: set
+    // once (a thread-safe static), not by every encoder thread.
+    static const bool configured = [] {
+        stbi_write_png_compression_level = 4;
+        stbi_write_force_png_filter = 1;
+        return true;
+    }();
+    (void)configured;
     std::string bytes;
     auto sink = [](void* ctx, void* data, int size) {
         static_cast<std::string*>(ctx)->append(static_cast<const char*>(data), size);

@@ -11,10 +11,12 @@
 #include "render/camera.h"
 #include "render/colormap.h"
 #include "render/egl_context.h"
+#include "render/frame_encoder.h"
 #include "render/image.h"
 #include "render/renderer.h"
 #include "render/video_writer.h"
 #include "sim/core/backend.h"
+#include "sim/core/error.h"
 #include "tests/support/test_support.h"
 #include "tests/support/video_probe.h"
 
@@ -203,6 +205,38 @@ TEST(Render, DownsampleAveragesBlocks) {
     EXPECT_EQ(d.pixel(1, 0)[0], 0);
 }
 
+// The encoders off the render path write what writePng on the render thread writes, byte for
+// byte, every frame of a queue smaller than the frames in flight; an encoder's error reaches the
+// render thread.
+TEST(Render, FrameEncoderWritesWhatTheRenderThreadWould) {
+    const std::string dir = test::tempDir("frame_encoder");
+    std::vector<Image> frames;
+    for (int f = 0; f < 12; ++f) {
+        Image img;
+        img.width = 96 + 2 * f;
+        img.height = 40;
+        img.rgba.resize(size_t(img.width) * img.height * 4);
+        for (size_t i = 0; i < img.rgba.size(); ++i) img.rgba[i] = uint8_t((i * (f + 3)) ^ (i >> 7));
+        frames.push_back(img);
+    }
+    {
+        FrameEncoder encoder(3, nullptr, 1);
+        for (int f = 0; f < 12; ++f)
+            encoder.submit(dir + "/async_" + std::to_string(f) + ".png",
+                           std::make_shared<const Image>(frames[f]));
+        encoder.finish();
+    }
+    for (int f = 0; f < 12; ++f) {
+        writePng(dir + "/sync_" + std::to_string(f) + ".png", frames[f]);
+        const std::string async = test::readText(dir + "/async_" + std::to_string(f) + ".png");
+        EXPECT_FALSE(async.empty()) << f;
+        EXPECT_EQ(async, test::readText(dir + "/sync_" + std::to_string(f) + ".png")) << f;
+    }
+    FrameEncoder failing(2, nullptr, 2);
+    failing.submit(dir + "/no/such/folder/x.png", std::make_shared<const Image>(frames[0]));
+    EXPECT_THROW(failing.finish(), Error);
+}
+
 TEST(RenderCli, GoldenFrameFromAStoredSnapshot) {
     const std::string golden = test::sourcePath("tests/golden/dam_break_small");
     const std::string out = test::tempDir("render_golden");
@@ -307,6 +341,13 @@ TEST(RenderCli, FramesAtTheFrameRateAndBadInput) {
     const Image img = readPng(out + "/frames/frame_000002.png");
     EXPECT_EQ(img.width, 64);
     EXPECT_EQ(img.height, 48);
+    // Encoded on worker threads: the bytes writePng makes of the same pixels.
+    for (int k = 0; k < 3; ++k) {
+        const std::string frame = out + "/frames/frame_00000" + std::to_string(k) + ".png";
+        writePng(out + "/again.png", readPng(frame));
+        EXPECT_EQ(test::readText(frame), test::readText(out + "/again.png")) << frame;
+    }
+    fs::remove(out + "/again.png");
 
     const std::string bad = test::tempDir("render_bad");
     EXPECT_EQ(test::runOrilla("render " + scene + " --size 10x10 --out " + bad + "/a", &log), 2);
