@@ -126,6 +126,7 @@ void FrameDrawer::attach(Simulation& sim) {
                      "flag; fluid drawn in one colour\n",
                      sim.boundaryModelName());
     }
+    m_unevaluatedStep = sim.stepIndex();
     if (m_options.overlay && render::Overlay::available())
         m_imgui = std::make_unique<render::Overlay>(std::max(1, int(std::lround(m_height * m_ss / 540.0))));
     else if (m_options.overlay)
@@ -133,7 +134,22 @@ void FrameDrawer::attach(Simulation& sim) {
 }
 
 render::Image FrameDrawer::draw(Simulation& sim, int fps) {
-    m_renderer.setFluid(sim.backend(), sim.fluidView(), m_style.field, m_scene.fluid.restDensity,
+    FluidView fluid = sim.fluidView();
+    const bool needsEvaluation = m_style.field == ColorField::Pressure ||
+                                 m_style.field == ColorField::Density ||
+                                 m_style.field == ColorField::DensityError;
+    if (needsEvaluation && sim.stepIndex() == m_unevaluatedStep) {
+        if (!m_evaluation) {
+            m_evaluation = std::make_unique<Simulation>(sim.scene(), sim.backend());
+            m_evaluation->setState(sim.state());
+            m_evaluation->step();
+        }
+        fluid = m_evaluation->fluidView();
+        fluid.x = fluid.xEval;  // where they were evaluated: this state's positions (symplectic Euler)
+    } else {
+        m_evaluation.reset();
+    }
+    m_renderer.setFluid(sim.backend(), fluid, m_style.field, m_scene.fluid.restDensity,
                         sim.derived().particleRadius);
     if (m_options.overlay && !m_imgui) {
         m_style.textLines.clear();

@@ -46,6 +46,11 @@ public:
     ~FrameDrawer();
     // The simulation's boundary samples, the colour range and the overlay.
     void attach(Simulation& sim);
+    // Density and pressure exist only where a step evaluated them: at t = 0 and at a snapshot
+    // (the step attach() saw) no step has. A frame there coloured by them is drawn from a
+    // throwaway copy of the simulation that took one step from this state: the fluid at the
+    // positions that step evaluated (these positions) with its density and pressure. The
+    // simulation itself is untouched (frames never change the physics).
     render::Image draw(Simulation& sim, int fps);
 
     const render::Renderer& renderer() const { return m_renderer; }
@@ -64,6 +69,8 @@ private:
     render::Camera m_camera;
     render::FrameStyle m_style;
     std::unique_ptr<render::Overlay> m_imgui;
+    long m_unevaluatedStep = -1;  // the step whose density and pressure no step has evaluated
+    std::unique_ptr<Simulation> m_evaluation;
 };
 
 // Per frame part, in milliseconds: the renderer's (pack, map, unmap, upload, impostor pass,

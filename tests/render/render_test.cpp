@@ -271,6 +271,62 @@ TEST(RenderCli, GoldenFrameFromAStoredSnapshot) {
     EXPECT_NE(log.find("no golden frame"), std::string::npos) << log;
 }
 
+// The histogram of the colour-map positions (65 bins) of the pixels that lie on the map (lit
+// spheres are the map times a lighting factor: compare chromaticity), normalised.
+std::vector<double> colormapHistogram(const Image& img) {
+    std::vector<double> h(65, 0.0);
+    double total = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const uint8_t* p = img.pixel(x, y);
+            const Vec3 c = makeVec3(p[0], p[1], p[2]);
+            if (length(c) < 30) continue;
+            int best = -1;
+            float bestCos = 0.9995f;
+            for (int k = 0; k <= 64; ++k) {
+                const Vec3 m = colormap(k / 64.f);
+                const float cosine = dot(c, m) / (length(c) * length(m));
+                if (cosine > bestCos) bestCos = cosine, best = k;
+            }
+            if (best >= 0) h[best] += 1, total += 1;
+        }
+    for (double& v : h) v /= std::max(1.0, total);
+    return h;
+}
+
+// Density and pressure exist only where a step evaluated them. The first frame of a render from
+// a snapshot, and the t = 0 frame of a fresh one, colour the fluid as the frame after the next
+// step does (one step later at 10^6 fps; the particles move a little, the colours' distribution
+// stays): the colour field is evaluated before drawing, not read from arrays no step has filled
+// (density 0 there: the whole fluid at the bottom of the map; L1 0.91 and 2 without the
+// evaluation). Pressure is the same path; a snapshot keeps it, and PCISPH's first pressure of a
+// column at rest is close to the 0 it starts from, so pressure cannot tell the two apart here.
+TEST(RenderCli, DensityAndPressureColoursAtTheFirstFrame) {
+    const std::string golden = test::sourcePath("tests/golden/dam_break_small");
+    const std::string dam = test::presetPath("dam_break") + " --set fluid.spacing=0.04";
+    const std::vector<std::pair<std::string, std::string>> cases = {
+        {golden + "/scene.json --resume " + golden + " --color density", "snapshot, density"},
+        {dam + " --color density --range 0,1200", "t = 0, density"},
+    };
+    for (const auto& [args, label] : cases) {
+        const std::string out = test::tempDir("render_first_colours");
+        std::string log;
+        ASSERT_EQ(test::runOrilla("render " + args +
+                                      " --frames 2 --fps 1000000 --size 320x180 --backend cpu"
+                                      " --quiet --no-colorbar --out " +
+                                      out,
+                                  &log),
+                  0)
+            << label << "\n"
+            << log;
+        const std::vector<double> first = colormapHistogram(readPng(out + "/frames/frame_000000.png"));
+        const std::vector<double> second = colormapHistogram(readPng(out + "/frames/frame_000001.png"));
+        double l1 = 0;
+        for (size_t k = 0; k < first.size(); ++k) l1 += std::abs(first[k] - second[k]);
+        EXPECT_LT(l1, 0.3) << label << ": the colour distributions differ (L1 " << l1 << " of at most 2)";
+    }
+}
+
 TEST(RenderCli, CudaBackendRendersThroughInterop) {
     // GPU nodes only: the stored snapshot on the CUDA backend. With the GL device being the CUDA
     // device the vertex buffer is written by the pack kernel through CUDA-GL interop, and the frame
