@@ -128,7 +128,7 @@ void FrameDrawer::attach(Simulation& sim) {
     }
     m_unevaluatedStep = sim.stepIndex();
     if (m_options.overlay && render::Overlay::available())
-        m_imgui = std::make_unique<render::Overlay>(std::max(1, int(std::lround(m_height * m_ss / 540.0))));
+        m_imgui = std::make_unique<render::Overlay>(float(m_height * m_ss) / 720.f);  // 13 px at 720 lines
     else if (m_options.overlay)
         std::fprintf(stderr, "orilla render: built without Dear ImGui: the overlay is plain text\n");
 }
@@ -157,9 +157,20 @@ render::Image FrameDrawer::draw(Simulation& sim, int fps) {
             m_style.textLines.push_back(key + ": " + value);
     }
     m_renderer.draw(m_camera, m_style);
-    if (m_imgui)
-        m_imgui->draw(m_width * m_ss, m_height * m_ss, 1.f / fps, "orilla " + m_scene.name,
-                      overlayRows(sim, m_glDescription));
+    if (m_imgui) {
+        // The panel keeps clear of the domain (the tank) on screen: its corners' bounding box.
+        const int w = m_width * m_ss, h = m_height * m_ss;
+        const Box& d = sim.derived().domain;
+        render::ScreenRect keep{float(w), float(h), 0.f, 0.f};
+        for (int c = 0; c < 8; ++c) {
+            const Vec3 corner =
+                makeVec3(c & 1 ? d.max.x : d.min.x, c & 2 ? d.max.y : d.min.y, c & 4 ? d.max.z : d.min.z);
+            const render::ScreenPoint p = render::project(m_camera, corner, w, h);
+            keep.x0 = std::min(keep.x0, p.x), keep.x1 = std::max(keep.x1, p.x);
+            keep.y0 = std::min(keep.y0, p.y), keep.y1 = std::max(keep.y1, p.y);
+        }
+        m_imgui->draw(w, h, 1.f / fps, "orilla " + m_scene.name, overlayRows(sim, m_glDescription), keep);
+    }
     return render::downsample(m_renderer.readColor(), m_ss);
 }
 

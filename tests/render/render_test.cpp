@@ -13,6 +13,7 @@
 #include "render/egl_context.h"
 #include "render/frame_encoder.h"
 #include "render/image.h"
+#include "render/overlay.h"
 #include "render/renderer.h"
 #include "render/video_writer.h"
 #include "sim/core/backend.h"
@@ -325,6 +326,52 @@ TEST(RenderCli, DensityAndPressureColoursAtTheFirstFrame) {
         for (size_t k = 0; k < first.size(); ++k) l1 += std::abs(first[k] - second[k]);
         EXPECT_LT(l1, 0.3) << label << ": the colour distributions differ (L1 " << l1 << " of at most 2)";
     }
+}
+
+// The overlay panel scales with the frame (the same fraction of it at 320x180 and 960x540) and
+// sits beside the tank, not over it: the pixels the overlay changes lie outside the box of the
+// pixels the scene covers without it (the colour bar, on the right, left out).
+TEST(RenderCli, OverlayScalesWithTheFrameAndLeavesTheTankClear) {
+    if (!render::Overlay::available()) GTEST_SKIP() << "built without Dear ImGui";
+    const std::string golden = test::sourcePath("tests/golden/dam_break_small");
+    struct Box2 {
+        int x0 = 1 << 30, y0 = 1 << 30, x1 = -1, y1 = -1;
+        void add(int x, int y) {
+            x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
+        }
+    };
+    double panelFraction[2] = {0, 0};
+    const char* sizes[2] = {"320x180", "960x540"};
+    for (int i = 0; i < 2; ++i) {
+        const std::string out = test::tempDir("render_overlay"), plain = test::tempDir("render_no_overlay");
+        const std::string base = "render " + golden + "/scene.json --resume " + golden +
+                                 " --frames 1 --size " + sizes[i] +
+                                 " --backend cpu --quiet --no-colorbar --out ";
+        std::string log;
+        ASSERT_EQ(test::runOrilla(base + out + " --overlay", &log), 0) << log;
+        ASSERT_EQ(test::runOrilla(base + plain, &log), 0) << log;
+        const Image a = readPng(out + "/frames/frame_000000.png"),
+                    b = readPng(plain + "/frames/frame_000000.png");
+        const uint8_t* background = b.pixel(0, b.height - 1);
+        Box2 panel, scene;
+        for (int y = 0; y < a.height; ++y)
+            for (int x = 0; x < a.width; ++x) {
+                const uint8_t *p = a.pixel(x, y), *q = b.pixel(x, y);
+                if (p[0] != q[0] || p[1] != q[1] || p[2] != q[2]) panel.add(x, y);
+                if (q[0] != background[0] || q[1] != background[1] || q[2] != background[2]) scene.add(x, y);
+            }
+        ASSERT_GE(panel.x1, 0) << sizes[i] << ": no overlay drawn";
+        ASSERT_GE(scene.x1, 0);
+        const bool overlaps =
+            panel.x0 <= scene.x1 && scene.x0 <= panel.x1 && panel.y0 <= scene.y1 && scene.y0 <= panel.y1;
+        EXPECT_FALSE(overlaps) << sizes[i] << ": panel " << panel.x0 << "," << panel.y0 << ".." << panel.x1
+                               << "," << panel.y1 << " over the scene " << scene.x0 << "," << scene.y0 << ".."
+                               << scene.x1 << "," << scene.y1;
+        panelFraction[i] = double(panel.x1 - panel.x0 + 1) * (panel.y1 - panel.y0 + 1) / (a.width * a.height);
+    }
+    EXPECT_NEAR(panelFraction[0] / panelFraction[1], 1.0, 0.25)
+        << "the panel covers " << panelFraction[0] << " of the small frame, " << panelFraction[1]
+        << " of the large";
 }
 
 TEST(RenderCli, CudaBackendRendersThroughInterop) {
