@@ -46,6 +46,7 @@ const CommandHelp kCommands[] = {
         "      --video FILE.mp4        H.264 through FFmpeg's libraries (when built with them; .mp4 only)\n"
         "      --resume DIR            in the render's own folder: continue its numbering and its video\n"
         "      --overwrite             replace the frames and the video of an earlier render (else: exit 2)\n"
+        "      --from RUN_DIR          render the snapshots of a run (one a frame) without simulating\n"
         "      --compare GOLDEN_DIR    compare each frame with GOLDEN_DIR/frame_*.png; exit 4 if any differs\n"
         "      --update-golden         with --compare: write the frames into GOLDEN_DIR instead\n"
         "      --tolerance C[,F]       a pixel differs when a channel differs by > C (24); fail above\n"

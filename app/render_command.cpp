@@ -13,6 +13,7 @@
 #include "sim/core/error.h"
 #include "sim/core/memory.h"
 #include "sim/scene_loader.h"
+#include "sim/state_io.h"
 
 namespace fs = std::filesystem;
 
@@ -72,6 +73,8 @@ RenderOptions parseRenderOptions(int argc, char** argv) {
             o.tolerance.fraction = f;
         } else if (a == "--timing") {
             o.timing = true;
+        } else if (a == "--from") {
+            o.fromDir = args.value("--from");
         } else if (a == "--encode-threads") {
             o.encodeThreads = int(args.integer("--encode-threads", 0));
             if (*o.encodeThreads > 64) throw UsageError("--encode-threads: at most 64");
@@ -82,6 +85,12 @@ RenderOptions parseRenderOptions(int argc, char** argv) {
     });
     if (o.frames && (o.run.time || o.run.steps))
         throw UsageError("--frames excludes --time and --steps");
+    if (!o.fromDir.empty()) {
+        if (!o.run.resumeDir.empty() || o.run.time || o.run.steps)
+            throw UsageError("--from excludes --resume, --time and --steps (it renders the snapshots there)");
+        if (!fs::is_directory(fs::path(o.fromDir) / "snapshots"))
+            throw Error("--from " + o.fromDir + ": no snapshots/ folder there");
+    }
     if (o.updateGolden && o.compareDir.empty())
         throw UsageError("--update-golden: needs --compare DIR (the folder of golden frames to write)");
     if (!o.compareDir.empty() && !o.updateGolden && !fs::is_directory(o.compareDir))
@@ -119,10 +128,72 @@ Advance advanceTo(Runner& runner, const FrameSchedule& schedule, double due) {
 
 }  // namespace
 
+// --from RUN_DIR: the snapshots of a run (`orilla run --set output.snapshot_every=1/fps` saves
+// them at the video rate), one frame each in step order, drawn with this command's camera, field
+// and shading; nothing is simulated (a frame coloured by density or pressure evaluates them on
+// a copy, as at any snapshot).
+int renderFromRun(const RenderOptions& o) {
+    const SceneDesc scene = loadScene(o.run.scenePath, o.run.overrides);
+    const std::string out = o.run.outDir.empty() ? o.fromDir : o.run.outDir;
+    const std::vector<std::string> snapshots = listSnapshots(o.fromDir);
+    if (snapshots.empty()) throw Error("--from " + o.fromDir + ": snapshots/ holds no snapshot");
+    const RenderPlan plan = planRender(o, scene, out);
+    FrameDrawer drawer(o, scene, plan.width, plan.height);
+    FrameSink sink(out, plan);
+    if (plan.framesToRemove) clearEarlierFrames(out);
+    Simulation sim(scene, parseBackend(o.run.backend));
+    auto load = [&](const std::string& path) {
+        try {
+            sim.setState(readSnapshot(path));
+        } catch (const Error& e) {
+            throw Error(path + ": " + e.what());
+        }
+        drawer.loaded(sim);
+    };
+    load(snapshots.front());
+    drawer.attach(sim);
+    FrameSchedule schedule;
+    schedule.fps = plan.fps;
+    schedule.t0 = sim.time();
+    schedule.end = std::min<long>(long(snapshots.size()), o.frames.value_or(long(snapshots.size())));
+    RenderInfo info(out, drawer, plan, schedule, sim);
+    std::unique_ptr<GoldenCheck> golden;
+    if (!o.compareDir.empty())
+        golden = std::make_unique<GoldenCheck>(o.compareDir, out, o.tolerance, o.updateGolden);
+    RenderTimings timings;
+    RenderProgress progress(o.run.quiet, schedule);
+    long k = 0;
+    const double loopStart = wallSeconds();
+    for (; k < schedule.end && !interrupted(); ++k) {
+        if (k > 0) load(snapshots[size_t(k)]);
+        const double f0 = wallSeconds();
+        render::Image img = drawer.draw(sim, plan.fps);
+        if (golden) golden->checkAndSay(frameName(k), img, progress.onTerminal());
+        const double w0 = wallSeconds();
+        sink.write(k, std::move(img));
+        timings.add(drawer.renderer().timings(), (wallSeconds() - w0) * 1e3, (wallSeconds() - f0) * 1e3);
+        progress.show(k + 1, sim, false);
+    }
+    const bool stopped = k < schedule.end;
+    sink.finish();
+    timings.setThroughput(k, wallSeconds() - loopStart);
+    progress.endLine();
+    info.finish(stopped ? "interrupted" : "completed", k, drawer, sink, golden.get(), timings);
+    if (o.timing && !timings.empty()) timings.print(k, plan.width, plan.height, sim, drawer);
+    if (!o.run.quiet)
+        std::fprintf(stderr, "rendered %ld snapshots of %s (%dx%d, %s) -> %s/frames%s%s\n", k,
+                     o.fromDir.c_str(), plan.width, plan.height, enumName(drawer.field()), out.c_str(),
+                     sink.hasVideo() ? " and " : "", sink.hasVideo() ? plan.video.c_str() : "");
+    if (stopped) return kInterruptedExit;
+    if (golden && golden->differing()) return 4;
+    return 0;
+}
+
 int renderCommand(const RenderOptions& o) {
     // A reader of the output that went away (Ctrl-C on `orilla render ... | tee log` ends tee too)
     // makes a write fail instead of ending the process before the video is finished.
     std::signal(SIGPIPE, SIG_IGN);
+    if (!o.fromDir.empty()) return renderFromRun(o);
     // Everything that can fail on input fails before an output exists.
     const SceneDesc scene = loadScene(o.run.scenePath, o.run.overrides);
     const std::string out = Runner::outDirFor(o.run, scene);

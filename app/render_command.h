@@ -28,6 +28,7 @@ struct RenderOptions {
     bool overwrite = false;     // replace the frames (and the video) of an earlier render
     bool timing = false;
     std::optional<int> encodeThreads;  // PNG encoder threads; 0: on the render thread
+    std::string fromDir;               // --from RUN_DIR: render its snapshots (one a frame), no simulation
 };
 
 // Parses `orilla render` arguments from argv[2...]; throws Error naming the flag.

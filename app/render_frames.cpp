@@ -103,6 +103,8 @@ FrameDrawer::FrameDrawer(const RenderOptions& o, const SceneDesc& scene, int wid
 
 FrameDrawer::~FrameDrawer() = default;
 
+void FrameDrawer::loaded(const Simulation& sim) { m_unevaluatedStep = sim.stepIndex(); }
+
 void FrameDrawer::attach(Simulation& sim) {
     uploadBoundary(m_renderer, sim);
     const ColorField field =
@@ -139,15 +141,17 @@ render::Image FrameDrawer::draw(Simulation& sim, int fps) {
                                  m_style.field == ColorField::Density ||
                                  m_style.field == ColorField::DensityError;
     if (needsEvaluation && sim.stepIndex() == m_unevaluatedStep) {
-        if (!m_evaluation) {
-            m_evaluation = std::make_unique<Simulation>(sim.scene(), sim.backend());
+        if (!m_evaluation) m_evaluation = std::make_unique<Simulation>(sim.scene(), sim.backend());
+        if (m_evaluatedFrom != sim.stepIndex()) {
             m_evaluation->setState(sim.state());
             m_evaluation->step();
+            m_evaluatedFrom = sim.stepIndex();
         }
         fluid = m_evaluation->fluidView();
         fluid.x = fluid.xEval;  // where they were evaluated: this state's positions (symplectic Euler)
     } else {
         m_evaluation.reset();
+        m_evaluatedFrom = -1;
     }
     m_renderer.setFluid(sim.backend(), fluid, m_style.field, m_scene.fluid.restDensity,
                         sim.derived().particleRadius);

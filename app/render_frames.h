@@ -51,6 +51,8 @@ public:
     // throwaway copy of the simulation that took one step from this state: the fluid at the
     // positions that step evaluated (these positions) with its density and pressure. The
     // simulation itself is untouched (frames never change the physics).
+    // A state was loaded into `sim` (a snapshot): its density and pressure are not evaluated.
+    void loaded(const Simulation& sim);
     render::Image draw(Simulation& sim, int fps);
 
     const render::Renderer& renderer() const { return m_renderer; }
@@ -70,6 +72,7 @@ private:
     render::FrameStyle m_style;
     std::unique_ptr<render::Overlay> m_imgui;
     long m_unevaluatedStep = -1;  // the step whose density and pressure no step has evaluated
+    long m_evaluatedFrom = -1;    // the step m_evaluation stepped from
     std::unique_ptr<Simulation> m_evaluation;
 };
 

@@ -362,6 +362,18 @@ int Runner::run() {
     return 0;
 }
 
+std::vector<std::string> listSnapshots(const std::string& dir) {
+    std::vector<std::string> paths;
+    const fs::path snaps = fs::path(dir) / "snapshots";
+    if (!fs::is_directory(snaps)) return paths;
+    for (const auto& e : fs::directory_iterator(snaps)) {
+        const std::string name = e.path().filename().string();
+        if (name.rfind("step_", 0) == 0 && e.path().extension() == ".bin") paths.push_back(e.path().string());
+    }
+    std::sort(paths.begin(), paths.end());  // zero-padded step numbers
+    return paths;
+}
+
 int runCommand(const RunOptions& options) {
     Runner runner(options);
     return runner.run();

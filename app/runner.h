@@ -74,5 +74,7 @@ private:
 };
 
 int runCommand(const RunOptions& options);
+// DIR/snapshots/step_*.bin in step order.
+std::vector<std::string> listSnapshots(const std::string& dir);
 
 }  // namespace orilla::app

@@ -567,6 +567,53 @@ TEST(RenderCli, InterruptedRenderKeepsItsFramesAndResumes) {
     EXPECT_EQ(test::probeVideo(out + "/v.mp4").decodedFrames, 2);
 }
 
+// Simulate once, render many: `orilla run` with snapshots at the video rate, then `render --from`
+// draws them without simulating; the frames are a direct render's (within the golden tolerance;
+// they are bit-identical here), and another field renders from the same run.
+TEST(RenderCli, RenderFromARunsSnapshots) {
+    const std::string scene = test::presetPath("dam_break") + " --set fluid.spacing=0.04";
+    const std::string run = test::tempDir("render_from_run"), from = test::tempDir("render_from"),
+                      direct = test::tempDir("render_direct");
+    std::string log;
+    ASSERT_EQ(test::runOrilla("run " + scene +
+                                  " --set output.snapshot_every=0.025 --time 0.05 --backend cpu --quiet"
+                                  " --out " +
+                                  run,
+                              &log),
+              0)
+        << log;
+    ASSERT_EQ(test::runOrilla("render " + run + "/params.json --from " + run +
+                                  " --size 64x48 --fps 40 --backend cpu"
+                                  " --quiet --out " +
+                                  from,
+                              &log),
+              0)
+        << log;
+    ASSERT_EQ(test::runOrilla("render " + scene +
+                                  " --time 0.05 --fps 40 --size 64x48 --backend cpu --quiet --out " + direct,
+                              &log),
+              0)
+        << log;
+    EXPECT_EQ(countFrames(from + "/frames"), 3);
+    EXPECT_EQ(countFrames(direct + "/frames"), 3);
+    for (long k = 0; k < 3; ++k) {
+        const Comparison c =
+            compareImages(readPng(frameFile(from, k)), readPng(frameFile(direct, k)), Tolerance{});
+        EXPECT_TRUE(c.passed) << "frame " << k << ": " << 100 * c.badFraction << " %";
+    }
+    EXPECT_FALSE(fs::exists(from + "/metrics.csv")) << "nothing simulated";
+    ASSERT_EQ(test::runOrilla("render " + run + "/params.json --from " + run +
+                                  " --size 64x48 --color density"
+                                  " --frames 2 --backend cpu --quiet --overwrite --out " +
+                                  from,
+                              &log),
+              0)
+        << log;
+    EXPECT_EQ(countFrames(from + "/frames"), 2);
+    EXPECT_EQ(
+        test::runOrilla("render " + run + "/params.json --from " + run + " --time 1 --out " + from, &log), 2);
+}
+
 TEST(RenderCli, VideoIsAnMp4OrAClearNote) {
     const std::string out = test::tempDir("render_video");
     std::string log;
