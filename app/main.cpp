@@ -45,13 +45,18 @@ const CommandHelp kCommands[] = {
         "      --color FIELD           velocity|pressure|density|density_error|boundary\n"
         "      --range MIN,MAX         colour-map range (default: from the scene's hydrostatic scales)\n"
         "      --overlay               ImGui panel: time, step, particles, ms/step, density error, method\n"
-        "      --video FILE.mp4        H.264 through FFmpeg's libraries (when built with them)\n"
+        "      --video FILE.mp4        H.264 through FFmpeg's libraries (when built with them; .mp4 only)\n"
+        "      --resume DIR            in the render's own folder: continue its numbering and its video\n"
+        "      --overwrite             replace the frames and the video of an earlier render (else: exit 2)\n"
+        "      --from RUN_DIR          render the snapshots of a run (one a frame) without simulating\n"
         "      --compare GOLDEN_DIR    compare each frame with GOLDEN_DIR/frame_*.png; exit 4 if any differs\n"
+        "      --update-golden         with --compare: write the frames into GOLDEN_DIR instead\n"
         "      --tolerance C[,F]       a pixel differs when a channel differs by > C (24); fail above\n"
         "                              a fraction F of such pixels (0.005)\n"
         "      --surface               screen-space fluid surface (smoothed depth, thickness, refraction)\n"
         "      --supersample N         render at N times the size and filter down (anti-aliasing, 1..4)\n"
-        "      --no-colorbar  --timing (median times of pack, interop map/unmap, impostor pass...)\n"},
+        "      --no-colorbar  --timing (median times of pack, interop map/unmap, impostor pass...)\n"
+        "      --encode-threads N      PNG encoders off the render path (default: the cores, 0: none)\n"},
     {"view",
         "  view SCENE    the interactive panel in a window (GLFW; needs a display): play, pause, step,\n"
         "                reset, the scene's parameters live or on reset, colours, camera, plots, recording\n"

@@ -66,9 +66,7 @@ Runner::Runner(const RunOptions& options, SceneDesc scene) : m_opt(options), m_s
     const Backend backend = parseBackend(options.backend);
     m_sim = std::make_unique<Simulation>(m_scene, backend);
     m_probes = std::make_unique<ProbeSet>(m_scene);
-    std::string name = m_scene.name.empty() ? fs::path(options.scenePath).stem().string() : m_scene.name;
-    m_out = !options.outDir.empty() ? options.outDir
-                                    : (!options.resumeDir.empty() ? options.resumeDir : "out/" + name);
+    m_out = outDirFor(options, m_scene);
     if (options.steps) m_targetSteps = *options.steps;
     else m_targetTime = options.time ? *options.time : m_scene.time.duration;
 
@@ -93,6 +91,12 @@ Runner::Runner(const RunOptions& options, SceneDesc scene) : m_opt(options), m_s
     if (!resuming) writeSnapshot();  // step 0: a diverging run always has a good snapshot to keep
     m_startStep = m_sim->stepIndex();
     m_progress = ProgressLine();  // the run's wall time starts here, after the set-up
+}
+
+std::string Runner::outDirFor(const RunOptions& options, const SceneDesc& scene) {
+    const std::string name = scene.name.empty() ? fs::path(options.scenePath).stem().string() : scene.name;
+    return !options.outDir.empty() ? options.outDir
+                                   : (!options.resumeDir.empty() ? options.resumeDir : "out/" + name);
 }
 
 Runner::~Runner() {
@@ -363,6 +367,18 @@ int Runner::run() {
         markFailed(e.what());
         throw;
     }
+}
+
+std::vector<std::string> listSnapshots(const std::string& dir) {
+    std::vector<std::string> paths;
+    const fs::path snaps = fs::path(dir) / "snapshots";
+    if (!fs::is_directory(snaps)) return paths;
+    for (const auto& e : fs::directory_iterator(snaps)) {
+        const std::string name = e.path().filename().string();
+        if (name.rfind("step_", 0) == 0 && e.path().extension() == ".bin") paths.push_back(e.path().string());
+    }
+    std::sort(paths.begin(), paths.end());  // zero-padded step numbers
+    return paths;
 }
 
 int runCommand(const RunOptions& options) {

@@ -42,6 +42,9 @@ public:
     // After any other error of a step: the files flushed, run.json says failed (with the message).
     void markFailed(const std::string& message);
 
+    // The folder a run writes: --out, else the --resume folder, else out/<scene name>.
+    static std::string outDirFor(const RunOptions& options, const SceneDesc& scene);
+
     Simulation& simulation() { return *m_sim; }
     const std::string& outDir() const { return m_out; }
 
@@ -74,5 +77,7 @@ private:
 };
 
 int runCommand(const RunOptions& options);
+// DIR/snapshots/step_*.bin in step order.
+std::vector<std::string> listSnapshots(const std::string& dir);
 
 }  // namespace orilla::app

@@ -11,11 +11,15 @@
 #include "render/camera.h"
 #include "render/colormap.h"
 #include "render/egl_context.h"
+#include "render/frame_encoder.h"
 #include "render/image.h"
+#include "render/overlay.h"
 #include "render/renderer.h"
 #include "render/video_writer.h"
 #include "sim/core/backend.h"
+#include "sim/core/error.h"
 #include "tests/support/test_support.h"
+#include "tests/support/video_probe.h"
 
 namespace fs = std::filesystem;
 using namespace orilla;
@@ -202,11 +206,43 @@ TEST(Render, DownsampleAveragesBlocks) {
     EXPECT_EQ(d.pixel(1, 0)[0], 0);
 }
 
+// The encoders off the render path write what writePng on the render thread writes, byte for
+// byte, every frame of a queue smaller than the frames in flight; an encoder's error reaches the
+// render thread.
+TEST(Render, FrameEncoderWritesWhatTheRenderThreadWould) {
+    const std::string dir = test::tempDir("frame_encoder");
+    std::vector<Image> frames;
+    for (int f = 0; f < 12; ++f) {
+        Image img;
+        img.width = 96 + 2 * f;
+        img.height = 40;
+        img.rgba.resize(size_t(img.width) * img.height * 4);
+        for (size_t i = 0; i < img.rgba.size(); ++i) img.rgba[i] = uint8_t((i * (f + 3)) ^ (i >> 7));
+        frames.push_back(img);
+    }
+    {
+        FrameEncoder encoder(3, nullptr, 1);
+        for (int f = 0; f < 12; ++f)
+            encoder.submit(dir + "/async_" + std::to_string(f) + ".png",
+                           std::make_shared<const Image>(frames[f]));
+        encoder.finish();
+    }
+    for (int f = 0; f < 12; ++f) {
+        writePng(dir + "/sync_" + std::to_string(f) + ".png", frames[f]);
+        const std::string async = test::readText(dir + "/async_" + std::to_string(f) + ".png");
+        EXPECT_FALSE(async.empty()) << f;
+        EXPECT_EQ(async, test::readText(dir + "/sync_" + std::to_string(f) + ".png")) << f;
+    }
+    FrameEncoder failing(2, nullptr, 2);
+    failing.submit(dir + "/no/such/folder/x.png", std::make_shared<const Image>(frames[0]));
+    EXPECT_THROW(failing.finish(), Error);
+}
+
 TEST(RenderCli, GoldenFrameFromAStoredSnapshot) {
     const std::string golden = test::sourcePath("tests/golden/dam_break_small");
     const std::string out = test::tempDir("render_golden");
     const std::string base = "render " + golden + "/scene.json --resume " + golden +
-                             " --frames 1 --size 320x180 --backend cpu --quiet --out " + out;
+                             " --frames 1 --size 320x180 --backend cpu --quiet --overwrite --out " + out;
     std::string log;
     ASSERT_EQ(test::runOrilla(base + " --compare " + golden, &log), 0) << log;
     EXPECT_NE(log.find("compare frame_000000.png: ok"), std::string::npos) << log;
@@ -214,15 +250,128 @@ TEST(RenderCli, GoldenFrameFromAStoredSnapshot) {
     EXPECT_TRUE(fs::exists(out + "/params.json"));
     EXPECT_TRUE(fs::exists(out + "/render.json"));
     EXPECT_FALSE(fs::exists(out + "/compare"));
+    EXPECT_NE(test::readText(out + "/render.json").find("\"passed\": true"), std::string::npos);
     // The same state coloured by pressure is a different image: exit 4 and the three images.
     ASSERT_EQ(test::runOrilla(base + " --color pressure --compare " + golden, &log), 4) << log;
     EXPECT_NE(log.find("DIFFERS"), std::string::npos) << log;
     for (const char* f : {"actual", "expected", "diff"})
         EXPECT_TRUE(fs::exists(out + "/compare/frame_000000_" + std::string(f) + ".png")) << f;
+    const std::string info = test::readText(out + "/render.json");
+    EXPECT_NE(info.find("\"differing\": 1"), std::string::npos) << info;
+    EXPECT_NE(info.find("\"passed\": false"), std::string::npos) << info;
+    // --update-golden writes the frames as the golden ones; comparing with them then passes.
+    const std::string fresh = test::tempDir("render_new_golden");
+    ASSERT_EQ(test::runOrilla(base + " --color pressure --compare " + fresh + " --update-golden", &log), 0)
+        << log;
+    EXPECT_EQ(readPng(fresh + "/frame_000000.png").rgba, readPng(out + "/frames/frame_000000.png").rgba);
+    ASSERT_EQ(test::runOrilla(base + " --color pressure --compare " + fresh, &log), 0) << log;
+    EXPECT_EQ(test::runOrilla(base + " --update-golden", &log), 2) << log;
     // A missing golden frame is a difference too, not a pass.
     const std::string empty = test::tempDir("render_empty_golden");
     EXPECT_EQ(test::runOrilla(base + " --compare " + empty, &log), 4) << log;
     EXPECT_NE(log.find("no golden frame"), std::string::npos) << log;
+}
+
+// The histogram of the colour-map positions (65 bins) of the pixels that lie on the map (lit
+// spheres are the map times a lighting factor: compare chromaticity), normalised.
+std::vector<double> colormapHistogram(const Image& img) {
+    std::vector<double> h(65, 0.0);
+    double total = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const uint8_t* p = img.pixel(x, y);
+            const Vec3 c = makeVec3(p[0], p[1], p[2]);
+            if (length(c) < 30) continue;
+            int best = -1;
+            float bestCos = 0.9995f;
+            for (int k = 0; k <= 64; ++k) {
+                const Vec3 m = colormap(k / 64.f);
+                const float cosine = dot(c, m) / (length(c) * length(m));
+                if (cosine > bestCos) bestCos = cosine, best = k;
+            }
+            if (best >= 0) h[best] += 1, total += 1;
+        }
+    for (double& v : h) v /= std::max(1.0, total);
+    return h;
+}
+
+// Density and pressure exist only where a step evaluated them. The first frame of a render from
+// a snapshot, and the t = 0 frame of a fresh one, colour the fluid as the frame after the next
+// step does (one step later at 10^6 fps; the particles move a little, the colours' distribution
+// stays): the colour field is evaluated before drawing, not read from arrays no step has filled
+// (density 0 there: the whole fluid at the bottom of the map; L1 0.91 and 2 without the
+// evaluation). Pressure is the same path; a snapshot keeps it, and PCISPH's first pressure of a
+// column at rest is close to the 0 it starts from, so pressure cannot tell the two apart here.
+TEST(RenderCli, DensityAndPressureColoursAtTheFirstFrame) {
+    const std::string golden = test::sourcePath("tests/golden/dam_break_small");
+    const std::string dam = test::presetPath("dam_break") + " --set fluid.spacing=0.04";
+    const std::vector<std::pair<std::string, std::string>> cases = {
+        {golden + "/scene.json --resume " + golden + " --color density", "snapshot, density"},
+        {dam + " --color density --range 0,1200", "t = 0, density"},
+    };
+    for (const auto& [args, label] : cases) {
+        const std::string out = test::tempDir("render_first_colours");
+        std::string log;
+        ASSERT_EQ(test::runOrilla("render " + args +
+                                      " --frames 2 --fps 1000000 --size 320x180 --backend cpu"
+                                      " --quiet --no-colorbar --out " +
+                                      out,
+                                  &log),
+                  0)
+            << label << "\n"
+            << log;
+        const std::vector<double> first = colormapHistogram(readPng(out + "/frames/frame_000000.png"));
+        const std::vector<double> second = colormapHistogram(readPng(out + "/frames/frame_000001.png"));
+        double l1 = 0;
+        for (size_t k = 0; k < first.size(); ++k) l1 += std::abs(first[k] - second[k]);
+        EXPECT_LT(l1, 0.3) << label << ": the colour distributions differ (L1 " << l1 << " of at most 2)";
+    }
+}
+
+// The overlay panel scales with the frame (the same fraction of it at 320x180 and 960x540) and
+// sits beside the tank, not over it: the pixels the overlay changes lie outside the box of the
+// pixels the scene covers without it (the colour bar, on the right, left out).
+TEST(RenderCli, OverlayScalesWithTheFrameAndLeavesTheTankClear) {
+    if (!render::Overlay::available()) GTEST_SKIP() << "built without Dear ImGui";
+    const std::string golden = test::sourcePath("tests/golden/dam_break_small");
+    struct Box2 {
+        int x0 = 1 << 30, y0 = 1 << 30, x1 = -1, y1 = -1;
+        void add(int x, int y) {
+            x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
+        }
+    };
+    double panelFraction[2] = {0, 0};
+    const char* sizes[2] = {"320x180", "960x540"};
+    for (int i = 0; i < 2; ++i) {
+        const std::string out = test::tempDir("render_overlay"), plain = test::tempDir("render_no_overlay");
+        const std::string base = "render " + golden + "/scene.json --resume " + golden +
+                                 " --frames 1 --size " + sizes[i] +
+                                 " --backend cpu --quiet --no-colorbar --out ";
+        std::string log;
+        ASSERT_EQ(test::runOrilla(base + out + " --overlay", &log), 0) << log;
+        ASSERT_EQ(test::runOrilla(base + plain, &log), 0) << log;
+        const Image a = readPng(out + "/frames/frame_000000.png"),
+                    b = readPng(plain + "/frames/frame_000000.png");
+        const uint8_t* background = b.pixel(0, b.height - 1);
+        Box2 panel, scene;
+        for (int y = 0; y < a.height; ++y)
+            for (int x = 0; x < a.width; ++x) {
+                const uint8_t *p = a.pixel(x, y), *q = b.pixel(x, y);
+                if (p[0] != q[0] || p[1] != q[1] || p[2] != q[2]) panel.add(x, y);
+                if (q[0] != background[0] || q[1] != background[1] || q[2] != background[2]) scene.add(x, y);
+            }
+        ASSERT_GE(panel.x1, 0) << sizes[i] << ": no overlay drawn";
+        ASSERT_GE(scene.x1, 0);
+        const bool overlaps =
+            panel.x0 <= scene.x1 && scene.x0 <= panel.x1 && panel.y0 <= scene.y1 && scene.y0 <= panel.y1;
+        EXPECT_FALSE(overlaps) << sizes[i] << ": panel " << panel.x0 << "," << panel.y0 << ".." << panel.x1
+                               << "," << panel.y1 << " over the scene " << scene.x0 << "," << scene.y0 << ".."
+                               << scene.x1 << "," << scene.y1;
+        panelFraction[i] = double(panel.x1 - panel.x0 + 1) * (panel.y1 - panel.y0 + 1) / (a.width * a.height);
+    }
+    EXPECT_NEAR(panelFraction[0] / panelFraction[1], 1.0, 0.25)
+        << "the panel covers " << panelFraction[0] << " of the small frame, " << panelFraction[1]
+        << " of the large";
 }
 
 TEST(RenderCli, CudaBackendRendersThroughInterop) {
@@ -295,6 +444,13 @@ TEST(RenderCli, FramesAtTheFrameRateAndBadInput) {
     const Image img = readPng(out + "/frames/frame_000002.png");
     EXPECT_EQ(img.width, 64);
     EXPECT_EQ(img.height, 48);
+    // Encoded on worker threads: the bytes writePng makes of the same pixels.
+    for (int k = 0; k < 3; ++k) {
+        const std::string frame = out + "/frames/frame_00000" + std::to_string(k) + ".png";
+        writePng(out + "/again.png", readPng(frame));
+        EXPECT_EQ(test::readText(frame), test::readText(out + "/again.png")) << frame;
+    }
+    fs::remove(out + "/again.png");
 
     const std::string bad = test::tempDir("render_bad");
     EXPECT_EQ(test::runOrilla("render " + scene + " --size 10x10 --out " + bad + "/a", &log), 2);
@@ -310,23 +466,152 @@ TEST(RenderCli, FramesAtTheFrameRateAndBadInput) {
     EXPECT_FALSE(fs::exists(bad + "/a"));
 }
 
-// Ctrl-C during a render: exit 130, the frames so far kept, the video finished (it plays), the run
-// folder marked interrupted.
-TEST(RenderCli, InterruptKeepsTheFramesAndFinishesTheVideo) {
+namespace {
+
+long countFrames(const std::string& framesDir) {
+    long n = 0;
+    for (const auto& e : fs::directory_iterator(framesDir)) n += e.path().extension() == ".png";
+    return n;
+}
+
+std::string frameFile(const std::string& out, long k) {
+    char name[48];
+    std::snprintf(name, sizeof(name), "/frames/frame_%06ld.png", k);
+    return out + name;
+}
+
+}  // namespace
+
+// Ctrl-C during a render: exit 130, every frame rendered so far kept and in the video, which plays
+// (decoded to its end) and lasts exactly its frames; --resume continues the numbering and the video,
+// and the frames are those of an uninterrupted render. Nothing rendered is replaced without
+// --overwrite.
+TEST(RenderCli, InterruptedRenderKeepsItsFramesAndResumes) {
     if (!VideoWriter::available()) GTEST_SKIP() << "built without FFmpeg's libraries";
     const std::string out = test::tempDir("render_interrupt");
+    const std::string scene = test::presetPath("dam_break");
+    const std::string common = " --set fluid.spacing=0.04 --fps 100 --backend cpu --quiet";
     std::string log;
-    const int rc = test::interruptOrilla("render " + test::presetPath("dam_break") +
-                                             " --set fluid.spacing=0.04 --time 100 --size 64x48 --backend cpu --quiet"
-                                             " --video " + out + "/v.mp4 --out " + out,
-                                         out + "/frames/frame_000003.png", &log);
+    const int rc = test::interruptOrilla(
+        "render " + scene + common + " --time 100 --size 64x48 --video " + out + "/v.mp4 --out " + out,
+        frameFile(out, 3), &log);
     ASSERT_EQ(rc, 130) << log;
-    EXPECT_TRUE(fs::exists(out + "/frames/frame_000003.png"));
-    const std::string mp4 = test::readText(out + "/v.mp4");
-    ASSERT_GT(mp4.size(), 100u) << log;
-    EXPECT_NE(mp4.find("moov"), std::string::npos) << "the video was not finished";
+    const long rendered = countFrames(out + "/frames");
+    ASSERT_GE(rendered, 4);
+    for (long k = 0; k < rendered; ++k) EXPECT_TRUE(fs::exists(frameFile(out, k))) << k;
+    test::VideoProbe v = test::probeVideo(out + "/v.mp4");
+    ASSERT_TRUE(v.available);
+    EXPECT_EQ(v.error, "") << log;
+    EXPECT_EQ(v.decodedFrames, rendered) << "every rendered frame is in the video";
+    EXPECT_NEAR(v.seconds, rendered / 100.0, 1e-6) << "the last frame lasts 1/fps too";
+    EXPECT_TRUE(v.indexFirst) << "faststart: the index before the media";
     EXPECT_FALSE(fs::exists(out + "/v.mp4.tmp"));
     EXPECT_NE(test::readText(out + "/run.json").find("\"interrupted\""), std::string::npos);
+    const std::string info = test::readText(out + "/render.json");
+    EXPECT_NE(info.find("\"status\": \"interrupted\""), std::string::npos) << info;
+    EXPECT_NE(info.find("\"frames\": " + std::to_string(rendered)), std::string::npos) << info;
+
+    // A fresh render into the folder would replace the frames: refused, nothing touched.
+    EXPECT_EQ(test::runOrilla("render " + scene + common + " --frames 1 --size 64x48 --out " + out, &log), 2);
+    EXPECT_NE(log.find("--overwrite"), std::string::npos) << log;
+    EXPECT_EQ(countFrames(out + "/frames"), rendered);
+    // Continuing at another rate would mix two animations in one numbering.
+    EXPECT_EQ(test::runOrilla("render " + scene +
+                                  " --set fluid.spacing=0.04 --fps 50 --backend cpu --quiet"
+                                  " --frames 1 --resume " +
+                                  out,
+                              &log),
+              2);
+    EXPECT_NE(log.find("--fps"), std::string::npos) << log;
+
+    // --resume goes on from frame `rendered`, size, rate and video from render.json.
+    ASSERT_EQ(test::runOrilla("render " + scene + common + " --frames 3 --resume " + out, &log), 0) << log;
+    const long total = rendered + 3;
+    EXPECT_EQ(countFrames(out + "/frames"), total);
+    v = test::probeVideo(out + "/v.mp4");
+    EXPECT_EQ(v.error, "");
+    EXPECT_EQ(v.decodedFrames, total);
+    EXPECT_NEAR(v.seconds, total / 100.0, 1e-6);
+    EXPECT_NE(test::readText(out + "/render.json").find("\"status\": \"completed\""), std::string::npos);
+
+    // The same frames as one uninterrupted render (the snapshot resumes bit-identically).
+    const std::string ref = test::tempDir("render_uninterrupted");
+    ASSERT_EQ(test::runOrilla("render " + scene + common + " --frames " + std::to_string(total) +
+                                  " --size 64x48 --out " + ref,
+                              &log),
+              0)
+        << log;
+    for (long k = 0; k < total; ++k)
+        EXPECT_EQ(readPng(frameFile(out, k)).rgba, readPng(frameFile(ref, k)).rgba) << "frame " << k;
+
+    // Ctrl-C on `orilla render ... | tee log` ends the reader of its output too: the messages
+    // after it are lost, the video is still finished.
+    const std::string piped = test::tempDir("render_interrupt_piped");
+    ASSERT_EQ(
+        test::interruptOrillaAfterClosingItsOutput("render " + scene +
+                                                       " --set fluid.spacing=0.04 --fps 100"
+                                                       " --backend cpu --time 100 --size 64x48 --video " +
+                                                       piped + "/v.mp4 --out " + piped,
+                                                   frameFile(piped, 2)),
+        130);
+    EXPECT_EQ(test::probeVideo(piped + "/v.mp4").decodedFrames, countFrames(piped + "/frames"));
+    EXPECT_FALSE(fs::exists(piped + "/v.mp4.tmp"));
+
+    // --overwrite starts over.
+    ASSERT_EQ(test::runOrilla("render " + scene + common + " --frames 2 --size 64x48 --overwrite --video " +
+                                  out + "/v.mp4 --out " + out,
+                              &log),
+              0)
+        << log;
+    EXPECT_EQ(countFrames(out + "/frames"), 2);
+    EXPECT_EQ(test::probeVideo(out + "/v.mp4").decodedFrames, 2);
+}
+
+// Simulate once, render many: `orilla run` with snapshots at the video rate, then `render --from`
+// draws them without simulating; the frames are a direct render's (within the golden tolerance;
+// they are bit-identical here), and another field renders from the same run.
+TEST(RenderCli, RenderFromARunsSnapshots) {
+    const std::string scene = test::presetPath("dam_break") + " --set fluid.spacing=0.04";
+    const std::string run = test::tempDir("render_from_run"), from = test::tempDir("render_from"),
+                      direct = test::tempDir("render_direct");
+    std::string log;
+    ASSERT_EQ(test::runOrilla("run " + scene +
+                                  " --set output.snapshot_every=0.025 --time 0.05 --backend cpu --quiet"
+                                  " --out " +
+                                  run,
+                              &log),
+              0)
+        << log;
+    ASSERT_EQ(test::runOrilla("render " + run + "/params.json --from " + run +
+                                  " --size 64x48 --fps 40 --backend cpu"
+                                  " --quiet --out " +
+                                  from,
+                              &log),
+              0)
+        << log;
+    ASSERT_EQ(test::runOrilla("render " + scene +
+                                  " --time 0.05 --fps 40 --size 64x48 --backend cpu --quiet --out " + direct,
+                              &log),
+              0)
+        << log;
+    EXPECT_EQ(countFrames(from + "/frames"), 3);
+    EXPECT_EQ(countFrames(direct + "/frames"), 3);
+    for (long k = 0; k < 3; ++k) {
+        const Comparison c =
+            compareImages(readPng(frameFile(from, k)), readPng(frameFile(direct, k)), Tolerance{});
+        EXPECT_TRUE(c.passed) << "frame " << k << ": " << 100 * c.badFraction << " %";
+    }
+    EXPECT_FALSE(fs::exists(from + "/metrics.csv")) << "nothing simulated";
+    ASSERT_EQ(test::runOrilla("render " + run + "/params.json --from " + run +
+                                  " --size 64x48 --color density"
+                                  " --frames 2 --backend cpu --quiet --overwrite --out " +
+                                  from,
+                              &log),
+              0)
+        << log;
+    EXPECT_EQ(countFrames(from + "/frames"), 2);
+    EXPECT_EQ(
+        test::runOrilla("render " + run + "/params.json --from " + run + " --time 1 --out " + from, &log), 2);
 }
 
 TEST(RenderCli, VideoIsAnMp4OrAClearNote) {
@@ -346,4 +631,19 @@ TEST(RenderCli, VideoIsAnMp4OrAClearNote) {
     EXPECT_NE(mp4.find("moov"), std::string::npos);  // ... that was finished (index written)
     EXPECT_NE(mp4.find("avc1"), std::string::npos) << "not H.264";
     EXPECT_FALSE(fs::exists(out + "/v.mp4.tmp"));
+    const test::VideoProbe v = test::probeVideo(out + "/v.mp4");
+    EXPECT_EQ(v.error, "");
+    EXPECT_EQ(v.decodedFrames, 4);
+    EXPECT_NEAR(v.seconds, 4 / 30.0, 1e-6);  // the scene's 30 fps, the last frame included
+    EXPECT_TRUE(v.indexFirst);
+    EXPECT_EQ(v.width, 64);
+    EXPECT_EQ(v.height, 48);
+    // An extension the writer cannot write: a usage error before anything is simulated.
+    const std::string bad = test::tempDir("render_video_bad");
+    EXPECT_EQ(test::runOrilla("render " + test::presetPath("dam_break") + " --video " + bad +
+                                  "/v.avi --out " + bad + "/a",
+                              &log),
+              2);
+    EXPECT_NE(log.find("only .mp4"), std::string::npos) << log;
+    EXPECT_FALSE(fs::exists(bad + "/a"));
 }
