@@ -118,7 +118,7 @@ struct TimeParams {
     int maxRejections = 6;           // the smallest step is dt / 2^maxRejections
     float cflMax = 1.f;              // guard: max |v_{n+1}| dt / h_M
     float maxDensityError = 0.3f;    // guard: max (rho / rho0 - 1) of the solve
-    float unconvergedTolerance = 2.f;  // guard: an unconverged PCISPH solve fails above this x eta
+    float unconvergedTolerance = 1.f;  // guard: an unconverged PCISPH solve fails above this x eta
     float growth = 1.25f;            // step-scale growth per accepted step after a rejection
 };
 

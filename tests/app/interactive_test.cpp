@@ -71,6 +71,14 @@ struct Session {
         const float x = r.x0 + fraction * (r.x1 - r.x0), y = 0.5f * (r.y0 + r.y1);
         press(x, y, 0);
     }
+    // One mouse event at (x, y), queued.
+    void mouse(InputEvent::Type type, float x, float y) {
+        InputEvent e;
+        e.type = type;
+        e.x = x;
+        e.y = y;
+        view->input(e);
+    }
     void press(float x, float y, int button) {
         InputEvent e;
         e.type = InputEvent::Type::MouseMove;
@@ -158,21 +166,14 @@ TEST(InteractivePanel, DragsOutsideThePanelOrbitAndTheWheelZooms) {
     Session s(false);
     const CameraDesc c0 = s.view->view().camera;
     const float x = s.view->panel().width() + 200, y = 300;
+    s.mouse(InputEvent::Type::MouseMove, x, y);
+    s.mouse(InputEvent::Type::MouseDown, x, y);
+    for (int k = 1; k <= 5; ++k) s.mouse(InputEvent::Type::MouseMove, x + 20 * k, y);
+    s.mouse(InputEvent::Type::MouseUp, x + 100, y);
     InputEvent e;
-    e.type = InputEvent::Type::MouseMove;
-    e.x = x;
-    e.y = y;
-    s.view->input(e);
-    e.type = InputEvent::Type::MouseDown;
-    s.view->input(e);
-    for (int k = 1; k <= 5; ++k) {
-        e.type = InputEvent::Type::MouseMove;
-        e.x = x + 20 * k;
-        s.view->input(e);
-    }
-    e.type = InputEvent::Type::MouseUp;
-    s.view->input(e);
     e.type = InputEvent::Type::Wheel;
+    e.x = x + 100;
+    e.y = y;
     e.wheel = 2;
     s.view->input(e);
     s.pump();
@@ -206,20 +207,12 @@ TEST(InteractivePanel, InHandModeALeftDragMovesTheHandAndTheReleaseStopsIt) {
     const Box start = s.view->shown().hand;
     // Press beside the panel and drag to the right (the camera looks at the x-z plane from -y).
     const float x = s.view->panel().width() + 100, y = 400;
-    InputEvent e;
-    e.type = InputEvent::Type::MouseMove;
-    e.x = x;
-    e.y = y;
-    s.view->input(e);
-    e.type = InputEvent::Type::MouseDown;
-    s.view->input(e);
-    e.type = InputEvent::Type::MouseMove;
-    e.x = x + 300;
-    s.view->input(e);
+    s.mouse(InputEvent::Type::MouseMove, x, y);
+    s.mouse(InputEvent::Type::MouseDown, x, y);
+    s.mouse(InputEvent::Type::MouseMove, x + 300, y);
     s.pump();
     ASSERT_TRUE(s.waitFor([&](const SimFrame& f) { return f.hand.min.x > start.min.x + 0.02f; }));
-    e.type = InputEvent::Type::MouseUp;
-    s.view->input(e);
+    s.mouse(InputEvent::Type::MouseUp, x + 300, y);
     s.pump();
     s.sim->settle();
     const long stepAtRelease = s.view->shown().step;

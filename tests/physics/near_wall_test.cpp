@@ -424,9 +424,9 @@ TEST(StepRejection, AFailingStepIsRedoneAtHalfTheStep) {
 // before 0.3 s).
 TEST(StepRejection, AStalledPcisphSolveIsNotRedone) {
     // The resting tank at H/dp = 80 settles to a mean density error just above eta, where PCISPH
-    // stalls (a uniform compression: 1.0096 % to 1.0024 % in 100 iterations). With the old rule
-    // (tolerance 1) every such step was redone at half the step, which helps nothing; with the
-    // default tolerance (2 eta) the stalled step is accepted, unconverged, as it is.
+    // stalls (a uniform compression: 1.0096 % to 1.0024 % in 100 iterations). With the default
+    // tolerance (1) every such step is redone at half the step; with 2 eta the stalled step is
+    // accepted, unconverged, as it is (docs/method.md, "Step rejection").
     auto run = [](const char* tolerance, long& rejected, long& unconverged) {
         Simulation sim(test::loadPreset("hydrostatic", {"boundary.method=perea_cordero", "fluid.spacing=0.00375",
                                                         std::string("time.unconverged_tolerance=") + tolerance}),
