@@ -10,12 +10,16 @@ ORILLA_PACKAGES=(cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev libg
                  libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libimgui-dev libstb-dev
                  libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
                  # interactive: a window (GLFW), HTTP for `orilla serve`, a font with Greek letters
-                 # for the panel; Xvfb and headless Chromium for the window's and the page's tests
-                 libglfw3-dev libcpp-httplib-dev fonts-dejavu-core xvfb xauth chromium python3)
+                 # for the panel
+                 libglfw3-dev libcpp-httplib-dev fonts-dejavu-core)
+# Only the tests need these (scripts/test): Xvfb for the window's test, headless Chromium and
+# Python for the served page's.
+ORILLA_TEST_PACKAGES=(xvfb xauth chromium python3)
 
+# orilla_install_packages [EXTRA_PACKAGE...]: ORILLA_PACKAGES and the extra ones.
 orilla_install_packages() {
   local missing=()
-  for p in "${ORILLA_PACKAGES[@]}"; do
+  for p in "${ORILLA_PACKAGES[@]}" "$@"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
   [ ${#missing[@]} -eq 0 ] && return 0
