@@ -514,7 +514,7 @@ ParamTable makeFluidBlockTable() {
     b.vec3("min", "Min corner", ACCESS(FluidBlock, box.min), "m", "lower corner");
     b.vec3("max", "Max corner", ACCESS(FluidBlock, box.max), "m", "upper corner");
     b.vec3("velocity", "Initial velocity", ACCESS(FluidBlock, velocity), "m/s", "initial velocity");
-    // --- mesh fluid blocks (issue 6, docs/meshes.md) ---
+    // --- mesh fluid blocks (docs/meshes.md) ---
     b.text("mesh", "Mesh file", ACCESS(FluidBlock, mesh),
            "fill this closed mesh instead of min/max (relative to the scene file)");
     b.meshTransform(ACCESS(FluidBlock, transform));
@@ -543,7 +543,7 @@ ParamTable makeBoundaryTable() {
     b.number("beta", "Tangential factor β", ACCESS(BoundaryDesc, beta), 0, 1, "",
              "tangential factor: 1 free slip, 0 no slip");
     b.vec3("velocity", "Wall velocity", ACCESS(BoundaryDesc, velocity), "m/s", "rigid surface velocity");
-    // --- mesh boundaries (issue 6, docs/meshes.md) ---
+    // --- mesh boundaries (docs/meshes.md) ---
     b.text("mesh", "Mesh file", ACCESS(BoundaryDesc, mesh),
            "type mesh: any file assimp reads (relative to the scene file)");
     b.meshTransform(ACCESS(BoundaryDesc, transform));

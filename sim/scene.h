@@ -263,8 +263,8 @@ struct EnumNames<DensityConsumer> {
 // The near-wall density treatment (docs/method.md, "Near-wall density"): the paper's samples
 // enter no fluid sum ("no es necesario utilizar [la densidad del contorno] en nuestra propuesta",
 // paper §4), so a particle next to a wall misses the wall's share of its kernel and the solver
-// packs the first layer against the wall until the truncated sum reaches rho0 (issue 10: a film
-// of 1.6 rows, an empty strip behind it). Our correction gives the wall that share back in the
+// packs the first layer against the wall until the truncated sum reaches rho0 (measured: a film
+// of 1.6 rows, an empty strip behind it; docs/method.md). Our correction gives the wall that share back in the
 // density only; the wall still acts on velocities and positions through the restriction alone.
 enum class WallDensity : int {
     None,            // the paper: fluid sum only

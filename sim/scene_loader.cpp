@@ -109,7 +109,7 @@ void validate(SceneDesc& s, const std::string& src) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Mesh boundaries and fluid blocks (issue 6, docs/meshes.md): the path is resolved against the
+// Mesh boundaries and fluid blocks (docs/meshes.md): the path is resolved against the
 // scene file's folder, the mesh imported once (mesh::loadMesh caches it for BoundarySet) and its
 // transformed bounding box becomes the entry's box (domain bounds, column height). The box keys
 // of a box and the mesh keys of a mesh are exclusive.

@@ -68,7 +68,7 @@ TEST(Compare, WritesThePictureTheReportAndARunFolderPerMethod) {
         EXPECT_GE(dt[i], 0.002) << labels[i];
         EXPECT_LT(dt[i], 1.0) << labels[i];
     }
-    // Our reading at rest: the floor holds the bulk's count (the band of issue 10 is ±10 %; this
+    // Our reading at rest: the floor holds the bulk's count (the near-wall band is ±10 %; this
     // coarse, short run is only checked for a film or a gap of a whole layer).
     EXPECT_NEAR(k1[0], 1.0, 0.5);
 }

@@ -1,4 +1,4 @@
-// `orilla validate` (issue 13): the expressions of the dimensionless mappings, case files refused
+// `orilla validate`: the expressions of the dimensionless mappings, case files refused
 // with the file and the field named, a small case run end to end (a band that fails is reported
 // and the command still succeeds; a diverged run is a result), and the coarse validation of every
 // case in assets/scenes/validation — the CI run: it fails only on a crash or a missing output.
@@ -180,7 +180,7 @@ TEST(Validate, RefusesBadCasesNamingTheFileAndField) {
     EXPECT_FALSE(fs::exists(dir + "/out"));
 }
 
-// The CI run of issue 13: every case at its coarse resolutions, the four methods, on the CPU.
+// The CI run of the validation: every case at its coarse resolutions, the four methods, on the CPU.
 // Bands are reported, not enforced here (the physics tests enforce theirs); what must hold is that
 // every run produced its outputs and every check its plot and its CSV.
 TEST(Validate, CoarseRunsEveryCaseAndWritesEveryOutput) {

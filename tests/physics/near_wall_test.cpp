@@ -1,10 +1,10 @@
-// Near-wall structure (issue 10, docs/method.md "Near-wall density"): the kernel's fluid fraction
+// Near-wall structure (docs/method.md, "Near-wall density"): the kernel's fluid fraction
 // against quadrature, the wall_profile metric on the 2-D tank at H/dp = 40 (central half of the
 // floor, averaged over 1.75-2.5 s) for the paper's Perea-Cordero reading and for the default
 // treatment (kernel_fraction + hydrostatic wall force + solver_contact + contact layer), the wall
 // strip of a collapsing column, and step rejection.
 //
-// Bands (issue 10, kept): count within k dp of the floor within +-10 % of k dp of the bulk's,
+// Bands (the near-wall bands, kept): count within k dp of the floor within +-10 % of k dp of the bulk's,
 // first-to-second layer spacing 0.8-1.2 dp, time-averaged pressure within 3 % of rho0 g H_s from
 // 1 dp above the floor to 3 dp below the surface, wall sensor within 3 %; in the column, the wall
 // strip falls within 20 % of the bulk's speed with its density within 10 % of rho0. The paper's
@@ -322,7 +322,7 @@ ColumnLayer runColumn(const std::vector<std::string>& overrides) {
 TEST(NearWall, ProfileSeesThePapersWallFilm) {
     const TankProfile r = runTank(kPaperNearWall);
     report("paper reading (fluid sum only)", r);
-    // The measured film (issue 10: +58 % at k = 1, +37 % at k = 2, layer spacing 1.3 dp).
+    // The measured film (+58 % at k = 1, +37 % at k = 2, layer spacing 1.3 dp).
     EXPECT_GT(r.count[0], 1.3);
     EXPECT_GT(r.layer, 1.2);
 }
@@ -343,7 +343,7 @@ TEST(NearWall, DefaultReadingMeetsTheBandsOnPcisph) {
 }
 
 TEST(NearWall, CollapsingColumnWallStripFallsWithTheBulk) {
-    // issue 10: within 1 dp of the back wall the particles fall with the bulk (mean vertical
+    // The near-wall band: within 1 dp of the back wall the particles fall with the bulk (mean vertical
     // speed within 20 % of the bulk's at the same heights) and the density stays within 10 % of
     // rho0. Measured: the paper's reading 0.73 x the bulk's speed, 1.58 n0 (the film); the
     // default (ghost fluid) 0.96 x, solver density 1.012 rho0, number density 1.24 n0 (reported:

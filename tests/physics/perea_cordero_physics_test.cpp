@@ -1,5 +1,5 @@
 // Physics tests of the Perea-Cordero boundary (docs/method.md, "Perea–Cordero", the measured
-// results; issue 5): free slip, corner-box stability for the P' consumers, shots at 3 supports per
+// results): free slip, corner-box stability for the P' consumers, shots at 3 supports per
 // step, an inflow wall, a moving piston, a Couette plate, and no penetration in the dam break at
 // the paper's step and at the CFL step. Small 2-D scenes built in code, so that CI stays fast.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Mesh boundaries (issue 6): import of every assimp format in the test models and clean
+// Mesh boundaries: import of every assimp format in the test models and clean
 // rejection of the malformed ones, the signed distance against a brute-force reference, the
 // sampler's coverage on the boundary arrays a scene loads, sample counts, surface ids, the fill
 // volume, the cache and the scene keys.
