@@ -126,6 +126,19 @@ Advance advanceTo(Runner& runner, const FrameSchedule& schedule, double due) {
     return interrupted() ? Advance::Interrupted : Advance::Due;
 }
 
+// One frame of the schedule: drawn, compared with its golden, handed to the sink, timed, and
+// shown on the progress line as frame k + 1.
+void renderFrame(long k, Simulation& sim, int fps, FrameDrawer& drawer, GoldenCheck* golden,
+                 FrameSink& sink, RenderTimings& timings, RenderProgress& progress) {
+    const double f0 = wallSeconds();
+    render::Image img = drawer.draw(sim, fps);
+    if (golden) golden->checkAndSay(frameName(k), img, progress.onTerminal());
+    const double w0 = wallSeconds();
+    sink.write(k, std::move(img));
+    timings.add(drawer.renderer().timings(), (wallSeconds() - w0) * 1e3, (wallSeconds() - f0) * 1e3);
+    progress.show(k + 1, sim, false);
+}
+
 }  // namespace
 
 // --from RUN_DIR: the snapshots of a run (`orilla run --set output.snapshot_every=1/fps` saves
@@ -166,13 +179,7 @@ int renderFromRun(const RenderOptions& o) {
     const double loopStart = wallSeconds();
     for (; k < schedule.end && !interrupted(); ++k) {
         if (k > 0) load(snapshots[size_t(k)]);
-        const double f0 = wallSeconds();
-        render::Image img = drawer.draw(sim, plan.fps);
-        if (golden) golden->checkAndSay(frameName(k), img, progress.onTerminal());
-        const double w0 = wallSeconds();
-        sink.write(k, std::move(img));
-        timings.add(drawer.renderer().timings(), (wallSeconds() - w0) * 1e3, (wallSeconds() - f0) * 1e3);
-        progress.show(k + 1, sim, false);
+        renderFrame(k, sim, schedule.fps, drawer, golden.get(), sink, timings, progress);
     }
     const bool stopped = k < schedule.end;
     sink.finish();
@@ -229,13 +236,8 @@ int renderCommand(const RenderOptions& o) {
                 exitCode = kInterruptedExit;
                 break;
             }
-            const double f0 = wallSeconds();
-            render::Image img = drawer.draw(sim, schedule.fps);
-            if (golden) golden->checkAndSay(frameName(k), img, progress.onTerminal());
-            const double w0 = wallSeconds();
-            sink.write(k, std::move(img));
-            timings.add(drawer.renderer().timings(), (wallSeconds() - w0) * 1e3, (wallSeconds() - f0) * 1e3);
-            progress.show(++k, sim, false);
+            renderFrame(k, sim, schedule.fps, drawer, golden.get(), sink, timings, progress);
+            ++k;
         }
     } catch (const DivergenceError& e) {
         progress.endLine();

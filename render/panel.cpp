@@ -374,27 +374,22 @@ void Panel::layout(const PanelStatus& s, ViewSettings& view, PanelActions& actio
                         s.boundaryCount);
     ImGui::TextDisabled("%s  |  %.1f frames/s  %.1f steps/s", s.device.c_str(), s.viewFps, s.stepsPerSecond);
 
-    // Play / pause / step / reset.
-    if (s.playing) {
-        if (ImGui::Button("Pause")) actions.pause = true;
-        remember("Pause");
-    } else {
-        if (ImGui::Button("Play")) actions.play = true;
-        remember("Play");
-    }
+    // Play / pause / step / reset. A button's press sets its action; its rectangle is remembered
+    // for scripted input.
+    auto button = [&](const char* label, bool& pressed) {
+        if (ImGui::Button(label)) pressed = true;
+        remember(label);
+    };
+    if (s.playing) button("Pause", actions.pause);
+    else button("Play", actions.play);
     ImGui::SameLine();
-    if (ImGui::Button("Step")) actions.step = true;
-    remember("Step");
+    button("Step", actions.step);
     ImGui::SameLine();
-    if (ImGui::Button("Reset")) actions.reset = true;
-    remember("Reset");
+    button("Reset", actions.reset);
     ImGui::SameLine();
-    if (ImGui::Button("Screenshot")) actions.screenshot = true;
-    remember("Screenshot");
+    button("Screenshot", actions.screenshot);
     ImGui::SameLine();
-    const char* record = s.recording ? "Stop recording" : "Record";
-    if (ImGui::Button(record)) actions.toggleRecording = true;
-    remember(record);
+    button(s.recording ? "Stop recording" : "Record", actions.toggleRecording);
     if (s.hasHand) {
         ImGui::Checkbox("Hand: the left drag moves it", &view.dragHand);
         remember("Hand");
