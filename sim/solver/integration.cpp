@@ -42,7 +42,7 @@ std::string rejectionReason(const PassContext& ctx, const PressureSolveResult& s
     // (a uniform pressure pushes nowhere but at the free surface: the resting H/80 tank's mean
     // error falls from 1.0096 % to 1.0024 % in 100 iterations). time.unconverged_tolerance > 1
     // accepts such a solve; the default (1) rejects it, measured in docs/method.md, "Step rejection".
-    if (!solve.converged && solve.meanError > g.unconvergedLimit)
+    if (!solve.converged && solve.meanError >= g.unconvergedLimit)
         why << "PCISPH did not converge in " << solve.iterations << " iterations (mean density error "
             << solve.meanError << ")";
     else if (!(solveMaxError <= g.maxDensityError))

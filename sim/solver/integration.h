@@ -16,7 +16,8 @@ struct StepGuards {
     bool wcsph = false;         // the solve reports no density error: the guard measures it
     float maxDensityError = 0;  // time.max_density_error
     float cflMax = 0;           // time.cfl_max
-    double unconvergedLimit = 0;  // time.unconverged_tolerance * eta: the mean error that fails
+    double unconvergedLimit = 0;  // time.unconverged_tolerance * eta: an unconverged solve at or
+                                  // above this mean error fails (at 1: every unconverged solve)
     double maxSpeed = 0;        // limits.max_speed_factor * c0 (in double, as compared)
     float damping = 1;          // the settling phase's velocity factor of this step
 };
