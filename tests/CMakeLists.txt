@@ -59,7 +59,9 @@ find_package(Python3 COMPONENTS Interpreter REQUIRED)
 add_test(NAME serve_chromium_click
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/app/serve_chromium.py $<TARGET_FILE:orilla>
                  ${PROJECT_SOURCE_DIR}/assets/scenes/hydrostatic.json ${CMAKE_CURRENT_BINARY_DIR}/serve_chromium)
-set_tests_properties(serve_chromium_click PROPERTIES TIMEOUT 600)
+# Alone: beside another test on a loaded 2-core machine the page's frames came too slowly for the
+# click to pause the simulation within the script's wait (timed out once at -j2; 6.5 s alone).
+set_tests_properties(serve_chromium_click PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 
 # Micro-benchmarks (not tests): build/tests/orilla_microbench
 find_package(benchmark REQUIRED)
