@@ -81,6 +81,39 @@ TEST(Parity, ThirtyStepsFromTheSameState) {
     }
 }
 
+// Moving and dynamic bodies (docs/bodies.md): the body presets under every model that moves a
+// body, 60 steps from the same state on both backends. The bodies' poses and velocities come from
+// the same reductions in a fixed order on both, so they agree to rounding too.
+TEST(Parity, BodiesFromTheSameState) {
+    if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
+    for (const char* method : kMethods)
+    for (const char* preset : {"rotating_paddle", "wave_maker", "floating_box", "dam_break_cube"}) {
+        SCOPED_TRACE(std::string(preset) + " " + method);
+        const SceneDesc scene = test::loadPreset(preset, {method});
+        Simulation cpu(scene, Backend::Cpu), gpu(scene, Backend::Cuda);
+        for (int i = 0; i < 60; ++i) {
+            cpu.step();
+            gpu.step();
+        }
+        const ById a = byId(cpu), b = byId(gpu);
+        ASSERT_EQ(a.x.size(), b.x.size());
+        double maxDx = 0;
+        for (const auto& [id, xa] : a.x) maxDx = std::max<double>(maxDx, length(xyz(xa) - xyz(b.x.at(id))));
+        const double s = scene.fluid.spacing;
+        double maxBody = 0, maxBodyV = 0;
+        for (size_t k = 0; k < scene.boundaries.size(); ++k) {
+            const BodyState p = cpu.bodyState(int(k)), q = gpu.bodyState(int(k));
+            maxBody = std::max<double>(maxBody, length(p.position - q.position));
+            maxBodyV = std::max<double>(maxBodyV, length(p.velocity - q.velocity));
+        }
+        std::printf("  %s, %s: max |dx| = %.3e spacings, bodies |dx| = %.3e spacings, |dv| = %.3e m/s\n",
+                    preset, method, maxDx / s, maxBody / s, maxBodyV);
+        EXPECT_LT(maxDx, 1e-3 * s);
+        EXPECT_LT(maxBody, 1e-3 * s);
+        EXPECT_EQ(cpu.stats().penetrating, gpu.stats().penetrating);
+    }
+}
+
 TEST(Parity, WholeRunAggregates) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
     for (const char* method : kMethods) {
