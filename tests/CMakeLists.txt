@@ -43,9 +43,11 @@ target_compile_definitions(orilla_tests PRIVATE
   ORILLA_RENDER_KERNEL_LIST="${CMAKE_BINARY_DIR}/render_kernel_sources.txt"
   ORILLA_ASSIMP_MODELS="/usr/share/assimp/models")  # Debian's assimp-testmodels
 add_dependencies(orilla_tests orilla)
-# FFmpeg's demuxer and decoder read the rendered videos back (tests/support/video_probe.*).
+# FFmpeg's demuxer and decoder read the rendered videos back (tests/support/video_probe.*); a
+# build with video off writes none, and its tests then need no FFmpeg either (a GPU node's bundle
+# stays small: docs/rendering.md, "On a GPU node").
 find_package(PkgConfig)
-if(PkgConfig_FOUND)
+if(PkgConfig_FOUND AND NOT ORILLA_WITH_VIDEO STREQUAL "OFF")
   pkg_check_modules(ORILLA_TEST_FFMPEG IMPORTED_TARGET libavcodec libavformat libavutil)
 endif()
 if(ORILLA_TEST_FFMPEG_FOUND)
