@@ -148,18 +148,21 @@ TankProfile runTank(const std::vector<std::string>& overrides, const std::string
         r.sideLayer += prof[1].layerSpacing;
         r.first += prof[0].firstLayer;
         {
-            const FluidView f = sim.fluidView();
+            // Host copies: on the CUDA backend the fluid view's arrays are device memory.
+            const SimState st = sim.state();
+            const std::vector<float> rho = sim.density();
             const Box& tank = scene.boundaries[0].box;
             double w2 = 0, b2 = 0;
             int nw = 0, nb = 0;
-            for (int i = 0; i < f.n; ++i) {
-                const double v2 = length2(xyz(f.v[i]));
-                if (f.x[i].z < 2 * dp) w2 += v2, ++nw;
+            for (size_t i = 0; i < st.x.size(); ++i) {
+                const Vec4 x = st.x[i];
+                const double v2 = length2(xyz(st.v[i]));
+                if (x.z < 2 * dp) w2 += v2, ++nw;
                 else b2 += v2, ++nb;
-                if (f.x[i].z > H - 3 * dp) continue;
-                float wall = std::min({f.x[i].z - tank.min.z, f.x[i].x - tank.min.x, tank.max.x - f.x[i].x});
-                if (scene.dimension == 3) wall = std::min({wall, f.x[i].y - tank.min.y, tank.max.y - f.x[i].y});
-                const double e = std::fabs(f.rho[i] / scene.fluid.restDensity - 1);
+                if (x.z > H - 3 * dp) continue;
+                float wall = std::min({x.z - tank.min.z, x.x - tank.min.x, tank.max.x - x.x});
+                if (scene.dimension == 3) wall = std::min({wall, x.y - tank.min.y, tank.max.y - x.y});
+                const double e = std::fabs(rho[i] / scene.fluid.restDensity - 1);
                 double& zone = wall < 2 * dp ? r.maxErrorWall : r.maxErrorBulk;
                 zone = std::max(zone, e);
             }
