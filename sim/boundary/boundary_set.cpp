@@ -523,7 +523,8 @@ void BoundarySet::applyImpulse(int b, Vec3 impulse, Vec3 angularImpulse) {
     uploadMotion();
 }
 
-BodyContact deepestContact(Backend backend, int n, const Vec4* x, const int* bid, int body,
+// The penetration of body `body`'s samples into the surface of boundary `other`.
+BodyContact contactAgainst(Backend backend, int n, const Vec4* x, const int* bid, int body, int other,
                            float offset, SurfaceList surfaces, bool flat, float e) {
     return reduce(
         backend, "boundary.contact", n, BodyContact{},
@@ -531,18 +532,12 @@ BodyContact deepestContact(Backend backend, int n, const Vec4* x, const int* bid
             BodyContact c;
             if (bid[i] != body) return c;
             const Vec3 p = xyz(x[i]);
-            float phi = kHuge;
-            int nearest = -1;
-            for (int s = 0; s < surfaces.count; ++s) {
-                if (s == body) continue;
-                const float d = surfaces.items[s].signedDistance(p);
-                if (d < phi) phi = d, nearest = s;
-            }
+            const float phi = surfaces.items[other].signedDistance(p);
             // The samples lie `offset` inside the body: its surface reaches the other's at phi = offset.
-            if (nearest < 0 || !(phi < offset)) return c;
+            if (!(phi < offset)) return c;
             c.depth = c.weight = offset - phi;
             c.point = p * c.depth;
-            c.normal = surfaces.items[nearest].unitNormal(p, e, flat) * c.depth;
+            c.normal = surfaces.items[other].unitNormal(p, e, flat) * c.depth;
             return c;
         },
         SPH_LAMBDA(BodyContact a, BodyContact b) {
@@ -551,40 +546,76 @@ BodyContact deepestContact(Backend backend, int n, const Vec4* x, const int* bid
         });
 }
 
+// The inverse of a body's effective mass along n at the point r from its centre of mass,
+// 1/m + n . (I^-1 (r x n)) x r (0 for a boundary that is not dynamic).
+float BoundarySet::inverseMassAlong(int b, Vec3 r, Vec3 n) const {
+    if (!m_isDynamic[b]) return 0.f;
+    const BodyInertia& in = m_inertia.at(b);
+    double I[3][3];
+    worldInertia(in, m_state[b].orientation, I);
+    Vec3 lin = n / in.mass;  // the translation a unit impulse gives, with locked axes removed
+    for (int a = 0; a < 3; ++a)
+        if (in.lockTranslation[a]) comp(lin, a) = 0.f;
+    Vec3 w = solve3(I, cross(r, n), in.lockRotation);
+    for (int a = 0; a < 3; ++a)
+        if (in.lockRotation[a]) comp(w, a) = 0.f;
+    return dot(n, lin + cross(w, r));
+}
+
 void BoundarySet::resolveContacts() {
     if (m_dynamic.empty()) return;
-    bool moved = false;
-    for (int b : m_dynamic) {
-        BodyContact c = deepestContact(m_backend, m_n, m_x.data(), m_boundaryId.data(), b, m_offset,
-                                       surfaces(), m_dimension == 2, 1e-3f * m_offset + 1e-5f);
-        if (!(c.depth > 0.f) || !(c.weight > 0.f) || !(length2(c.normal) > 0.f)) continue;
-        c.point = c.point / c.weight;
-        c.normal = c.normal / length(c.normal);
-        const BodyInertia& in = m_inertia.at(b);
-        BodyState& st = m_state[b];
-        Vec3 shift = c.normal * c.depth;
-        for (int a = 0; a < 3; ++a)
-            if (in.lockTranslation[a]) comp(shift, a) = 0.f;
-        st.position += shift;
-        // The point's normal velocity: an approaching one is reversed with the restitution,
-        // j = -(1 + e) v_n / (1/m + n . (I^-1 (r x n)) x r).
-        const Vec3 r = c.point - st.position;
-        const Vec3 vp = st.velocity + cross(st.angularVelocity, r);
-        const float vn = dot(vp, c.normal);
-        if (vn < 0.f) {
-            double I[3][3];
-            worldInertia(in, st.orientation, I);
-            const Vec3 rn = cross(r, c.normal);
-            const float k = 1.f / in.mass + dot(c.normal, cross(solve3(I, rn, in.lockRotation), r));
-            const float j = -(1.f + in.restitution) * vn / k;
-            applyImpulse(b, c.normal * j, cross(r, c.normal * j));
+    const float e = 1e-3f * m_offset + 1e-5f;
+    const bool flat = m_dimension == 2;
+    // One contact per pair (body b, boundary s): against a fixed or moving wall, and once per pair
+    // of dynamic bodies (from the lower index), measured both ways (each body's samples in the
+    // other's surface) and resolved from the deeper one with equal and opposite impulses.
+    for (int b : m_dynamic)
+        for (int s = 0; s < static_cast<int>(m_state.size()); ++s) {
+            if (s == b || (m_isDynamic[s] && s < b)) continue;
+            BodyContact c = contactAgainst(m_backend, m_n, m_x.data(), m_boundaryId.data(), b, s,
+                                           m_offset, surfaces(), flat, e);
+            float sign = 1.f;  // c.normal pushes b away from s
+            if (m_isDynamic[s]) {
+                const BodyContact r = contactAgainst(m_backend, m_n, m_x.data(), m_boundaryId.data(), s, b,
+                                                     m_offset, surfaces(), flat, e);
+                if (r.depth > c.depth) c = r, sign = -1.f;
+            }
+            if (!(c.depth > 0.f) || !(c.weight > 0.f) || !(length2(c.normal) > 0.f)) continue;
+            const Vec3 point = c.point / c.weight;
+            const Vec3 n = c.normal * (sign / length(c.normal));
+            // Positions: the overlap removed in proportion to the inverse masses (all of it by b
+            // against a wall that is not dynamic).
+            const float mb = 1.f / m_inertia.at(b).mass;
+            const float ms = m_isDynamic[s] ? 1.f / m_inertia.at(s).mass : 0.f;
+            auto shift = [&](int k, Vec3 d) {
+                const BodyInertia& in = m_inertia.at(k);
+                for (int a = 0; a < 3; ++a)
+                    if (in.lockTranslation[a]) comp(d, a) = 0.f;
+                m_state[k].position += d;
+            };
+            shift(b, n * (c.depth * mb / (mb + ms)));
+            if (m_isDynamic[s]) shift(s, n * (-c.depth * ms / (mb + ms)));
+            const Vec3 rb = point - m_state[b].position, rs = point - m_state[s].position;
+            const float wb = inverseMassAlong(b, rb, n), ws = inverseMassAlong(s, rs, n);
+            // Velocities: an approaching relative normal velocity at the point is reversed with the
+            // restitution (the lower of a pair's), j = -(1 + e) v_n / (w_b + w_s); a wall that is
+            // not dynamic moves with its own (prescribed) velocity there.
+            const BodyState& B = m_state[b];
+            const BodyState& S = m_state[s];
+            const Vec3 vb = B.velocity + cross(B.angularVelocity, rb);
+            const Vec3 vs = S.velocity + cross(S.angularVelocity, rs);
+            const float vn = dot(vb - vs, n);
+            if (vn < 0.f && wb + ws > 0.f) {
+                const float restitution = m_isDynamic[s]
+                                              ? std::min(m_inertia.at(b).restitution, m_inertia.at(s).restitution)
+                                              : m_inertia.at(b).restitution;
+                const float j = -(1.f + restitution) * vn / (wb + ws);
+                applyImpulse(b, n * j, cross(rb, n * j));
+                if (m_isDynamic[s]) applyImpulse(s, n * -j, cross(rs, n * -j));
+            }
+            uploadMotion();  // the next pair measures against the moved surfaces
+            placeSamples();
         }
-        moved = true;
-    }
-    if (moved) {
-        uploadMotion();
-        placeSamples();
-    }
 }
 
 BoundaryView BoundarySet::view() const {

@@ -121,9 +121,11 @@ public:
     void updateBodyVelocity(int boundary, const BodyLoad& load, Vec3 gravity, float dt, float damp);
     // An impulse J at the world point p (contact, the restriction's momentum exchange).
     void applyImpulse(int boundary, Vec3 impulse, Vec3 angularImpulse);
-    // Body-tank and body-body contact after advance(): the deepest sample of each dynamic body
-    // closer than the sample offset to another boundary's surface is pushed back to it, and the
-    // approaching normal velocity of that point reversed with the body's restitution.
+    // Body-tank and body-body contact after advance(), per pair (a dynamic body and another
+    // boundary): the body's samples closer than the sample offset to the other's surface are
+    // pushed back to it (a pair of dynamic bodies shares the correction by inverse mass), and the
+    // approaching relative normal velocity at their depth-weighted centre is reversed with the
+    // restitution by equal and opposite impulses (docs/bodies.md, "Contact").
     void resolveContacts();
     bool moving() const { return m_moving; }
 
@@ -131,6 +133,7 @@ private:
     void uploadMotion();    // m_state -> the surfaces' and the samples' transforms
     void placeSamples();    // x = R (x_ref - pivot_ref) + pivot, then the sort
     RigidMotion motionOf(int boundary) const;
+    float inverseMassAlong(int boundary, Vec3 r, Vec3 n) const;
 
     int m_n = 0;
     float m_offset = 0;

@@ -529,3 +529,65 @@ TEST_P(EveryMethod, BodyAndFluidAngularMomentumBalanceOverAnOffCentreImpact) {
         EXPECT_LT(worst, 1e-3 * std::fabs(L0));
     }
 }
+
+namespace {
+
+// No gravity: free square A (10 cm, density 1000) at 1 m/s towards square B at rest 5 cm ahead,
+// centre to centre on one line; the fluid is a small block far away (a scene needs one). Returns
+// both bodies' velocities along x and the smallest gap between them over `steps` steps.
+struct TwoBodies {
+    float vA = 0, vB = 0, minGap = 1e9f, momentum0 = 0, momentum = 0;
+};
+TwoBodies collideTwoBodies(float restitution) {
+    SceneDesc s;
+    s.name = "two_bodies";
+    s.dimension = 2;
+    s.fluid.spacing = 0.01f;
+    s.fluid.gravity = Vec3{};
+    s.fluid.referenceHeight = 0.1f;
+    s.solver.soundSpeed = 20.f;
+    s.time.step = TimeStep::Fixed;
+    s.time.dt = 5e-4f;
+    s.boundary.method = BoundaryMethod::Akinci2012;
+    s.fluidBlocks.push_back(test::boxBlock(Box{Vec3{1.2f, 0.f, 0.4f}, Vec3{1.25f, 0.f, 0.45f}}, Vec3{}));
+    const std::vector<std::string> all{"-x", "+x", "-z", "+z"};
+    BoundaryDesc a = test::boxWall("a", Box{Vec3{0.f, 0.f, 0.f}, Vec3{0.1f, 0.f, 0.1f}}, all, Orientation::Outside);
+    BoundaryDesc b = test::boxWall("b", Box{Vec3{0.15f, 0.f, 0.f}, Vec3{0.25f, 0.f, 0.1f}}, all, Orientation::Outside);
+    for (BoundaryDesc* d : {&a, &b}) {
+        d->dynamic = true;
+        d->density = 1000.f;
+        d->restitution = restitution;
+    }
+    a.velocity = Vec3{1.f, 0.f, 0.f};
+    s.boundaries = {a, b};
+    s.domain = Box{Vec3{-0.5f, 0.f, -0.5f}, Vec3{1.5f, 0.f, 0.6f}};
+    Simulation sim(s, Backend::Cpu);
+    TwoBodies r;
+    const float mA = sim.bodyInertia(0).mass, mB = sim.bodyInertia(1).mass;
+    r.momentum0 = mA * sim.bodyState(0).velocity.x + mB * sim.bodyState(1).velocity.x;
+    for (int k = 0; k < 300; ++k) {  // 0.15 s: contact at about 0.05 s
+        sim.step();
+        r.minGap = std::min(r.minGap, sim.bodyState(1).position.x - sim.bodyState(0).position.x - 0.1f);
+    }
+    r.vA = sim.bodyState(0).velocity.x;
+    r.vB = sim.bodyState(1).velocity.x;
+    r.momentum = mA * r.vA + mB * r.vB;
+    return r;
+}
+
+}  // namespace
+
+TEST(Bodies, BodyBodyContactExchangesMomentumWithTheRestitution) {
+    // Equal squares, head on: an elastic contact (e = 1) hands A's velocity to B, a plastic one
+    // (e = 0) leaves both at half of it; the momentum of the pair is kept either way, and the
+    // squares never overlap by more than a fifth of a spacing.
+    for (const float e : {1.f, 0.f}) {
+        const TwoBodies r = collideTwoBodies(e);
+        std::printf("  e = %.0f: vA %.4f vB %.4f m/s, momentum %.5f of %.5f, smallest gap %.4f spacings\n", e,
+                    r.vA, r.vB, r.momentum, r.momentum0, r.minGap / 0.01f);
+        EXPECT_NEAR(r.momentum, r.momentum0, 1e-3 * r.momentum0);
+        EXPECT_NEAR(r.vA, e == 1.f ? 0.f : 0.5f, 0.05f);
+        EXPECT_NEAR(r.vB, e == 1.f ? 1.f : 0.5f, 0.05f);
+        EXPECT_GT(r.minGap, -0.2f * 0.01f);
+    }
+}
