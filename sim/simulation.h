@@ -55,6 +55,7 @@ struct SimState {
     // step may read them (docs/method.md, Perea-Cordero consumers).
     std::vector<float> pWall, rhoWall;
     float dtScale = 1.f;  // step rejection: the fraction of chooseDt() the next step starts from
+    float cflScale = 1.f;  // time.target_iterations: the factor of the CFL limit
     // The rigid state of every boundary (BoundarySet::bodyStates); empty in older snapshots.
     std::vector<BodyState> bodies;
 };
@@ -145,6 +146,7 @@ private:
     long m_step = 0;
     float m_speedMax = 0;  // of the current velocities (CFL step)
     float m_dtScale = 1;   // step rejection: the step is chooseDt() * m_dtScale
+    float m_cflScale = 1;  // time.target_iterations: the factor of the CFL limit chooseDt() takes
     long long m_pairCount = 0;
     PassTimer m_timer;
     // Dynamic bodies: the wall terms' reaction of the accepted solve, and the last step's total.
