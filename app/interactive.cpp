@@ -45,6 +45,7 @@ SimulationThread::SimulationThread(const InteractiveOptions& options, bool playi
     m_sim = std::make_unique<Simulation>(m_scene, m_backend);
     m_field = m_scene.output.color;
     m_boundary = std::make_shared<BoundarySamples>(boundarySamples(*m_sim));
+    m_walls = std::make_shared<std::vector<BoundaryTriangles>>(boundaryWalls(m_sim->scene()));
     findHand();
     m_staging.setBackend(m_backend);
     m_playing = playing;
@@ -126,6 +127,7 @@ void SimulationThread::rebuild(const SceneDesc& scene, bool carryState) {
     ++m_generation;
     findHand();
     m_boundary = std::make_shared<BoundarySamples>(boundarySamples(*m_sim));
+    m_walls = std::make_shared<std::vector<BoundaryTriangles>>(boundaryWalls(m_sim->scene()));
     std::lock_guard<std::mutex> lock(m_mutex);
     if (!carryState || !note.empty()) {
         m_status.densityErrorMax.clear();
@@ -165,6 +167,8 @@ void SimulationThread::publish() {
         m_boundaryMoved = false;
     }
     f.boundary = m_boundary;
+    f.walls = m_walls;
+    f.poses = boundaryPoses(*m_sim);
     if (m_hand >= 0) {
         const std::vector<Surface> surfaces = m_sim->hostSurfaces();
         f.hasHand = true;
@@ -336,6 +340,7 @@ void InteractiveFrontEnd::resize(int width, int height) {
     stopRecording();  // a video has one size
     m_renderer = std::make_unique<render::Renderer>(width, height);
     m_boundaryGeneration = 0;
+    m_wallsShown = nullptr;
 }
 
 std::string InteractiveFrontEnd::nextName(const std::string& stem, const std::string& ext) {
@@ -424,13 +429,20 @@ void InteractiveFrontEnd::frame(double seconds) {
     const bool fresh = m_frame.sequence != before;
     if (m_frame.boundary &&
         (m_frame.generation != m_boundaryGeneration || m_frame.boundary.get() != m_boundaryShown)) {
-        m_renderer->setBoundary(m_frame.boundary->x, m_frame.boundary->normal, m_frame.boundary->radius);
+        m_renderer->setBoundary(m_frame.boundary->x, m_frame.boundary->normal, m_frame.boundary->boundaryId,
+                                m_frame.boundary->radius);
         m_boundaryGeneration = m_frame.generation;
         m_boundaryShown = m_frame.boundary.get();  // a moving hand: new samples
     }
+    if (m_frame.walls && m_frame.walls.get() != m_wallsShown) {  // a new simulation: its triangles
+        m_renderer->setWalls(*m_frame.walls);
+        m_wallsShown = m_frame.walls.get();
+    }
+    m_renderer->setWallPoses(m_frame.poses);  // every frame: where the boundaries are now
     if (m_viewFromScene && m_frame.generation > m_viewAfter) {
         // A scene loaded (or the first): its camera, colour field and the field's range.
         m_view.camera = m_frame.scene.camera;
+        m_view.render = m_frame.scene.render;
         m_view.field = m_frame.field;
         m_view.rangeMin = m_frame.defaultRange.lo;
         m_view.rangeMax = m_frame.defaultRange.hi;
@@ -456,6 +468,7 @@ void InteractiveFrontEnd::frame(double seconds) {
     style.rangeMax = m_view.rangeMax;
     style.barTitle =
         std::string(enumName(m_frame.field)) + " [" + render::colorFieldUnit(m_frame.field) + "]";
+    applySceneLook(style, m_frame.scene, m_view.render);
     m_renderer->draw(camera, style);
     if (m_screenshot || (m_recording && fresh)) {
         const render::Image img = m_renderer->readColor();  // the picture, without the panel

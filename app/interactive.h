@@ -53,6 +53,8 @@ struct SimFrame {
     float radius = 0;
     ColorField field = ColorField::Velocity;
     std::shared_ptr<const BoundarySamples> boundary;  // new with each generation
+    std::shared_ptr<const std::vector<BoundaryTriangles>> walls;  // new with each generation
+    std::vector<RigidMotion> poses;  // every boundary's transform in this frame
     SceneDesc scene;
     double time = 0;
     long step = 0;
@@ -121,6 +123,7 @@ private:
     ColorField m_field;
     uint64_t m_generation = 1;
     std::shared_ptr<const BoundarySamples> m_boundary;
+    std::shared_ptr<const std::vector<BoundaryTriangles>> m_walls;
     Buffer<Vec4> m_staging;  // packFluid's output on the simulation's backend
     int m_hand = -1;         // the index of the boundary named "hand", or -1
     Vec3 m_handVelocity;
@@ -173,6 +176,7 @@ private:
     SimFrame m_frame;
     uint64_t m_boundaryGeneration = 0;
     const BoundarySamples* m_boundaryShown = nullptr;
+    const std::vector<BoundaryTriangles>* m_wallsShown = nullptr;
     render::ViewSettings m_view;
     // The camera and colours follow a newly loaded scene: the first frame of a generation
     // after m_viewAfter.

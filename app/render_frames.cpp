@@ -106,6 +106,7 @@ void FrameDrawer::loaded(const Simulation& sim) { m_unevaluatedStep = sim.stepIn
 
 void FrameDrawer::attach(Simulation& sim) {
     uploadBoundary(m_renderer, sim);
+    applySceneLook(m_style, sim.scene(), sim.scene().render);
     const ColorField field =
         m_options.color ? render::parseColorField(*m_options.color) : m_scene.output.color;
     // Text and the colour bar scale with the framebuffer's height: supersampling keeps the layout
@@ -135,7 +136,7 @@ void FrameDrawer::attach(Simulation& sim) {
 }
 
 render::Image FrameDrawer::draw(Simulation& sim, int fps, const CameraDesc& pose) {
-    if (sim.boundariesMove()) uploadBoundary(m_renderer, sim);  // moving and dynamic boundaries
+    updateBoundary(m_renderer, sim, m_style);  // moving and dynamic boundaries where they are now
     const render::Camera camera = render::Camera::orbit(pose, float(m_width) / m_height);
     FluidView fluid = sim.fluidView();
     const bool needsEvaluation = m_style.field == ColorField::Pressure ||

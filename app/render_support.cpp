@@ -35,12 +35,53 @@ BoundarySamples boundarySamples(Simulation& sim) {
         const float len = length(g);
         n[i] = len > 0 ? g / len : Vec3{};
     }
-    return {std::move(x), std::move(n), 0.5f * sim.derived().boundarySpacing};
+    return {std::move(x), std::move(n), std::move(id), 0.5f * sim.derived().boundarySpacing};
+}
+
+std::vector<BoundaryTriangles> boundaryWalls(const SceneDesc& scene) {
+    std::vector<BoundaryTriangles> walls;
+    for (size_t b = 0; b < scene.boundaries.size(); ++b) walls.push_back(boundaryTriangles(scene, int(b)));
+    return walls;
+}
+
+std::vector<RigidMotion> boundaryPoses(const Simulation& sim) {
+    std::vector<RigidMotion> poses;
+    for (const Surface& s : sim.hostSurfaces()) poses.push_back(s.motion);  // one per boundary
+    return poses;
 }
 
 void uploadBoundary(render::Renderer& r, Simulation& sim) {
     const BoundarySamples b = boundarySamples(sim);
-    r.setBoundary(b.x, b.normal, b.radius);
+    r.setBoundary(b.x, b.normal, b.boundaryId, b.radius);
+    r.setWalls(boundaryWalls(sim.scene()));
+    r.setWallPoses(boundaryPoses(sim));
+}
+
+void updateBoundary(render::Renderer& r, Simulation& sim, const render::FrameStyle& style) {
+    if (!sim.boundariesMove()) return;
+    r.setWallPoses(boundaryPoses(sim));
+    const size_t n = sim.scene().boundaries.size();
+    bool samples = style.boundaries.size() < n;  // the rest are drawn as samples
+    for (const render::BoundaryLook& l : style.boundaries)
+        samples = samples || l.draw == BoundaryDraw::Samples || l.draw == BoundaryDraw::Auto;
+    if (samples) {
+        const BoundarySamples b = boundarySamples(sim);
+        r.setBoundary(b.x, b.normal, b.boundaryId, b.radius);
+    }
+}
+
+void applySceneLook(render::FrameStyle& style, const SceneDesc& scene, const RenderDesc& look) {
+    style.boundaries.clear();
+    for (const BoundaryDesc& b : scene.boundaries) {
+        render::BoundaryLook l;
+        l.draw = drawStyleOf(look, b);
+        l.color = b.color.value_or(look.wallColor);
+        l.ownColor = b.color.has_value();
+        style.boundaries.push_back(l);
+    }
+    style.background = look.background;
+    style.lightDirection = look.lightDirection;
+    style.glassOpacity = look.glassOpacity;
 }
 
 // Fixed over the animation (colours compare between frames), from the scene: hydrostatic scales.

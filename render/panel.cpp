@@ -440,9 +440,10 @@ void Panel::layout(const PanelStatus& s, ViewSettings& view, PanelActions& actio
 }
 
 void Panel::parameters(ViewSettings& view, PanelActions& actions) {
-    // The View entries (camera, colour field) edit a copy that carries the view's values.
+    // The View entries (camera, look, colour field) edit a copy that carries the view's values.
     SceneDesc viewScene = m_edit;
     viewScene.camera = view.camera;
+    viewScene.render = view.render;
     viewScene.output.color = view.field;
     std::string group;
     bool open = false;
@@ -502,6 +503,7 @@ void Panel::parameters(ViewSettings& view, PanelActions& actions) {
     }
     ImGui::PopItemWidth();
     view.camera = viewScene.camera;
+    view.render = viewScene.render;
     view.field = viewScene.output.color;
 }
 

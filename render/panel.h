@@ -87,6 +87,7 @@ struct PanelStatus {
 // What the picture shows (the panel's View entries and the mouse gestures edit it).
 struct ViewSettings {
     CameraDesc camera;
+    RenderDesc render;  // the look (render.* of the parameter table)
     ColorField field = ColorField::Velocity;
     float rangeMin = 0, rangeMax = 1;
     bool dragHand = false;  // Hand mode: the left drag moves the hand instead of the camera

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <cstddef>
 
 #include "render/colormap.h"
 #include "render/gl.h"
@@ -69,8 +70,35 @@ void setColormap(const ShaderProgram& p) {
     glUniform3fv(p.uniform("uColormap"), kColormapSize, table);
 }
 
-constexpr float kBackground[3] = {0.11f, 0.12f, 0.14f};
 constexpr float kBoundaryGrey[3] = {0.62f, 0.62f, 0.64f};
+
+struct WallVertex {
+    float position[3], normal[3], color[4];
+};
+
+// x = R(q) (x_ref - pivot_ref) + pivot as a column-major matrix (rigid_motion.h).
+Mat4 poseMatrix(const RigidMotion& m) {
+    Mat4 a = Mat4::identity();
+    if (!m.moved) return a;
+    const Vec3 axes[3] = {quatRotate(m.q, Vec3{1.f, 0.f, 0.f}), quatRotate(m.q, Vec3{0.f, 1.f, 0.f}),
+                          quatRotate(m.q, Vec3{0.f, 0.f, 1.f})};
+    for (int c = 0; c < 3; ++c) {
+        a.at(0, c) = axes[c].x;
+        a.at(1, c) = axes[c].y;
+        a.at(2, c) = axes[c].z;
+    }
+    const Vec3 t = m.pivot - quatRotate(m.q, m.pivotRef);
+    a.at(0, 3) = t.x;
+    a.at(1, 3) = t.y;
+    a.at(2, 3) = t.z;
+    return a;
+}
+
+BoundaryLook lookOf(const FrameStyle& style, size_t b) {
+    BoundaryLook l = b < style.boundaries.size() ? style.boundaries[b] : BoundaryLook{};
+    if (l.draw == BoundaryDraw::Auto) l.draw = BoundaryDraw::Samples;
+    return l;
+}
 
 }  // namespace
 
@@ -128,6 +156,7 @@ Renderer::Renderer(int width, int height) : m_width(width), m_height(height) {
 
     m_impostor = std::make_unique<ShaderProgram>("impostor.vert", "impostor.frag");
     m_screen = std::make_unique<ShaderProgram>("screen.vert", "screen.frag");
+    m_wall = std::make_unique<ShaderProgram>("wall.vert", "wall.frag");
 
     glGenVertexArrays(1, &m_fluidVao);
     glGenBuffers(1, &m_fluidVbo);
@@ -146,6 +175,21 @@ Renderer::Renderer(int width, int height) : m_width(width), m_height(height) {
         glVertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, 2 * sizeof(Vec4),
                               reinterpret_cast<void*>(a * sizeof(Vec4)));
         glVertexAttribDivisor(a, 1);
+    }
+
+    glGenVertexArrays(1, &m_wallVao);
+    glGenBuffers(1, &m_wallVbo);
+    glGenBuffers(1, &m_wallEbo);
+    glBindVertexArray(m_wallVao);
+    glBindBuffer(GL_ARRAY_BUFFER, m_wallVbo);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m_wallEbo);  // part of the VAO's state
+    const int sizes[3] = {3, 3, 4};
+    const size_t offsets[3] = {offsetof(WallVertex, position), offsetof(WallVertex, normal),
+                               offsetof(WallVertex, color)};
+    for (int a = 0; a < 3; ++a) {
+        glEnableVertexAttribArray(a);
+        glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, sizeof(WallVertex),
+                              reinterpret_cast<void*>(offsets[a]));
     }
 
     glGenVertexArrays(1, &m_screenVao);
@@ -171,28 +215,64 @@ Renderer::~Renderer() {
     }
     if (m_emptyVao) glDeleteVertexArrays(1, &m_emptyVao);
     glDeleteQueries(1, &m_query);
-    const GLuint buffers[] = {m_fluidVbo, m_boundaryVbo, m_screenVbo};
-    glDeleteBuffers(3, buffers);
-    const GLuint arrays[] = {m_fluidVao, m_boundaryVao, m_screenVao};
-    glDeleteVertexArrays(3, arrays);
+    const GLuint buffers[] = {m_fluidVbo, m_boundaryVbo, m_screenVbo, m_wallVbo, m_wallEbo};
+    glDeleteBuffers(5, buffers);
+    const GLuint arrays[] = {m_fluidVao, m_boundaryVao, m_screenVao, m_wallVao};
+    glDeleteVertexArrays(4, arrays);
     glDeleteFramebuffers(1, &m_fbo);
     const GLuint textures[] = {m_color, m_depth};
     glDeleteTextures(2, textures);
 }
 
 void Renderer::setBoundary(const std::vector<Vec4>& positions, const std::vector<Vec3>& normals,
-                           float radius) {
+                           const std::vector<int>& boundaryIds, float radius) {
     std::vector<Vec4> interleaved;
     interleaved.reserve(2 * positions.size());
+    m_boundaryIds = 0;
     for (size_t i = 0; i < positions.size(); ++i) {
+        // w = 1 + the boundary id (exact in a float): the shader draws the boundaries drawn as samples.
+        const int id = i < boundaryIds.size() ? boundaryIds[i] : 0;
+        m_boundaryIds = std::max(m_boundaryIds, id + 1);
         interleaved.push_back(positions[i]);
-        interleaved.push_back(i < normals.size() ? toVec4(normals[i], 1.f) : Vec4{});
+        interleaved.push_back(toVec4(i < normals.size() ? normals[i] : Vec3{}, 1.f + float(id)));
     }
     glBindBuffer(GL_ARRAY_BUFFER, m_boundaryVbo);
     glBufferData(GL_ARRAY_BUFFER, interleaved.size() * sizeof(Vec4), interleaved.data(), GL_STATIC_DRAW);
     m_boundaryCount = int(positions.size());
     m_boundaryRadius = radius;
     glCheck("boundary upload");
+}
+
+void Renderer::setWalls(const std::vector<BoundaryTriangles>& walls) {
+    std::vector<WallVertex> vertices;
+    std::vector<uint32_t> indices;
+    m_walls.assign(walls.size(), Wall{});
+    for (size_t b = 0; b < walls.size(); ++b) {
+        const BoundaryTriangles& t = walls[b];
+        const uint32_t base = static_cast<uint32_t>(vertices.size());
+        for (size_t i = 0; i < t.positions.size(); ++i) {
+            const Vec3 p = t.positions[i], n = i < t.normals.size() ? t.normals[i] : Vec3{};
+            const Vec4 c = i < t.colors.size() ? t.colors[i] : Vec4{};
+            vertices.push_back(WallVertex{{p.x, p.y, p.z}, {n.x, n.y, n.z}, {c.x, c.y, c.z, c.w}});
+        }
+        m_walls[b].firstIndex = static_cast<int>(indices.size());
+        m_walls[b].count = static_cast<int>(t.indices.size());
+        m_walls[b].fluidInside = t.fluidInside;
+        m_walls[b].twoSided = t.twoSided;
+        for (uint32_t i : t.indices) indices.push_back(base + i);  // one buffer: offsets baked in
+    }
+    glBindVertexArray(0);
+    glBindBuffer(GL_ARRAY_BUFFER, m_wallVbo);
+    glBufferData(GL_ARRAY_BUFFER, vertices.size() * sizeof(WallVertex), vertices.data(), GL_STATIC_DRAW);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m_wallEbo);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, indices.size() * sizeof(uint32_t), indices.data(), GL_STATIC_DRAW);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+    m_wallPoses.assign(walls.size(), Mat4::identity());
+    glCheck("wall upload");
+}
+
+void Renderer::setWallPoses(const std::vector<RigidMotion>& poses) {
+    for (size_t b = 0; b < poses.size() && b < m_wallPoses.size(); ++b) m_wallPoses[b] = poseMatrix(poses[b]);
 }
 
 void Renderer::ensureFluidCapacity(int n) {
@@ -310,6 +390,7 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
                 style.rangeMax > style.rangeMin ? style.rangeMax : style.rangeMin + 1.f);
     glUniform1f(p.uniform("uAmbient"), 0.3f);
     glUniform1i(p.uniform("uOutput"), output);
+    setLight(p, camera, style);
     if (!boundary && m_fluidCount > 0) {
         glUniform1f(p.uniform("uRadius"), m_fluidRadius);
         glUniform1i(p.uniform("uUniformColor"), style.uniformFluid ? 1 : 0);
@@ -318,7 +399,17 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
         glVertexAttrib4f(1, 0.f, 0.f, 0.f, 0.f);  // no normal: never culled
         glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_fluidCount);
     }
-    if (boundary && m_boundaryCount > 0) {
+    // The boundaries drawn as samples (the others are walls or hidden).
+    GLuint mask[8];
+    bool anySamples = false;
+    for (int b = 0; b < 256; ++b) {
+        const bool on = lookOf(style, size_t(b)).draw == BoundaryDraw::Samples;
+        if (b % 32 == 0) mask[b / 32] = 0;
+        mask[b / 32] |= GLuint(on) << (b % 32);
+        anySamples = anySamples || (on && b < m_boundaryIds);
+    }
+    if (boundary && m_boundaryCount > 0 && anySamples) {
+        glUniform1uiv(p.uniform("uSampleMask"), 8, mask);
         glUniform1f(p.uniform("uRadius"), m_boundaryRadius);
         glUniform1i(p.uniform("uUniformColor"), 1);
         glUniform3f(p.uniform("uColor"), kBoundaryGrey[0], kBoundaryGrey[1], kBoundaryGrey[2]);
@@ -328,13 +419,73 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
     glBindVertexArray(0);
 }
 
+// The key light in view space: the scene's world direction turned by the view, or the headlight.
+void Renderer::setLight(const ShaderProgram& p, const Camera& camera, const FrameStyle& style) const {
+    Vec3 l = makeVec3(-0.4f, 0.6f, 1.f);
+    if (style.lightDirection && length2(*style.lightDirection) > 0.f)
+        l = xyz(camera.view() * toVec4(*style.lightDirection, 0.f));
+    l = l / length(l);
+    glUniform3f(p.uniform("uLight"), l.x, l.y, l.z);
+}
+
+// Opaque walls (glass = false): only the side of each wall that the fluid sees, where it faces the
+// eye (a container's back faces, an obstacle's front faces; both sides of an open sheet and of a
+// 2-D wall), so a closed tank's near walls never hide the fluid. Glass: every wall of the glass
+// boundaries blended over what is drawn, without writing depth, the far sides (back faces) first
+// and then the near sides, which for a convex tank or body is back to front.
+void Renderer::drawWalls(const Camera& camera, const FrameStyle& style, bool glass) {
+    bool any = false;
+    for (size_t b = 0; b < m_walls.size(); ++b)
+        any = any || (m_walls[b].count > 0 &&
+                      lookOf(style, b).draw == (glass ? BoundaryDraw::Glass : BoundaryDraw::Triangles));
+    if (!any) return;
+    const Mat4 view = camera.view(), proj = camera.projection();
+    const ShaderProgram& p = *m_wall;
+    glUseProgram(p.id());
+    glUniformMatrix4fv(p.uniform("uView"), 1, GL_FALSE, view.m.data());
+    glUniformMatrix4fv(p.uniform("uProj"), 1, GL_FALSE, proj.m.data());
+    glUniform1f(p.uniform("uAmbient"), 0.35f);
+    glUniform1i(p.uniform("uGlass"), glass ? 1 : 0);
+    glUniform1f(p.uniform("uOpacity"), style.glassOpacity);
+    setLight(p, camera, style);
+    glBindVertexArray(m_wallVao);
+    glEnable(GL_DEPTH_TEST);
+    if (glass) {
+        glEnable(GL_BLEND);
+        glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+        glDepthMask(GL_FALSE);
+    }
+    for (int pass = 0; pass < (glass ? 2 : 1); ++pass)
+        for (size_t b = 0; b < m_walls.size(); ++b) {
+            const Wall& w = m_walls[b];
+            const BoundaryLook look = lookOf(style, b);
+            if (w.count == 0 || look.draw != (glass ? BoundaryDraw::Glass : BoundaryDraw::Triangles)) continue;
+            if (w.twoSided) {
+                if (pass == 1) continue;  // both sides at once
+                glDisable(GL_CULL_FACE);
+            } else {
+                glEnable(GL_CULL_FACE);
+                glCullFace(glass ? (pass == 0 ? GL_FRONT : GL_BACK) : (w.fluidInside ? GL_FRONT : GL_BACK));
+            }
+            glUniformMatrix4fv(p.uniform("uModel"), 1, GL_FALSE, m_wallPoses[b].m.data());
+            glUniform3f(p.uniform("uColor"), look.color.x, look.color.y, look.color.z);
+            glUniform1i(p.uniform("uOwnColor"), look.ownColor ? 1 : 0);
+            glDrawElements(GL_TRIANGLES, w.count, GL_UNSIGNED_INT,
+                           reinterpret_cast<void*>(size_t(w.firstIndex) * sizeof(uint32_t)));
+        }
+    glDisable(GL_CULL_FACE);
+    glDisable(GL_BLEND);
+    glDepthMask(GL_TRUE);
+    glBindVertexArray(0);
+}
+
 void Renderer::draw(const Camera& camera, const FrameStyle& style) {
     if (style.surface) {
         drawSurface(camera, style);
         return;
     }
     bindFramebuffer();
-    glClearColor(kBackground[0], kBackground[1], kBackground[2], 1.f);
+    glClearColor(style.background.x, style.background.y, style.background.z, 1.f);
     glClearDepth(1.0);
     glDepthMask(GL_TRUE);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
@@ -346,6 +497,8 @@ void Renderer::draw(const Camera& camera, const FrameStyle& style) {
     drawParticles(camera, style, 0, false);
     glEndQuery(GL_TIME_ELAPSED);
     drawParticles(camera, style, 0, true);
+    drawWalls(camera, style, false);
+    drawWalls(camera, style, true);  // after everything opaque
     drawScreen(camera, style);
     GLuint64 ns = 0;
     glGetQueryObjectui64v(m_query, GL_QUERY_RESULT, &ns);
@@ -372,12 +525,13 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     glDepthMask(GL_TRUE);
     // 1. The scene without the fluid.
     glBindFramebuffer(GL_FRAMEBUFFER, m_scene.fbo);
-    glClearColor(kBackground[0], kBackground[1], kBackground[2], 1.f);
+    glClearColor(style.background.x, style.background.y, style.background.z, 1.f);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glDisable(GL_BLEND);
     drawParticles(camera, style, 0, true);
+    drawWalls(camera, style, false);  // the tank the surface refracts
     // 2. Fluid eye depth (nearest sphere surface per pixel), 0 where there is none.
     glBindFramebuffer(GL_FRAMEBUFFER, m_fluidDepth.fbo);
     glClearColor(0.f, 0.f, 0.f, 0.f);
@@ -426,6 +580,7 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     glUniformMatrix4fv(c.uniform("uProj"), 1, GL_FALSE, proj.m.data());
     glUniform3f(c.uniform("uAbsorption"), 14.0f, 5.0f, 2.5f);
     glUniform1f(c.uniform("uRefraction"), 0.08f);
+    setLight(c, camera, style);
     const unsigned textures[3] = {source, m_thickness.color, m_scene.color};
     const char* names[3] = {"uDepth", "uThickness", "uScene"};
     for (int i = 0; i < 3; ++i) {
@@ -436,6 +591,7 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glActiveTexture(GL_TEXTURE0);
     glBindVertexArray(0);
+    drawWalls(camera, style, true);  // glass over the surface, depth-tested against it
     drawScreen(camera, style);
     GLuint64 ns = 0;
     glGetQueryObjectui64v(m_query, GL_QUERY_RESULT, &ns);

@@ -1,20 +1,31 @@
 // Renderer: draws one frame of particles into an offscreen framebuffer of fixed size and reads it
-// back. Fluid particles are lit sphere impostors coloured by a field, boundary samples grey context
-// (only the walls whose fluid side faces the eye), then a colour bar with labelled values and
-// optional text lines. Reads the simulation only through FluidView (render/particle_pack.h): on the
+// back. Fluid particles are lit sphere impostors coloured by a field; each boundary is drawn as its
+// triangles (opaque walls or glass, placed by its rigid transform) or as its samples (grey
+// impostors), in both cases only the walls whose fluid side faces the eye where opaque; then a
+// colour bar with labelled values and optional text lines. Reads the simulation only through FluidView (render/particle_pack.h): on the
 // CUDA backend the vertex buffer is a CUDA-mapped GL buffer, on the CPU backend it is uploaded.
 // Needs a current GL 4.3 context (render/egl_context.h).
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "render/camera.h"
 #include "render/image.h"
 #include "render/particle_pack.h"
+#include "sim/boundary/boundary_triangles.h"
+#include "sim/boundary/rigid_motion.h"
 
 namespace orilla::render {
+
+// How one boundary is drawn (docs/rendering.md, "Boundaries"). Auto reads as Samples.
+struct BoundaryLook {
+    BoundaryDraw draw = BoundaryDraw::Samples;
+    Vec3 color{0.62f, 0.62f, 0.64f};  // walls (samples stay grey: the method pictures' look)
+    bool ownColor = false;            // the colour wins over a mesh material's
+};
 
 struct FrameStyle {
     ColorField field = ColorField::Velocity;
@@ -24,6 +35,13 @@ struct FrameStyle {
     bool uniformFluid = false;             // the field is unavailable: one colour, barTitle says why
     std::vector<std::string> textLines;    // top left (the plain overlay without ImGui)
     bool surface = false;  // screen-space fluid surface instead of coloured spheres (no field)
+    // Per boundary id; a boundary past the end of the list is drawn as its samples (a bare style
+    // draws the method pictures' look; the scene's look comes from app::sceneLook).
+    std::vector<BoundaryLook> boundaries;
+    float glassOpacity = 0.18f;
+    Vec3 background{0.11f, 0.12f, 0.14f};
+    std::optional<Vec3> lightDirection;  // world, towards the key light; unset: from the upper
+                                         // left behind the eye (view space (-0.4, 0.6, 1))
 };
 
 // Wall time of the parts of the last frame [ms]. impostorMs is GPU time (timer query).
@@ -53,9 +71,14 @@ public:
     int width() const { return m_width; }
     int height() const { return m_height; }
 
-    // Static context: boundary sample positions, their fluid-side unit normals and radius.
+    // Boundary samples: positions, their fluid-side unit normals, boundary ids and radius.
     void setBoundary(const std::vector<Vec4>& positions, const std::vector<Vec3>& normals,
-                     float radius);
+                     const std::vector<int>& boundaryIds, float radius);
+    // Every boundary's triangles in its own frame (index = boundary id), uploaded once; each is
+    // placed by setWallPoses (the identity until then).
+    void setWalls(const std::vector<BoundaryTriangles>& walls);
+    // The boundaries' rigid transforms now (per frame: one 4x4 matrix each, nothing uploaded).
+    void setWallPoses(const std::vector<RigidMotion>& poses);
     // Packs this frame's fluid particles (positions + field) into the vertex buffer: through
     // CUDA-GL interop on the CUDA backend when the GL device is the CUDA device, else a host copy.
     void setFluid(Backend backend, const FluidView& fluid, ColorField field, float restDensity,
@@ -79,6 +102,8 @@ private:
     void drawScreen(const Camera& camera, const FrameStyle& style);
     void drawParticles(const Camera& camera, const FrameStyle& style, int output, bool boundary);
     void drawSurface(const Camera& camera, const FrameStyle& style);
+    void drawWalls(const Camera& camera, const FrameStyle& style, bool glass);
+    void setLight(const class ShaderProgram& p, const Camera& camera, const FrameStyle& style) const;
 
     int m_width, m_height;
     unsigned m_fbo = 0, m_color = 0, m_depth = 0;
@@ -86,7 +111,16 @@ private:
     unsigned m_screenVao = 0, m_screenVbo = 0, m_query = 0;
     int m_fluidCount = 0, m_fluidCapacity = 0, m_boundaryCount = 0;
     float m_fluidRadius = 0, m_boundaryRadius = 0;
-    std::unique_ptr<class ShaderProgram> m_impostor, m_screen, m_smooth, m_composite;
+    int m_boundaryIds = 0;  // 1 + the largest boundary id among the samples
+    std::unique_ptr<class ShaderProgram> m_impostor, m_screen, m_smooth, m_composite, m_wall;
+    // Walls: one vertex and index buffer for all boundaries, a range and a pose per boundary.
+    struct Wall {
+        int firstIndex = 0, count = 0;
+        bool fluidInside = true, twoSided = false;
+    };
+    std::vector<Wall> m_walls;
+    std::vector<Mat4> m_wallPoses;
+    unsigned m_wallVao = 0, m_wallVbo = 0, m_wallEbo = 0;
     // Screen-space surface targets (created on first use): scene without fluid, fluid eye depth,
     // thickness, two smoothing buffers.
     struct Target {

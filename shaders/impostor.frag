@@ -5,6 +5,7 @@
 uniform mat4 uProj;
 uniform float uRadius;
 uniform float uAmbient;
+uniform vec3 uLight;  // unit, view space, towards the key light
 uniform int uOutput;  // 0 shaded colour; surface mode: 1 eye distance along -z, 2 thickness (additive)
 
 in vec3 vViewPos;
@@ -32,8 +33,8 @@ void main() {
         outColor = vec4(2.0 * sqrt(disc), 0.0, 0.0, 1.0);  // chord length through the sphere
         return;
     }
-    // Blinn-Phong with a key light from the upper left behind the eye (view space).
-    vec3 l = normalize(vec3(-0.4, 0.6, 1.0));
+    // Blinn-Phong with the key light (by default from the upper left behind the eye).
+    vec3 l = uLight;
     vec3 h = normalize(l - d);
     float diffuse = max(dot(n, l), 0.0);
     float specular = pow(max(dot(n, h), 0.0), 48.0) * 0.35;

@@ -3,7 +3,7 @@
 // cone there, (D - r) r / sqrt(D^2 - r^2): it covers the silhouette exactly under perspective and
 // every point of the sphere lies behind it (which the fragment shader's depth_greater relies on).
 layout(location = 0) in vec4 aParticle;  // xyz world position, w colour scalar
-layout(location = 1) in vec4 aNormal;    // boundary samples: fluid-side normal, w = 1; fluid: w = 0
+layout(location = 1) in vec4 aNormal;    // boundary samples: fluid-side normal, w = 1 + boundary id; fluid: w = 0
 
 uniform mat4 uView, uProj;
 uniform float uRadius;
@@ -11,6 +11,7 @@ uniform vec2 uRange;       // colour scalar at 0 and 1 of the map
 uniform vec3 uEye;         // world
 uniform int uUniformColor; // 1: draw every particle in uColor (boundary context, no field)
 uniform vec3 uColor;
+uniform uint uSampleMask[8];  // boundary samples: bit b set = boundary b drawn as samples (b < 256)
 
 out vec3 vViewPos;
 flat out vec3 vCentre;
@@ -22,6 +23,10 @@ void main() {
     float d = length(c);
     // Walls between the eye and the fluid are not drawn: only samples whose fluid side faces the eye.
     bool hidden = aNormal.w > 0.5 && dot(aNormal.xyz, uEye - aParticle.xyz) <= 0.0;
+    if (aNormal.w > 0.5) {  // and only the boundaries drawn as samples (the others as walls)
+        int id = min(int(aNormal.w + 0.5) - 1, 255);
+        hidden = hidden || ((uSampleMask[id >> 5] >> uint(id & 31)) & 1u) == 0u;
+    }
     if (d <= uRadius * 1.001 || hidden) {
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);  // outside the clip volume: dropped
         return;

@@ -9,6 +9,7 @@ uniform sampler2D uScene;      // the scene without the fluid
 uniform mat4 uProj;
 uniform vec3 uAbsorption;      // [1/m] per channel
 uniform float uRefraction;     // screen offset per metre of thickness
+uniform vec3 uLight;           // unit, view space, towards the key light
 in vec2 vUv;
 layout(location = 0) out vec4 outColor;
 
@@ -43,7 +44,7 @@ void main() {
     vec3 r = reflect(-v, n);
     vec3 sky = mix(vec3(0.20, 0.22, 0.26), vec3(0.75, 0.85, 0.95), clamp(r.y * 0.5 + 0.5, 0.0, 1.0));
     float fresnel = 0.02 + 0.98 * pow(1.0 - max(dot(n, v), 0.0), 5.0);
-    vec3 l = normalize(vec3(-0.4, 0.6, 1.0));
+    vec3 l = uLight;
     float spec = pow(max(dot(n, normalize(l + v)), 0.0), 40.0);
     outColor = vec4(mix(transmitted, sky, fresnel) + vec3(0.5 * spec), 1.0);
     vec4 clip = uProj * vec4(P, 1.0);

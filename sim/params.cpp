@@ -513,6 +513,20 @@ ParamTable makeSceneTable() {
              "orilla render: orbit_speed x t (simulated time) added to the azimuth, on top of "
              "camera.keyframes (the interactive view keeps the static camera)");
 
+    // The look of a frame (docs/rendering.md, "Boundaries"): the view only.
+    b.group = "Look";
+    b.apply = ParamApply::View;
+    b.choice("render.boundaries", "Boundaries", ACCESS(SceneDesc, render.boundaries),
+             "how boundaries are drawn: triangles (walls; auto), samples (the boundary particles, "
+             "a method picture), glass (transparent walls over the fluid), hidden");
+    b.vec3("render.wall_color", "Wall colour", ACCESS(SceneDesc, render.wallColor), "",
+           "RGB in [0, 1] of walls without a colour of their own (boundaries[i].color, a mesh material)");
+    b.number("render.glass_opacity", "Glass opacity", ACCESS(SceneDesc, render.glassOpacity), 0, 1, "",
+             "opacity of a glass wall seen face on (more at grazing angles)");
+    b.vec3("render.background", "Background", ACCESS(SceneDesc, render.background), "", "RGB in [0, 1]");
+    b.vec3OrAuto("render.light_direction", "Key light", ACCESS(SceneDesc, render.lightDirection), "",
+                 "world direction towards the key light; auto: from the upper left behind the camera");
+
     b.group = "Output";
     b.apply = ParamApply::Hidden;
     b.number("output.snapshot_every", "Snapshot interval", ACCESS(SceneDesc, output.snapshotEvery), 0, kInf,
@@ -610,6 +624,11 @@ ParamTable makeBoundaryTable() {
     b.choice("sides", "Sides", ACCESS(BoundaryDesc, sides),
              "two: an open sheet, sampled with offset 0, penetration = crossing it; auto: two "
              "for an open mesh, one for a closed one");
+    // --- drawing (docs/rendering.md) ---
+    b.choice("draw", "Drawn as", ACCESS(BoundaryDesc, draw),
+             "rendering: triangles, samples, glass or hidden; auto: render.boundaries");
+    b.vec3OrAuto("color", "Colour", ACCESS(BoundaryDesc, color), "",
+                 "rendering: RGB in [0, 1]; auto: the mesh's material colour, else render.wall_color");
     return t;
 }
 

@@ -442,6 +442,20 @@ inline constexpr const char* kBodyAxisNames[6] = {"x", "y", "z", "rx", "ry", "rz
 // BoundaryDesc::faces (a list of names, which stays strings; faceMask reads it).
 inline constexpr const char* kFaceNames[6] = {"-x", "+x", "-y", "+y", "-z", "+z"};
 
+// How the renderer draws a boundary (docs/rendering.md, "Boundaries"): as its triangles (opaque
+// walls), as its samples (the grey impostors of a method picture), as glass (transparent walls
+// over the fluid), or not at all. auto: the scene's render.boundaries (there: triangles).
+enum class BoundaryDraw : int { Auto, Triangles, Samples, Glass, Hidden };
+template <>
+struct EnumNames<BoundaryDraw> {
+    using enum BoundaryDraw;
+    static constexpr EnumName<BoundaryDraw> list[] = {{Auto, "auto"},
+                                                      {Triangles, "triangles"},
+                                                      {Samples, "samples"},
+                                                      {Glass, "glass"},
+                                                      {Hidden, "hidden"}};
+};
+
 struct BoundaryDesc {
     std::string name;
     BoundaryShape type = BoundaryShape::Box;
@@ -464,6 +478,10 @@ struct BoundaryDesc {
     std::string mesh;
     MeshTransform transform;
     MeshSides sides = MeshSides::Auto;
+    // Drawing only (docs/rendering.md): this boundary's style (auto: render.boundaries) and
+    // colour (unset: the mesh's material, else render.wall_color).
+    BoundaryDraw draw = BoundaryDraw::Auto;
+    std::optional<Vec3> color;
 };
 
 // Whether a boundary moves (prescribed or dynamic).
@@ -544,6 +562,22 @@ struct EnumNames<ColorField> {
                                                     {Boundary, "boundary"}};
 };
 
+// The look of a rendered frame (docs/rendering.md, "Boundaries"); `orilla run` does not use it.
+struct RenderDesc {
+    BoundaryDraw boundaries = BoundaryDraw::Auto;  // auto: triangles
+    Vec3 wallColor{0.62f, 0.62f, 0.64f};           // linear RGB in [0, 1]
+    float glassOpacity = 0.18f;                    // glass walls facing the eye
+    Vec3 background{0.11f, 0.12f, 0.14f};
+    std::optional<Vec3> lightDirection;  // world, towards the key light; unset: from the upper
+                                         // left behind the camera (it follows the camera)
+};
+
+// A boundary's style with `auto` resolved: its own, else the scene's, else triangles.
+inline BoundaryDraw drawStyleOf(const RenderDesc& r, const BoundaryDesc& b) {
+    if (b.draw != BoundaryDraw::Auto) return b.draw;
+    return r.boundaries == BoundaryDraw::Auto ? BoundaryDraw::Triangles : r.boundaries;
+}
+
 struct OutputDesc {
     double snapshotEvery = 0.0;  // [s] of simulated time; 0 = only at the end
     double probeInterval = 0.0;  // [s]; 0 = every step
@@ -576,6 +610,7 @@ struct SceneDesc {
     std::vector<ProbeDesc> probes;
     CameraDesc camera;
     std::vector<ViewDesc> views;  // none: the one view of `camera`
+    RenderDesc render;
     OutputDesc output;
     RunLimits limits;
 

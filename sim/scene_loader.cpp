@@ -298,6 +298,18 @@ void validate(SceneDesc& s, const std::string& src) {
             fail(at(ptr + "/half_width"),
                  std::string("a ") + enumName(*p.type) + " needs the half-width of its wall patch (> 0)");
     }
+    // Colours are linear RGB in [0, 1]; a light needs a direction.
+    auto checkColor = [&](Vec3 c, const std::string& ptr) {
+        for (int a = 0; a < 3; ++a)
+            if (!(component(c, a) >= 0.f && component(c, a) <= 1.f))
+                fail(at(ptr + "/" + std::to_string(a)), "a colour component must be in [0, 1]");
+    };
+    checkColor(s.render.wallColor, "/render/wall_color");
+    checkColor(s.render.background, "/render/background");
+    for (size_t i = 0; i < s.boundaries.size(); ++i)
+        if (s.boundaries[i].color) checkColor(*s.boundaries[i].color, "/boundaries/" + std::to_string(i) + "/color");
+    if (s.render.lightDirection && length2(*s.render.lightDirection) == 0.f)
+        fail(at("/render/light_direction"), "a direction of length zero");
     if (s.solver.minIterations > s.solver.maxIterations)
         fail(at("/solver/min_iterations"), "exceeds solver.max_iterations");
     if (s.domain && !boxValid(*s.domain, s.dimension))

@@ -33,6 +33,7 @@ add_executable(orilla_tests
   physics/hand_test.cpp
   physics/bodies_test.cpp
   render/render_test.cpp
+  render/boundary_render_test.cpp
   render/plot_test.cpp
 )
 # assimp: the export tests read the PLY files back with the importer the meshes use.

@@ -39,12 +39,38 @@ Vec3 Transform::apply(Vec3 p) const {
     return p + translation;
 }
 
+Vec3 Transform::applyToNormal(Vec3 n) const {
+    Transform rotation = *this;
+    rotation.scale = Vec3{1.f, 1.f, 1.f};
+    rotation.translation = Vec3{};
+    const Vec3 s{scale.x != 0 ? n.x / scale.x : n.x, scale.y != 0 ? n.y / scale.y : n.y,
+                 scale.z != 0 ? n.z / scale.z : n.z};
+    const Vec3 r = rotation.apply(s);
+    const float len = length(r);
+    return len > 0 ? r / len : Vec3{};
+}
+
 bool Transform::isIdentity() const {
     return scale.x == 1 && scale.y == 1 && scale.z == 1 && rotation.x == 0 && rotation.y == 0 &&
            rotation.z == 0 && translation.x == 0 && translation.y == 0 && translation.z == 0;
 }
 
-TriMesh importMesh(const std::string& path) {
+// The material's diffuse colour, w = 1; none (w = 0) for assimp's stand-in material of a file
+// without materials.
+Vec4 materialColor(const aiScene* scene, const aiMesh* am) {
+    if (am->mMaterialIndex >= scene->mNumMaterials) return Vec4{};
+    const aiMaterial* material = scene->mMaterials[am->mMaterialIndex];
+    aiString name;
+    if (material->Get(AI_MATKEY_NAME, name) == AI_SUCCESS &&
+        std::string(name.C_Str()) == AI_DEFAULT_MATERIAL_NAME)
+        return Vec4{};
+    aiColor3D c;
+    if (material->Get(AI_MATKEY_COLOR_DIFFUSE, c) != AI_SUCCESS) return Vec4{};
+    if (!std::isfinite(c.r) || !std::isfinite(c.g) || !std::isfinite(c.b)) return Vec4{};
+    return Vec4{c.r, c.g, c.b, 1.f};
+}
+
+TriMesh importMesh(const std::string& path, bool attributes) {
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) throw Error(path + ": mesh file not found");
     Assimp::Importer importer;
@@ -76,6 +102,7 @@ TriMesh importMesh(const std::string& path) {
     for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
         const aiMesh* am = scene->mMeshes[i];
         if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+        const Vec4 color = attributes ? materialColor(scene, am) : Vec4{};
         for (unsigned f = 0; f < am->mNumFaces; ++f) {
             const aiFace& face = am->mFaces[f];
             if (face.mNumIndices != 3) continue;
@@ -86,6 +113,17 @@ TriMesh importMesh(const std::string& path) {
                 t[k] = vertexId(am->mVertices[face.mIndices[k]]);
             }
             m.triangles.push_back(t);
+            if (attributes) {
+                std::array<Vec3, 3> n{};
+                if (am->HasNormals())
+                    for (int k = 0; k < 3; ++k) {
+                        const aiVector3D& v = am->mNormals[face.mIndices[k]];
+                        if (std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z))
+                            n[k] = Vec3{v.x, v.y, v.z};
+                    }
+                m.cornerNormals.push_back(n);
+                m.colors.push_back(color);
+            }
         }
     }
     if (m.triangles.empty())
@@ -96,8 +134,12 @@ TriMesh importMesh(const std::string& path) {
 void transformMesh(TriMesh& m, const Transform& t) {
     if (t.isIdentity()) return;
     for (Vec3& v : m.vertices) v = t.apply(v);
-    if (t.scale.x * t.scale.y * t.scale.z < 0)  // a mirror turns the winding inside out
+    for (auto& corners : m.cornerNormals)
+        for (Vec3& n : corners) n = t.applyToNormal(n);
+    if (t.scale.x * t.scale.y * t.scale.z < 0) {  // a mirror turns the winding inside out
         for (auto& tri : m.triangles) std::swap(tri[1], tri[2]);
+        for (auto& corners : m.cornerNormals) std::swap(corners[1], corners[2]);
+    }
 }
 
 namespace {
@@ -130,8 +172,11 @@ MeshReport analyzeMesh(TriMesh& m, const std::string& file) {
     const double diag = length(hi - lo);
     // Degenerate: repeated vertices or an area below 1e-12 of the bounding box's diagonal squared.
     std::vector<std::array<int, 3>> kept;
+    std::vector<std::array<Vec3, 3>> keptNormals;
+    std::vector<Vec4> keptColors;
     kept.reserve(m.triangles.size());
-    for (const auto& t : m.triangles) {
+    for (size_t i = 0; i < m.triangles.size(); ++i) {
+        const auto& t = m.triangles[i];
         const Vec3 a = m.vertices[t[0]], b = m.vertices[t[1]], c = m.vertices[t[2]];
         const double area2 = length(cross(b - a, c - a));
         if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || !(area2 > 1e-12 * diag * diag)) {
@@ -139,8 +184,17 @@ MeshReport analyzeMesh(TriMesh& m, const std::string& file) {
             continue;
         }
         kept.push_back(t);
+        if (i < m.cornerNormals.size()) keptNormals.push_back(m.cornerNormals[i]);
+        if (i < m.colors.size()) keptColors.push_back(m.colors[i]);
     }
     m.triangles.swap(kept);
+    m.cornerNormals.swap(keptNormals);
+    m.colors.swap(keptColors);
+    // Turns triangle t over (its corner normals go with their corners).
+    auto flip = [&m](int t) {
+        std::swap(m.triangles[t][1], m.triangles[t][2]);
+        if (size_t(t) < m.cornerNormals.size()) std::swap(m.cornerNormals[t][1], m.cornerNormals[t][2]);
+    };
     if (m.triangles.empty())
         throw Error(file + ": every triangle of the mesh is degenerate (zero area)");
     if (r.degenerate)
@@ -202,7 +256,7 @@ MeshReport analyzeMesh(TriMesh& m, const std::string& file) {
                 const bool same = walks(u, a, b);
                 if (comp[u] < 0) {
                     if (same) {
-                        std::swap(m.triangles[u][1], m.triangles[u][2]);
+                        flip(u);
                         ++r.flippedTriangles;
                     }
                     comp[u] = c;
@@ -222,7 +276,7 @@ MeshReport analyzeMesh(TriMesh& m, const std::string& file) {
         allClosed = allClosed && closed;
         double v = signedVolume(m, tris);
         if (closed && v < 0) {
-            for (int t : tris) std::swap(m.triangles[t][1], m.triangles[t][2]);
+            for (int t : tris) flip(t);
             r.invertedNormals = true;
             v = -v;
         }

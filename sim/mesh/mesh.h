@@ -20,12 +20,20 @@ struct Transform : MeshTransform {
     Transform() = default;
     Transform(const MeshTransform& t) : MeshTransform(t) {}
     Vec3 apply(Vec3 p) const;
+    // A surface normal under the transform: the inverse transpose of the scale and rotation (no
+    // translation), normalised.
+    Vec3 applyToNormal(Vec3 n) const;
     bool isIdentity() const;
 };
 
 struct TriMesh {
     std::vector<Vec3> vertices;
     std::vector<std::array<int, 3>> triangles;
+    // For drawing only (importMesh with attributes; empty otherwise), per triangle: its corners'
+    // normals from the file (zero where it has none) and its material's diffuse colour (w = 1;
+    // w = 0: none). transformMesh and analyzeMesh keep them with their triangles.
+    std::vector<std::array<Vec3, 3>> cornerNormals;
+    std::vector<Vec4> colors;
 };
 
 // What analyze() found. Errors throw; these are the warnings and the numbers mesh-info prints.
@@ -45,7 +53,9 @@ struct MeshReport {
 
 // Reads any format assimp knows; every mesh of the file, with its node transforms. Throws Error
 // naming `path` when the file is missing, unreadable or holds no triangles.
-TriMesh importMesh(const std::string& path);
+// `attributes`: also the file's vertex normals and material colours (TriMesh::cornerNormals,
+// colors), for drawing; the simulation does without them.
+TriMesh importMesh(const std::string& path, bool attributes = false);
 // Applies `t` to every vertex (a mirroring scale flips the triangles back to their orientation).
 void transformMesh(TriMesh& m, const Transform& t);
 // Removes degenerate triangles, re-orients the triangles consistently (a breadth-first walk

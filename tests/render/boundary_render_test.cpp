@@ -1,0 +1,408 @@
+// Boundaries drawn as their triangles (docs/rendering.md, "Boundaries"): the box and mesh
+// triangles the simulation hands the renderer, the depth test between walls and sphere impostors
+// against the ray-plane and ray-sphere intersections, a posed mesh's silhouette against its
+// projected triangles, a closed tank that never hides its fluid and glass that shows it, and
+// `orilla render` of a turning paddle at several times, direct and from a run's snapshots.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+
+#include "render/camera.h"
+#include "render/egl_context.h"
+#include "render/image.h"
+#include "render/renderer.h"
+#include "sim/boundary/boundary_triangles.h"
+#include "sim/boundary/rigid_motion.h"
+#include "sim/core/backend.h"
+#include "sim/scene.h"
+#include "tests/support/test_support.h"
+
+namespace fs = std::filesystem;
+using namespace orilla;
+using namespace orilla::render;
+
+namespace {
+
+EglContext& context() {
+    static std::unique_ptr<EglContext> ctx = std::make_unique<EglContext>();
+    return *ctx;
+}
+
+struct Particles {
+    std::vector<Vec4> x, v;
+    std::vector<float> p, rho;
+    void add(Vec3 c) {
+        x.push_back(toVec4(c));
+        v.push_back(Vec4{});
+        p.push_back(0.f);
+        rho.push_back(1000.f);
+    }
+    FluidView view() {
+        FluidView f;
+        f.n = int(x.size());
+        f.x = x.data();
+        f.v = v.data();
+        f.p = p.data();
+        f.rho = rho.data();
+        return f;
+    }
+};
+
+// The eye ray through the centre of pixel (px, py) (origin top left), unit length.
+Vec3 eyeRay(const Camera& c, int w, int h, int px, int py) {
+    const Vec3 f = (c.target - c.eye) / length(c.target - c.eye);
+    const Vec3 s = cross(f, c.up) / length(cross(f, c.up));
+    const Vec3 u = cross(s, f);
+    const float t = std::tan(0.5f * c.fovY);
+    const float ndcX = (px + 0.5f) / w * 2.f - 1.f, ndcY = 1.f - (py + 0.5f) / h * 2.f;
+    const Vec3 d = f + s * (ndcX * t * c.aspect) + u * (ndcY * t);
+    return d / length(d);
+}
+
+SceneDesc tankScene(std::vector<std::string> faces) {
+    SceneDesc s;
+    BoundaryDesc tank;
+    tank.box = Box{makeVec3(0.f, 0.f, 0.f), makeVec3(1.f, 0.4f, 0.6f)};
+    tank.faces = std::move(faces);
+    s.boundaries.push_back(tank);
+    return s;
+}
+
+bool onBackground(const uint8_t* p, const Image& ref) {
+    const uint8_t* b = ref.pixel(0, 0);
+    return p[0] == b[0] && p[1] == b[1] && p[2] == b[2];
+}
+
+}  // namespace
+
+// A box's triangles are the faces that are walls, wound outwards with their outward normals: an
+// open-top tank has no lid, an obstacle all six faces; a 2-D tank's walls are bands in the plane
+// on the solid side.
+TEST(Render, BoxTrianglesAreItsWallFaces) {
+    const SceneDesc open = tankScene({"-x", "+x", "-y", "+y", "-z"});
+    const BoundaryTriangles t = boundaryTriangles(open, 0);
+    ASSERT_EQ(t.indices.size(), 5u * 6u);
+    EXPECT_TRUE(t.fluidInside);
+    EXPECT_FALSE(t.twoSided);
+    const Vec3 centre = makeVec3(0.5f, 0.2f, 0.3f);
+    for (size_t i = 0; i < t.indices.size(); i += 3) {
+        const Vec3 a = t.positions[t.indices[i]], b = t.positions[t.indices[i + 1]], c = t.positions[t.indices[i + 2]];
+        const Vec3 n = cross(b - a, c - a);
+        const Vec3 mid = (a + b + c) / 3.f;
+        EXPECT_GT(dot(n, mid - centre), 0.f) << "triangle " << i / 3 << " is wound inwards";
+        EXPECT_NEAR(dot(n / length(n), t.normals[t.indices[i]]), 1.f, 1e-6f);
+        EXPECT_FALSE(a.z == 0.6f && b.z == 0.6f && c.z == 0.6f) << "a lid on an open tank";
+    }
+    SceneDesc obstacle = open;
+    obstacle.boundaries[0].orientation = Orientation::Outside;
+    const BoundaryTriangles o = boundaryTriangles(obstacle, 0);
+    EXPECT_EQ(o.indices.size(), 6u * 6u);
+    EXPECT_FALSE(o.fluidInside);
+    SceneDesc flat = open;
+    flat.dimension = 2;
+    flat.fluid.spacing = 0.01f;
+    const BoundaryTriangles f = boundaryTriangles(flat, 0);
+    EXPECT_EQ(f.indices.size(), 3u * 6u);  // -x, +x, -z: no y faces in 2-D, no lid
+    EXPECT_TRUE(f.twoSided);
+    for (const Vec3& p : f.positions) {
+        EXPECT_EQ(p.y, 0.f);
+        // On the solid side: outside the tank's x-z rectangle or on its border.
+        EXPECT_TRUE(p.x <= 0.f || p.x >= 1.f || p.z <= 0.f) << p.x << " " << p.z;
+    }
+}
+
+// Walls and impostors share the depth buffer: every pixel shows the nearer of the wall plane and
+// the sphere cut by it, at that surface's depth.
+TEST(Render, WallsAndSpheresHideEachOtherByDepth) {
+    context();
+    constexpr int W = 256, H = 192;
+    Renderer renderer(W, H);
+    CameraDesc desc;
+    desc.target = makeVec3(0.f, 0.f, 0.f);
+    desc.distance = 2.f;
+    desc.azimuth = 30.f;
+    desc.elevation = 20.f;
+    const Camera cam = Camera::orbit(desc, float(W) / H);
+    // A square wall through the origin, tilted away from facing the eye, two-sided.
+    const Vec3 toEye = (cam.eye - cam.target) / length(cam.eye - cam.target);
+    Vec3 n = toEye + makeVec3(0.f, 0.f, 0.6f);
+    n = n / length(n);
+    const Vec3 u = cross(n, makeVec3(0.f, 0.f, 1.f)) / length(cross(n, makeVec3(0.f, 0.f, 1.f)));
+    const Vec3 v = cross(n, u);
+    const float half = 0.4f;
+    BoundaryTriangles wall;
+    wall.twoSided = true;
+    for (auto [a, b] : {std::pair{-1.f, -1.f}, {1.f, -1.f}, {1.f, 1.f}, {-1.f, 1.f}}) {
+        wall.positions.push_back((u * a + v * b) * half);
+        wall.normals.push_back(n);
+        wall.colors.push_back(Vec4{});
+    }
+    wall.indices = {0, 1, 2, 0, 2, 3};
+    renderer.setWalls({wall});
+    const float r = 0.15f;
+    const Vec3 c = n * 0.04f + u * 0.05f;  // the plane cuts the sphere off centre
+    Particles one;
+    one.add(c);
+    renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, r);
+    FrameStyle style;
+    style.colorBar = false;
+    style.boundaries = {BoundaryLook{BoundaryDraw::Triangles}};
+    renderer.draw(cam, style);
+    const std::vector<float> depth = renderer.readDepth();
+    int sphereFront = 0, wallFront = 0, wrong = 0, ambiguous = 0;
+    float maxErr = 0;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const Vec3 d = eyeRay(cam, W, H, x, y);
+            float best = 1.f;
+            int what = 0;  // 0 none, 1 sphere, 2 wall
+            const Vec3 oc = cam.eye - c;
+            const float b = dot(d, oc), disc = b * b - (dot(oc, oc) - r * r);
+            float zs = 2.f, zw = 2.f;
+            if (disc >= 0) zs = project(cam, cam.eye + d * (-b - std::sqrt(disc)), W, H).depth;
+            const float denom = dot(d, n);
+            if (std::fabs(denom) > 1e-6f) {
+                const Vec3 q = cam.eye + d * (-dot(cam.eye, n) / denom);
+                if (std::fabs(dot(q, u)) < half && std::fabs(dot(q, v)) < half) zw = project(cam, q, W, H).depth;
+            }
+            if (std::fabs(zs - zw) < 2e-5f && zs < 2.f) {
+                ++ambiguous;  // on the intersection curve
+                continue;
+            }
+            if (zs < zw) best = zs, what = 1;
+            else if (zw < 2.f) best = zw, what = 2;
+            const float got = depth[size_t(y) * W + x];
+            if (what == 0) {
+                wrong += got < 1.f;
+                continue;
+            }
+            if (got >= 1.f) {
+                ++wrong;
+                continue;
+            }
+            sphereFront += what == 1;
+            wallFront += what == 2;
+            const float err = std::fabs(got - best);
+            if (err > 1e-4f) ++wrong;  // the other surface drawn in front
+            else maxErr = std::max(maxErr, err);
+        }
+    EXPECT_GT(sphereFront, 300);  // part of the sphere in front of the wall ...
+    EXPECT_GT(wallFront, 3000);   // ... the wall hiding the rest of it, and the wall around it
+    EXPECT_LE(wrong, 40) << "of " << sphereFront + wallFront << " (rims and edges; " << ambiguous << " ambiguous)";
+    EXPECT_LT(maxErr, 1e-5f);
+}
+
+// A mesh obstacle placed by a rigid transform covers exactly the pixels of its projected triangles
+// (up to its edges), and turning it changes that set.
+TEST(Render, PosedMeshCoversItsProjectedTriangles) {
+    context();
+    constexpr int W = 240, H = 180;
+    Renderer renderer(W, H);
+    CameraDesc desc;
+    desc.target = makeVec3(0.f, 0.f, 0.f);
+    desc.distance = 2.f;
+    desc.azimuth = -50.f;
+    desc.elevation = 25.f;
+    const Camera cam = Camera::orbit(desc, float(W) / H);
+    SceneDesc scene;
+    BoundaryDesc ramp;
+    ramp.type = BoundaryShape::Mesh;
+    ramp.mesh = test::sourcePath("assets/meshes/ramp.obj");
+    ramp.orientation = Orientation::Outside;
+    ramp.transform.scale = makeVec3(0.8f, 0.6f, 0.5f);
+    ramp.transform.translation = makeVec3(-0.4f, -0.3f, -0.25f);
+    scene.boundaries.push_back(ramp);
+    const BoundaryTriangles t = boundaryTriangles(scene, 0);
+    ASSERT_GE(t.indices.size(), 3u * 8u);
+    EXPECT_FALSE(t.fluidInside);
+    renderer.setWalls({t});
+    FrameStyle style;
+    style.colorBar = false;
+    style.boundaries = {BoundaryLook{BoundaryDraw::Triangles}};
+
+    auto coverage = [&](const RigidMotion& m, std::vector<char>& drawn, std::vector<char>& expected) {
+        renderer.setWallPoses({m});
+        renderer.draw(cam, style);
+        const std::vector<float> depth = renderer.readDepth();
+        drawn.assign(size_t(W) * H, 0);
+        expected.assign(size_t(W) * H, 0);
+        for (size_t i = 0; i < depth.size(); ++i) drawn[i] = depth[i] < 1.f;
+        for (size_t k = 0; k < t.indices.size(); k += 3) {
+            ScreenPoint p[3];
+            for (int j = 0; j < 3; ++j) p[j] = project(cam, m.toWorld(t.positions[t.indices[k + j]]), W, H);
+            const float area = (p[1].x - p[0].x) * (p[2].y - p[0].y) - (p[2].x - p[0].x) * (p[1].y - p[0].y);
+            if (area == 0) continue;
+            for (int y = 0; y < H; ++y)
+                for (int x = 0; x < W; ++x) {
+                    const float px = x + 0.5f, py = y + 0.5f;
+                    float e[3];
+                    for (int j = 0; j < 3; ++j) {
+                        const ScreenPoint &a = p[j], &b = p[(j + 1) % 3];
+                        e[j] = ((b.x - a.x) * (py - a.y) - (px - a.x) * (b.y - a.y)) / area;
+                    }
+                    if (e[0] >= 0 && e[1] >= 0 && e[2] >= 0) expected[size_t(y) * W + x] = 1;
+                }
+        }
+    };
+    RigidMotion turned;
+    turned.pivotRef = makeVec3(0.f, 0.f, 0.f);
+    turned.pivot = makeVec3(0.1f, -0.05f, 0.05f);
+    const Vec3 axis = makeVec3(1.f, 2.f, 0.5f);
+    turned.q = quatAxisAngle(axis / length(axis), 0.9f);
+    turned.moved = 1;
+    std::vector<char> drawn0, expected0, drawn1, expected1;
+    coverage(RigidMotion{}, drawn0, expected0);
+    coverage(turned, drawn1, expected1);
+    for (int pose = 0; pose < 2; ++pose) {
+        const std::vector<char>& d = pose ? drawn1 : drawn0;
+        const std::vector<char>& e = pose ? expected1 : expected0;
+        long covered = 0, mismatched = 0;
+        for (size_t i = 0; i < d.size(); ++i) covered += e[i], mismatched += d[i] != e[i];
+        EXPECT_GT(covered, 2000) << "pose " << pose;
+        EXPECT_LT(mismatched, 0.02 * covered) << "pose " << pose << ": " << mismatched << " of " << covered;
+    }
+    long changed = 0, covered = 0;
+    for (size_t i = 0; i < drawn0.size(); ++i) changed += drawn0[i] != drawn1[i], covered += drawn0[i];
+    EXPECT_GT(changed, 0.2 * covered) << "the turned mesh covers nearly the same pixels";
+}
+
+// A closed tank seen from outside: its near walls (fluid side away from the eye) are not drawn,
+// so every fluid pixel is the fluid's own colour, while the far walls frame it; glass walls are
+// drawn over it, tinting but not hiding it.
+TEST(Render, ClosedTankShowsItsFluidAndGlassShowsItThroughTheWall) {
+    context();
+    constexpr int W = 320, H = 180;
+    Renderer renderer(W, H);
+    CameraDesc desc;
+    desc.target = makeVec3(0.5f, 0.2f, 0.25f);
+    desc.distance = 1.9f;
+    desc.azimuth = -55.f;
+    desc.elevation = 28.f;
+    const Camera cam = Camera::orbit(desc, float(W) / H);
+    const SceneDesc scene = tankScene({"-x", "+x", "-y", "+y", "-z", "+z"});
+    renderer.setWalls({boundaryTriangles(scene, 0)});
+    Particles block;
+    for (int i = 0; i < 12; ++i)
+        for (int j = 0; j < 8; ++j)
+            for (int k = 0; k < 10; ++k) block.add(makeVec3(0.05f + 0.04f * i, 0.05f + 0.04f * j, 0.03f + 0.04f * k));
+    renderer.setFluid(Backend::Cpu, block.view(), ColorField::Velocity, 1000.f, 0.02f);
+    FrameStyle style;
+    style.colorBar = false;
+    style.uniformFluid = true;
+    auto drawAs = [&](BoundaryDraw d) {
+        style.boundaries = {BoundaryLook{d}};
+        renderer.draw(cam, style);
+        return renderer.readColor();
+    };
+    const Image hidden = drawAs(BoundaryDraw::Hidden), walls = drawAs(BoundaryDraw::Triangles),
+                glass = drawAs(BoundaryDraw::Glass);
+    long fluid = 0, changedByWalls = 0, wallPixels = 0, tinted = 0, stillBlue = 0;
+    int maxTint = 0;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const uint8_t *h = hidden.pixel(x, y), *w = walls.pixel(x, y), *g = glass.pixel(x, y);
+            if (onBackground(h, hidden)) {
+                wallPixels += !onBackground(w, hidden);
+                continue;
+            }
+            ++fluid;
+            changedByWalls += h[0] != w[0] || h[1] != w[1] || h[2] != w[2];
+            const int tint = std::max({std::abs(g[0] - h[0]), std::abs(g[1] - h[1]), std::abs(g[2] - h[2])});
+            tinted += tint > 2;
+            maxTint = std::max(maxTint, tint);
+            stillBlue += g[2] > g[0] + 20;
+        }
+    EXPECT_GT(fluid, 3000);
+    EXPECT_EQ(changedByWalls, 0) << "a wall in front of the fluid";
+    EXPECT_GT(wallPixels, 5000) << "the far walls and the floor frame the fluid";
+    EXPECT_GT(tinted, 0.9 * fluid) << "the glass near walls lie over the fluid";
+    EXPECT_GT(stillBlue, 0.9 * fluid) << "the fluid shows through the glass";
+    EXPECT_LT(maxTint, 160);
+}
+
+namespace {
+
+// The orientation (degrees from the vertical, positive turning the top towards +x on screen)
+// and centroid of the pixels of one colour: the principal axis of their second moments.
+struct Blob {
+    long pixels = 0;
+    double cx = 0, cy = 0, angle = 0;
+};
+Blob redBlob(const Image& img) {
+    Blob b;
+    double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const uint8_t* p = img.pixel(x, y);
+            if (!(p[0] > 90 && p[1] < 70 && p[2] < 70)) continue;
+            ++b.pixels;
+            sx += x, sy += y, sxx += double(x) * x, syy += double(y) * y, sxy += double(x) * y;
+        }
+    if (!b.pixels) return b;
+    b.cx = sx / b.pixels, b.cy = sy / b.pixels;
+    const double mxx = sxx / b.pixels - b.cx * b.cx, myy = syy / b.pixels - b.cy * b.cy,
+                 mxy = sxy / b.pixels - b.cx * b.cy;
+    const double theta = 0.5 * std::atan2(2 * mxy, mxx - myy);  // the major axis from +x (y down)
+    double dx = std::cos(theta), dy = std::sin(theta);
+    if (dy > 0) dx = -dx, dy = -dy;  // pointing up the screen
+    b.angle = std::atan2(dx, -dy) * 180.0 / M_PI;
+    return b;
+}
+
+}  // namespace
+
+// The rotating paddle (5 rad/s about y) drawn as its triangles in its own colour: frame k at
+// t = 0.1 k shows it turned by 5 t rad about its centre, and render --from a run's snapshots draws
+// the same frames.
+TEST(RenderCli, TurningPaddleIsDrawnAtItsPoseInEveryFrame) {
+    const std::string scene = test::presetPath("rotating_paddle") +
+                              " --set fluid.spacing=0.02 --set 'boundaries.1.color=[1,0,0]'";
+    const std::string common = " --fps 10 --size 640x360 --backend cpu --quiet --no-colorbar";
+    const std::string direct = test::tempDir("paddle_direct"), run = test::tempDir("paddle_run"),
+                      from = test::tempDir("paddle_from");
+    std::string log;
+    ASSERT_EQ(test::runOrilla("render " + scene + common + " --time 0.2 --out " + direct, &log), 0) << log;
+    ASSERT_EQ(test::runOrilla("run " + scene + " --set output.snapshot_every=0.1 --time 0.2 --backend cpu --quiet"
+                              " --out " + run, &log), 0) << log;
+    ASSERT_EQ(test::runOrilla("render " + run + "/params.json --from " + run + common + " --out " + from, &log), 0)
+        << log;
+    Blob first;
+    for (long k = 0; k < 3; ++k) {
+        SCOPED_TRACE(k);
+        char name[32];
+        std::snprintf(name, sizeof(name), "/frames/frame_%06ld.png", k);
+        const Image img = readPng(direct + name);
+        const Blob b = redBlob(img);
+        ASSERT_GT(b.pixels, 500);
+        EXPECT_NEAR(b.angle, 5.0 * 0.1 * k * 180.0 / M_PI, 3.0);
+        if (k == 0) first = b;
+        // It turns about its centre, the pivot.
+        EXPECT_NEAR(b.cx, first.cx, 2.0);
+        EXPECT_NEAR(b.cy, first.cy, 2.0);
+        EXPECT_NEAR(b.pixels, first.pixels, 0.08 * first.pixels);
+        const Blob f = redBlob(readPng(from + name));
+        EXPECT_NEAR(f.angle, b.angle, 1.0) << "render --from";
+        EXPECT_NEAR(f.cx, b.cx, 1.0) << "render --from";
+    }
+}
+
+// The stored snapshots of tests/golden/<case> rendered with their scene's look, against their
+// golden frames: a mesh obstacle scene in an open-top tank, a glass tank, the paddle turned.
+TEST(RenderCli, BoundaryGoldenFrames) {
+    for (const char* name : {"mesh_obstacles_small", "tank_glass", "paddle_turned"}) {
+        SCOPED_TRACE(name);
+        const std::string golden = test::sourcePath(std::string("tests/golden/") + name);
+        const std::string out = test::tempDir(std::string("golden_") + name);
+        std::string log;
+        ASSERT_EQ(test::runOrilla("render " + golden + "/scene.json --resume " + golden +
+                                      " --frames 1 --size 320x180 --backend cpu --quiet --overwrite --out " + out +
+                                      " --compare " + golden,
+                                  &log),
+                  0)
+            << log;
+        EXPECT_NE(log.find("compare frame_000000.png: ok"), std::string::npos) << log;
+    }
+}
