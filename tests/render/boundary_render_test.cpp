@@ -7,8 +7,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
+#include <sstream>
 
 #include "render/camera.h"
 #include "render/egl_context.h"
@@ -189,6 +192,8 @@ TEST(Render, WallsAndSpheresHideEachOtherByDepth) {
             if (err > 1e-4f) ++wrong;  // the other surface drawn in front
             else maxErr = std::max(maxErr, err);
         }
+    std::printf("sphere in front %d px, wall in front %d px, wrong %d, ambiguous %d, max depth error %.2g\n",
+                sphereFront, wallFront, wrong, ambiguous, maxErr);
     EXPECT_GT(sphereFront, 300);  // part of the sphere in front of the wall ...
     EXPECT_GT(wallFront, 3000);   // ... the wall hiding the rest of it, and the wall around it
     EXPECT_LE(wrong, 40) << "of " << sphereFront + wallFront << " (rims and edges; " << ambiguous << " ambiguous)";
@@ -261,11 +266,13 @@ TEST(Render, PosedMeshCoversItsProjectedTriangles) {
         const std::vector<char>& e = pose ? expected1 : expected0;
         long covered = 0, mismatched = 0;
         for (size_t i = 0; i < d.size(); ++i) covered += e[i], mismatched += d[i] != e[i];
+        std::printf("pose %d: %ld px expected, %ld mismatched\n", pose, covered, mismatched);
         EXPECT_GT(covered, 2000) << "pose " << pose;
         EXPECT_LT(mismatched, 0.02 * covered) << "pose " << pose << ": " << mismatched << " of " << covered;
     }
     long changed = 0, covered = 0;
     for (size_t i = 0; i < drawn0.size(); ++i) changed += drawn0[i] != drawn1[i], covered += drawn0[i];
+    std::printf("turning it changed %ld of %ld px\n", changed, covered);
     EXPECT_GT(changed, 0.2 * covered) << "the turned mesh covers nearly the same pixels";
 }
 
@@ -315,12 +322,117 @@ TEST(Render, ClosedTankShowsItsFluidAndGlassShowsItThroughTheWall) {
             maxTint = std::max(maxTint, tint);
             stillBlue += g[2] > g[0] + 20;
         }
+    std::printf("fluid %ld px, changed by walls %ld, wall px %ld, tinted by glass %ld (max %d), still blue %ld\n",
+                fluid, changedByWalls, wallPixels, tinted, maxTint, stillBlue);
     EXPECT_GT(fluid, 3000);
     EXPECT_EQ(changedByWalls, 0) << "a wall in front of the fluid";
     EXPECT_GT(wallPixels, 5000) << "the far walls and the floor frame the fluid";
     EXPECT_GT(tinted, 0.9 * fluid) << "the glass near walls lie over the fluid";
     EXPECT_GT(stillBlue, 0.9 * fluid) << "the fluid shows through the glass";
     EXPECT_LT(maxTint, 160);
+}
+
+namespace {
+
+// assets/meshes/sphere.obj written again with a material (diffuse red) and, when `normals`, the
+// sphere's own normals as vertex normals.
+std::string sphereWithMaterial(const std::string& dir, bool normals) {
+    const std::string src = test::readText(test::sourcePath("assets/meshes/sphere.obj"));
+    std::string out = "mtllib red.mtl\nusemtl red\n";
+    std::istringstream in(src);
+    std::string line;
+    while (std::getline(in, line)) {
+        std::istringstream l(line);
+        std::string tag;
+        l >> tag;
+        if (tag == "v") {
+            float x, y, z;
+            l >> x >> y >> z;
+            out += line + "\n";
+            const float n = std::sqrt(x * x + y * y + z * z);
+            if (normals) out += "vn " + std::to_string(x / n) + " " + std::to_string(y / n) + " " + std::to_string(z / n) + "\n";
+        } else if (tag == "f") {
+            int a, b, c;
+            l >> a >> b >> c;
+            if (normals)
+                out += "f " + std::to_string(a) + "//" + std::to_string(a) + " " + std::to_string(b) + "//" +
+                       std::to_string(b) + " " + std::to_string(c) + "//" + std::to_string(c) + "\n";
+            else
+                out += line + "\n";
+        }
+    }
+    const std::string path = dir + (normals ? "/smooth.obj" : "/flat.obj");
+    std::ofstream(path) << out;
+    std::ofstream(dir + "/red.mtl") << "newmtl red\nKd 0.8 0.1 0.1\n";
+    return path;
+}
+
+}  // namespace
+
+// A mesh's file normals make it smooth (the vertices shared, the normals the file's), a file
+// without them is drawn flat (each triangle its own normal), and its material's diffuse colour
+// is the wall's: the smooth sphere's shading has no steps between neighbouring pixels where the
+// flat one steps at every edge, both red.
+TEST(Render, MeshNormalsAndMaterialColourFromTheFile) {
+    context();
+    const std::string dir = test::tempDir("mesh_material");
+    SceneDesc scene;
+    BoundaryDesc sphere;
+    sphere.type = BoundaryShape::Mesh;
+    sphere.orientation = Orientation::Outside;
+    scene.boundaries = {sphere, sphere};
+    scene.boundaries[0].mesh = sphereWithMaterial(dir, true);
+    scene.boundaries[1].mesh = sphereWithMaterial(dir, false);
+    const BoundaryTriangles smooth = boundaryTriangles(scene, 0), flat = boundaryTriangles(scene, 1);
+    ASSERT_EQ(smooth.indices.size(), flat.indices.size());
+    const size_t tris = smooth.indices.size() / 3;
+    EXPECT_LT(smooth.positions.size(), tris) << "a smooth mesh shares its vertices";
+    EXPECT_EQ(flat.positions.size(), 3 * tris) << "a flat sphere splits them at every edge";
+    for (size_t i = 0; i < smooth.positions.size(); ++i) {
+        const Vec3 p = smooth.positions[i];
+        EXPECT_NEAR(dot(smooth.normals[i], p / length(p)), 1.f, 1e-4f);
+        EXPECT_FLOAT_EQ(smooth.colors[i].x, 0.8f);
+        EXPECT_FLOAT_EQ(smooth.colors[i].w, 1.f);
+    }
+    for (size_t k = 0; k < flat.indices.size(); k += 3) {
+        const Vec3 a = flat.positions[flat.indices[k]], b = flat.positions[flat.indices[k + 1]],
+                   c = flat.positions[flat.indices[k + 2]];
+        const Vec3 n = cross(b - a, c - a);
+        for (int j = 0; j < 3; ++j) EXPECT_NEAR(dot(flat.normals[flat.indices[k + j]], n / length(n)), 1.f, 1e-5f);
+    }
+    constexpr int W = 200, H = 200;
+    Renderer renderer(W, H);
+    CameraDesc desc;
+    desc.target = makeVec3(0.f, 0.f, 0.f);
+    desc.distance = 1.6f;
+    const Camera cam = Camera::orbit(desc, 1.f);
+    renderer.setWalls({smooth, flat});
+    FrameStyle style;
+    style.colorBar = false;
+    long steps[2] = {0, 0}, red[2] = {0, 0};
+    for (int k = 0; k < 2; ++k) {
+        style.boundaries = {BoundaryLook{k == 0 ? BoundaryDraw::Triangles : BoundaryDraw::Hidden},
+                            BoundaryLook{k == 1 ? BoundaryDraw::Triangles : BoundaryDraw::Hidden}};
+        renderer.draw(cam, style);
+        const Image img = renderer.readColor();
+        const std::vector<float> depth = renderer.readDepth();
+        // Steps within 0.7 of the silhouette's radius (at the limb the smooth shading is steep too).
+        const float focal = 0.5f * H / std::tan(0.5f * cam.fovY);
+        const float rim = 0.7f * focal * 0.5f / std::sqrt(desc.distance * desc.distance - 0.25f);
+        for (int y = 1; y < H - 1; ++y)
+            for (int x = 1; x < W - 1; ++x) {
+                if (depth[size_t(y) * W + x] >= 1.f) continue;
+                const uint8_t *p = img.pixel(x, y), *q = img.pixel(x + 1, y);
+                red[k] += p[0] > 2 * p[1] + 20 && p[0] > 2 * p[2] + 20;
+                const float dx = x + 0.5f - 0.5f * W, dy = y + 0.5f - 0.5f * H;
+                if (dx * dx + dy * dy < rim * rim) steps[k] += std::abs(int(p[0]) - int(q[0])) >= 6;
+            }
+    }
+    std::printf("red px smooth %ld flat %ld; shading steps smooth %ld flat %ld\n", red[0], red[1], steps[0], steps[1]);
+    EXPECT_GT(red[0], 15000);
+    EXPECT_GT(red[1], 15000);
+    EXPECT_GT(steps[1], 300) << "the flat sphere steps at its edges";
+    EXPECT_LT(steps[0] * 5, steps[1]) << "smooth: " << steps[0] << " steps, flat: " << steps[1];
 }
 
 namespace {
@@ -383,6 +495,7 @@ TEST(RenderCli, TurningPaddleIsDrawnAtItsPoseInEveryFrame) {
         EXPECT_NEAR(b.cx, first.cx, 2.0);
         EXPECT_NEAR(b.cy, first.cy, 2.0);
         EXPECT_NEAR(b.pixels, first.pixels, 0.08 * first.pixels);
+        std::printf("frame %ld: %ld px at %.2f deg, centre (%.1f, %.1f)\n", k, b.pixels, b.angle, b.cx, b.cy);
         const Blob f = redBlob(readPng(from + name));
         EXPECT_NEAR(f.angle, b.angle, 1.0) << "render --from";
         EXPECT_NEAR(f.cx, b.cx, 1.0) << "render --from";
