@@ -4,6 +4,7 @@
 // carried over), an on-reset one (the simulation restarts), the camera gestures.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -14,6 +15,7 @@
 #include <thread>
 
 #include "app/interactive.h"
+#include "render/camera.h"
 #include "render/egl_context.h"
 #include "render/image.h"
 #include "sim/params.h"
@@ -222,6 +224,50 @@ TEST(InteractivePanel, InHandModeALeftDragMovesTheHandAndTheReleaseStopsIt) {
     EXPECT_EQ(s.view->shown().hand.min.x, stopped.min.x);      // released: it stays
     EXPECT_GE(s.view->shown().hand.min.z, 0.f);                // its centre is kept inside the tank
     EXPECT_EQ(s.view->view().camera.azimuth, camera.azimuth);  // the drag was the hand's
+}
+
+// The interactive view draws each boundary at its pose of the shown frame: the dragged hand, in
+// its own colour, lies where its box projects, before and after it moved.
+TEST(InteractivePanel, TheHandIsDrawnWhereItIsInEveryFrame) {
+    // Seen face on, the hand right of the panel.
+    Session s(true, "hand",
+              {"dimension=2", "boundaries.1.color=[1,0,0]", "camera.azimuth=-90", "camera.elevation=0",
+               "camera.target=[0.2,0,0.15]", "camera.distance=1.2"});
+    ASSERT_TRUE(s.view->shown().hasHand);
+    // The red pixels' mean x against the projection of the hand's centre (in the plane y = 0).
+    auto check = [&](const char* when) {
+        SCOPED_TRACE(when);
+        const render::Image img = s.view->renderer().readColor();
+        double sx = 0;
+        long n = 0;
+        for (int y = 0; y < img.height; ++y)
+            for (int x = int(s.view->panel().width()); x < img.width; ++x) {
+                const uint8_t* p = img.pixel(x, y);
+                if (p[0] > 90 && p[1] < 70 && p[2] < 70) sx += x, ++n;
+            }
+        const Box& hand = s.view->shown().hand;
+        const render::Camera cam =
+            render::Camera::orbit(s.view->view().camera, float(img.width) / float(img.height));
+        const Vec3 centre = makeVec3(0.5f * (hand.min.x + hand.max.x), 0.f, 0.5f * (hand.min.z + hand.max.z));
+        const render::ScreenPoint p = render::project(cam, centre, img.width, img.height);
+        EXPECT_GT(n, 300);
+        EXPECT_NEAR(sx / std::max(1l, n), p.x, 3.0) << n << " red pixels";
+        return p.x;
+    };
+    const float before = check("at the start");
+    s.click("Hand");
+    const Box start = s.view->shown().hand;
+    const float x = s.view->panel().width() + 100, y = 400;
+    s.mouse(InputEvent::Type::MouseMove, x, y);
+    s.mouse(InputEvent::Type::MouseDown, x, y);
+    s.mouse(InputEvent::Type::MouseMove, x + 300, y);
+    s.pump();
+    ASSERT_TRUE(s.waitFor([&](const SimFrame& f) { return f.hand.min.x > start.min.x + 0.05f; }));
+    s.mouse(InputEvent::Type::MouseUp, x + 300, y);
+    s.pump();
+    s.view->frame(1 / 60.0);  // the frame of the shown state, without the release's panel change
+    const float after = check("after the drag");
+    EXPECT_GT(after, before + 20.f) << "the hand was drawn where it started";
 }
 
 // `orilla view` in a window on a virtual display (Xvfb, installed by scripts/test): it opens,
