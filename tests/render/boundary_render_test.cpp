@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -518,4 +519,46 @@ TEST(RenderCli, BoundaryGoldenFrames) {
             << log;
         EXPECT_NE(log.find("compare frame_000000.png: ok"), std::string::npos) << log;
     }
+}
+
+// The scene's look from the command line: the background colour, the key light (lit from above,
+// the floor and the tops of the fluid are brighter than lit from below), and the surface mode
+// refracting the tank's walls (the water over the walls differs from the water over nothing).
+TEST(RenderCli, SceneLookSetsBackgroundLightAndTheSurfacesScene) {
+    const std::string golden = test::sourcePath("tests/golden/dam_break_small");
+    const std::string base = "render " + golden + "/scene.json --resume " + golden +
+                             " --frames 1 --size 320x180 --backend cpu --quiet --no-colorbar --out ";
+    auto frame = [&](const std::string& name, const std::string& args) {
+        const std::string out = test::tempDir("look_" + name);
+        std::string log;
+        EXPECT_EQ(test::runOrilla(base + out + " " + args, &log), 0) << log;
+        return readPng(out + "/frames/frame_000000.png");
+    };
+    const Image white = frame("white", "--set 'render.background=[1,1,1]'");
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(white.pixel(0, white.height - 1)[c], 255);
+    const Image above = frame("above", "--set 'render.light_direction=[0,0,1]'"),
+                below = frame("below", "--set 'render.light_direction=[0,0,-1]'");
+    // Over the pixels of the scene (the background is the same in both).
+    double sumAbove = 0, sumBelow = 0;
+    const uint8_t* background = above.pixel(0, above.height - 1);
+    for (size_t i = 0; i < above.rgba.size(); i += 4) {
+        if (std::memcmp(&above.rgba[i], background, 3) == 0 && std::memcmp(&below.rgba[i], background, 3) == 0)
+            continue;
+        for (int c = 0; c < 3; ++c) sumAbove += above.rgba[i + c], sumBelow += below.rgba[i + c];
+    }
+    std::printf("scene lit from above %.0f, from below %.0f (channel sums)\n", sumAbove, sumBelow);
+    EXPECT_GT(sumAbove, 1.2 * sumBelow);  // measured 1.39
+    const Image walls = frame("surface_walls", "--surface"),
+                bare = frame("surface_bare", "--surface --set render.boundaries=hidden");
+    long water = 0, refracted = 0;
+    for (int y = 0; y < walls.height; ++y)
+        for (int x = 0; x < walls.width; ++x) {
+            const uint8_t *p = walls.pixel(x, y), *q = bare.pixel(x, y);
+            if (!(p[2] > p[0] + 40 && p[2] > 90)) continue;
+            ++water;
+            refracted += std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2]) > 6;
+        }
+    std::printf("water %ld px, %ld showing the walls behind\n", water, refracted);
+    EXPECT_GT(water, 1500);
+    EXPECT_GT(refracted, 0.3 * water);
 }

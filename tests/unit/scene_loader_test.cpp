@@ -253,3 +253,38 @@ TEST(Params, EveryEntryHasAGroupAndALabel) {
 }
 
 }  // namespace
+
+// The look of a rendered frame (render.*, boundaries[i].draw and color): read through the
+// parameter table, written to params.json, and its errors name the file and the field.
+TEST(SceneLoader, RenderLookKeysAreCheckedAndRoundTrip) {
+    const std::string path = test::tempDir("loader_look") + "/scene.json";
+    std::ofstream(path) << kMinimal << "\n";
+    const SceneDesc s = loadScene(path, {"render.boundaries=glass", "render.wall_color=[0.2,0.3,0.4]",
+                                         "render.light_direction=[0,-1,1]", "boundaries.0.draw=samples",
+                                         "boundaries.0.color=[1,0,0]"});
+    EXPECT_EQ(s.render.boundaries, BoundaryDraw::Glass);
+    EXPECT_FLOAT_EQ(s.render.wallColor.y, 0.3f);
+    ASSERT_TRUE(s.render.lightDirection.has_value());
+    EXPECT_EQ(drawStyleOf(s.render, s.boundaries[0]), BoundaryDraw::Samples);
+    ASSERT_TRUE(s.boundaries[0].color.has_value());
+    const SceneDesc back = parseScene(sceneToJson(s), "params.json");
+    EXPECT_EQ(back.render.boundaries, BoundaryDraw::Glass);
+    EXPECT_EQ(back.boundaries[0].draw, BoundaryDraw::Samples);
+    EXPECT_FLOAT_EQ(back.boundaries[0].color->x, 1.f);
+    EXPECT_FLOAT_EQ(back.render.lightDirection->z, 1.f);
+    const SceneDesc plain = loadScene(path);
+    EXPECT_EQ(drawStyleOf(plain.render, plain.boundaries[0]), BoundaryDraw::Triangles);  // the default
+    EXPECT_FALSE(plain.render.lightDirection.has_value());
+    for (const auto& [set, message] : std::vector<std::pair<std::string, std::string>>{
+             {"render.wall_color=[2,0,0]", "/render/wall_color/0: a colour component must be in [0, 1]"},
+             {"render.background=[0,-0.1,0]", "/render/background/1: a colour component must be in [0, 1]"},
+             {"boundaries.0.color=[0,0,1.5]", "/boundaries/0/color/2: a colour component must be in [0, 1]"},
+             {"render.light_direction=[0,0,0]", "/render/light_direction: a direction of length zero"},
+             {"render.boundaries=wire", "/render/boundaries: unknown value 'wire'"},
+             {"boundaries.0.draw=glas", "/boundaries/0/draw: unknown value 'glas'"},
+             {"render.glass_opacity=2", "/render/glass_opacity: must be in [0, 1]"},
+         }) {
+        const std::string e = errorOf(kMinimal, {set});
+        EXPECT_NE(e.find("scene.json: " + message), std::string::npos) << set << ": " << e;
+    }
+}
