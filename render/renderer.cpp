@@ -94,6 +94,17 @@ Mat4 poseMatrix(const RigidMotion& m) {
     return a;
 }
 
+// The inverse of a rigid transform (rotation and translation): R^T, -R^T t.
+Mat4 rigidInverse(const Mat4& a) {
+    Mat4 r = Mat4::identity();
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) r.at(i, j) = a.at(j, i);
+    for (int i = 0; i < 3; ++i) r.at(i, 3) = -(r.at(i, 0) * a.at(0, 3) + r.at(i, 1) * a.at(1, 3) + r.at(i, 2) * a.at(2, 3));
+    return r;
+}
+
+constexpr int kShadowMapSize = 2048;
+
 BoundaryLook lookOf(const FrameStyle& style, size_t b) {
     BoundaryLook l = b < style.boundaries.size() ? style.boundaries[b] : BoundaryLook{};
     if (l.draw == BoundaryDraw::Auto) l.draw = BoundaryDraw::Samples;
@@ -214,6 +225,8 @@ Renderer::~Renderer() {
         glDeleteTextures(2, tex);
     }
     if (m_emptyVao) glDeleteVertexArrays(1, &m_emptyVao);
+    if (m_shadowFbo) glDeleteFramebuffers(1, &m_shadowFbo);
+    if (m_shadowTex) glDeleteTextures(1, &m_shadowTex);
     glDeleteQueries(1, &m_query);
     const GLuint buffers[] = {m_fluidVbo, m_boundaryVbo, m_screenVbo, m_wallVbo, m_wallEbo};
     glDeleteBuffers(5, buffers);
@@ -247,6 +260,7 @@ void Renderer::setWalls(const std::vector<BoundaryTriangles>& walls) {
     std::vector<WallVertex> vertices;
     std::vector<uint32_t> indices;
     m_walls.assign(walls.size(), Wall{});
+    m_wallBounds.assign(walls.size(), {Vec3{kHuge, kHuge, kHuge}, Vec3{-kHuge, -kHuge, -kHuge}});
     for (size_t b = 0; b < walls.size(); ++b) {
         const BoundaryTriangles& t = walls[b];
         const uint32_t base = static_cast<uint32_t>(vertices.size());
@@ -254,6 +268,8 @@ void Renderer::setWalls(const std::vector<BoundaryTriangles>& walls) {
             const Vec3 p = t.positions[i], n = i < t.normals.size() ? t.normals[i] : Vec3{};
             const Vec4 c = i < t.colors.size() ? t.colors[i] : Vec4{};
             vertices.push_back(WallVertex{{p.x, p.y, p.z}, {n.x, n.y, n.z}, {c.x, c.y, c.z, c.w}});
+            m_wallBounds[b].first = vmin(m_wallBounds[b].first, p);
+            m_wallBounds[b].second = vmax(m_wallBounds[b].second, p);
         }
         m_walls[b].firstIndex = static_cast<int>(indices.size());
         m_walls[b].count = static_cast<int>(t.indices.size());
@@ -391,6 +407,7 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
     glUniform1f(p.uniform("uAmbient"), 0.3f);
     glUniform1i(p.uniform("uOutput"), output);
     setLight(p, camera, style);
+    setShadows(p, camera);
     if (!boundary && m_fluidCount > 0) {
         glUniform1f(p.uniform("uRadius"), m_fluidRadius);
         glUniform1i(p.uniform("uUniformColor"), style.uniformFluid ? 1 : 0);
@@ -428,6 +445,124 @@ void Renderer::setLight(const ShaderProgram& p, const Camera& camera, const Fram
     glUniform3f(p.uniform("uLight"), l.x, l.y, l.z);
 }
 
+// The shadow map of a world key light: an orthographic view along the light over the opaque
+// walls' world bounds (and a margin towards the light for fluid above them), into which the walls
+// the camera draws and the fluid spheres write their depth. False (no shadows) for the headlight
+// or without opaque walls.
+bool Renderer::renderShadowMap(const Camera& camera, const FrameStyle& style) {
+    m_shadowsOn = false;
+    if (!style.shadows || !style.lightDirection || length2(*style.lightDirection) == 0.f) return false;
+    const Vec3 l = *style.lightDirection / length(*style.lightDirection);
+    const Vec3 helper = std::fabs(l.z) < 0.99f ? makeVec3(0.f, 0.f, 1.f) : makeVec3(0.f, 1.f, 0.f);
+    const Vec3 s = cross(helper, l) / length(cross(helper, l)), u = cross(l, s);
+    // Light space: x = s, y = u, z = l (towards the light, as a camera's z points to its eye).
+    Mat4 v = Mat4::identity();
+    for (int c = 0; c < 3; ++c) {
+        v.at(0, c) = component(s, c);
+        v.at(1, c) = component(u, c);
+        v.at(2, c) = component(l, c);
+    }
+    Vec3 lo{kHuge, kHuge, kHuge}, hi{-kHuge, -kHuge, -kHuge};
+    for (size_t b = 0; b < m_walls.size(); ++b) {
+        if (m_walls[b].count == 0 || lookOf(style, b).draw != BoundaryDraw::Triangles) continue;
+        const auto& [blo, bhi] = m_wallBounds[b];
+        for (int k = 0; k < 8; ++k) {
+            const Vec3 corner{k & 1 ? bhi.x : blo.x, k & 2 ? bhi.y : blo.y, k & 4 ? bhi.z : blo.z};
+            const Vec3 p = xyz(v * (m_wallPoses[b] * toVec4(corner, 1.f)));
+            lo = vmin(lo, p);
+            hi = vmax(hi, p);
+        }
+    }
+    if (!(lo.x < hi.x)) return false;
+    const Vec3 extent = hi - lo;
+    const float pad = 0.02f * std::max(extent.x, extent.y) + 1e-4f;
+    lo = lo - makeVec3(pad, pad, pad);
+    hi = hi + makeVec3(pad, pad, 0.5f * std::max({extent.x, extent.y, extent.z}));  // fluid above the walls
+    Mat4 p = Mat4::identity();  // glOrtho(lo.x, hi.x, lo.y, hi.y, near = -hi.z, far = -lo.z)
+    p.at(0, 0) = 2.f / (hi.x - lo.x);
+    p.at(1, 1) = 2.f / (hi.y - lo.y);
+    p.at(2, 2) = -2.f / (hi.z - lo.z);
+    p.at(0, 3) = -(hi.x + lo.x) / (hi.x - lo.x);
+    p.at(1, 3) = -(hi.y + lo.y) / (hi.y - lo.y);
+    p.at(2, 3) = -(hi.z + lo.z) / (hi.z - lo.z);
+    m_lightView = v;
+    m_lightProj = p;
+    m_shadowOffset = 2.f * std::max(hi.x - lo.x, hi.y - lo.y) / kShadowMapSize;  // two texels
+
+    if (!m_shadowFbo) {
+        glGenTextures(1, &m_shadowTex);
+        glBindTexture(GL_TEXTURE_2D, m_shadowTex);
+        glTexStorage2D(GL_TEXTURE_2D, 1, GL_DEPTH_COMPONENT32F, kShadowMapSize, kShadowMapSize);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+        glGenFramebuffers(1, &m_shadowFbo);
+        glBindFramebuffer(GL_FRAMEBUFFER, m_shadowFbo);
+        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, m_shadowTex, 0);
+        glDrawBuffer(GL_NONE);
+        glReadBuffer(GL_NONE);
+        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+            throw Error("OpenGL: the shadow-map framebuffer is incomplete");
+        m_shadowSphere = std::make_unique<ShaderProgram>("shadow_sphere.vert", "shadow_sphere.frag");
+        m_shadowWall = std::make_unique<ShaderProgram>("shadow_wall.vert", "shadow_wall.frag");
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, m_shadowFbo);
+    glViewport(0, 0, kShadowMapSize, kShadowMapSize);
+    glDepthMask(GL_TRUE);
+    glClearDepth(1.0);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_BLEND);
+    glDisable(GL_CULL_FACE);
+    const Mat4 lightViewProj = p * v;
+    const ShaderProgram& w = *m_shadowWall;
+    glUseProgram(w.id());
+    glUniformMatrix4fv(w.uniform("uLightViewProj"), 1, GL_FALSE, lightViewProj.m.data());
+    glUniform3f(w.uniform("uEye"), camera.eye.x, camera.eye.y, camera.eye.z);
+    glBindVertexArray(m_wallVao);
+    for (size_t b = 0; b < m_walls.size(); ++b) {
+        const Wall& wall = m_walls[b];
+        if (wall.count == 0 || lookOf(style, b).draw != BoundaryDraw::Triangles) continue;
+        // The camera's rule: the fluid side of a container is the back of its (outward) triangles.
+        glUniform1f(w.uniform("uFluidSide"), wall.twoSided ? 0.f : wall.fluidInside ? -1.f : 1.f);
+        glUniformMatrix4fv(w.uniform("uModel"), 1, GL_FALSE, m_wallPoses[b].m.data());
+        glDrawElements(GL_TRIANGLES, wall.count, GL_UNSIGNED_INT,
+                       reinterpret_cast<void*>(size_t(wall.firstIndex) * sizeof(uint32_t)));
+    }
+    if (m_fluidCount > 0) {
+        const ShaderProgram& f = *m_shadowSphere;
+        glUseProgram(f.id());
+        glUniformMatrix4fv(f.uniform("uLightView"), 1, GL_FALSE, v.m.data());
+        glUniformMatrix4fv(f.uniform("uLightProj"), 1, GL_FALSE, p.m.data());
+        glUniform1f(f.uniform("uRadius"), m_fluidRadius);
+        glBindVertexArray(m_fluidVao);
+        glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_fluidCount);
+    }
+    glBindVertexArray(0);
+    m_shadowsOn = true;
+    glCheck("shadow map");
+    return true;
+}
+
+// The shadow map for a program that lights with shadowAt (shaders/common.glsl), on texture unit 3.
+void Renderer::setShadows(const ShaderProgram& p, const Camera& camera) const {
+    glUniform1i(p.uniform("uShadows"), m_shadowsOn ? 1 : 0);
+    if (!m_shadowsOn) return;
+    Mat4 bias = Mat4::identity();  // [-1, 1] -> [0, 1]
+    for (int i = 0; i < 3; ++i) bias.at(i, i) = 0.5f, bias.at(i, 3) = 0.5f;
+    const Mat4 toShadow = bias * m_lightProj * m_lightView * rigidInverse(camera.view());
+    glUniformMatrix4fv(p.uniform("uViewToShadow"), 1, GL_FALSE, toShadow.m.data());
+    glUniform1f(p.uniform("uShadowOffset"), m_shadowOffset);
+    glActiveTexture(GL_TEXTURE3);
+    glBindTexture(GL_TEXTURE_2D, m_shadowTex);
+    glActiveTexture(GL_TEXTURE0);
+    glUniform1i(p.uniform("uShadowMap"), 3);
+}
+
 // Opaque walls (glass = false): only the side of each wall that the fluid sees, where it faces the
 // eye (a container's back faces, an obstacle's front faces; both sides of an open sheet and of a
 // 2-D wall), so a closed tank's near walls never hide the fluid. Glass: every wall of the glass
@@ -448,6 +583,7 @@ void Renderer::drawWalls(const Camera& camera, const FrameStyle& style, bool gla
     glUniform1i(p.uniform("uGlass"), glass ? 1 : 0);
     glUniform1f(p.uniform("uOpacity"), style.glassOpacity);
     setLight(p, camera, style);
+    setShadows(p, camera);
     glBindVertexArray(m_wallVao);
     glEnable(GL_DEPTH_TEST);
     if (glass) {
@@ -480,6 +616,7 @@ void Renderer::drawWalls(const Camera& camera, const FrameStyle& style, bool gla
 }
 
 void Renderer::draw(const Camera& camera, const FrameStyle& style) {
+    renderShadowMap(camera, style);
     if (style.surface) {
         drawSurface(camera, style);
         return;

@@ -42,6 +42,9 @@ struct FrameStyle {
     Vec3 background{0.11f, 0.12f, 0.14f};
     std::optional<Vec3> lightDirection;  // world, towards the key light; unset: from the upper
                                          // left behind the eye (view space (-0.4, 0.6, 1))
+    // With a world light: a shadow map from it (the opaque walls the camera draws and the fluid
+    // spheres cast; walls, floor and fluid receive). The headlight casts none.
+    bool shadows = true;
 };
 
 // Wall time of the parts of the last frame [ms]. impostorMs is GPU time (timer query).
@@ -104,6 +107,8 @@ private:
     void drawSurface(const Camera& camera, const FrameStyle& style);
     void drawWalls(const Camera& camera, const FrameStyle& style, bool glass);
     void setLight(const class ShaderProgram& p, const Camera& camera, const FrameStyle& style) const;
+    bool renderShadowMap(const Camera& camera, const FrameStyle& style);
+    void setShadows(const class ShaderProgram& p, const Camera& camera) const;
 
     int m_width, m_height;
     unsigned m_fbo = 0, m_color = 0, m_depth = 0;
@@ -119,6 +124,13 @@ private:
         bool fluidInside = true, twoSided = false;
     };
     std::vector<Wall> m_walls;
+    std::vector<std::pair<Vec3, Vec3>> m_wallBounds;  // per boundary, in its own frame
+    // The shadow map (created on first use) and this frame's light matrices.
+    unsigned m_shadowFbo = 0, m_shadowTex = 0;
+    bool m_shadowsOn = false;
+    Mat4 m_lightView, m_lightProj;
+    float m_shadowOffset = 0;
+    std::unique_ptr<class ShaderProgram> m_shadowSphere, m_shadowWall;
     std::vector<Mat4> m_wallPoses;
     unsigned m_wallVao = 0, m_wallVbo = 0, m_wallEbo = 0;
     // Screen-space surface targets (created on first use): scene without fluid, fluid eye depth,

@@ -36,7 +36,8 @@ void main() {
     // Blinn-Phong with the key light (by default from the upper left behind the eye).
     vec3 l = uLight;
     vec3 h = normalize(l - d);
-    float diffuse = max(dot(n, l), 0.0);
-    float specular = pow(max(dot(n, h), 0.0), 48.0) * 0.35;
+    float shadow = shadowAt(p, n);
+    float diffuse = max(dot(n, l), 0.0) * shadow;
+    float specular = pow(max(dot(n, h), 0.0), 48.0) * 0.35 * shadow;
     outColor = vec4(vColor * (uAmbient + (1.0 - uAmbient) * diffuse) + vec3(specular), 1.0);
 }

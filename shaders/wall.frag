@@ -17,8 +17,9 @@ void main() {
     if (!gl_FrontFacing) n = -n;
     vec3 v = normalize(-vViewPos);
     vec3 base = (uOwnColor == 0 && vColor.a > 0.5) ? vColor.rgb : uColor;
-    float diffuse = max(dot(n, uLight), 0.0);
-    float specular = pow(max(dot(n, normalize(uLight + v)), 0.0), 32.0) * 0.15;
+    float shadow = uGlass == 1 ? 1.0 : shadowAt(vViewPos, n);
+    float diffuse = max(dot(n, uLight), 0.0) * shadow;
+    float specular = pow(max(dot(n, normalize(uLight + v)), 0.0), 32.0) * 0.15 * shadow;
     vec3 lit = base * (uAmbient + (1.0 - uAmbient) * diffuse) + vec3(specular);
     if (uGlass == 1) {
         float fresnel = 0.04 + 0.96 * pow(1.0 - abs(dot(n, v)), 5.0);

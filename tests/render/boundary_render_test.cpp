@@ -562,3 +562,106 @@ TEST(RenderCli, SceneLookSetsBackgroundLightAndTheSurfacesScene) {
     EXPECT_GT(water, 1500);
     EXPECT_GT(refracted, 0.3 * water);
 }
+
+namespace {
+
+// Ray-box slab test: the entry distance of o + t d into [lo, hi], or -1.
+float rayBox(Vec3 o, Vec3 d, Vec3 lo, Vec3 hi) {
+    float t0 = 0.f, t1 = 1e30f;
+    for (int a = 0; a < 3; ++a) {
+        const float oa = component(o, a), da = component(d, a);
+        if (std::fabs(da) < 1e-12f) {
+            if (oa < component(lo, a) || oa > component(hi, a)) return -1.f;
+            continue;
+        }
+        float ta = (component(lo, a) - oa) / da, tb = (component(hi, a) - oa) / da;
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta), t1 = std::min(t1, tb);
+    }
+    return t0 <= t1 ? t0 : -1.f;
+}
+bool raySphere(Vec3 o, Vec3 d, Vec3 c, float r) {
+    const Vec3 oc = o - c;
+    const float b = dot(d, oc), disc = b * b - (dot(oc, oc) - r * r);
+    return disc >= 0 && -b + std::sqrt(disc) > 0;
+}
+
+}  // namespace
+
+// A world key light casts shadows: a floor under a fluid sphere and a post (an obstacle box) is
+// dark exactly where the ray from the floor towards the light meets the sphere or the post, and lit
+// elsewhere; the tank's lid, which the camera does not draw (its fluid side faces away), casts
+// none. Without shadows the floor is lit everywhere.
+TEST(Render, KeyLightShadowsFallWhereTheLightIsBlocked) {
+    context();
+    constexpr int W = 320, H = 240;
+    Renderer renderer(W, H);
+    CameraDesc desc;
+    desc.target = makeVec3(0.f, 0.f, 0.f);
+    desc.distance = 2.5f;
+    desc.azimuth = -70.f;
+    desc.elevation = 60.f;
+    const Camera cam = Camera::orbit(desc, float(W) / H);
+    SceneDesc scene;
+    BoundaryDesc tank, post;
+    tank.box = Box{makeVec3(-1.f, -1.f, 0.f), makeVec3(1.f, 1.f, 1.f)};
+    tank.faces = {"-z", "+z"};
+    post.box = Box{makeVec3(0.3f, 0.2f, 0.f), makeVec3(0.4f, 0.3f, 0.4f)};
+    post.orientation = Orientation::Outside;
+    scene.boundaries = {tank, post};
+    renderer.setWalls({boundaryTriangles(scene, 0), boundaryTriangles(scene, 1)});
+    const Vec3 centre = makeVec3(-0.3f, -0.2f, 0.3f);
+    const float r = 0.1f;
+    Particles one;
+    one.add(centre);
+    renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, r);
+    Vec3 light = makeVec3(0.5f, 0.3f, 1.f);
+    light = light / length(light);
+    FrameStyle style;
+    style.colorBar = false;
+    style.lightDirection = light;
+    style.boundaries = {BoundaryLook{BoundaryDraw::Triangles}, BoundaryLook{BoundaryDraw::Triangles}};
+    renderer.draw(cam, style);
+    const Image shadowed = renderer.readColor();
+    style.shadows = false;
+    renderer.draw(cam, style);
+    const Image plain = renderer.readColor();
+    // The floor's lit and unlit greys: 0.62 (0.35 + 0.65 n.l) and 0.62 0.35.
+    const float lit = 0.62f * (0.35f + 0.65f * light.z) * 255.f, dark = 0.62f * 0.35f * 255.f;
+    long floor = 0, expectedDark = 0, wrong = 0, darkWithout = 0;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const Vec3 d = eyeRay(cam, W, H, x, y);
+            if (d.z >= 0) continue;
+            const float t = -cam.eye.z / d.z;
+            const Vec3 q = cam.eye + d * t;
+            if (std::fabs(q.x) > 0.98f || std::fabs(q.y) > 0.98f) continue;
+            // The camera sees the floor here (not the sphere or the post).
+            if (raySphere(cam.eye, d, centre, r * 1.05f)) continue;
+            const float tPost = rayBox(cam.eye, d, post.box.min - makeVec3(0.01f, 0.01f, 0.f),
+                                       post.box.max + makeVec3(0.01f, 0.01f, 0.01f));
+            if (tPost >= 0 && tPost < t) continue;
+            // Near a shadow's edge the filter blurs: skip the points whose verdict changes within
+            // 1 cm.
+            auto blocked = [&](Vec3 p) {
+                return raySphere(p, light, centre, r) || rayBox(p, light, post.box.min, post.box.max) >= 0;
+            };
+            const bool inShadow = blocked(q);
+            bool edge = false;
+            for (auto [ex, ey] : {std::pair{0.01f, 0.f}, {-0.01f, 0.f}, {0.f, 0.01f}, {0.f, -0.01f}})
+                edge = edge || blocked(q + makeVec3(ex, ey, 0.f)) != inShadow;
+            if (edge) continue;
+            ++floor;
+            expectedDark += inShadow;
+            const float g = shadowed.pixel(x, y)[1], g0 = plain.pixel(x, y)[1];
+            const bool drawnDark = std::fabs(g - dark) < std::fabs(g - lit);
+            wrong += drawnDark != inShadow;
+            darkWithout += std::fabs(g0 - dark) < std::fabs(g0 - lit);
+        }
+    std::printf("floor %ld px, %ld in shadow, %ld wrong, %ld dark without shadows\n", floor, expectedDark, wrong,
+                darkWithout);
+    EXPECT_GT(floor, 20000);
+    EXPECT_GT(expectedDark, 500);
+    EXPECT_LT(wrong, 0.2 * expectedDark);  // measured 0.10 (the filter's blur beyond 1 cm, the post's foot)
+    EXPECT_EQ(darkWithout, 0);
+}

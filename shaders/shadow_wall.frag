@@ -1,0 +1,4 @@
+in float vFacing;
+void main() {
+    if (vFacing <= 0.0) discard;
+}
