@@ -54,7 +54,7 @@ struct SimFrame {
     ColorField field = ColorField::Velocity;
     std::shared_ptr<const BoundarySamples> boundary;  // new with each generation
     std::shared_ptr<const std::vector<BoundaryTriangles>> walls;  // new with each generation
-    std::vector<RigidMotion> poses;  // every boundary's transform in this frame
+    std::vector<RigidMotion> poses;                               // every boundary's transform in this frame
     SceneDesc scene;
     double time = 0;
     long step = 0;

@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <cstring>
-#include <cstddef>
 
 #include "render/colormap.h"
 #include "render/gl.h"
@@ -99,7 +99,8 @@ Mat4 rigidInverse(const Mat4& a) {
     Mat4 r = Mat4::identity();
     for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) r.at(i, j) = a.at(j, i);
-    for (int i = 0; i < 3; ++i) r.at(i, 3) = -(r.at(i, 0) * a.at(0, 3) + r.at(i, 1) * a.at(1, 3) + r.at(i, 2) * a.at(2, 3));
+    for (int i = 0; i < 3; ++i)
+        r.at(i, 3) = -(r.at(i, 0) * a.at(0, 3) + r.at(i, 1) * a.at(1, 3) + r.at(i, 2) * a.at(2, 3));
     return r;
 }
 
@@ -595,7 +596,8 @@ void Renderer::drawWalls(const Camera& camera, const FrameStyle& style, bool gla
         for (size_t b = 0; b < m_walls.size(); ++b) {
             const Wall& w = m_walls[b];
             const BoundaryLook look = lookOf(style, b);
-            if (w.count == 0 || look.draw != (glass ? BoundaryDraw::Glass : BoundaryDraw::Triangles)) continue;
+            if (w.count == 0 || look.draw != (glass ? BoundaryDraw::Glass : BoundaryDraw::Triangles))
+                continue;
             if (w.twoSided) {
                 if (pass == 1) continue;  // both sides at once
                 glDisable(GL_CULL_FACE);

@@ -2,9 +2,9 @@
 // back. Fluid particles are lit sphere impostors coloured by a field; each boundary is drawn as its
 // triangles (opaque walls or glass, placed by its rigid transform) or as its samples (grey
 // impostors), in both cases only the walls whose fluid side faces the eye where opaque; then a
-// colour bar with labelled values and optional text lines. Reads the simulation only through FluidView (render/particle_pack.h): on the
-// CUDA backend the vertex buffer is a CUDA-mapped GL buffer, on the CPU backend it is uploaded.
-// Needs a current GL 4.3 context (render/egl_context.h).
+// colour bar with labelled values and optional text lines. Reads the simulation only through FluidView
+// (render/particle_pack.h): on the CUDA backend the vertex buffer is a CUDA-mapped GL buffer, on the CPU
+// backend it is uploaded. Needs a current GL 4.3 context (render/egl_context.h).
 #pragma once
 
 #include <memory>

@@ -307,7 +307,8 @@ void validate(SceneDesc& s, const std::string& src) {
     checkColor(s.render.wallColor, "/render/wall_color");
     checkColor(s.render.background, "/render/background");
     for (size_t i = 0; i < s.boundaries.size(); ++i)
-        if (s.boundaries[i].color) checkColor(*s.boundaries[i].color, "/boundaries/" + std::to_string(i) + "/color");
+        if (s.boundaries[i].color)
+            checkColor(*s.boundaries[i].color, "/boundaries/" + std::to_string(i) + "/color");
     if (s.render.lightDirection && length2(*s.render.lightDirection) == 0.f)
         fail(at("/render/light_direction"), "a direction of length zero");
     if (s.solver.minIterations > s.solver.maxIterations)

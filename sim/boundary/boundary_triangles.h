@@ -18,11 +18,11 @@ struct BoundaryTriangles {
     // (a box's outside, a closed mesh's outside): for a container the fluid sees the back faces,
     // for an obstacle the front faces.
     std::vector<Vec3> positions;
-    std::vector<Vec3> normals;    // unit, per vertex, on the front side
-    std::vector<Vec4> colors;     // per vertex: a mesh material's diffuse colour, w = 1; w = 0: none
+    std::vector<Vec3> normals;      // unit, per vertex, on the front side
+    std::vector<Vec4> colors;       // per vertex: a mesh material's diffuse colour, w = 1; w = 0: none
     std::vector<uint32_t> indices;  // three per triangle
-    bool fluidInside = true;  // a container: the fluid lies on the back side of the triangles
-    bool twoSided = false;    // fluid on both sides (an open sheet; 2-D walls, which lie in the plane)
+    bool fluidInside = true;        // a container: the fluid lies on the back side of the triangles
+    bool twoSided = false;          // fluid on both sides (an open sheet; 2-D walls, which lie in the plane)
 };
 
 // Boundary `b` of `scene`. A box in 3-D: one quad per wall face (a container's `faces`, every face

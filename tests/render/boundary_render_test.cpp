@@ -93,7 +93,8 @@ TEST(Render, BoxTrianglesAreItsWallFaces) {
     EXPECT_FALSE(t.twoSided);
     const Vec3 centre = makeVec3(0.5f, 0.2f, 0.3f);
     for (size_t i = 0; i < t.indices.size(); i += 3) {
-        const Vec3 a = t.positions[t.indices[i]], b = t.positions[t.indices[i + 1]], c = t.positions[t.indices[i + 2]];
+        const Vec3 a = t.positions[t.indices[i]], b = t.positions[t.indices[i + 1]],
+                   c = t.positions[t.indices[i + 2]];
         const Vec3 n = cross(b - a, c - a);
         const Vec3 mid = (a + b + c) / 3.f;
         EXPECT_GT(dot(n, mid - centre), 0.f) << "triangle " << i / 3 << " is wound inwards";
@@ -170,14 +171,17 @@ TEST(Render, WallsAndSpheresHideEachOtherByDepth) {
             const float denom = dot(d, n);
             if (std::fabs(denom) > 1e-6f) {
                 const Vec3 q = cam.eye + d * (-dot(cam.eye, n) / denom);
-                if (std::fabs(dot(q, u)) < half && std::fabs(dot(q, v)) < half) zw = project(cam, q, W, H).depth;
+                if (std::fabs(dot(q, u)) < half && std::fabs(dot(q, v)) < half)
+                    zw = project(cam, q, W, H).depth;
             }
             if (std::fabs(zs - zw) < 2e-5f && zs < 2.f) {
                 ++ambiguous;  // on the intersection curve
                 continue;
             }
-            if (zs < zw) best = zs, what = 1;
-            else if (zw < 2.f) best = zw, what = 2;
+            if (zs < zw)
+                best = zs, what = 1;
+            else if (zw < 2.f)
+                best = zw, what = 2;
             const float got = depth[size_t(y) * W + x];
             if (what == 0) {
                 wrong += got < 1.f;
@@ -190,14 +194,17 @@ TEST(Render, WallsAndSpheresHideEachOtherByDepth) {
             sphereFront += what == 1;
             wallFront += what == 2;
             const float err = std::fabs(got - best);
-            if (err > 1e-4f) ++wrong;  // the other surface drawn in front
-            else maxErr = std::max(maxErr, err);
+            if (err > 1e-4f)
+                ++wrong;  // the other surface drawn in front
+            else
+                maxErr = std::max(maxErr, err);
         }
     std::printf("sphere in front %d px, wall in front %d px, wrong %d, ambiguous %d, max depth error %.2g\n",
                 sphereFront, wallFront, wrong, ambiguous, maxErr);
     EXPECT_GT(sphereFront, 300);  // part of the sphere in front of the wall ...
     EXPECT_GT(wallFront, 3000);   // ... the wall hiding the rest of it, and the wall around it
-    EXPECT_LE(wrong, 40) << "of " << sphereFront + wallFront << " (rims and edges; " << ambiguous << " ambiguous)";
+    EXPECT_LE(wrong, 40) << "of " << sphereFront + wallFront << " (rims and edges; " << ambiguous
+                         << " ambiguous)";
     EXPECT_LT(maxErr, 1e-5f);
 }
 
@@ -295,7 +302,8 @@ TEST(Render, ClosedTankShowsItsFluidAndGlassShowsItThroughTheWall) {
     Particles block;
     for (int i = 0; i < 12; ++i)
         for (int j = 0; j < 8; ++j)
-            for (int k = 0; k < 10; ++k) block.add(makeVec3(0.05f + 0.04f * i, 0.05f + 0.04f * j, 0.03f + 0.04f * k));
+            for (int k = 0; k < 10; ++k)
+                block.add(makeVec3(0.05f + 0.04f * i, 0.05f + 0.04f * j, 0.03f + 0.04f * k));
     renderer.setFluid(Backend::Cpu, block.view(), ColorField::Velocity, 1000.f, 0.02f);
     FrameStyle style;
     style.colorBar = false;
@@ -323,8 +331,9 @@ TEST(Render, ClosedTankShowsItsFluidAndGlassShowsItThroughTheWall) {
             maxTint = std::max(maxTint, tint);
             stillBlue += g[2] > g[0] + 20;
         }
-    std::printf("fluid %ld px, changed by walls %ld, wall px %ld, tinted by glass %ld (max %d), still blue %ld\n",
-                fluid, changedByWalls, wallPixels, tinted, maxTint, stillBlue);
+    std::printf(
+        "fluid %ld px, changed by walls %ld, wall px %ld, tinted by glass %ld (max %d), still blue %ld\n",
+        fluid, changedByWalls, wallPixels, tinted, maxTint, stillBlue);
     EXPECT_GT(fluid, 3000);
     EXPECT_EQ(changedByWalls, 0) << "a wall in front of the fluid";
     EXPECT_GT(wallPixels, 5000) << "the far walls and the floor frame the fluid";
@@ -351,7 +360,9 @@ std::string sphereWithMaterial(const std::string& dir, bool normals) {
             l >> x >> y >> z;
             out += line + "\n";
             const float n = std::sqrt(x * x + y * y + z * z);
-            if (normals) out += "vn " + std::to_string(x / n) + " " + std::to_string(y / n) + " " + std::to_string(z / n) + "\n";
+            if (normals)
+                out += "vn " + std::to_string(x / n) + " " + std::to_string(y / n) + " " +
+                       std::to_string(z / n) + "\n";
         } else if (tag == "f") {
             int a, b, c;
             l >> a >> b >> c;
@@ -399,7 +410,8 @@ TEST(Render, MeshNormalsAndMaterialColourFromTheFile) {
         const Vec3 a = flat.positions[flat.indices[k]], b = flat.positions[flat.indices[k + 1]],
                    c = flat.positions[flat.indices[k + 2]];
         const Vec3 n = cross(b - a, c - a);
-        for (int j = 0; j < 3; ++j) EXPECT_NEAR(dot(flat.normals[flat.indices[k + j]], n / length(n)), 1.f, 1e-5f);
+        for (int j = 0; j < 3; ++j)
+            EXPECT_NEAR(dot(flat.normals[flat.indices[k + j]], n / length(n)), 1.f, 1e-5f);
     }
     constexpr int W = 200, H = 200;
     Renderer renderer(W, H);
@@ -429,7 +441,8 @@ TEST(Render, MeshNormalsAndMaterialColourFromTheFile) {
                 if (dx * dx + dy * dy < rim * rim) steps[k] += std::abs(int(p[0]) - int(q[0])) >= 6;
             }
     }
-    std::printf("red px smooth %ld flat %ld; shading steps smooth %ld flat %ld\n", red[0], red[1], steps[0], steps[1]);
+    std::printf("red px smooth %ld flat %ld; shading steps smooth %ld flat %ld\n", red[0], red[1], steps[0],
+                steps[1]);
     EXPECT_GT(red[0], 15000);
     EXPECT_GT(red[1], 15000);
     EXPECT_GT(steps[1], 300) << "the flat sphere steps at its edges";
@@ -471,16 +484,22 @@ Blob redBlob(const Image& img) {
 // t = 0.1 k shows it turned by 5 t rad about its centre, and render --from a run's snapshots draws
 // the same frames.
 TEST(RenderCli, TurningPaddleIsDrawnAtItsPoseInEveryFrame) {
-    const std::string scene = test::presetPath("rotating_paddle") +
-                              " --set fluid.spacing=0.02 --set 'boundaries.1.color=[1,0,0]'";
+    const std::string scene =
+        test::presetPath("rotating_paddle") + " --set fluid.spacing=0.02 --set 'boundaries.1.color=[1,0,0]'";
     const std::string common = " --fps 10 --size 640x360 --backend cpu --quiet --no-colorbar";
     const std::string direct = test::tempDir("paddle_direct"), run = test::tempDir("paddle_run"),
                       from = test::tempDir("paddle_from");
     std::string log;
     ASSERT_EQ(test::runOrilla("render " + scene + common + " --time 0.2 --out " + direct, &log), 0) << log;
-    ASSERT_EQ(test::runOrilla("run " + scene + " --set output.snapshot_every=0.1 --time 0.2 --backend cpu --quiet"
-                              " --out " + run, &log), 0) << log;
-    ASSERT_EQ(test::runOrilla("render " + run + "/params.json --from " + run + common + " --out " + from, &log), 0)
+    ASSERT_EQ(test::runOrilla("run " + scene +
+                                  " --set output.snapshot_every=0.1 --time 0.2 --backend cpu --quiet"
+                                  " --out " +
+                                  run,
+                              &log),
+              0)
+        << log;
+    ASSERT_EQ(
+        test::runOrilla("render " + run + "/params.json --from " + run + common + " --out " + from, &log), 0)
         << log;
     Blob first;
     for (long k = 0; k < 3; ++k) {
@@ -512,8 +531,8 @@ TEST(RenderCli, BoundaryGoldenFrames) {
         const std::string out = test::tempDir(std::string("golden_") + name);
         std::string log;
         ASSERT_EQ(test::runOrilla("render " + golden + "/scene.json --resume " + golden +
-                                      " --frames 1 --size 320x180 --backend cpu --quiet --overwrite --out " + out +
-                                      " --compare " + golden,
+                                      " --frames 1 --size 320x180 --backend cpu --quiet --overwrite --out " +
+                                      out + " --compare " + golden,
                                   &log),
                   0)
             << log;
@@ -542,7 +561,8 @@ TEST(RenderCli, SceneLookSetsBackgroundLightAndTheSurfacesScene) {
     double sumAbove = 0, sumBelow = 0;
     const uint8_t* background = above.pixel(0, above.height - 1);
     for (size_t i = 0; i < above.rgba.size(); i += 4) {
-        if (std::memcmp(&above.rgba[i], background, 3) == 0 && std::memcmp(&below.rgba[i], background, 3) == 0)
+        if (std::memcmp(&above.rgba[i], background, 3) == 0 &&
+            std::memcmp(&below.rgba[i], background, 3) == 0)
             continue;
         for (int c = 0; c < 3; ++c) sumAbove += above.rgba[i + c], sumBelow += below.rgba[i + c];
     }
@@ -658,8 +678,8 @@ TEST(Render, KeyLightShadowsFallWhereTheLightIsBlocked) {
             wrong += drawnDark != inShadow;
             darkWithout += std::fabs(g0 - dark) < std::fabs(g0 - lit);
         }
-    std::printf("floor %ld px, %ld in shadow, %ld wrong, %ld dark without shadows\n", floor, expectedDark, wrong,
-                darkWithout);
+    std::printf("floor %ld px, %ld in shadow, %ld wrong, %ld dark without shadows\n", floor, expectedDark,
+                wrong, darkWithout);
     EXPECT_GT(floor, 20000);
     EXPECT_GT(expectedDark, 500);
     EXPECT_LT(wrong, 0.2 * expectedDark);  // measured 0.10 (the filter's blur beyond 1 cm, the post's foot)

@@ -259,9 +259,9 @@ TEST(Params, EveryEntryHasAGroupAndALabel) {
 TEST(SceneLoader, RenderLookKeysAreCheckedAndRoundTrip) {
     const std::string path = test::tempDir("loader_look") + "/scene.json";
     std::ofstream(path) << kMinimal << "\n";
-    const SceneDesc s = loadScene(path, {"render.boundaries=glass", "render.wall_color=[0.2,0.3,0.4]",
-                                         "render.light_direction=[0,-1,1]", "boundaries.0.draw=samples",
-                                         "boundaries.0.color=[1,0,0]"});
+    const SceneDesc s = loadScene(
+        path, {"render.boundaries=glass", "render.wall_color=[0.2,0.3,0.4]",
+               "render.light_direction=[0,-1,1]", "boundaries.0.draw=samples", "boundaries.0.color=[1,0,0]"});
     EXPECT_EQ(s.render.boundaries, BoundaryDraw::Glass);
     EXPECT_FLOAT_EQ(s.render.wallColor.y, 0.3f);
     ASSERT_TRUE(s.render.lightDirection.has_value());
