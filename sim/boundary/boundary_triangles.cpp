@@ -1,7 +1,8 @@
 #include "sim/boundary/boundary_triangles.h"
 
-#include <map>
-#include <tuple>
+#include <array>
+#include <unordered_map>
+#include <utility>
 
 #include "sim/boundary/boundary_set.h"
 #include "sim/boundary/surface.h"
@@ -90,8 +91,14 @@ BoundaryTriangles meshTriangles(const BoundaryDesc& d) {
     BoundaryTriangles t;
     t.fluidInside = d.orientation == Orientation::Inside;
     t.twoSided = mesh::isTwoSided(d, report);
-    using Key = std::tuple<float, float, float, float, float, float, float, float, float>;
-    std::map<Key, uint32_t> shared;
+    // Keyed by the vertex's bytes (position, normal, colour): a hash map, as a mesh may have
+    // millions of corners.
+    using Key = std::array<float, 10>;
+    struct KeyHash {
+        size_t operator()(const Key& k) const { return size_t(mesh::fnv1a(k.data(), sizeof(Key))); }
+    };
+    std::unordered_map<Key, uint32_t, KeyHash> shared;
+    shared.reserve(3 * m.triangles.size());
     for (size_t i = 0; i < m.triangles.size(); ++i) {
         const auto& tri = m.triangles[i];
         const Vec3 a = m.vertices[tri[0]], b = m.vertices[tri[1]], c = m.vertices[tri[2]];
@@ -107,7 +114,7 @@ BoundaryTriangles meshTriangles(const BoundaryDesc& d) {
         const Vec4 color = m.colors.empty() ? Vec4{} : m.colors[i];
         for (int k = 0; k < 3; ++k) {
             const Vec3 p = m.vertices[tri[k]];
-            const Key key{p.x, p.y, p.z, n[k].x, n[k].y, n[k].z, color.x, color.y, color.z + 2.f * color.w};
+            const Key key{p.x, p.y, p.z, n[k].x, n[k].y, n[k].z, color.x, color.y, color.z, color.w};
             auto [it, fresh] = shared.try_emplace(key, static_cast<uint32_t>(t.positions.size()));
             if (fresh) {
                 t.positions.push_back(p);
