@@ -685,3 +685,36 @@ TEST(Render, KeyLightShadowsFallWhereTheLightIsBlocked) {
     EXPECT_LT(wrong, 0.2 * expectedDark);  // measured 0.10 (the filter's blur beyond 1 cm, the post's foot)
     EXPECT_EQ(darkWithout, 0);
 }
+
+// Samples are drawn per boundary: only those of the boundaries whose style is samples (a bare
+// style, as orilla compare's method pictures use, draws every boundary's).
+TEST(Render, SamplesAreDrawnOnlyForTheBoundariesDrawnAsSamples) {
+    context();
+    constexpr int W = 160, H = 120;
+    Renderer renderer(W, H);
+    CameraDesc desc;
+    desc.target = makeVec3(0.f, 0.f, 0.f);
+    desc.distance = 2.f;
+    const Camera cam = Camera::orbit(desc, float(W) / H);
+    const Vec3 toEye = (cam.eye - cam.target) / length(cam.eye - cam.target);
+    const Vec3 side = cross(toEye, makeVec3(0.f, 0.f, 1.f)) / length(cross(toEye, makeVec3(0.f, 0.f, 1.f)));
+    const Vec3 a = side * 0.4f, b = side * -0.4f;  // boundary 0's sample and boundary 1's
+    renderer.setBoundary({toVec4(a), toVec4(b)}, {toEye, toEye}, {0, 1}, 0.08f);
+    auto covered = [&](const FrameStyle& style) {
+        renderer.draw(cam, style);
+        const std::vector<float> depth = renderer.readDepth();
+        std::pair<bool, bool> c;
+        for (int k = 0; k < 2; ++k) {
+            const ScreenPoint p = project(cam, k ? b : a, W, H);
+            (k ? c.second : c.first) = depth[size_t(p.y) * W + size_t(p.x)] < 1.f;
+        }
+        return c;
+    };
+    FrameStyle style;
+    style.colorBar = false;
+    EXPECT_EQ(covered(style), std::make_pair(true, true));
+    style.boundaries = {BoundaryLook{BoundaryDraw::Samples}, BoundaryLook{BoundaryDraw::Triangles}};
+    EXPECT_EQ(covered(style), std::make_pair(true, false));
+    style.boundaries = {BoundaryLook{BoundaryDraw::Hidden}, BoundaryLook{BoundaryDraw::Samples}};
+    EXPECT_EQ(covered(style), std::make_pair(false, true));
+}
