@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <cstring>
 
@@ -69,8 +70,47 @@ void setColormap(const ShaderProgram& p) {
     glUniform3fv(p.uniform("uColormap"), kColormapSize, table);
 }
 
-constexpr float kBackground[3] = {0.11f, 0.12f, 0.14f};
 constexpr float kBoundaryGrey[3] = {0.62f, 0.62f, 0.64f};
+
+struct WallVertex {
+    float position[3], normal[3], color[4];
+};
+
+// x = R(q) (x_ref - pivot_ref) + pivot as a column-major matrix (rigid_motion.h).
+Mat4 poseMatrix(const RigidMotion& m) {
+    Mat4 a = Mat4::identity();
+    if (!m.moved) return a;
+    const Vec3 axes[3] = {quatRotate(m.q, Vec3{1.f, 0.f, 0.f}), quatRotate(m.q, Vec3{0.f, 1.f, 0.f}),
+                          quatRotate(m.q, Vec3{0.f, 0.f, 1.f})};
+    for (int c = 0; c < 3; ++c) {
+        a.at(0, c) = axes[c].x;
+        a.at(1, c) = axes[c].y;
+        a.at(2, c) = axes[c].z;
+    }
+    const Vec3 t = m.pivot - quatRotate(m.q, m.pivotRef);
+    a.at(0, 3) = t.x;
+    a.at(1, 3) = t.y;
+    a.at(2, 3) = t.z;
+    return a;
+}
+
+// The inverse of a rigid transform (rotation and translation): R^T, -R^T t.
+Mat4 rigidInverse(const Mat4& a) {
+    Mat4 r = Mat4::identity();
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) r.at(i, j) = a.at(j, i);
+    for (int i = 0; i < 3; ++i)
+        r.at(i, 3) = -(r.at(i, 0) * a.at(0, 3) + r.at(i, 1) * a.at(1, 3) + r.at(i, 2) * a.at(2, 3));
+    return r;
+}
+
+constexpr int kShadowMapSize = 2048;
+
+BoundaryLook lookOf(const FrameStyle& style, size_t b) {
+    BoundaryLook l = b < style.boundaries.size() ? style.boundaries[b] : BoundaryLook{};
+    if (l.draw == BoundaryDraw::Auto) l.draw = BoundaryDraw::Samples;
+    return l;
+}
 
 }  // namespace
 
@@ -128,6 +168,7 @@ Renderer::Renderer(int width, int height) : m_width(width), m_height(height) {
 
     m_impostor = std::make_unique<ShaderProgram>("impostor.vert", "impostor.frag");
     m_screen = std::make_unique<ShaderProgram>("screen.vert", "screen.frag");
+    m_wall = std::make_unique<ShaderProgram>("wall.vert", "wall.frag");
 
     glGenVertexArrays(1, &m_fluidVao);
     glGenBuffers(1, &m_fluidVbo);
@@ -146,6 +187,21 @@ Renderer::Renderer(int width, int height) : m_width(width), m_height(height) {
         glVertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, 2 * sizeof(Vec4),
                               reinterpret_cast<void*>(a * sizeof(Vec4)));
         glVertexAttribDivisor(a, 1);
+    }
+
+    glGenVertexArrays(1, &m_wallVao);
+    glGenBuffers(1, &m_wallVbo);
+    glGenBuffers(1, &m_wallEbo);
+    glBindVertexArray(m_wallVao);
+    glBindBuffer(GL_ARRAY_BUFFER, m_wallVbo);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m_wallEbo);  // part of the VAO's state
+    const int sizes[3] = {3, 3, 4};
+    const size_t offsets[3] = {offsetof(WallVertex, position), offsetof(WallVertex, normal),
+                               offsetof(WallVertex, color)};
+    for (int a = 0; a < 3; ++a) {
+        glEnableVertexAttribArray(a);
+        glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, sizeof(WallVertex),
+                              reinterpret_cast<void*>(offsets[a]));
     }
 
     glGenVertexArrays(1, &m_screenVao);
@@ -170,29 +226,70 @@ Renderer::~Renderer() {
         glDeleteTextures(2, tex);
     }
     if (m_emptyVao) glDeleteVertexArrays(1, &m_emptyVao);
+    if (m_shadowFbo) glDeleteFramebuffers(1, &m_shadowFbo);
+    if (m_shadowTex) glDeleteTextures(1, &m_shadowTex);
     glDeleteQueries(1, &m_query);
-    const GLuint buffers[] = {m_fluidVbo, m_boundaryVbo, m_screenVbo};
-    glDeleteBuffers(3, buffers);
-    const GLuint arrays[] = {m_fluidVao, m_boundaryVao, m_screenVao};
-    glDeleteVertexArrays(3, arrays);
+    const GLuint buffers[] = {m_fluidVbo, m_boundaryVbo, m_screenVbo, m_wallVbo, m_wallEbo};
+    glDeleteBuffers(5, buffers);
+    const GLuint arrays[] = {m_fluidVao, m_boundaryVao, m_screenVao, m_wallVao};
+    glDeleteVertexArrays(4, arrays);
     glDeleteFramebuffers(1, &m_fbo);
     const GLuint textures[] = {m_color, m_depth};
     glDeleteTextures(2, textures);
 }
 
 void Renderer::setBoundary(const std::vector<Vec4>& positions, const std::vector<Vec3>& normals,
-                           float radius) {
+                           const std::vector<int>& boundaryIds, float radius) {
     std::vector<Vec4> interleaved;
     interleaved.reserve(2 * positions.size());
+    m_boundaryIds = 0;
     for (size_t i = 0; i < positions.size(); ++i) {
+        // w = 1 + the boundary id (exact in a float): the shader draws the boundaries drawn as samples.
+        const int id = i < boundaryIds.size() ? boundaryIds[i] : 0;
+        m_boundaryIds = std::max(m_boundaryIds, id + 1);
         interleaved.push_back(positions[i]);
-        interleaved.push_back(i < normals.size() ? toVec4(normals[i], 1.f) : Vec4{});
+        interleaved.push_back(toVec4(i < normals.size() ? normals[i] : Vec3{}, 1.f + float(id)));
     }
     glBindBuffer(GL_ARRAY_BUFFER, m_boundaryVbo);
     glBufferData(GL_ARRAY_BUFFER, interleaved.size() * sizeof(Vec4), interleaved.data(), GL_STATIC_DRAW);
     m_boundaryCount = int(positions.size());
     m_boundaryRadius = radius;
     glCheck("boundary upload");
+}
+
+void Renderer::setWalls(const std::vector<BoundaryTriangles>& walls) {
+    std::vector<WallVertex> vertices;
+    std::vector<uint32_t> indices;
+    m_walls.assign(walls.size(), Wall{});
+    m_wallBounds.assign(walls.size(), {Vec3{kHuge, kHuge, kHuge}, Vec3{-kHuge, -kHuge, -kHuge}});
+    for (size_t b = 0; b < walls.size(); ++b) {
+        const BoundaryTriangles& t = walls[b];
+        const uint32_t base = static_cast<uint32_t>(vertices.size());
+        for (size_t i = 0; i < t.positions.size(); ++i) {
+            const Vec3 p = t.positions[i], n = i < t.normals.size() ? t.normals[i] : Vec3{};
+            const Vec4 c = i < t.colors.size() ? t.colors[i] : Vec4{};
+            vertices.push_back(WallVertex{{p.x, p.y, p.z}, {n.x, n.y, n.z}, {c.x, c.y, c.z, c.w}});
+            m_wallBounds[b].first = vmin(m_wallBounds[b].first, p);
+            m_wallBounds[b].second = vmax(m_wallBounds[b].second, p);
+        }
+        m_walls[b].firstIndex = static_cast<int>(indices.size());
+        m_walls[b].count = static_cast<int>(t.indices.size());
+        m_walls[b].fluidInside = t.fluidInside;
+        m_walls[b].twoSided = t.twoSided;
+        for (uint32_t i : t.indices) indices.push_back(base + i);  // one buffer: offsets baked in
+    }
+    glBindVertexArray(0);
+    glBindBuffer(GL_ARRAY_BUFFER, m_wallVbo);
+    glBufferData(GL_ARRAY_BUFFER, vertices.size() * sizeof(WallVertex), vertices.data(), GL_STATIC_DRAW);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m_wallEbo);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, indices.size() * sizeof(uint32_t), indices.data(), GL_STATIC_DRAW);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+    m_wallPoses.assign(walls.size(), Mat4::identity());
+    glCheck("wall upload");
+}
+
+void Renderer::setWallPoses(const std::vector<RigidMotion>& poses) {
+    for (size_t b = 0; b < poses.size() && b < m_wallPoses.size(); ++b) m_wallPoses[b] = poseMatrix(poses[b]);
 }
 
 void Renderer::ensureFluidCapacity(int n) {
@@ -310,6 +407,8 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
                 style.rangeMax > style.rangeMin ? style.rangeMax : style.rangeMin + 1.f);
     glUniform1f(p.uniform("uAmbient"), 0.3f);
     glUniform1i(p.uniform("uOutput"), output);
+    setLight(p, camera, style);
+    setShadows(p, camera);
     if (!boundary && m_fluidCount > 0) {
         glUniform1f(p.uniform("uRadius"), m_fluidRadius);
         glUniform1i(p.uniform("uUniformColor"), style.uniformFluid ? 1 : 0);
@@ -318,7 +417,17 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
         glVertexAttrib4f(1, 0.f, 0.f, 0.f, 0.f);  // no normal: never culled
         glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_fluidCount);
     }
-    if (boundary && m_boundaryCount > 0) {
+    // The boundaries drawn as samples (the others are walls or hidden).
+    GLuint mask[8];
+    bool anySamples = false;
+    for (int b = 0; b < 256; ++b) {
+        const bool on = lookOf(style, size_t(b)).draw == BoundaryDraw::Samples;
+        if (b % 32 == 0) mask[b / 32] = 0;
+        mask[b / 32] |= GLuint(on) << (b % 32);
+        anySamples = anySamples || (on && b < m_boundaryIds);
+    }
+    if (boundary && m_boundaryCount > 0 && anySamples) {
+        glUniform1uiv(p.uniform("uSampleMask"), 8, mask);
         glUniform1f(p.uniform("uRadius"), m_boundaryRadius);
         glUniform1i(p.uniform("uUniformColor"), 1);
         glUniform3f(p.uniform("uColor"), kBoundaryGrey[0], kBoundaryGrey[1], kBoundaryGrey[2]);
@@ -328,13 +437,194 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
     glBindVertexArray(0);
 }
 
+// The key light in view space: the scene's world direction turned by the view, or the headlight.
+void Renderer::setLight(const ShaderProgram& p, const Camera& camera, const FrameStyle& style) const {
+    Vec3 l = makeVec3(-0.4f, 0.6f, 1.f);
+    if (style.lightDirection && length2(*style.lightDirection) > 0.f)
+        l = xyz(camera.view() * toVec4(*style.lightDirection, 0.f));
+    l = l / length(l);
+    glUniform3f(p.uniform("uLight"), l.x, l.y, l.z);
+}
+
+// The shadow map of a world key light: an orthographic view along the light over the opaque
+// walls' world bounds (and a margin towards the light for fluid above them), into which the walls
+// the camera draws and the fluid spheres write their depth. False (no shadows) for the headlight
+// or without opaque walls.
+bool Renderer::renderShadowMap(const Camera& camera, const FrameStyle& style) {
+    m_shadowsOn = false;
+    if (!style.shadows || !style.lightDirection || length2(*style.lightDirection) == 0.f) return false;
+    const Vec3 l = *style.lightDirection / length(*style.lightDirection);
+    const Vec3 helper = std::fabs(l.z) < 0.99f ? makeVec3(0.f, 0.f, 1.f) : makeVec3(0.f, 1.f, 0.f);
+    const Vec3 s = cross(helper, l) / length(cross(helper, l)), u = cross(l, s);
+    // Light space: x = s, y = u, z = l (towards the light, as a camera's z points to its eye).
+    Mat4 v = Mat4::identity();
+    for (int c = 0; c < 3; ++c) {
+        v.at(0, c) = component(s, c);
+        v.at(1, c) = component(u, c);
+        v.at(2, c) = component(l, c);
+    }
+    Vec3 lo{kHuge, kHuge, kHuge}, hi{-kHuge, -kHuge, -kHuge};
+    for (size_t b = 0; b < m_walls.size(); ++b) {
+        if (m_walls[b].count == 0 || lookOf(style, b).draw != BoundaryDraw::Triangles) continue;
+        const auto& [blo, bhi] = m_wallBounds[b];
+        for (int k = 0; k < 8; ++k) {
+            const Vec3 corner{k & 1 ? bhi.x : blo.x, k & 2 ? bhi.y : blo.y, k & 4 ? bhi.z : blo.z};
+            const Vec3 p = xyz(v * (m_wallPoses[b] * toVec4(corner, 1.f)));
+            lo = vmin(lo, p);
+            hi = vmax(hi, p);
+        }
+    }
+    if (!(lo.x < hi.x)) return false;
+    const Vec3 extent = hi - lo;
+    const float pad = 0.02f * std::max(extent.x, extent.y) + 1e-4f;
+    lo = lo - makeVec3(pad, pad, pad);
+    hi = hi + makeVec3(pad, pad, 0.5f * std::max({extent.x, extent.y, extent.z}));  // fluid above the walls
+    Mat4 p = Mat4::identity();  // glOrtho(lo.x, hi.x, lo.y, hi.y, near = -hi.z, far = -lo.z)
+    p.at(0, 0) = 2.f / (hi.x - lo.x);
+    p.at(1, 1) = 2.f / (hi.y - lo.y);
+    p.at(2, 2) = -2.f / (hi.z - lo.z);
+    p.at(0, 3) = -(hi.x + lo.x) / (hi.x - lo.x);
+    p.at(1, 3) = -(hi.y + lo.y) / (hi.y - lo.y);
+    p.at(2, 3) = -(hi.z + lo.z) / (hi.z - lo.z);
+    m_lightView = v;
+    m_lightProj = p;
+    m_shadowOffset = 2.f * std::max(hi.x - lo.x, hi.y - lo.y) / kShadowMapSize;  // two texels
+
+    if (!m_shadowFbo) {
+        glGenTextures(1, &m_shadowTex);
+        glBindTexture(GL_TEXTURE_2D, m_shadowTex);
+        glTexStorage2D(GL_TEXTURE_2D, 1, GL_DEPTH_COMPONENT32F, kShadowMapSize, kShadowMapSize);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+        glGenFramebuffers(1, &m_shadowFbo);
+        glBindFramebuffer(GL_FRAMEBUFFER, m_shadowFbo);
+        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, m_shadowTex, 0);
+        glDrawBuffer(GL_NONE);
+        glReadBuffer(GL_NONE);
+        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+            throw Error("OpenGL: the shadow-map framebuffer is incomplete");
+        m_shadowSphere = std::make_unique<ShaderProgram>("shadow_sphere.vert", "shadow_sphere.frag");
+        m_shadowWall = std::make_unique<ShaderProgram>("shadow_wall.vert", "shadow_wall.frag");
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, m_shadowFbo);
+    glViewport(0, 0, kShadowMapSize, kShadowMapSize);
+    glDepthMask(GL_TRUE);
+    glClearDepth(1.0);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_BLEND);
+    glDisable(GL_CULL_FACE);
+    const Mat4 lightViewProj = p * v;
+    const ShaderProgram& w = *m_shadowWall;
+    glUseProgram(w.id());
+    glUniformMatrix4fv(w.uniform("uLightViewProj"), 1, GL_FALSE, lightViewProj.m.data());
+    glUniform3f(w.uniform("uEye"), camera.eye.x, camera.eye.y, camera.eye.z);
+    glBindVertexArray(m_wallVao);
+    for (size_t b = 0; b < m_walls.size(); ++b) {
+        const Wall& wall = m_walls[b];
+        if (wall.count == 0 || lookOf(style, b).draw != BoundaryDraw::Triangles) continue;
+        // The camera's rule: the fluid side of a container is the back of its (outward) triangles.
+        glUniform1f(w.uniform("uFluidSide"), wall.twoSided ? 0.f : wall.fluidInside ? -1.f : 1.f);
+        glUniformMatrix4fv(w.uniform("uModel"), 1, GL_FALSE, m_wallPoses[b].m.data());
+        glDrawElements(GL_TRIANGLES, wall.count, GL_UNSIGNED_INT,
+                       reinterpret_cast<void*>(size_t(wall.firstIndex) * sizeof(uint32_t)));
+    }
+    if (m_fluidCount > 0) {
+        const ShaderProgram& f = *m_shadowSphere;
+        glUseProgram(f.id());
+        glUniformMatrix4fv(f.uniform("uLightView"), 1, GL_FALSE, v.m.data());
+        glUniformMatrix4fv(f.uniform("uLightProj"), 1, GL_FALSE, p.m.data());
+        glUniform1f(f.uniform("uRadius"), m_fluidRadius);
+        glBindVertexArray(m_fluidVao);
+        glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_fluidCount);
+    }
+    glBindVertexArray(0);
+    m_shadowsOn = true;
+    glCheck("shadow map");
+    return true;
+}
+
+// The shadow map for a program that lights with shadowAt (shaders/common.glsl), on texture unit 3.
+void Renderer::setShadows(const ShaderProgram& p, const Camera& camera) const {
+    glUniform1i(p.uniform("uShadows"), m_shadowsOn ? 1 : 0);
+    if (!m_shadowsOn) return;
+    Mat4 bias = Mat4::identity();  // [-1, 1] -> [0, 1]
+    for (int i = 0; i < 3; ++i) bias.at(i, i) = 0.5f, bias.at(i, 3) = 0.5f;
+    const Mat4 toShadow = bias * m_lightProj * m_lightView * rigidInverse(camera.view());
+    glUniformMatrix4fv(p.uniform("uViewToShadow"), 1, GL_FALSE, toShadow.m.data());
+    glUniform1f(p.uniform("uShadowOffset"), m_shadowOffset);
+    glActiveTexture(GL_TEXTURE3);
+    glBindTexture(GL_TEXTURE_2D, m_shadowTex);
+    glActiveTexture(GL_TEXTURE0);
+    glUniform1i(p.uniform("uShadowMap"), 3);
+}
+
+// Opaque walls (glass = false): only the side of each wall that the fluid sees, where it faces the
+// eye (a container's back faces, an obstacle's front faces; both sides of an open sheet and of a
+// 2-D wall), so a closed tank's near walls never hide the fluid. Glass: every wall of the glass
+// boundaries blended over what is drawn, without writing depth, the far sides (back faces) first
+// and then the near sides, which for a convex tank or body is back to front.
+void Renderer::drawWalls(const Camera& camera, const FrameStyle& style, bool glass) {
+    bool any = false;
+    for (size_t b = 0; b < m_walls.size(); ++b)
+        any = any || (m_walls[b].count > 0 &&
+                      lookOf(style, b).draw == (glass ? BoundaryDraw::Glass : BoundaryDraw::Triangles));
+    if (!any) return;
+    const Mat4 view = camera.view(), proj = camera.projection();
+    const ShaderProgram& p = *m_wall;
+    glUseProgram(p.id());
+    glUniformMatrix4fv(p.uniform("uView"), 1, GL_FALSE, view.m.data());
+    glUniformMatrix4fv(p.uniform("uProj"), 1, GL_FALSE, proj.m.data());
+    glUniform1f(p.uniform("uAmbient"), 0.35f);
+    glUniform1i(p.uniform("uGlass"), glass ? 1 : 0);
+    glUniform1f(p.uniform("uOpacity"), style.glassOpacity);
+    setLight(p, camera, style);
+    setShadows(p, camera);
+    glBindVertexArray(m_wallVao);
+    glEnable(GL_DEPTH_TEST);
+    if (glass) {
+        glEnable(GL_BLEND);
+        glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+        glDepthMask(GL_FALSE);
+    }
+    for (int pass = 0; pass < (glass ? 2 : 1); ++pass)
+        for (size_t b = 0; b < m_walls.size(); ++b) {
+            const Wall& w = m_walls[b];
+            const BoundaryLook look = lookOf(style, b);
+            if (w.count == 0 || look.draw != (glass ? BoundaryDraw::Glass : BoundaryDraw::Triangles))
+                continue;
+            if (w.twoSided) {
+                if (pass == 1) continue;  // both sides at once
+                glDisable(GL_CULL_FACE);
+            } else {
+                glEnable(GL_CULL_FACE);
+                glCullFace(glass ? (pass == 0 ? GL_FRONT : GL_BACK) : (w.fluidInside ? GL_FRONT : GL_BACK));
+            }
+            glUniformMatrix4fv(p.uniform("uModel"), 1, GL_FALSE, m_wallPoses[b].m.data());
+            glUniform3f(p.uniform("uColor"), look.color.x, look.color.y, look.color.z);
+            glUniform1i(p.uniform("uOwnColor"), look.ownColor ? 1 : 0);
+            glDrawElements(GL_TRIANGLES, w.count, GL_UNSIGNED_INT,
+                           reinterpret_cast<void*>(size_t(w.firstIndex) * sizeof(uint32_t)));
+        }
+    glDisable(GL_CULL_FACE);
+    glDisable(GL_BLEND);
+    glDepthMask(GL_TRUE);
+    glBindVertexArray(0);
+}
+
 void Renderer::draw(const Camera& camera, const FrameStyle& style) {
+    renderShadowMap(camera, style);
     if (style.surface) {
         drawSurface(camera, style);
         return;
     }
     bindFramebuffer();
-    glClearColor(kBackground[0], kBackground[1], kBackground[2], 1.f);
+    glClearColor(style.background.x, style.background.y, style.background.z, 1.f);
     glClearDepth(1.0);
     glDepthMask(GL_TRUE);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
@@ -346,6 +636,8 @@ void Renderer::draw(const Camera& camera, const FrameStyle& style) {
     drawParticles(camera, style, 0, false);
     glEndQuery(GL_TIME_ELAPSED);
     drawParticles(camera, style, 0, true);
+    drawWalls(camera, style, false);
+    drawWalls(camera, style, true);  // after everything opaque
     drawScreen(camera, style);
     GLuint64 ns = 0;
     glGetQueryObjectui64v(m_query, GL_QUERY_RESULT, &ns);
@@ -372,12 +664,13 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     glDepthMask(GL_TRUE);
     // 1. The scene without the fluid.
     glBindFramebuffer(GL_FRAMEBUFFER, m_scene.fbo);
-    glClearColor(kBackground[0], kBackground[1], kBackground[2], 1.f);
+    glClearColor(style.background.x, style.background.y, style.background.z, 1.f);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glDisable(GL_BLEND);
     drawParticles(camera, style, 0, true);
+    drawWalls(camera, style, false);  // the tank the surface refracts
     // 2. Fluid eye depth (nearest sphere surface per pixel), 0 where there is none.
     glBindFramebuffer(GL_FRAMEBUFFER, m_fluidDepth.fbo);
     glClearColor(0.f, 0.f, 0.f, 0.f);
@@ -426,6 +719,7 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     glUniformMatrix4fv(c.uniform("uProj"), 1, GL_FALSE, proj.m.data());
     glUniform3f(c.uniform("uAbsorption"), 14.0f, 5.0f, 2.5f);
     glUniform1f(c.uniform("uRefraction"), 0.08f);
+    setLight(c, camera, style);
     const unsigned textures[3] = {source, m_thickness.color, m_scene.color};
     const char* names[3] = {"uDepth", "uThickness", "uScene"};
     for (int i = 0; i < 3; ++i) {
@@ -436,6 +730,7 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glActiveTexture(GL_TEXTURE0);
     glBindVertexArray(0);
+    drawWalls(camera, style, true);  // glass over the surface, depth-tested against it
     drawScreen(camera, style);
     GLuint64 ns = 0;
     glGetQueryObjectui64v(m_query, GL_QUERY_RESULT, &ns);
