@@ -72,6 +72,8 @@ bool parseRunOption(Args& args, RunOptions& o) {
         const ExportOptions formats = parseExportFormats(args.value("--export"));
         o.exports.vtu = formats.vtu;
         o.exports.ply = formats.ply;
+        o.exports.surfacePly = formats.surfacePly;
+        o.exports.surfaceObj = formats.surfaceObj;
     } else if (a == "--export-boundary") {
         args.next();
         o.exports.boundary = true;
@@ -142,7 +144,7 @@ void parseSceneCommand(int argc, char** argv, int first, RunOptions& run,
         run.scenePath = a;
     }
     if (run.scenePath.empty()) throw UsageError("missing SCENE");
-    if (run.exports.boundary && !run.exports.any())
+    if (run.exports.boundary && !run.exports.particles())
         throw UsageError("--export-boundary: needs --export vtu, ply or vtu,ply");
 }
 

@@ -39,9 +39,12 @@ private:
 // --export vtu,ply and --export-boundary: particle files per output.fps frame (app/exports.h).
 struct ExportOptions {
     bool vtu = false, ply = false;
+    bool surfacePly = false, surfaceObj = false;  // the fluid's surface mesh (surface.ply, surface.obj)
     bool boundary = false;  // the boundary samples too
     int fps = 0;            // frames per simulated second; 0: the scene's output.fps (render: its --fps)
-    bool any() const { return vtu || ply; }
+    bool particles() const { return vtu || ply; }
+    bool surface() const { return surfacePly || surfaceObj; }
+    bool any() const { return particles() || surface(); }
 };
 
 // The options of `orilla run` (and, later, of `orilla render`, which adds its own).

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "sim/core/error.h"
+#include "sim/export/surface_mesh.h"
 #include "sim/simulation.h"
 
 namespace fs = std::filesystem;
@@ -17,6 +18,7 @@ namespace {
 
 constexpr const char* kFluidPrefix = "particles_";
 constexpr const char* kBoundaryPrefix = "boundary_";
+constexpr const char* kSurfacePrefix = "surface_";
 constexpr const char* kFluidPvd = "particles.pvd";
 constexpr const char* kBoundaryPvd = "boundary.pvd";
 
@@ -28,14 +30,14 @@ std::string frameFile(const char* prefix, long k, const char* extension) {
 
 // The frame number of an export's file name ("particles_00012.vtu" -> 12), -1 for other files.
 long frameOf(const std::string& name) {
-    for (const std::string prefix : {kFluidPrefix, kBoundaryPrefix}) {
+    for (const std::string prefix : {kFluidPrefix, kBoundaryPrefix, kSurfacePrefix}) {
         if (name.rfind(prefix, 0) != 0) continue;
         const size_t dot = name.find('.', prefix.size());
         if (dot == std::string::npos) return -1;
         const std::string digits = name.substr(prefix.size(), dot - prefix.size());
         const std::string extension = name.substr(dot);
         if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos ||
-            (extension != ".vtu" && extension != ".ply"))
+            (extension != ".vtu" && extension != ".ply" && extension != ".obj"))
             return -1;
         return std::stol(digits);
     }
@@ -51,9 +53,13 @@ ExportOptions parseExportFormats(const std::string& list) {
     while (std::getline(s, item, ',')) {
         if (item == "vtu") o.vtu = true;
         else if (item == "ply") o.ply = true;
-        else throw UsageError("--export: unknown format '" + item + "': expected vtu, ply or vtu,ply");
+        else if (item == "surface.ply") o.surfacePly = true;
+        else if (item == "surface.obj") o.surfaceObj = true;
+        else throw UsageError("--export: unknown format '" + item + "': expected a list of vtu, ply, "
+                              "surface.ply, surface.obj");
     }
-    if (!o.any()) throw UsageError("--export: expected vtu, ply or vtu,ply, got '" + list + "'");
+    if (!o.any())
+        throw UsageError("--export: expected a list of vtu, ply, surface.ply, surface.obj, got '" + list + "'");
     return o;
 }
 
@@ -98,11 +104,18 @@ void ParticleExports::cleanUp(bool keepEarlier) {
 
 void ParticleExports::update(Simulation& sim) {
     if (!due(m_next, sim.time())) return;
-    const ParticleFrame fluid = fluidFrame(sim);
-    ParticleFrame boundary;
-    if (m_what.boundary) boundary = boundaryFrame(sim);
+    ParticleFrame fluid, boundary;
+    if (m_what.particles()) fluid = fluidFrame(sim);
+    if (m_what.particles() && m_what.boundary) boundary = boundaryFrame(sim);
+    SurfaceMesh surface;
+    const SurfaceParams surfaceParams = surfaceParamsOf(sim);
+    if (m_what.surface()) surface = fluidSurface(sim);
     const fs::path dir(m_dir);
     for (; due(m_next, sim.time()); ++m_next) {
+        if (m_what.surfacePly)
+            writeSurfacePly((dir / frameFile(kSurfacePrefix, m_next, "ply")).string(), surface, surfaceParams);
+        if (m_what.surfaceObj)
+            writeSurfaceObj((dir / frameFile(kSurfacePrefix, m_next, "obj")).string(), surface, surfaceParams);
         if (m_what.vtu) {
             const std::string name = frameFile(kFluidPrefix, m_next, "vtu");
             writeVtu((dir / name).string(), fluid);

@@ -1,7 +1,9 @@
-// `--export vtu,ply`: the particle series of a run in OUT/exports (sim/export/particle_export.h
-// writes the files). Frame k is the first state with t >= k / output.fps, the frame times of
-// `orilla render`; files are particles_NNNNN.vtu|.ply (boundary_NNNNN.* with --export-boundary),
-// and particles.pvd (boundary.pvd) lists the .vtu frames with their simulated times.
+// `--export vtu,ply,surface.ply,surface.obj`: the particle series of a run in OUT/exports
+// (sim/export/particle_export.h writes the files) and the fluid's surface mesh
+// (sim/export/surface_mesh.h). Frame k is the first state with t >= k / output.fps, the frame
+// times of `orilla render`; files are particles_NNNNN.vtu|.ply (boundary_NNNNN.* with
+// --export-boundary), surface_NNNNN.ply|.obj, and particles.pvd (boundary.pvd) lists the .vtu
+// frames with their simulated times.
 #pragma once
 
 #include <optional>
@@ -17,7 +19,8 @@ class Simulation;
 
 namespace orilla::app {
 
-// "vtu,ply" -> the formats; throws UsageError naming --export for an unknown or empty one.
+// "vtu,ply,surface.ply,surface.obj" (any of them) -> the formats; throws UsageError naming
+// --export for an unknown or empty one.
 ExportOptions parseExportFormats(const std::string& list);
 
 class ParticleExports {

@@ -36,6 +36,8 @@ const CommandHelp kCommands[] = {
         "      --resume DIR            continue from the latest snapshot in DIR/snapshots\n"
         "      --export vtu,ply        the fluid particles at output.fps into DIR/exports:\n"
         "                              particles_NNNNN.vtu (ParaView: open particles.pvd) and/or .ply\n"
+        "      --export surface.ply,surface.obj  (also in the list) the fluid's surface mesh per frame:\n"
+        "                              surface_NNNNN.ply (binary, normals) and/or .obj, for Blender\n"
         "      --export-boundary       with --export: the boundary samples too (boundary_NNNNN.*)\n"
         "      --quiet                 no progress line\n"
         "      --no-cache              recompute mesh samples (no read or write of ~/.cache/orilla)\n"},

@@ -196,16 +196,21 @@ int renderFromRun(const RenderOptions& o) {
     std::vector<RenderView> views = renderViews(scene, out, plan);
     if (plan.framesToRemove) clearEarlierFrames(out);
     Simulation sim(scene, parseBackend(o.run.backend));
+    // Full snapshots and render snapshots (output.snapshot_precision) alike; a render snapshot
+    // after step 0 brings its step's density and pressure, drawn as they are.
     auto load = [&](const std::string& path) {
         try {
-            sim.setState(readSnapshot(path));
+            const SimState s = readSnapshot(path);
+            sim.setState(s);
+            drawer.loaded(sim, !s.rho.empty());
+            return !s.rho.empty();
         } catch (const Error& e) {
             throw Error(path + ": " + e.what());
         }
-        drawer.loaded(sim);
     };
-    load(snapshots.front());
+    const bool firstEvaluated = load(snapshots.front());
     drawer.attach(sim);
+    drawer.loaded(sim, firstEvaluated);
     FrameSchedule schedule;
     schedule.fps = plan.fps;
     schedule.t0 = sim.time();

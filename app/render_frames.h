@@ -51,8 +51,9 @@ public:
     // throwaway copy of the simulation that took one step from this state: the fluid at the
     // positions that step evaluated (these positions) with its density and pressure. The
     // simulation itself is untouched (frames never change the physics).
-    // A state was loaded into `sim` (a snapshot): its density and pressure are not evaluated.
-    void loaded(const Simulation& sim);
+    // A state was loaded into `sim` (a snapshot): its density and pressure are not evaluated,
+    // unless it carried them (a render snapshot after step 0: its last step's evaluation).
+    void loaded(const Simulation& sim, bool evaluated = false);
     // One frame of `sim` seen by `camera` (a static pose: cameraAt(path, t), sim/camera_path.h).
     render::Image draw(Simulation& sim, int fps, const CameraDesc& camera);
 

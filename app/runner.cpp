@@ -27,17 +27,29 @@ std::string snapshotName(long step) {
     return buf;
 }
 
-// The snapshot with the highest step in dir/snapshots.
-std::string latestSnapshot(const std::string& dir) {
-    const fs::path snaps = fs::path(dir) / "snapshots";
-    if (!fs::is_directory(snaps)) throw Error("--resume " + dir + ": no snapshots/ folder there");
-    std::string best;
-    for (const auto& e : fs::directory_iterator(snaps)) {
-        const std::string name = e.path().filename().string();
-        if (name.rfind("step_", 0) == 0 && e.path().extension() == ".bin" && name > best) best = name;
+// The full snapshot with the highest step in dir/snapshots: a render snapshot
+// (output.snapshot_precision compact or half) holds no solver state, so a resume continues from
+// the latest full one before it (step 0, a stop, the end are always full) and says so; none
+// at all is an error naming the latest file.
+std::string resumableSnapshot(const std::string& dir, bool quiet) {
+    if (!fs::is_directory(fs::path(dir) / "snapshots"))
+        throw Error("--resume " + dir + ": no snapshots/ folder there");
+    const std::vector<std::string> all = listSnapshots(dir);
+    if (all.empty()) throw Error("--resume " + dir + ": snapshots/ holds no snapshot");
+    for (size_t k = all.size(); k-- > 0;) {
+        const SnapshotPrecision p = snapshotPrecision(all[k]);
+        if (p == SnapshotPrecision::Full) {
+            if (k + 1 < all.size() && !quiet)
+                std::fprintf(stderr,
+                             "orilla: %s is a %s render snapshot (output.snapshot_precision) and cannot be "
+                             "resumed from; continuing from the latest full snapshot, %s\n",
+                             all.back().c_str(), enumName(snapshotPrecision(all.back())), all[k].c_str());
+            return all[k];
+        }
     }
-    if (best.empty()) throw Error("--resume " + dir + ": snapshots/ holds no snapshot");
-    return (snaps / best).string();
+    throw Error(all.back() + ": a " + std::string(enumName(snapshotPrecision(all.back()))) +
+                " render snapshot (output.snapshot_precision) cannot be resumed from (it holds no "
+                "solver state), and no full snapshot is in " + dir + "/snapshots");
 }
 
 // Keeps the header and the rows whose first column passes `keep`; returns the last kept value.
@@ -63,6 +75,9 @@ double truncateCsv(const fs::path& path, const std::function<bool(double)>& keep
 }  // namespace
 
 Runner::Runner(const RunOptions& options, SceneDesc scene) : m_opt(options), m_scene(std::move(scene)) {
+    if (options.exports.surface() && m_scene.dimension != 3)
+        throw Error(m_scene.sourcePath + ": --export surface.ply/surface.obj: the surface mesh needs a 3-D "
+                    "scene (this one is 2-D)");
     const Backend backend = parseBackend(options.backend);
     m_sim = std::make_unique<Simulation>(m_scene, backend);
     m_probes = std::make_unique<ProbeSet>(m_scene);
@@ -74,7 +89,7 @@ Runner::Runner(const RunOptions& options, SceneDesc scene) : m_opt(options), m_s
     double resumeTime = 0;
     const bool resuming = !options.resumeDir.empty();
     if (resuming) {
-        const std::string snap = latestSnapshot(options.resumeDir);
+        const std::string snap = resumableSnapshot(options.resumeDir, options.quiet);
         try {
             m_sim->setState(readSnapshot(snap));
         } catch (const Error& e) {
@@ -114,6 +129,11 @@ void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
         // A fresh run owns its folder: old snapshots would mix with this run's.
         for (const auto& e : fs::directory_iterator(fs::path(m_out) / "snapshots"))
             if (e.path().extension() == ".bin") fs::remove(e.path());
+    } else {
+        // Render snapshots after the full one resumed from belong to the abandoned continuation
+        // (this run writes them again).
+        for (const std::string& path : listSnapshots(m_out))
+            if (fs::path(path).filename().string() > snapshotName(resumeStep)) fs::remove(path);
     }
     if (m_opt.exports.any())
         m_exports = std::make_unique<ParticleExports>(
@@ -144,12 +164,21 @@ void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
                       {"domain_min", {d.domain.min.x, d.domain.min.y, d.domain.min.z}},
                       {"domain_max", {d.domain.max.x, d.domain.max.y, d.domain.max.z}}};
     if (resuming) run["resumed_from_step"] = resumeStep;
+    run["snapshot_precision"] = enumName(m_scene.output.snapshotPrecision);
     if (m_exports) {
         Json formats = Json::array();
         if (m_opt.exports.vtu) formats.push_back("vtu");
         if (m_opt.exports.ply) formats.push_back("ply");
+        if (m_opt.exports.surfacePly) formats.push_back("surface.ply");
+        if (m_opt.exports.surfaceObj) formats.push_back("surface.obj");
         run["exports"] = {{"formats", formats}, {"boundary", m_opt.exports.boundary},
                           {"fps", exportFps()}, {"first_frame", m_exports->nextFrame()}};
+        if (m_opt.exports.surface())
+            run["exports"]["surface"] = {{"field", "normalised cubic-spline colour field"},
+                                         {"iso", m_scene.output.surfaceIso},
+                                         {"support_spacings", m_scene.output.surfaceSupport},
+                                         {"cell_spacings", m_scene.output.surfaceCell},
+                                         {"method", "marching tetrahedra (6 Kuhn tetrahedra per cell)"}};
     }
     run["status"] = "running";
     m_runInfo = run.dump();
@@ -249,10 +278,20 @@ void Runner::sampleProbes() {
     m_nextProbe = t + m_scene.output.probeInterval;
 }
 
-void Runner::writeSnapshot() {
+void Runner::writeSnapshot(bool periodic) {
     const std::string path =
         (fs::path(m_out) / "snapshots" / snapshotName(m_sim->stepIndex())).string();
-    orilla::writeSnapshot(path, m_sim->state());
+    const SnapshotPrecision precision = m_scene.output.snapshotPrecision;
+    if (periodic && precision != SnapshotPrecision::Full) {
+        RenderSnapshotInfo info;
+        info.precision = precision;
+        info.spacing = m_scene.fluid.spacing;
+        info.restDensity = m_scene.fluid.restDensity;
+        info.evaluated = m_sim->stepIndex() > 0;
+        writeRenderSnapshot(path, m_sim->state(), info.evaluated ? m_sim->density() : std::vector<float>{}, info);
+    } else {
+        orilla::writeSnapshot(path, m_sim->state());
+    }
     // Outputs on disk agree with the snapshot: a resume continues them.
     std::fflush(m_metrics);
     for (std::FILE* f : m_probeFiles)
@@ -281,7 +320,7 @@ bool Runner::advance() {
     if (m_exports) m_exports->update(*m_sim);
     const double every = m_scene.output.snapshotEvery;
     if (every > 0 && m_sim->time() >= m_nextSnapshot - 1e-12) {
-        writeSnapshot();
+        writeSnapshot(true);
         m_nextSnapshot = (std::floor(m_sim->time() / every + 1e-9) + 1) * every;
     }
     progress(false);

@@ -53,7 +53,8 @@ private:
     void flushOutputs();
     void writeMetricsRow(const StepStats& s);
     void sampleProbes();
-    void writeSnapshot();
+    // periodic: an output.snapshot_every snapshot, at output.snapshot_precision (the others are full).
+    void writeSnapshot(bool periodic = false);
     void progress(bool force);
     int exportFps() const { return m_opt.exports.fps > 0 ? m_opt.exports.fps : m_scene.output.fps; }
 

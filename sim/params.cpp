@@ -517,6 +517,16 @@ ParamTable makeSceneTable() {
     b.apply = ParamApply::Hidden;
     b.number("output.snapshot_every", "Snapshot interval", ACCESS(SceneDesc, output.snapshotEvery), 0, kInf,
              "s", "snapshot interval of simulated time (0 = only at the end)");
+    b.choice("output.snapshot_precision", "Snapshot precision", ACCESS(SceneDesc, output.snapshotPrecision),
+             "the periodic snapshots: the full state (bit-exact, --resume continues from it), or for "
+             "rendering only positions, velocities, density and pressure as float32 (compact) or "
+             "half floats (half, positions within 5e-4 spacing); step 0, the end and a stop are full");
+    b.number("output.surface_cell", "Surface cell", ACCESS(SceneDesc, output.surfaceCell), 0.05, 4, "spacings",
+             "--export surface.*: the marching grid's cell");
+    b.number("output.surface_support", "Surface support", ACCESS(SceneDesc, output.surfaceSupport), 1, 8,
+             "spacings", "--export surface.*: the colour field kernel's support radius");
+    b.number("output.surface_iso", "Surface iso level", ACCESS(SceneDesc, output.surfaceIso), 0.01, 0.99, "",
+             "--export surface.*: the level of the normalised colour field (1 inside at rest density)");
     b.number("output.probe_interval", "Probe interval", ACCESS(SceneDesc, output.probeInterval), 0, kInf, "s",
              "probe sampling interval (0 = every step)");
     b.number("output.profile_interval", "Profile interval", ACCESS(SceneDesc, output.profileInterval), 0,

@@ -544,8 +544,25 @@ struct EnumNames<ColorField> {
                                                     {Boundary, "boundary"}};
 };
 
+// How the snapshots saved every output.snapshot_every are stored (sim/state_io.h,
+// docs/rendering.md): the full state (bit-exact, what --resume needs), or for rendering only the
+// fluid's positions, velocities, density and pressure (and the boundaries' rigid states) as
+// float32 (compact) or as half floats, positions relative to 4-spacing blocks (half).
+enum class SnapshotPrecision : int { Full, Compact, Half };
+template <>
+struct EnumNames<SnapshotPrecision> {
+    using enum SnapshotPrecision;
+    static constexpr EnumName<SnapshotPrecision> list[] = {{Full, "full"}, {Compact, "compact"}, {Half, "half"}};
+};
+
 struct OutputDesc {
     double snapshotEvery = 0.0;  // [s] of simulated time; 0 = only at the end
+    SnapshotPrecision snapshotPrecision = SnapshotPrecision::Full;  // of the periodic snapshots
+    // The surface mesh of `--export surface.ply,surface.obj` (sim/export/surface_mesh.h), in fluid
+    // spacings: the marching grid's cell, the colour field's kernel support, and its iso level.
+    double surfaceCell = 0.5;
+    double surfaceSupport = 2.5;
+    double surfaceIso = 0.5;
     double probeInterval = 0.0;  // [s]; 0 = every step
     double profileInterval = 0.1;  // [s] between rows of profiles.csv (wall_profile probes)
     int fps = 30;

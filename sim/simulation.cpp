@@ -174,6 +174,12 @@ void Simulation::setState(const SimState& s) {
         m_model->boundaryMoved(m_backend, m_boundary, m_kernel);  // Akinci's volumes where they are
     }
     m_fluid.xEval.copyFrom(m_fluid.x);
+    // A render snapshot's density (its last step's evaluation), for drawing: the next step
+    // evaluates its own.
+    if (!s.rho.empty()) {
+        if (s.rho.size() != n) throw Error("snapshot: a density per fluid particle expected");
+        m_fluid.rho.upload(s.rho);
+    }
     const FluidView f = fluidView();
     m_speedMax = static_cast<float>(reduce(
         m_backend, "state.speed", f.n, 0.f, SPH_LAMBDA(int i) { return length(xyz(f.v[i])); },

@@ -57,6 +57,12 @@ struct SimState {
     float dtScale = 1.f;  // step rejection: the fraction of chooseDt() the next step starts from
     // The rigid state of every boundary (BoundarySet::bodyStates); empty in older snapshots.
     std::vector<BodyState> bodies;
+    // A render snapshot (output.snapshot_precision compact or half, sim/state_io.h) holds only
+    // what drawing needs; precision says which it was. Its rho is the density of the last step's
+    // evaluation (empty in a full snapshot: the next step evaluates it), and a and id are filled
+    // in (zero, and the order of the file). setState takes such a state for drawing only.
+    SnapshotPrecision precision = SnapshotPrecision::Full;
+    std::vector<float> rho;
 };
 
 GridGeometry::CellSize cellSizeOf(const SearchParams& search);

@@ -23,6 +23,8 @@ add_executable(orilla_tests
   app/validate_test.cpp
   app/batch_test.cpp
   app/export_test.cpp
+  app/surface_export_test.cpp
+  app/snapshot_precision_test.cpp
   app/interactive_test.cpp
   app/serve_test.cpp
   physics/wall_force_test.cpp
