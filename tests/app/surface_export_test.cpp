@@ -103,7 +103,7 @@ double volumeOf(const Mesh& m) {
 
 }  // namespace
 
-// A ball of radius 10 spacings (4 169 particles): the volume of N spacing^3 within 2 %, every
+// A ball of radius 10 spacings (4 145 particles): the volume of N spacing^3 within 2 %, every
 // vertex within 0.4 spacing of the equivalent ball's radius (rms 0.15), normals and windings
 // outward, and the same mesh from PLY and from OBJ.
 TEST(SurfaceMesh, BallIsClosedWithTheFluidsVolume) {
@@ -148,9 +148,9 @@ TEST(SurfaceMesh, BallIsClosedWithTheFluidsVolume) {
             inward += dot(cross(b - a, c - a), (a + b + c) * (1.f / 3) - centre) < 0;
         }
         EXPECT_EQ(inward, 0u) << "triangles wound inward";
-        std::printf("[ measured ] %s: %zu vertices, %zu triangles, volume / N dp^3 = %.5f, largest "
+        std::printf("[ measured ] %s (%zu particles): %zu vertices, %zu triangles, volume / N dp^3 = %.5f, largest "
                     "|r - R| = %.3f dp (rms %.3f), least normal . radial = %.4f\n",
-                    file, m.vertices.size(), m.triangles.size() / 3, volume / fluidVolume, worstRadius, rms,
+                    file, x.size(), m.vertices.size(), m.triangles.size() / 3, volume / fluidVolume, worstRadius, rms,
                     worstNormal);
     }
     // PLY is binary: what assimp reads is the mesh bit for bit.
