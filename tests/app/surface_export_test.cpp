@@ -88,6 +88,18 @@ void expectClosedAndOriented(const Mesh& m, const std::string& what) {
     EXPECT_EQ(unmatched, 0u) << what << ": edges without their opposite (holes)";
 }
 
+// The vertex normals (the field's gradient) agree with the winding: every triangle's geometric
+// normal points the way its vertices' normals do.
+void expectNormalsAgreeWithWinding(const Mesh& m, const std::string& what) {
+    size_t against = 0;
+    for (size_t t = 0; t + 2 < m.triangles.size(); t += 3) {
+        const uint32_t a = m.triangles[t], b = m.triangles[t + 1], c = m.triangles[t + 2];
+        const Vec3 face = cross(m.vertices[b] - m.vertices[a], m.vertices[c] - m.vertices[a]);
+        against += dot(face, m.normals[a] + m.normals[b] + m.normals[c]) < 0;
+    }
+    EXPECT_EQ(against, 0u) << what << ": triangles whose winding disagrees with their vertex normals";
+}
+
 // Enclosed volume by the divergence theorem (positive for outward winding).
 double volumeOf(const Mesh& m) {
     double v = 0;
@@ -126,6 +138,7 @@ TEST(SurfaceMesh, BallIsClosedWithTheFluidsVolume) {
         ASSERT_EQ(m.vertices.size(), mesh.vertices.size());
         ASSERT_EQ(m.triangles.size(), mesh.triangles.size());
         expectClosedAndOriented(m, file);
+        expectNormalsAgreeWithWinding(m, file);
         const double volume = volumeOf(m);
         EXPECT_NEAR(volume / fluidVolume, 1.0, 0.02) << "mesh " << volume << " m^3, fluid " << fluidVolume;
         double worstRadius = 0, worstNormal = 1, sum2 = 0;
@@ -218,6 +231,8 @@ TEST(SurfaceMesh, RunExportsAreBitIdenticalAtAnyThreadCount) {
     const SceneDesc scene = loadScene(one + "/params.json", {});
     const Mesh m = readWithAssimp(one + "/exports/surface_00000.ply");
     expectClosedAndOriented(m, "frame 0");
+    expectNormalsAgreeWithWinding(m, "frame 0");
+    expectNormalsAgreeWithWinding(readWithAssimp(one + "/exports/surface_00001.obj"), "frame 1");
     const double fluidVolume = info.at("fluid_particles").get<double>() * std::pow(double(scene.fluid.spacing), 3);
     // A block of about 7 x 10 x 12 spacings: its twelve edges and eight corners, rounded by the field,
     // take 7 % (the ball above, without edges, is within 2 %).
