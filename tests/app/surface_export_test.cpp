@@ -201,13 +201,14 @@ TEST(SurfaceMesh, SeparateDropsAreSeparateClosedPieces) {
 }
 
 // A run's surface meshes: the same bytes at 1 and 2 CPU threads, frame 0 (the dam break's resting
-// block) closed with the block's volume less its rounded edges, listed in run.json; a 2-D scene
-// and an unknown surface format are refused.
+// block) closed with the block's volume less its rounded edges, listed in run.json, continued by
+// --resume to the uninterrupted run's files; a 2-D scene and an unknown surface format are refused.
 TEST(SurfaceMesh, RunExportsAreBitIdenticalAtAnyThreadCount) {
     const std::string one = test::tempDir("surface_run1"), two = test::tempDir("surface_run2");
-    const std::string run = "run " + test::presetPath("dam_break") +
-                            " --set fluid.spacing=0.04 --set output.fps=200 --steps 12 --quiet "
-                            "--export surface.ply,surface.obj,vtu";
+    const std::string base = "run " + test::presetPath("dam_break") +
+                             " --set fluid.spacing=0.04 --set output.fps=200 --quiet "
+                             "--export surface.ply,surface.obj,vtu";
+    const std::string run = base + " --steps 12";
     std::string log;
     ASSERT_EQ(test::runOrilla(run + " --out " + one, &log, "ORILLA_THREADS=1"), 0) << log;
     ASSERT_EQ(test::runOrilla(run + " --out " + two, &log, "ORILLA_THREADS=2"), 0) << log;
@@ -221,6 +222,22 @@ TEST(SurfaceMesh, RunExportsAreBitIdenticalAtAnyThreadCount) {
             << name << " differs between 1 and 2 threads";
     }
     EXPECT_GE(meshes, 4u);  // frames 0 and 1 at least, PLY and OBJ
+
+    // Resumed halfway (the numbering goes on; a stray later frame of an abandoned continuation
+    // goes), the folder ends as the uninterrupted run's.
+    const std::string part = test::tempDir("surface_part");
+    ASSERT_EQ(test::runOrilla(base + " --steps 6 --out " + part, &log), 0) << log;
+    fs::copy_file(part + "/exports/surface_00000.obj", part + "/exports/surface_00077.obj");
+    ASSERT_EQ(test::runOrilla(run + " --resume " + part, &log), 0) << log;
+    size_t same = 0, files = 0;
+    for (const auto& e : fs::directory_iterator(part + "/exports")) {
+        const std::string name = e.path().filename().string();
+        ++files;
+        same += fs::exists(one + "/exports/" + name) &&
+                test::readText(e.path().string()) == test::readText(one + "/exports/" + name);
+    }
+    EXPECT_EQ(same, files) << "files of the resumed run that differ from the uninterrupted run's";
+    EXPECT_FALSE(fs::exists(part + "/exports/surface_00077.obj"));
 
     const Json info = Json::parse(test::readText(one + "/run.json"));
     const Json formats = info.at("exports").at("formats");
