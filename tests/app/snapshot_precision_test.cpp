@@ -144,7 +144,8 @@ TEST(SnapshotPrecision, RoundTripWithinTheDocumentedBound) {
 }
 
 // A half-precision run: step 0 and the end full, the snapshots between half; `render --from`
-// draws every one, within the golden tolerance of the frames of the same run at full precision;
+// draws every one, within the golden tolerance of the frames of the same run at full precision
+// (compact: byte for byte) and, coloured by density, of a direct render;
 // --resume continues from the latest full snapshot (the end's removed: a killed run) to the same
 // final state, and refuses when there is none, naming the file.
 TEST(SnapshotPrecision, HalfRunRendersAndResumesFromFullSnapshots) {
@@ -179,6 +180,22 @@ TEST(SnapshotPrecision, HalfRunRendersAndResumesFromFullSnapshots) {
     EXPECT_EQ(frames, snaps.size());
     const Json rendered = Json::parse(test::readText(half + "/pic/render.json"));
     EXPECT_EQ(rendered.at("compare").at("differing").get<long>(), 0) << rendered.dump(2);
+
+    // Compact snapshots draw the full run's frames byte for byte (exact positions and velocities);
+    // coloured by density, a half run's frames (its snapshots' own densities) agree within the
+    // golden tolerance with a direct render of the same states (snapshot_every = 1 / fps).
+    const std::string compact = test::tempDir("snap_compact"), direct = test::tempDir("snap_direct");
+    ASSERT_EQ(test::runOrilla("run " + scene + kScene + " --set output.snapshot_precision=compact --time 0.08 "
+                              "--quiet --out " + compact, &log), 0) << log;
+    EXPECT_EQ(snapshotPrecision(app::listSnapshots(compact)[1]), SnapshotPrecision::Compact);
+    ASSERT_EQ(test::runOrilla("render " + compact + "/params.json --from " + compact + " --size 192x108 --quiet "
+                              "--tolerance 0,0 --compare " + full + "/pic/frames", &log), 0) << log;
+    ASSERT_EQ(test::runOrilla("render " + scene + kScene + " --fps 50 --time 0.08 --color density --size 192x108 "
+                              "--quiet --out " + direct, &log), 0) << log;
+    ASSERT_EQ(test::runOrilla("render " + half + "/params.json --from " + half + " --color density --size 192x108 "
+                              "--quiet --out " + half + "/density --compare " + direct + "/frames", &log), 0) << log;
+    EXPECT_EQ(Json::parse(test::readText(half + "/density/render.json")).at("compare").at("compared").get<long>(),
+              long(snaps.size()));
 
     // A killed run (no final snapshot): the resume says why it goes back to step 0 and ends where
     // the uninterrupted run ended.
