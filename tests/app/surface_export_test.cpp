@@ -1,8 +1,8 @@
 // Surface meshes (--export surface.ply,surface.obj; sim/export/surface_mesh.h): a ball of
 // particles gives a closed, consistently wound mesh (read back by assimp from PLY and OBJ) that
 // encloses the fluid's volume, with its vertices near the ball's radius and normals outward; a
-// run's meshes are bit-identical at 1 and 2 CPU threads and listed in run.json; a 2-D scene is
-// refused.
+// run's meshes are bit-identical at 1 and 2 CPU threads, listed in run.json and continued by
+// --resume; a 2-D scene is refused; with a CUDA device, CPU and CUDA meshes agree.
 #include <gtest/gtest.h>
 
 #include <assimp/Importer.hpp>
@@ -15,9 +15,11 @@
 #include <filesystem>
 #include <map>
 
+#include "sim/core/backend.h"
 #include "sim/core/error.h"
 #include "sim/export/surface_mesh.h"
 #include "sim/scene_loader.h"
+#include "sim/simulation.h"
 #include "tests/support/test_support.h"
 
 namespace fs = std::filesystem;
@@ -261,4 +263,27 @@ TEST(SurfaceMesh, RunExportsAreBitIdenticalAtAnyThreadCount) {
     EXPECT_NE(log.find("needs a 3-D scene"), std::string::npos) << log;
     EXPECT_EQ(test::runOrilla(run + " --export surface.stl --out " + one + "/bad", &log), 2);
     EXPECT_NE(log.find("unknown format 'surface.stl'"), std::string::npos) << log;
+}
+
+// The same state's surface on the CPU and on CUDA (skipped without a device): both closed and
+// outward, the same number of triangles within 0.5 % (the GPU's fused multiply-adds move node
+// values by rounding, which flips the few nodes within it of the iso level) and volumes within
+// 1e-3; and twice on CUDA the same mesh bit for bit (no atomics anywhere).
+TEST(SurfaceMesh, CpuAndCudaAgree) {
+    if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
+    const SceneDesc scene = test::loadPreset("dam_break", {"fluid.spacing=0.015"});
+    Simulation cpu(scene, Backend::Cpu), gpu(scene, Backend::Cuda);
+    for (int i = 0; i < 40; ++i) cpu.step();
+    gpu.setState(cpu.state());
+    const SurfaceMesh a = fluidSurface(cpu), b = fluidSurface(gpu), again = fluidSurface(gpu);
+    const Mesh ma{a.vertices, a.normals, a.triangles}, mb{b.vertices, b.normals, b.triangles};
+    expectClosedAndOriented(ma, "cpu");
+    expectClosedAndOriented(mb, "cuda");
+    expectNormalsAgreeWithWinding(mb, "cuda");
+    EXPECT_NEAR(double(b.triangleCount()) / a.triangleCount(), 1.0, 5e-3);
+    EXPECT_NEAR(volumeOf(mb) / volumeOf(ma), 1.0, 1e-3);
+    EXPECT_TRUE(again.vertices.size() == b.vertices.size() && again.triangles == b.triangles &&
+                std::memcmp(again.vertices.data(), b.vertices.data(), b.vertices.size() * sizeof(Vec3)) == 0);
+    std::printf("[ measured ] cpu %zu triangles, cuda %zu; volume ratio %.6f\n", a.triangleCount(),
+                b.triangleCount(), volumeOf(mb) / volumeOf(ma));
 }
