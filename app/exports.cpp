@@ -53,13 +53,18 @@ ExportOptions parseExportFormats(const std::string& list) {
     while (std::getline(s, item, ',')) {
         if (item == "vtu") o.vtu = true;
         else if (item == "ply") o.ply = true;
-        else if (item == "surface.ply") o.surfacePly = true;
-        else if (item == "surface.obj") o.surfaceObj = true;
-        else throw UsageError("--export: unknown format '" + item + "': expected a list of vtu, ply, "
-                              "surface.ply, surface.obj");
+        else if (item == "surface.ply")
+            o.surfacePly = true;
+        else if (item == "surface.obj")
+            o.surfaceObj = true;
+        else
+            throw UsageError("--export: unknown format '" + item +
+                             "': expected a list of vtu, ply, "
+                             "surface.ply, surface.obj");
     }
     if (!o.any())
-        throw UsageError("--export: expected a list of vtu, ply, surface.ply, surface.obj, got '" + list + "'");
+        throw UsageError("--export: expected a list of vtu, ply, surface.ply, surface.obj, got '" + list +
+                         "'");
     return o;
 }
 
@@ -113,9 +118,11 @@ void ParticleExports::update(Simulation& sim) {
     const fs::path dir(m_dir);
     for (; due(m_next, sim.time()); ++m_next) {
         if (m_what.surfacePly)
-            writeSurfacePly((dir / frameFile(kSurfacePrefix, m_next, "ply")).string(), surface, surfaceParams);
+            writeSurfacePly((dir / frameFile(kSurfacePrefix, m_next, "ply")).string(), surface,
+                            surfaceParams);
         if (m_what.surfaceObj)
-            writeSurfaceObj((dir / frameFile(kSurfacePrefix, m_next, "obj")).string(), surface, surfaceParams);
+            writeSurfaceObj((dir / frameFile(kSurfacePrefix, m_next, "obj")).string(), surface,
+                            surfaceParams);
         if (m_what.vtu) {
             const std::string name = frameFile(kFluidPrefix, m_next, "vtu");
             writeVtu((dir / name).string(), fluid);

@@ -102,7 +102,9 @@ FrameDrawer::FrameDrawer(const RenderOptions& o, const SceneDesc& scene, int wid
 
 FrameDrawer::~FrameDrawer() = default;
 
-void FrameDrawer::loaded(const Simulation& sim, bool evaluated) { m_unevaluatedStep = evaluated ? -1 : sim.stepIndex(); }
+void FrameDrawer::loaded(const Simulation& sim, bool evaluated) {
+    m_unevaluatedStep = evaluated ? -1 : sim.stepIndex();
+}
 
 void FrameDrawer::attach(Simulation& sim) {
     uploadBoundary(m_renderer, sim);

@@ -49,7 +49,8 @@ std::string resumableSnapshot(const std::string& dir, bool quiet) {
     }
     throw Error(all.back() + ": a " + std::string(enumName(snapshotPrecision(all.back()))) +
                 " render snapshot (output.snapshot_precision) cannot be resumed from (it holds no "
-                "solver state), and no full snapshot is in " + dir + "/snapshots");
+                "solver state), and no full snapshot is in " +
+                dir + "/snapshots");
 }
 
 // Keeps the header and the rows whose first column passes `keep`; returns the last kept value.
@@ -76,7 +77,8 @@ double truncateCsv(const fs::path& path, const std::function<bool(double)>& keep
 
 Runner::Runner(const RunOptions& options, SceneDesc scene) : m_opt(options), m_scene(std::move(scene)) {
     if (options.exports.surface() && m_scene.dimension != 3)
-        throw Error(m_scene.sourcePath + ": --export surface.ply/surface.obj: the surface mesh needs a 3-D "
+        throw Error(m_scene.sourcePath +
+                    ": --export surface.ply/surface.obj: the surface mesh needs a 3-D "
                     "scene (this one is 2-D)");
     const Backend backend = parseBackend(options.backend);
     m_sim = std::make_unique<Simulation>(m_scene, backend);
@@ -288,7 +290,8 @@ void Runner::writeSnapshot(bool periodic) {
         info.spacing = m_scene.fluid.spacing;
         info.restDensity = m_scene.fluid.restDensity;
         info.evaluated = m_sim->stepIndex() > 0;
-        writeRenderSnapshot(path, m_sim->state(), info.evaluated ? m_sim->density() : std::vector<float>{}, info);
+        writeRenderSnapshot(path, m_sim->state(), info.evaluated ? m_sim->density() : std::vector<float>{},
+                            info);
     } else {
         orilla::writeSnapshot(path, m_sim->state());
     }

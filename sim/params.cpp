@@ -521,8 +521,8 @@ ParamTable makeSceneTable() {
              "the periodic snapshots: the full state (bit-exact, --resume continues from it), or for "
              "rendering only positions, velocities, density and pressure as float32 (compact) or "
              "half floats (half, positions within 5e-4 spacing); step 0, the end and a stop are full");
-    b.number("output.surface_cell", "Surface cell", ACCESS(SceneDesc, output.surfaceCell), 0.05, 4, "spacings",
-             "--export surface.*: the marching grid's cell");
+    b.number("output.surface_cell", "Surface cell", ACCESS(SceneDesc, output.surfaceCell), 0.05, 4,
+             "spacings", "--export surface.*: the marching grid's cell");
     b.number("output.surface_support", "Surface support", ACCESS(SceneDesc, output.surfaceSupport), 1, 8,
              "spacings", "--export surface.*: the colour field kernel's support radius");
     b.number("output.surface_iso", "Surface iso level", ACCESS(SceneDesc, output.surfaceIso), 0.01, 0.99, "",

@@ -552,7 +552,8 @@ enum class SnapshotPrecision : int { Full, Compact, Half };
 template <>
 struct EnumNames<SnapshotPrecision> {
     using enum SnapshotPrecision;
-    static constexpr EnumName<SnapshotPrecision> list[] = {{Full, "full"}, {Compact, "compact"}, {Half, "half"}};
+    static constexpr EnumName<SnapshotPrecision> list[] = {
+        {Full, "full"}, {Compact, "compact"}, {Half, "half"}};
 };
 
 struct OutputDesc {

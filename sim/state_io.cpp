@@ -263,7 +263,8 @@ void writeRenderSnapshot(const std::string& path, const SimState& s, const std::
                 const double c[3] = {s.x[i].x, s.x[i].y, s.x[i].z};
                 for (int a = 0; a < 3; ++a) {
                     const double b = std::floor(c[a] / edge);
-                    key[i][a] = static_cast<int32_t>(std::isfinite(b) ? std::clamp(b, -1073741824.0, 1073741824.0) : 0);
+                    key[i][a] = static_cast<int32_t>(
+                        std::isfinite(b) ? std::clamp(b, -1073741824.0, 1073741824.0) : 0);
                 }
             }
             std::vector<uint32_t> order(n);
@@ -316,7 +317,8 @@ SimState readRenderSnapshot(std::istream& in, const std::string& path) {
     int64_t step = 0;
     float spacing = 0, rho0 = 0, pscale = 0;
     get(in, code, path);
-    if (code != 1 && code != 2) throw Error(path + ": corrupt snapshot (precision " + std::to_string(code) + ")");
+    if (code != 1 && code != 2)
+        throw Error(path + ": corrupt snapshot (precision " + std::to_string(code) + ")");
     get(in, dim, path);
     get(in, n, path);
     get(in, step, path);
@@ -391,7 +393,8 @@ SnapshotPrecision snapshotPrecision(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw Error(path + ": cannot open the snapshot");
     char magic[8];
-    if (!in.read(magic, 8) || std::memcmp(magic, kMagic, 8) != 0) throw Error(path + ": not an orilla snapshot");
+    if (!in.read(magic, 8) || std::memcmp(magic, kMagic, 8) != 0)
+        throw Error(path + ": not an orilla snapshot");
     uint32_t format = 0, code = 0;
     get(in, format, path);
     if (format == kFormat) return SnapshotPrecision::Full;

@@ -101,8 +101,10 @@ SPH_HOST_DEVICE void tetTriangles(const int corner[4], const bool inside[4], Emi
 }
 
 // The eight corners of the cell at node (i, j, k): inside (c > iso) or not.
-SPH_INLINE void cellInside(const NodeGrid& g, const float* field, float iso, int i, int j, int k, bool in[8]) {
-    for (int c = 0; c < 8; ++c) in[c] = field[g.index(i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1))] > iso;
+SPH_INLINE void cellInside(const NodeGrid& g, const float* field, float iso, int i, int j, int k,
+                           bool in[8]) {
+    for (int c = 0; c < 8; ++c)
+        in[c] = field[g.index(i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1))] > iso;
 }
 
 // [SECTION] extraction ------------------------------------------------------------------------
@@ -144,9 +146,12 @@ SurfaceMesh extractSurface(Backend backend, const Vec4* positions, int n, const 
         backend, "surface.bounds", n, none,
         SPH_LAMBDA(int i) {
             const Vec3 p = xyz(positions[i]);
-            return isFinite(p) ? Bounds{p, p} : Bounds{Vec3{kHuge, kHuge, kHuge}, Vec3{-kHuge, -kHuge, -kHuge}};
+            return isFinite(p) ? Bounds{p, p}
+                               : Bounds{Vec3{kHuge, kHuge, kHuge}, Vec3{-kHuge, -kHuge, -kHuge}};
         },
-        SPH_LAMBDA(Bounds x, Bounds y) { return Bounds{vmin(x.lo, y.lo), vmax(x.hi, y.hi)}; });
+        SPH_LAMBDA(Bounds x, Bounds y) {
+            return Bounds{vmin(x.lo, y.lo), vmax(x.hi, y.hi)};
+        });
     if (b.lo.x > b.hi.x) return mesh;  // no finite position
     if (params.clampMin.x <= params.clampMax.x) {
         const Vec3 grow{support, support, support};
@@ -161,7 +166,9 @@ SurfaceMesh extractSurface(Backend backend, const Vec4* positions, int n, const 
     g.cell = cell;
     const float margin = support + cell;
     g.origin = b.lo - Vec3{margin, margin, margin};
-    auto count = [&](float lo, float hi) { return static_cast<int>(std::ceil((hi - lo + 2 * margin) / cell)) + 1; };
+    auto count = [&](float lo, float hi) {
+        return static_cast<int>(std::ceil((hi - lo + 2 * margin) / cell)) + 1;
+    };
     const double nodes = double(count(b.lo.x, b.hi.x)) * count(b.lo.y, b.hi.y) * count(b.lo.z, b.hi.z);
     if (nodes > 1.5e9)
         throw Error("surface mesh: the marching grid would need " + std::to_string(nodes) +
@@ -185,17 +192,18 @@ SurfaceMesh extractSurface(Backend backend, const Vec4* positions, int n, const 
     // input: grid (sorted positions); output: field[node].
     Buffer<float> fieldBuf(backend, static_cast<size_t>(nodeCount));
     float* field = fieldBuf.data();
-    parallelFor(backend, "surface.field", nodeCount, SPH_LAMBDA(int node) {
-        const int i = node % g.nx, j = (node / g.nx) % g.ny, k = node / (g.nx * g.ny);
-        if (i == 0 || j == 0 || k == 0 || i == g.nx - 1 || j == g.ny - 1 || k == g.nz - 1) {
-            field[node] = 0.f;
-            return;
-        }
-        float sum = 0.f;
-        grid.forEachNeighbor(g.at(i, j, k), kernel.supportRadius2,
-                             [&](int, Vec3, float r2) { sum += kernel.W(sqrtf(r2)); });
-        field[node] = volume * sum;
-    });
+    parallelFor(
+        backend, "surface.field", nodeCount, SPH_LAMBDA(int node) {
+            const int i = node % g.nx, j = (node / g.nx) % g.ny, k = node / (g.nx * g.ny);
+            if (i == 0 || j == 0 || k == 0 || i == g.nx - 1 || j == g.ny - 1 || k == g.nz - 1) {
+                field[node] = 0.f;
+                return;
+            }
+            float sum = 0.f;
+            grid.forEachNeighbor(g.at(i, j, k), kernel.supportRadius2,
+                                 [&](int, Vec3, float r2) { sum += kernel.W(sqrtf(r2)); });
+            field[node] = volume * sum;
+        });
 
     // Pass 2: which of the seven edges from each node (to the node + the direction's bits) the
     // surface crosses (inside: c > iso), and how many. output: mask[node], counts[node].
@@ -203,18 +211,19 @@ SurfaceMesh extractSurface(Backend backend, const Vec4* positions, int n, const 
     Buffer<int> vertexOffset(backend, static_cast<size_t>(nodeCount));
     unsigned char* mask = maskBuf.data();
     int* vcount = vertexOffset.data();
-    parallelFor(backend, "surface.edges", nodeCount, SPH_LAMBDA(int node) {
-        const int i = node % g.nx, j = (node / g.nx) % g.ny, k = node / (g.nx * g.ny);
-        const bool in = field[node] > iso;
-        unsigned m = 0;
-        for (int d = 1; d <= 7; ++d) {
-            const int i1 = i + (d & 1), j1 = j + ((d >> 1) & 1), k1 = k + ((d >> 2) & 1);
-            if (i1 >= g.nx || j1 >= g.ny || k1 >= g.nz) continue;
-            if ((field[g.index(i1, j1, k1)] > iso) != in) m |= 1u << (d - 1);
-        }
-        mask[node] = static_cast<unsigned char>(m);
-        vcount[node] = popcount7(m);
-    });
+    parallelFor(
+        backend, "surface.edges", nodeCount, SPH_LAMBDA(int node) {
+            const int i = node % g.nx, j = (node / g.nx) % g.ny, k = node / (g.nx * g.ny);
+            const bool in = field[node] > iso;
+            unsigned m = 0;
+            for (int d = 1; d <= 7; ++d) {
+                const int i1 = i + (d & 1), j1 = j + ((d >> 1) & 1), k1 = k + ((d >> 2) & 1);
+                if (i1 >= g.nx || j1 >= g.ny || k1 >= g.nz) continue;
+                if ((field[g.index(i1, j1, k1)] > iso) != in) m |= 1u << (d - 1);
+            }
+            mask[node] = static_cast<unsigned char>(m);
+            vcount[node] = popcount7(m);
+        });
     const int64_t vertexCount = exclusiveScan(vertexOffset);
     const int* voffset = vertexOffset.data();
 
@@ -222,78 +231,81 @@ SurfaceMesh extractSurface(Backend backend, const Vec4* positions, int n, const 
     // input: field, mask, voffset; output: vertices[voffset[node] + rank of the edge].
     Buffer<Vec4> vertexBuf(backend, static_cast<size_t>(vertexCount));
     Vec4* vertices = vertexBuf.data();
-    parallelFor(backend, "surface.vertices", nodeCount, SPH_LAMBDA(int node) {
-        const unsigned m = mask[node];
-        if (!m) return;
-        const int i = node % g.nx, j = (node / g.nx) % g.ny, k = node / (g.nx * g.ny);
-        const Vec3 p = g.at(i, j, k);
-        const float f0 = field[node];
-        int slot = voffset[node];
-        for (int d = 1; d <= 7; ++d) {
-            if (!(m & (1u << (d - 1)))) continue;
-            const int i1 = i + (d & 1), j1 = j + ((d >> 1) & 1), k1 = k + ((d >> 2) & 1);
-            const float f1 = field[g.index(i1, j1, k1)];
-            const float t = (iso - f0) / (f1 - f0);  // f0 and f1 lie on either side of iso
-            const Vec3 q = g.at(i1, j1, k1);
-            vertices[slot++] = toVec4(p + (q - p) * t);
-        }
-    });
+    parallelFor(
+        backend, "surface.vertices", nodeCount, SPH_LAMBDA(int node) {
+            const unsigned m = mask[node];
+            if (!m) return;
+            const int i = node % g.nx, j = (node / g.nx) % g.ny, k = node / (g.nx * g.ny);
+            const Vec3 p = g.at(i, j, k);
+            const float f0 = field[node];
+            int slot = voffset[node];
+            for (int d = 1; d <= 7; ++d) {
+                if (!(m & (1u << (d - 1)))) continue;
+                const int i1 = i + (d & 1), j1 = j + ((d >> 1) & 1), k1 = k + ((d >> 2) & 1);
+                const float f1 = field[g.index(i1, j1, k1)];
+                const float t = (iso - f0) / (f1 - f0);  // f0 and f1 lie on either side of iso
+                const Vec3 q = g.at(i1, j1, k1);
+                vertices[slot++] = toVec4(p + (q - p) * t);
+            }
+        });
 
     // Pass 4: triangles per cell (the cell at node (i, j, k) spans to (i + 1, j + 1, k + 1)).
     Buffer<int> triangleOffset(backend, static_cast<size_t>(nodeCount));
     int* tcount = triangleOffset.data();
-    parallelFor(backend, "surface.count", nodeCount, SPH_LAMBDA(int node) {
-        const int i = node % g.nx, j = (node / g.nx) % g.ny, k = node / (g.nx * g.ny);
-        tcount[node] = 0;
-        if (i == g.nx - 1 || j == g.ny - 1 || k == g.nz - 1) return;
-        bool in[8];
-        cellInside(g, field, iso, i, j, k, in);
-        const KuhnTets tets = kuhnTets();
-        int count = 0;
-        for (int t = 0; t < 6; ++t) {
-            bool tin[4];
-            for (int c = 0; c < 4; ++c) tin[c] = in[tets.corner[t][c]];
-            tetTriangles(tets.corner[t], tin, [&](int, int, int, int, int, int) { ++count; });
-        }
-        tcount[node] = count;
-    });
+    parallelFor(
+        backend, "surface.count", nodeCount, SPH_LAMBDA(int node) {
+            const int i = node % g.nx, j = (node / g.nx) % g.ny, k = node / (g.nx * g.ny);
+            tcount[node] = 0;
+            if (i == g.nx - 1 || j == g.ny - 1 || k == g.nz - 1) return;
+            bool in[8];
+            cellInside(g, field, iso, i, j, k, in);
+            const KuhnTets tets = kuhnTets();
+            int count = 0;
+            for (int t = 0; t < 6; ++t) {
+                bool tin[4];
+                for (int c = 0; c < 4; ++c) tin[c] = in[tets.corner[t][c]];
+                tetTriangles(tets.corner[t], tin, [&](int, int, int, int, int, int) { ++count; });
+            }
+            tcount[node] = count;
+        });
     const int64_t triangleCount = exclusiveScan(triangleOffset);
     const int* toffset = triangleOffset.data();
 
     // Pass 5: the triangles' vertex indices, in cell and tetrahedron order.
     Buffer<uint32_t> triangleBuf(backend, static_cast<size_t>(3 * triangleCount));
     uint32_t* tris = triangleBuf.data();
-    parallelFor(backend, "surface.triangles", nodeCount, SPH_LAMBDA(int node) {
-        const int i = node % g.nx, j = (node / g.nx) % g.ny, k = node / (g.nx * g.ny);
-        if (i == g.nx - 1 || j == g.ny - 1 || k == g.nz - 1) return;
-        bool in[8];
-        cellInside(g, field, iso, i, j, k, in);
-        const KuhnTets tets = kuhnTets();
-        int slot = 3 * toffset[node];
-        for (int t = 0; t < 6; ++t) {
-            bool tin[4];
-            for (int c = 0; c < 4; ++c) tin[c] = in[tets.corner[t][c]];
-            tetTriangles(tets.corner[t], tin, [&](int a0, int a1, int b0, int b1, int c0, int c1) {
-                tris[slot++] = edgeVertex(g, mask, voffset, i, j, k, a0, a1);
-                tris[slot++] = edgeVertex(g, mask, voffset, i, j, k, b0, b1);
-                tris[slot++] = edgeVertex(g, mask, voffset, i, j, k, c0, c1);
-            });
-        }
-    });
+    parallelFor(
+        backend, "surface.triangles", nodeCount, SPH_LAMBDA(int node) {
+            const int i = node % g.nx, j = (node / g.nx) % g.ny, k = node / (g.nx * g.ny);
+            if (i == g.nx - 1 || j == g.ny - 1 || k == g.nz - 1) return;
+            bool in[8];
+            cellInside(g, field, iso, i, j, k, in);
+            const KuhnTets tets = kuhnTets();
+            int slot = 3 * toffset[node];
+            for (int t = 0; t < 6; ++t) {
+                bool tin[4];
+                for (int c = 0; c < 4; ++c) tin[c] = in[tets.corner[t][c]];
+                tetTriangles(tets.corner[t], tin, [&](int a0, int a1, int b0, int b1, int c0, int c1) {
+                    tris[slot++] = edgeVertex(g, mask, voffset, i, j, k, a0, a1);
+                    tris[slot++] = edgeVertex(g, mask, voffset, i, j, k, b0, b1);
+                    tris[slot++] = edgeVertex(g, mask, voffset, i, j, k, c0, c1);
+                });
+            }
+        });
 
     // Pass 6: normals from the field's gradient at each vertex, -grad c / |grad c| (c falls
     // outward), grad c = V sum_j dW/dr (x - x_j) / r.
     Buffer<Vec4> normalBuf(backend, static_cast<size_t>(vertexCount));
     Vec4* normals = normalBuf.data();
-    parallelFor(backend, "surface.normals", static_cast<int>(vertexCount), SPH_LAMBDA(int v) {
-        const Vec3 x = xyz(vertices[v]);
-        Vec3 grad{};
-        grid.forEachNeighbor(x, kernel.supportRadius2, [&](int, Vec3 rij, float r2) {
-            grad += kernel.gradW(rij, sqrtf(r2));
+    parallelFor(
+        backend, "surface.normals", static_cast<int>(vertexCount), SPH_LAMBDA(int v) {
+            const Vec3 x = xyz(vertices[v]);
+            Vec3 grad{};
+            grid.forEachNeighbor(x, kernel.supportRadius2,
+                                 [&](int, Vec3 rij, float r2) { grad += kernel.gradW(rij, sqrtf(r2)); });
+            const float len = length(grad);
+            normals[v] = len > 0.f ? toVec4(grad * (-1.f / len)) : Vec4{};
         });
-        const float len = length(grad);
-        normals[v] = len > 0.f ? toVec4(grad * (-1.f / len)) : Vec4{};
-    });
 
     const std::vector<Vec4> xv = vertexBuf.download(), nv = normalBuf.download();
     mesh.vertices.resize(xv.size());
@@ -345,8 +357,9 @@ void writeSurfacePly(const std::string& path, const SurfaceMesh& m, const Surfac
     char line[128];
     std::snprintf(line, sizeof(line), "element vertex %zu\n", m.vertices.size());
     out += line;
-    out += "property float x\nproperty float y\nproperty float z\n"
-           "property float nx\nproperty float ny\nproperty float nz\n";
+    out +=
+        "property float x\nproperty float y\nproperty float z\n"
+        "property float nx\nproperty float ny\nproperty float nz\n";
     std::snprintf(line, sizeof(line), "element face %zu\n", m.triangleCount());
     out += line;
     out += "property list uchar uint vertex_indices\nend_header\n";
@@ -379,7 +392,8 @@ void writeSurfaceObj(const std::string& path, const SurfaceMesh& m, const Surfac
         out += line;
     }
     for (size_t t = 0; t < m.triangleCount(); ++t) {
-        const uint32_t a = m.triangles[3 * t] + 1, b = m.triangles[3 * t + 1] + 1, c = m.triangles[3 * t + 2] + 1;
+        const uint32_t a = m.triangles[3 * t] + 1, b = m.triangles[3 * t + 1] + 1,
+                       c = m.triangles[3 * t + 2] + 1;
         std::snprintf(line, sizeof(line), "f %u//%u %u//%u %u//%u\n", a, a, b, b, c, c);
         out += line;
     }

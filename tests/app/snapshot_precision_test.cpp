@@ -26,12 +26,12 @@ const std::string kScene = " --set fluid.spacing=0.04 --set output.snapshot_ever
 TEST(SnapshotPrecision, HalfFloatCodecRoundsToNearestEven) {
     EXPECT_EQ(floatToHalf(1.f), 0x3c00);
     EXPECT_EQ(floatToHalf(-2.f), 0xc000);
-    EXPECT_EQ(floatToHalf(65504.f), 0x7bff);          // the largest half
+    EXPECT_EQ(floatToHalf(65504.f), 0x7bff);  // the largest half
     EXPECT_EQ(floatToHalf(65519.f), 0x7bff);
-    EXPECT_EQ(floatToHalf(65520.f), 0x7c00);          // the midpoint to 65536: even, infinity
-    EXPECT_EQ(floatToHalf(std::ldexp(1.f, -24)), 0x0001);  // the smallest subnormal
-    EXPECT_EQ(floatToHalf(std::ldexp(1.f, -14)), 0x0400);  // the smallest normal
-    EXPECT_EQ(floatToHalf(1.f + std::ldexp(1.f, -11)), 0x3c00);  // a tie: down to even
+    EXPECT_EQ(floatToHalf(65520.f), 0x7c00);                         // the midpoint to 65536: even, infinity
+    EXPECT_EQ(floatToHalf(std::ldexp(1.f, -24)), 0x0001);            // the smallest subnormal
+    EXPECT_EQ(floatToHalf(std::ldexp(1.f, -14)), 0x0400);            // the smallest normal
+    EXPECT_EQ(floatToHalf(1.f + std::ldexp(1.f, -11)), 0x3c00);      // a tie: down to even
     EXPECT_EQ(floatToHalf(1.f + 3 * std::ldexp(1.f, -11)), 0x3c02);  // a tie: up to even
     EXPECT_EQ(floatToHalf(std::nanf("")) & 0x7c00, 0x7c00);
     // Every half survives the round trip through float.
@@ -95,8 +95,9 @@ TEST(SnapshotPrecision, RoundTripWithinTheDocumentedBound) {
         double bestD = 1e30;
         for (size_t i = 0; i < n; ++i) {
             if (used[i]) continue;
-            const double d = std::max({std::fabs(double(h.x[r].x) - s.x[i].x), std::fabs(double(h.x[r].y) - s.x[i].y),
-                                       std::fabs(double(h.x[r].z) - s.x[i].z)});
+            const double d =
+                std::max({std::fabs(double(h.x[r].x) - s.x[i].x), std::fabs(double(h.x[r].y) - s.x[i].y),
+                          std::fabs(double(h.x[r].z) - s.x[i].z)});
             if (d < bestD) bestD = d, best = i;
         }
         if (best == n) {
@@ -128,15 +129,17 @@ TEST(SnapshotPrecision, RoundTripWithinTheDocumentedBound) {
 
     // Sizes: compact 32 bytes a particle, half 16 plus 16 a block of 4^3 spacings, after a header
     // of 60 bytes; the full state at least 56 a particle (8 more with wall fields) after 40.
-    const double full = double(fs::file_size(dir + "/full.bin")), compact = double(fs::file_size(dir + "/compact.bin")),
+    const double full = double(fs::file_size(dir + "/full.bin")),
+                 compact = double(fs::file_size(dir + "/compact.bin")),
                  half = double(fs::file_size(dir + "/half.bin"));
     EXPECT_EQ(compact, 60 + 32.0 * n);
     EXPECT_GE(full, 40 + 56.0 * n);
     EXPECT_EQ(std::fmod(half - 60 - 8 - 16.0 * n, 16.0), 0.0);
     EXPECT_LT(half, 60 + 8 + 18.0 * n);
     EXPECT_GT(full / half, 3.0);
-    std::printf("[ measured ] %zu particles: full %.2f, compact %.2f, half %.2f bytes/particle (full/half %.2fx)\n", n,
-                full / n, compact / n, half / n, full / half);
+    std::printf(
+        "[ measured ] %zu particles: full %.2f, compact %.2f, half %.2f bytes/particle (full/half %.2fx)\n",
+        n, full / n, compact / n, half / n, full / half);
     // setState takes a render snapshot for drawing: its density is the simulation's.
     Simulation other(scene, Backend::Cpu);
     other.setState(c);
@@ -152,9 +155,15 @@ TEST(SnapshotPrecision, HalfRunRendersAndResumesFromFullSnapshots) {
     const std::string half = test::tempDir("snap_half"), full = test::tempDir("snap_full");
     const std::string scene = test::presetPath("dam_break");
     std::string log;
-    ASSERT_EQ(test::runOrilla("run " + scene + kScene + " --time 0.08 --quiet --out " + full, &log), 0) << log;
-    ASSERT_EQ(test::runOrilla("run " + scene + kScene + " --set output.snapshot_precision=half --time 0.08 --quiet "
-                              "--out " + half, &log), 0) << log;
+    ASSERT_EQ(test::runOrilla("run " + scene + kScene + " --time 0.08 --quiet --out " + full, &log), 0)
+        << log;
+    ASSERT_EQ(test::runOrilla("run " + scene + kScene +
+                                  " --set output.snapshot_precision=half --time 0.08 --quiet "
+                                  "--out " +
+                                  half,
+                              &log),
+              0)
+        << log;
     const std::vector<std::string> snaps = app::listSnapshots(half);
     ASSERT_GE(snaps.size(), 5u);
     EXPECT_EQ(app::listSnapshots(full).size(), snaps.size());
@@ -172,11 +181,17 @@ TEST(SnapshotPrecision, HalfRunRendersAndResumesFromFullSnapshots) {
 
     // Frames of both runs' snapshots: as many as snapshots, and alike within the golden tolerance.
     const std::string render = "render " + full + "/params.json --from ";
-    ASSERT_EQ(test::runOrilla(render + full + " --size 192x108 --quiet --out " + full + "/pic", &log), 0) << log;
-    ASSERT_EQ(test::runOrilla("render " + half + "/params.json --from " + half + " --size 192x108 --quiet --out " +
-                              half + "/pic --compare " + full + "/pic/frames", &log), 0) << log;
+    ASSERT_EQ(test::runOrilla(render + full + " --size 192x108 --quiet --out " + full + "/pic", &log), 0)
+        << log;
+    ASSERT_EQ(
+        test::runOrilla("render " + half + "/params.json --from " + half + " --size 192x108 --quiet --out " +
+                            half + "/pic --compare " + full + "/pic/frames",
+                        &log),
+        0)
+        << log;
     size_t frames = 0;
-    for (const auto& e : fs::directory_iterator(half + "/pic/frames")) frames += e.path().extension() == ".png";
+    for (const auto& e : fs::directory_iterator(half + "/pic/frames"))
+        frames += e.path().extension() == ".png";
     EXPECT_EQ(frames, snaps.size());
     const Json rendered = Json::parse(test::readText(half + "/pic/render.json"));
     EXPECT_EQ(rendered.at("compare").at("differing").get<long>(), 0) << rendered.dump(2);
@@ -185,38 +200,68 @@ TEST(SnapshotPrecision, HalfRunRendersAndResumesFromFullSnapshots) {
     // coloured by density, a half run's frames (its snapshots' own densities) agree within the
     // golden tolerance with a direct render of the same states (snapshot_every = 1 / fps).
     const std::string compact = test::tempDir("snap_compact"), direct = test::tempDir("snap_direct");
-    ASSERT_EQ(test::runOrilla("run " + scene + kScene + " --set output.snapshot_precision=compact --time 0.08 "
-                              "--quiet --out " + compact, &log), 0) << log;
+    ASSERT_EQ(test::runOrilla("run " + scene + kScene +
+                                  " --set output.snapshot_precision=compact --time 0.08 "
+                                  "--quiet --out " +
+                                  compact,
+                              &log),
+              0)
+        << log;
     EXPECT_EQ(snapshotPrecision(app::listSnapshots(compact)[1]), SnapshotPrecision::Compact);
-    ASSERT_EQ(test::runOrilla("render " + compact + "/params.json --from " + compact + " --size 192x108 --quiet "
-                              "--tolerance 0,0 --compare " + full + "/pic/frames", &log), 0) << log;
-    ASSERT_EQ(test::runOrilla("render " + scene + kScene + " --fps 50 --time 0.08 --color density --size 192x108 "
-                              "--quiet --out " + direct, &log), 0) << log;
-    ASSERT_EQ(test::runOrilla("render " + half + "/params.json --from " + half + " --color density --size 192x108 "
-                              "--quiet --out " + half + "/density --compare " + direct + "/frames", &log), 0) << log;
-    EXPECT_EQ(Json::parse(test::readText(half + "/density/render.json")).at("compare").at("compared").get<long>(),
-              long(snaps.size()));
+    ASSERT_EQ(test::runOrilla("render " + compact + "/params.json --from " + compact +
+                                  " --size 192x108 --quiet "
+                                  "--tolerance 0,0 --compare " +
+                                  full + "/pic/frames",
+                              &log),
+              0)
+        << log;
+    ASSERT_EQ(test::runOrilla("render " + scene + kScene +
+                                  " --fps 50 --time 0.08 --color density --size 192x108 "
+                                  "--quiet --out " +
+                                  direct,
+                              &log),
+              0)
+        << log;
+    ASSERT_EQ(test::runOrilla("render " + half + "/params.json --from " + half +
+                                  " --color density --size 192x108 "
+                                  "--quiet --out " +
+                                  half + "/density --compare " + direct + "/frames",
+                              &log),
+              0)
+        << log;
+    EXPECT_EQ(
+        Json::parse(test::readText(half + "/density/render.json")).at("compare").at("compared").get<long>(),
+        long(snaps.size()));
 
     // A killed run (no final snapshot): the resume says why it goes back to step 0 and ends where
     // the uninterrupted run ended.
     const std::string finalBytes = test::readText(snaps.back());
     fs::remove(snaps.back());
-    ASSERT_EQ(test::runOrilla("run " + half + "/params.json --resume " + half + " --time 0.08", &log), 0) << log;
+    ASSERT_EQ(test::runOrilla("run " + half + "/params.json --resume " + half + " --time 0.08", &log), 0)
+        << log;
     EXPECT_NE(log.find("cannot be resumed from; continuing from the latest full snapshot, " + snaps.front()),
-              std::string::npos) << log;
+              std::string::npos)
+        << log;
     EXPECT_TRUE(test::readText(snaps.back()) == finalBytes) << "the resumed run's final state differs";
     EXPECT_EQ(app::listSnapshots(half).size(), snaps.size());
 
     // No full snapshot left: refused, naming the latest file.
     for (const std::string& s : app::listSnapshots(half))
         if (snapshotPrecision(s) == SnapshotPrecision::Full) fs::remove(s);
-    ASSERT_EQ(test::runOrilla("run " + half + "/params.json --resume " + half + " --time 0.1", &log), 1) << log;
-    EXPECT_NE(log.find(app::listSnapshots(half).back() + ": a half render snapshot"), std::string::npos) << log;
+    ASSERT_EQ(test::runOrilla("run " + half + "/params.json --resume " + half + " --time 0.1", &log), 1)
+        << log;
+    EXPECT_NE(log.find(app::listSnapshots(half).back() + ": a half render snapshot"), std::string::npos)
+        << log;
     EXPECT_NE(log.find("cannot be resumed from"), std::string::npos) << log;
 
     // The key is validated like every choice: the message names the field and the choices.
-    EXPECT_EQ(test::runOrilla("run " + scene + " --set output.snapshot_precision=quarter --steps 1 --out " + half +
-                              "/bad", &log), 1);
-    EXPECT_NE(log.find("dam_break.json: /output/snapshot_precision: unknown value 'quarter' (expected one of: "
-                       "full, compact, half)"), std::string::npos) << log;
+    EXPECT_EQ(test::runOrilla("run " + scene + " --set output.snapshot_precision=quarter --steps 1 --out " +
+                                  half + "/bad",
+                              &log),
+              1);
+    EXPECT_NE(
+        log.find("dam_break.json: /output/snapshot_precision: unknown value 'quarter' (expected one of: "
+                 "full, compact, half)"),
+        std::string::npos)
+        << log;
 }

@@ -5,9 +5,9 @@
 // --resume; a 2-D scene is refused; with a CUDA device, CPU and CUDA meshes agree.
 #include <gtest/gtest.h>
 
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <assimp/Importer.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -110,7 +110,8 @@ double volumeOf(const Mesh& m) {
                    c = m.vertices[m.triangles[t + 2]];
         v += (double(a.x) * (double(b.y) * c.z - double(b.z) * c.y) -
               double(a.y) * (double(b.x) * c.z - double(b.z) * c.x) +
-              double(a.z) * (double(b.x) * c.y - double(b.y) * c.x)) / 6.0;
+              double(a.z) * (double(b.x) * c.y - double(b.y) * c.x)) /
+             6.0;
     }
     return v;
 }
@@ -163,10 +164,11 @@ TEST(SurfaceMesh, BallIsClosedWithTheFluidsVolume) {
             inward += dot(cross(b - a, c - a), (a + b + c) * (1.f / 3) - centre) < 0;
         }
         EXPECT_EQ(inward, 0u) << "triangles wound inward";
-        std::printf("[ measured ] %s (%zu particles): %zu vertices, %zu triangles, volume / N dp^3 = %.5f, largest "
-                    "|r - R| = %.3f dp (rms %.3f), least normal . radial = %.4f\n",
-                    file, x.size(), m.vertices.size(), m.triangles.size() / 3, volume / fluidVolume, worstRadius, rms,
-                    worstNormal);
+        std::printf(
+            "[ measured ] %s (%zu particles): %zu vertices, %zu triangles, volume / N dp^3 = %.5f, largest "
+            "|r - R| = %.3f dp (rms %.3f), least normal . radial = %.4f\n",
+            file, x.size(), m.vertices.size(), m.triangles.size() / 3, volume / fluidVolume, worstRadius, rms,
+            worstNormal);
     }
     // PLY is binary: what assimp reads is the mesh bit for bit.
     const Mesh ply = readWithAssimp(dir + "/ball.ply");
@@ -252,14 +254,19 @@ TEST(SurfaceMesh, RunExportsAreBitIdenticalAtAnyThreadCount) {
     expectClosedAndOriented(m, "frame 0");
     expectNormalsAgreeWithWinding(m, "frame 0");
     expectNormalsAgreeWithWinding(readWithAssimp(one + "/exports/surface_00001.obj"), "frame 1");
-    const double fluidVolume = info.at("fluid_particles").get<double>() * std::pow(double(scene.fluid.spacing), 3);
+    const double fluidVolume =
+        info.at("fluid_particles").get<double>() * std::pow(double(scene.fluid.spacing), 3);
     // A block of about 7 x 10 x 12 spacings: its twelve edges and eight corners, rounded by the field,
     // take 7 % (the ball above, without edges, is within 2 %).
     EXPECT_NEAR(volumeOf(m) / fluidVolume, 0.93, 0.02);
     std::printf("[ measured ] dam break frame 0: volume / N dp^3 = %.4f\n", volumeOf(m) / fluidVolume);
 
-    EXPECT_EQ(test::runOrilla("run " + test::presetPath("hydrostatic") + " --steps 1 --quiet --export surface.ply "
-                              "--out " + test::tempDir("surface_2d"), &log), 1);
+    EXPECT_EQ(test::runOrilla("run " + test::presetPath("hydrostatic") +
+                                  " --steps 1 --quiet --export surface.ply "
+                                  "--out " +
+                                  test::tempDir("surface_2d"),
+                              &log),
+              1);
     EXPECT_NE(log.find("needs a 3-D scene"), std::string::npos) << log;
     EXPECT_EQ(test::runOrilla(run + " --export surface.stl --out " + one + "/bad", &log), 2);
     EXPECT_NE(log.find("unknown format 'surface.stl'"), std::string::npos) << log;
