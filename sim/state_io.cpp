@@ -217,6 +217,22 @@ struct Block {
     uint32_t count;
 };
 
+// The binary16 nearest to v (|v| < 65504): through float, then the better of its neighbours, so
+// that rounding twice (double to float to half) cannot add to the half's own 2^-11 relative.
+uint16_t nearestHalf(double v) {
+    const uint16_t h = floatToHalf(static_cast<float>(v));
+    uint16_t best = h;
+    double err = std::fabs(double(halfToFloat(h)) - v);
+    for (const int step : {-1, 1}) {
+        const int c = int(h & 0x7fffu) + step;
+        if (c < 0 || c >= 0x7c00) continue;
+        const uint16_t cand = static_cast<uint16_t>((h & 0x8000u) | uint32_t(c));
+        const double e = std::fabs(double(halfToFloat(cand)) - v);
+        if (e < err) best = cand, err = e;
+    }
+    return best;
+}
+
 }  // namespace
 
 void writeRenderSnapshot(const std::string& path, const SimState& s, const std::vector<float>& density,
@@ -287,7 +303,7 @@ void writeRenderSnapshot(const std::string& path, const SimState& s, const std::
                 const double c[3] = {s.x[i].x, s.x[i].y, s.x[i].z};
                 for (int a = 0; a < 3; ++a) {
                     const double centre = (key[i][a] + 0.5) * edge;
-                    x[3 * r + a] = floatToHalf(static_cast<float>((c[a] - centre) / dp));
+                    x[3 * r + a] = nearestHalf((c[a] - centre) / dp);
                 }
                 v[3 * r] = floatToHalf(s.v[i].x), v[3 * r + 1] = floatToHalf(s.v[i].y);
                 v[3 * r + 2] = floatToHalf(s.v[i].z);

@@ -146,6 +146,51 @@ TEST(SnapshotPrecision, RoundTripWithinTheDocumentedBound) {
     EXPECT_TRUE(other.density() == c.rho);
 }
 
+// The bound holds whatever the domain: positions spread over a 10 m box at a 2 mm spacing
+// (blocks up to 625 from the origin, on both sides of it), in a fixed pseudo-random order.
+TEST(SnapshotPrecision, HalfPositionsAreWithinTheBoundAnywhere) {
+    SimState s;
+    const size_t n = 4000;
+    uint64_t seed = 12345;
+    auto uniform = [&] {  // 64-bit LCG (Knuth's MMIX constants): a fixed sequence
+        seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+        return double(seed >> 11) / double(1ull << 53);
+    };
+    for (size_t i = 0; i < n; ++i) {
+        s.x.push_back(Vec4{float(10 * uniform() - 5), float(10 * uniform() - 5), float(10 * uniform() - 5), 0.f});
+        s.v.push_back(Vec4{});
+        s.p.push_back(0.f);
+    }
+    RenderSnapshotInfo info;
+    info.precision = SnapshotPrecision::Half;
+    info.spacing = 0.002f;
+    const std::string path = test::tempDir("snapshot_anywhere") + "/half.bin";
+    writeRenderSnapshot(path, s, {}, info);
+    const SimState h = readSnapshot(path);
+    ASSERT_EQ(h.x.size(), n);
+    EXPECT_TRUE(h.rho.empty());  // not evaluated: render --from evaluates it
+    // Back in block order: match each to the original within the bound (positions lie far apart).
+    std::vector<char> used(n, 0);
+    size_t matched = 0;
+    const double u = std::ldexp(1.0, -11) * info.spacing;
+    for (size_t r = 0; r < n; ++r)
+        for (size_t i = 0; i < n; ++i) {
+            if (used[i]) continue;
+            bool within = true;
+            for (int a = 0; a < 3 && within; ++a) {
+                const float orig = (&s.x[i].x)[a], back = (&h.x[r].x)[a];
+                const double ulp = std::nextafter(std::fabs(orig), 1e30f) - std::fabs(orig);
+                within = std::fabs(double(back) - orig) <= u + 0.5 * ulp;
+            }
+            if (within) {
+                used[i] = 1;
+                ++matched;
+                break;
+            }
+        }
+    EXPECT_EQ(matched, n) << "positions beyond 2^-11 spacing plus half an ulp of float32";
+}
+
 // A half-precision run: step 0 and the end full, the snapshots between half; `render --from`
 // draws every one, within the golden tolerance of the frames of the same run at full precision
 // (compact: byte for byte) and, coloured by density, of a direct render;
