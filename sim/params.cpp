@@ -368,9 +368,6 @@ ParamTable makeSceneTable() {
     b.number("time.unconverged_tolerance", "Unconverged tolerance", ACCESS(SceneDesc, time.unconvergedTolerance),
              1, kInf, "", "rejection guard: a PCISPH solve that ends at its iteration cap fails only if "
              "its mean density error is above this many times eta (1: any unconverged solve)");
-    b.integer("time.target_iterations", "Target iterations", ACCESS(SceneDesc, time.targetIterations), 0, 1000,
-              "PCISPH, cfl steps: the step shrinks while a solve takes more iterations than this, and "
-              "grows back to the CFL limit while it takes fewer (0: off)");
     b.number("time.growth", "Step growth", ACCESS(SceneDesc, time.growth), 1, 10, "",
              "step growth per accepted step after a rejection");
 

@@ -120,10 +120,6 @@ struct TimeParams {
     float maxDensityError = 0.3f;    // guard: max (rho / rho0 - 1) of the solve
     float unconvergedTolerance = 1.f;  // guard: an unconverged PCISPH solve fails above this x eta
     float growth = 1.25f;            // step-scale growth per accepted step after a rejection
-    // PCISPH with cfl steps: the step adapts so that a solve takes at most this many iterations
-    // (0: off; docs/method.md, "Iteration-controlled step"): times 0.9 after a step that took more,
-    // times 1.01 (up to the CFL limit) after one that took fewer.
-    int targetIterations = 0;
 };
 
 // Optional damped settling phase (hydrostatic tanks): v <- v exp(-dt / timeScale) while t < until.

@@ -142,7 +142,6 @@ SimState Simulation::state() const {
         s.rhoWall = m_fluid.rhoWall.download();
     }
     s.dtScale = m_dtScale;
-    s.cflScale = m_cflScale;
     if (m_boundary.moving()) s.bodies = m_boundary.bodyStates();  // a static scene: none
     return s;
 }
@@ -158,7 +157,6 @@ void Simulation::setState(const SimState& s) {
     m_step = s.step;
     m_time = s.time;
     m_dtScale = s.dtScale;
-    m_cflScale = s.cflScale;
     m_fluid.x.upload(s.x);
     m_fluid.v.upload(s.v);
     m_fluid.a.upload(s.a);
@@ -202,7 +200,7 @@ float Simulation::chooseDt() const {
     } else {
         const float floorSpeed =
             std::sqrt(2.f * length(m_scene.fluid.gravity) * m_derived.referenceHeight);
-        limit = t.cfl * m_cflScale * h / std::max(m_speedMax, std::max(floorSpeed, 1e-6f));
+        limit = t.cfl * h / std::max(m_speedMax, std::max(floorSpeed, 1e-6f));
     }
     return std::min(t.dt, limit);
 }
@@ -440,15 +438,6 @@ void Simulation::step() {
         m_dtScale = std::max(minScale, 0.5f * m_dtScale);
     }
     if (rejection) m_dtScale = std::min(1.f, m_dtScale * tp.growth);
-    // The iteration-controlled step (docs/method.md): PCISPH at the CFL limit of a deep tank at
-    // fine resolution needs more iterations per step and is not at rest (the H/160 tank sloshed at
-    // 1 J for 2.5 s at cfl 0.4 and rested at 0.2); the solve's iteration count says when the step
-    // is too long for it. A rejected step does not count (its retries have their own scale).
-    if (tp.targetIterations > 0 && tp.step == TimeStep::Cfl && m_scene.solver.type == SolverType::Pcisph &&
-        m_stats.rejected == 0) {
-        if (m_stats.iterations > tp.targetIterations) m_cflScale = std::max(1.f / 16.f, 0.9f * m_cflScale);
-        else if (m_stats.iterations < tp.targetIterations) m_cflScale = std::min(1.f, 1.01f * m_cflScale);
-    }
 
     // The boundary model's restriction of the free end state (walls at t_n), the walls' motion to
     // t_{n+1}, then the model's projection onto them (docs/method.md, "Time step").

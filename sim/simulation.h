@@ -55,7 +55,6 @@ struct SimState {
     // step may read them (docs/method.md, Perea-Cordero consumers).
     std::vector<float> pWall, rhoWall;
     float dtScale = 1.f;  // step rejection: the fraction of chooseDt() the next step starts from
-    float cflScale = 1.f;  // time.target_iterations: the factor of the CFL limit
     // The rigid state of every boundary (BoundarySet::bodyStates); empty in older snapshots.
     std::vector<BodyState> bodies;
     // A render snapshot (output.snapshot_precision compact or half, sim/state_io.h) holds only
@@ -152,7 +151,6 @@ private:
     long m_step = 0;
     float m_speedMax = 0;  // of the current velocities (CFL step)
     float m_dtScale = 1;   // step rejection: the step is chooseDt() * m_dtScale
-    float m_cflScale = 1;  // time.target_iterations: the factor of the CFL limit chooseDt() takes
     long long m_pairCount = 0;
     PassTimer m_timer;
     // Dynamic bodies: the wall terms' reaction of the accepted solve, and the last step's total.

@@ -21,7 +21,6 @@ constexpr uint32_t kRenderFormat = 2;  // a render snapshot (compact or half)
 // Optional trailing section of format 1: the wall fields (SimState::pWall, rhoWall).
 constexpr char kWallSection[4] = {'W', 'A', 'L', 'L'};
 constexpr char kStepSection[4] = {'S', 'T', 'E', 'P'};  // optional: the step-rejection scale
-constexpr char kCflSection[4] = {'C', 'F', 'L', 'S'};   // optional: time.target_iterations' scale
 // Optional: the boundaries' rigid states (count, then BodyState records; docs/bodies.md).
 constexpr char kBodySection[4] = {'B', 'O', 'D', 'Y'};
 // Each state as 13 floats (position, orientation x y z w, velocity, angular velocity): the
@@ -107,10 +106,6 @@ void writeSnapshot(const std::string& path, const SimState& s) {
             o.write(kStepSection, sizeof(kStepSection));
             put(o, s.dtScale);
         }
-        if (s.cflScale != 1.f) {
-            o.write(kCflSection, sizeof(kCflSection));
-            put(o, s.cflScale);
-        }
         putBodies(o, s);
         if (!o.flush()) throw Error(path + ": snapshot write failed");
     }
@@ -152,8 +147,6 @@ SimState readSnapshot(const std::string& path) {
             getArray(in, s.rhoWall, n, path);
         } else if (std::memcmp(section, kStepSection, sizeof(section)) == 0) {
             get(in, s.dtScale, path);
-        } else if (std::memcmp(section, kCflSection, sizeof(section)) == 0) {
-            get(in, s.cflScale, path);
         } else if (std::memcmp(section, kBodySection, sizeof(section)) == 0) {
             getBodies(in, s, path);
         } else {
