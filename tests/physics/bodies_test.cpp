@@ -351,7 +351,8 @@ namespace {
 
 // No gravity and no tank: a 2-D slab of water at 1 m/s (`slab`) and a free square of density 1000
 // (`body`) in an open domain, fixed step: the impact scenes of the momentum balances.
-SceneDesc impactScene(const char* name, BoundaryMethod method, Box slab, Box bodyBox) {
+// A 2-D scene without gravity or tank, spacing 0.01, fixed step 5e-4 s, in an open domain.
+SceneDesc openScene(const char* name, BoundaryMethod method) {
     SceneDesc s;
     s.name = name;
     s.dimension = 2;
@@ -362,12 +363,17 @@ SceneDesc impactScene(const char* name, BoundaryMethod method, Box slab, Box bod
     s.time.step = TimeStep::Fixed;
     s.time.dt = 5e-4f;
     s.boundary.method = method;
+    s.domain = Box{Vec3{-0.5f, 0.f, -0.5f}, Vec3{1.5f, 0.f, 0.6f}};
+    return s;
+}
+
+SceneDesc impactScene(const char* name, BoundaryMethod method, Box slab, Box bodyBox) {
+    SceneDesc s = openScene(name, method);
     s.fluidBlocks.push_back(test::boxBlock(slab, Vec3{1.f, 0.f, 0.f}));
     BoundaryDesc body = test::boxWall("body", bodyBox, {"-x", "+x", "-z", "+z"}, Orientation::Outside);
     body.dynamic = true;
     body.density = 1000.f;
     s.boundaries.push_back(body);
-    s.domain = Box{Vec3{-0.5f, 0.f, -0.5f}, Vec3{1.5f, 0.f, 0.6f}};
     return s;
 }
 
@@ -539,16 +545,7 @@ struct TwoBodies {
     float vA = 0, vB = 0, minGap = 1e9f, momentum0 = 0, momentum = 0;
 };
 TwoBodies collideTwoBodies(float restitution) {
-    SceneDesc s;
-    s.name = "two_bodies";
-    s.dimension = 2;
-    s.fluid.spacing = 0.01f;
-    s.fluid.gravity = Vec3{};
-    s.fluid.referenceHeight = 0.1f;
-    s.solver.soundSpeed = 20.f;
-    s.time.step = TimeStep::Fixed;
-    s.time.dt = 5e-4f;
-    s.boundary.method = BoundaryMethod::Akinci2012;
+    SceneDesc s = openScene("two_bodies", BoundaryMethod::Akinci2012);
     s.fluidBlocks.push_back(test::boxBlock(Box{Vec3{1.2f, 0.f, 0.4f}, Vec3{1.25f, 0.f, 0.45f}}, Vec3{}));
     const std::vector<std::string> all{"-x", "+x", "-z", "+z"};
     BoundaryDesc a = test::boxWall("a", Box{Vec3{0.f, 0.f, 0.f}, Vec3{0.1f, 0.f, 0.1f}}, all, Orientation::Outside);
@@ -560,7 +557,6 @@ TwoBodies collideTwoBodies(float restitution) {
     }
     a.velocity = Vec3{1.f, 0.f, 0.f};
     s.boundaries = {a, b};
-    s.domain = Box{Vec3{-0.5f, 0.f, -0.5f}, Vec3{1.5f, 0.f, 0.6f}};
     Simulation sim(s, Backend::Cpu);
     TwoBodies r;
     const float mA = sim.bodyInertia(0).mass, mB = sim.bodyInertia(1).mass;

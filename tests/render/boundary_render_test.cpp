@@ -35,6 +35,16 @@ EglContext& context() {
     return *ctx;
 }
 
+// The orbit camera of a test: about `target` at `distance`, azimuth and elevation in degrees.
+Camera orbitCamera(float aspect, Vec3 target, float distance, float azimuth, float elevation) {
+    CameraDesc desc;
+    desc.target = target;
+    desc.distance = distance;
+    desc.azimuth = azimuth;
+    desc.elevation = elevation;
+    return Camera::orbit(desc, aspect);
+}
+
 struct Particles {
     std::vector<Vec4> x, v;
     std::vector<float> p, rho;
@@ -125,12 +135,7 @@ TEST(Render, WallsAndSpheresHideEachOtherByDepth) {
     context();
     constexpr int W = 256, H = 192;
     Renderer renderer(W, H);
-    CameraDesc desc;
-    desc.target = makeVec3(0.f, 0.f, 0.f);
-    desc.distance = 2.f;
-    desc.azimuth = 30.f;
-    desc.elevation = 20.f;
-    const Camera cam = Camera::orbit(desc, float(W) / H);
+    const Camera cam = orbitCamera(float(W) / H, makeVec3(0.f, 0.f, 0.f), 2.f, 30.f, 20.f);
     // A square wall through the origin, tilted away from facing the eye, two-sided.
     const Vec3 toEye = (cam.eye - cam.target) / length(cam.eye - cam.target);
     Vec3 n = toEye + makeVec3(0.f, 0.f, 0.6f);
@@ -214,12 +219,7 @@ TEST(Render, PosedMeshCoversItsProjectedTriangles) {
     context();
     constexpr int W = 240, H = 180;
     Renderer renderer(W, H);
-    CameraDesc desc;
-    desc.target = makeVec3(0.f, 0.f, 0.f);
-    desc.distance = 2.f;
-    desc.azimuth = -50.f;
-    desc.elevation = 25.f;
-    const Camera cam = Camera::orbit(desc, float(W) / H);
+    const Camera cam = orbitCamera(float(W) / H, makeVec3(0.f, 0.f, 0.f), 2.f, -50.f, 25.f);
     SceneDesc scene;
     BoundaryDesc ramp;
     ramp.type = BoundaryShape::Mesh;
@@ -291,12 +291,7 @@ TEST(Render, ClosedTankShowsItsFluidAndGlassShowsItThroughTheWall) {
     context();
     constexpr int W = 320, H = 180;
     Renderer renderer(W, H);
-    CameraDesc desc;
-    desc.target = makeVec3(0.5f, 0.2f, 0.25f);
-    desc.distance = 1.9f;
-    desc.azimuth = -55.f;
-    desc.elevation = 28.f;
-    const Camera cam = Camera::orbit(desc, float(W) / H);
+    const Camera cam = orbitCamera(float(W) / H, makeVec3(0.5f, 0.2f, 0.25f), 1.9f, -55.f, 28.f);
     const SceneDesc scene = tankScene({"-x", "+x", "-y", "+y", "-z", "+z"});
     renderer.setWalls({boundaryTriangles(scene, 0)});
     Particles block;
@@ -616,12 +611,7 @@ TEST(Render, KeyLightShadowsFallWhereTheLightIsBlocked) {
     context();
     constexpr int W = 320, H = 240;
     Renderer renderer(W, H);
-    CameraDesc desc;
-    desc.target = makeVec3(0.f, 0.f, 0.f);
-    desc.distance = 2.5f;
-    desc.azimuth = -70.f;
-    desc.elevation = 60.f;
-    const Camera cam = Camera::orbit(desc, float(W) / H);
+    const Camera cam = orbitCamera(float(W) / H, makeVec3(0.f, 0.f, 0.f), 2.5f, -70.f, 60.f);
     SceneDesc scene;
     BoundaryDesc tank, post;
     tank.box = Box{makeVec3(-1.f, -1.f, 0.f), makeVec3(1.f, 1.f, 1.f)};
