@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 #include <cstdio>
 #include <fstream>
 
@@ -284,12 +285,14 @@ struct Floating {
 
 // The floating_box preset with the box's density, held upright and centred (fixed x and ry: a
 // square of relative density 0.5 floats corner down), for 2.5 s (damped until 1 s).
-Floating floatBox(BoundaryMethod method, float density, float spacing = 0.01f) {
+Floating floatBox(BoundaryMethod method, float density, float spacing = 0.01f,
+                  std::optional<float> sampleOffset = {}) {
     SceneDesc s = test::loadPreset("floating_box");
     s.boundary.method = method;
     s.fluid.spacing = spacing;
     s.boundaries[1].density = density;
     s.boundaries[1].fixed = {"x", "ry"};
+    s.boundary.sampleOffset = sampleOffset;
     Simulation sim(s, Backend::Cpu);
     const float half = 0.5f * (s.boundaries[1].box.max.z - s.boundaries[1].box.min.z);
     Floating f;
@@ -323,6 +326,18 @@ TEST_P(EveryMethod, ArchimedesBoxOfDensity500Floats) {
                 enumName(GetParam()), f.submerged, f.bottom, f.speed);
     EXPECT_GT(f.submerged, 0.f);
     EXPECT_LT(f.submerged, 1.f);
+    EXPECT_LT(f.speed, 0.05);
+}
+
+TEST(Bodies, ArchimedesAkinciWithItsFluidVolumeStartingAtTheSurface) {
+    // Akinci's fluid rests 1.23 spacings from the samples (its fill clearance), so its fluid volume
+    // begins 0.73 spacings = 1.46 R_f from them: with the samples that far behind the body's and
+    // the tank's surfaces (boundary.sample_offset = 1.46) the displaced volume is the body's own
+    // and the box floats half submerged (measured 0.4957; with the samples on the surface, the
+    // default, 0.3557: docs/bodies.md).
+    const Floating f = floatBox(BoundaryMethod::Akinci2012, 500.f, 0.01f, 1.46f);
+    std::printf("  akinci2012, sample offset 1.46 R_f: submerged fraction %.4f\n", f.submerged);
+    EXPECT_NEAR(f.submerged, 0.5, 0.01);  // 2 % of one half
     EXPECT_LT(f.speed, 0.05);
 }
 
