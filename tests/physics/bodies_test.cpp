@@ -6,9 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <optional>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 
 #include "sim/boundary/boundary_set.h"
 #include "sim/core/error.h"
