@@ -1,8 +1,9 @@
 // Moving and dynamic boundaries (docs/bodies.md): the loader's messages for bad motion and body
 // input; the transform of a turning surface and the prescribed poses; a rotating paddle and a
 // sinusoidal piston without penetration for every boundary method; Archimedes (a box of density
-// 500 floats half submerged, one of density 2000 sinks); the momentum balance of a body and the
-// fluid over an impact; determinism and a bit-identical resume with a body. Coarse 2-D scenes.
+// 500 floats half submerged within 2 % at 10 spacings, one of density 2000 sinks, a mesh sphere
+// floats in 3-D); the momentum balance of a body and the fluid over an impact; body-body contact;
+// determinism and a bit-identical resume with a body. Coarse scenes.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -315,20 +316,6 @@ Floating floatBox(BoundaryMethod method, float density, float spacing = 0.01f,
 
 }  // namespace
 
-TEST_P(EveryMethod, ArchimedesBoxOfDensity500Floats) {
-    // Half submerged within 2 % is met by no method at this resolution (the immersion depth is 5
-    // spacings; measured: perea_cordero 0.4887, oger2006 0.4875, becker2009 0.5208, akinci2012
-    // 0.3557 with its stand-off; docs/bodies.md): the fractions are printed, and the test asserts
-    // that the box floats, its bottom under the free surface and its top above it, at rest.
-    // DISABLED_ArchimedesHalfSubmergedAtTenSpacings holds perea_cordero to 2 % at 10 spacings.
-    const Floating f = floatBox(GetParam(), 500.f);
-    std::printf("  %s: density 500: submerged fraction %.4f (bottom at %.4f m, mean |v| %.4f m/s)\n",
-                enumName(GetParam()), f.submerged, f.bottom, f.speed);
-    EXPECT_GT(f.submerged, 0.f);
-    EXPECT_LT(f.submerged, 1.f);
-    EXPECT_LT(f.speed, 0.05);
-}
-
 TEST(Bodies, ArchimedesAkinciWithItsFluidVolumeStartingAtTheSurface) {
     // Akinci's fluid rests 1.23 spacings from the samples (its fill clearance), so its fluid volume
     // begins 0.73 spacings = 1.46 R_f from them: with the samples that far behind the body's and
@@ -341,12 +328,17 @@ TEST(Bodies, ArchimedesAkinciWithItsFluidVolumeStartingAtTheSurface) {
     EXPECT_LT(f.speed, 0.05);
 }
 
-TEST(Bodies, DISABLED_ArchimedesHalfSubmergedAtTenSpacings) {
-    // perea_cordero at spacing 0.005 (the immersion depth 10 spacings; minutes on a CPU, so not in
-    // CI: --gtest_also_run_disabled_tests). Measured 0.4906 (docs/bodies.md).
-    const Floating f = floatBox(BoundaryMethod::PereaCordero, 500.f, 0.005f);
-    std::printf("  perea_cordero at 0.005: submerged fraction %.4f\n", f.submerged);
+TEST_P(EveryMethod, ArchimedesHalfSubmergedAtTenSpacings) {
+    // A box of density 500 floats half submerged within 2 % at spacing 0.005 (the immersion depth
+    // 10 spacings; at 5 spacings no method is within it: docs/bodies.md); akinci2012 with its
+    // samples where its fluid volume begins (1.46 R_f behind the surfaces, above). Measured
+    // 0.4906 / 0.4982 / 0.4943 / 0.5079 (perea_cordero, akinci2012, oger2006, becker2009).
+    const bool akinci = GetParam() == BoundaryMethod::Akinci2012;
+    const Floating f = floatBox(GetParam(), 500.f, 0.005f, akinci ? std::optional<float>(1.46f) : std::nullopt);
+    std::printf("  %s at 0.005: submerged fraction %.4f (mean |v| %.4f m/s)\n", enumName(GetParam()),
+                f.submerged, f.speed);
     EXPECT_NEAR(f.submerged, 0.5, 0.5 * 0.02);
+    EXPECT_LT(f.speed, 0.05);
 }
 
 TEST_P(EveryMethod, ArchimedesBoxOfDensity2000Sinks) {
@@ -601,4 +593,28 @@ TEST(Bodies, BodyBodyContactExchangesMomentumWithTheRestitution) {
         EXPECT_NEAR(r.vB, e == 1.f ? 1.f : 0.5f, 0.05f);
         EXPECT_GT(r.minGap, -0.2f * 0.01f);
     }
+}
+
+TEST(Bodies, MeshSphereFloatsInThreeDimensions) {
+    // floating_sphere_3d: a mesh sphere (radius 5 cm) of density 500 dropped onto a 3-D tank at
+    // rest floats with its centre at the free surface (half its volume under it), without a
+    // particle behind a surface. At 12.5 mm spacing (the radius 4 spacings) to 2 s; measured at the
+    // preset's 10 mm to 3 s: centre 2.2 mm (0.22 spacings) above the surface, 0 penetrating.
+    const SceneDesc s = test::loadPreset("floating_sphere_3d", {"fluid.spacing=0.0125", "time.duration=2"});
+    Simulation sim(s, Backend::Cpu);
+    const ProbeSet probes(s);
+    long penetrating = 0;
+    while (sim.time() < s.time.duration) {
+        sim.step();
+        penetrating = std::max(penetrating, sim.stats().penetrating);
+    }
+    const BodyState b = sim.bodyState(1);
+    const double surface = probes.sample(sim)[0];
+    std::printf("  centre %.4f m, free surface %.4f m (%.2f spacings apart), |v| %.4f m/s, %ld penetrating\n",
+                b.position.z, surface, (b.position.z - surface) / 0.0125, length(b.velocity), penetrating);
+    EXPECT_NEAR(b.position.z, surface, 0.5 * 0.0125);  // within half a spacing: a tenth of the radius
+    EXPECT_NEAR(b.position.x, 0.15, 0.0125);           // and stays in the middle of the tank
+    EXPECT_NEAR(b.position.y, 0.15, 0.0125);
+    EXPECT_LT(length(b.velocity), 0.02);
+    EXPECT_EQ(penetrating, 0);
 }
