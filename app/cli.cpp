@@ -83,6 +83,9 @@ bool parseRunOption(Args& args, RunOptions& o) {
     } else if (a == "--quiet" || a == "-q") {
         args.next();
         o.quiet = true;
+    } else if (a == "--profile") {
+        args.next();
+        o.profile = true;
     } else {
         return false;
     }

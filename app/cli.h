@@ -57,6 +57,7 @@ struct RunOptions {
     std::vector<std::string> overrides;
     std::string resumeDir;
     bool quiet = false;
+    bool profile = false;          // time every pass of the step (run.json's pass_ms)
     ExportOptions exports;
 };
 

@@ -40,6 +40,8 @@ const CommandHelp kCommands[] = {
         "                              surface_NNNNN.ply (binary, normals) and/or .obj, for Blender\n"
         "      --export-boundary       with --export: the boundary samples too (boundary_NNNNN.*)\n"
         "      --quiet                 no progress line\n"
+        "      --profile               time every pass of the step (the device synchronised after\n"
+        "                              each): ms per step per pass in run.json (pass_ms) and printed\n"
         "      --no-cache              recompute mesh samples (no read or write of ~/.cache/orilla)\n"},
     {"render",
         "  render SCENE  simulate and render frames (PNG) and a video: the run options, plus\n"

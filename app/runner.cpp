@@ -82,6 +82,7 @@ Runner::Runner(const RunOptions& options, SceneDesc scene) : m_opt(options), m_s
                     "scene (this one is 2-D)");
     const Backend backend = parseBackend(options.backend);
     m_sim = std::make_unique<Simulation>(m_scene, backend);
+    m_sim->setProfiling(options.profile);
     m_probes = std::make_unique<ProbeSet>(m_scene);
     m_out = outDirFor(options, m_scene);
     if (options.steps) m_targetSteps = *options.steps;
@@ -339,6 +340,10 @@ void Runner::writeStatus(const std::string& status, const std::string& message) 
     run["steps"] = m_sim->stepIndex();
     run["time"] = m_sim->time();
     run["wall_seconds"] = m_progress.elapsed();
+    // --profile: where a step's time goes, per pass [ms per step over this invocation's steps].
+    const long steps = m_sim->stepIndex() - m_startStep;
+    if (m_opt.profile && steps > 0)
+        for (const auto& [pass, ms] : m_sim->passTimes()) run["pass_ms"][pass] = ms / double(steps);
     writeFileAtomic((fs::path(m_out) / "run.json").string(), run.dump(2) + "\n");
 }
 
@@ -360,6 +365,12 @@ void Runner::finish() {
     writeSnapshot();
     flushOutputs();
     writeStatus("completed", "");
+    if (m_opt.profile && !m_opt.quiet) {
+        const long steps = std::max(1l, m_sim->stepIndex() - m_startStep);
+        std::fprintf(stderr, "ms per step by pass (--profile: the device synchronised after each):\n");
+        for (const auto& [pass, ms] : m_sim->passTimes())
+            std::fprintf(stderr, "  %-22s %9.4f\n", pass.c_str(), ms / double(steps));
+    }
     if (!m_opt.quiet) {
         progress(true);
         if (m_progress.tty()) std::fprintf(stderr, "\n");

@@ -43,6 +43,31 @@ TEST(Cli, RunWritesEveryOutput) {
     EXPECT_EQ(test::runOrilla("run " + out + "/params.json --steps 2 --quiet --out " + again, &log), 0) << log;
 }
 
+TEST(Cli, ProfileSaysWhereTheStepsTimeGoes) {
+    // --profile: run.json's pass_ms holds the step's passes in ms per step; the pressure solve,
+    // the density and the neighbour search are among them, and together they take no more than
+    // the run's wall time per step.
+    const std::string out = test::tempDir("cli_profile");
+    std::string log;
+    ASSERT_EQ(test::runOrilla("run " + test::presetPath("dam_break") +
+                                  " --set fluid.spacing=0.04 --steps 10 --profile --out " + out, &log), 0) << log;
+    EXPECT_NE(log.find("ms per step by pass"), std::string::npos) << log;
+    const Json run = Json::parse(test::readText(out + "/run.json"));
+    ASSERT_TRUE(run.contains("pass_ms")) << run.dump();
+    double sum = 0;
+    for (const char* pass : {"pressure", "density", "neighbour_search", "non_pressure", "integrate"}) {
+        ASSERT_TRUE(run["pass_ms"].contains(pass)) << pass;
+        EXPECT_GT(run["pass_ms"][pass].get<double>(), 0.0) << pass;
+    }
+    for (const auto& [pass, ms] : run["pass_ms"].items()) sum += ms.get<double>();
+    EXPECT_LE(sum, 1000.0 * run["wall_seconds"].get<double>() / 10);
+    // Without the flag nothing is timed.
+    const std::string plain = test::tempDir("cli_profile_off");
+    ASSERT_EQ(test::runOrilla("run " + test::presetPath("dam_break") +
+                                  " --set fluid.spacing=0.04 --steps 2 --quiet --out " + plain, &log), 0) << log;
+    EXPECT_FALSE(Json::parse(test::readText(plain + "/run.json")).contains("pass_ms"));
+}
+
 TEST(Cli, BadInputNamesFileAndPointerAndWritesNothing) {
     const std::string dir = test::tempDir("cli_bad");
     const std::string scene = dir + "/broken.json";
