@@ -73,6 +73,21 @@ struct Session {
         const float x = r.x0 + fraction * (r.x1 - r.x0), y = 0.5f * (r.y0 + r.y1);
         press(x, y, 0);
     }
+    // In hand mode: press beside the panel, drag 300 px to the right until the hand has moved more
+    // than `by` metres along x, and release (the camera looks at the x-z plane from -y).
+    // Returns whether it moved so far.
+    bool dragHandRight(float by) {
+        const Box start = view->shown().hand;
+        const float x = view->panel().width() + 100, y = 400;
+        mouse(InputEvent::Type::MouseMove, x, y);
+        mouse(InputEvent::Type::MouseDown, x, y);
+        mouse(InputEvent::Type::MouseMove, x + 300, y);
+        pump();
+        const bool moved = waitFor([&](const SimFrame& f) { return f.hand.min.x > start.min.x + by; });
+        mouse(InputEvent::Type::MouseUp, x + 300, y);
+        pump();
+        return moved;
+    }
     // One mouse event at (x, y), queued.
     void mouse(InputEvent::Type type, float x, float y) {
         InputEvent e;
@@ -206,16 +221,7 @@ TEST(InteractivePanel, InHandModeALeftDragMovesTheHandAndTheReleaseStopsIt) {
     s.click("Hand");
     ASSERT_TRUE(s.view->view().dragHand);
     const CameraDesc camera = s.view->view().camera;
-    const Box start = s.view->shown().hand;
-    // Press beside the panel and drag to the right (the camera looks at the x-z plane from -y).
-    const float x = s.view->panel().width() + 100, y = 400;
-    s.mouse(InputEvent::Type::MouseMove, x, y);
-    s.mouse(InputEvent::Type::MouseDown, x, y);
-    s.mouse(InputEvent::Type::MouseMove, x + 300, y);
-    s.pump();
-    ASSERT_TRUE(s.waitFor([&](const SimFrame& f) { return f.hand.min.x > start.min.x + 0.02f; }));
-    s.mouse(InputEvent::Type::MouseUp, x + 300, y);
-    s.pump();
+    ASSERT_TRUE(s.dragHandRight(0.02f));
     s.sim->settle();
     const long stepAtRelease = s.view->shown().step;
     ASSERT_TRUE(s.waitFor([&](const SimFrame& f) { return f.step > stepAtRelease + 3; }));
@@ -256,15 +262,7 @@ TEST(InteractivePanel, TheHandIsDrawnWhereItIsInEveryFrame) {
     };
     const float before = check("at the start");
     s.click("Hand");
-    const Box start = s.view->shown().hand;
-    const float x = s.view->panel().width() + 100, y = 400;
-    s.mouse(InputEvent::Type::MouseMove, x, y);
-    s.mouse(InputEvent::Type::MouseDown, x, y);
-    s.mouse(InputEvent::Type::MouseMove, x + 300, y);
-    s.pump();
-    ASSERT_TRUE(s.waitFor([&](const SimFrame& f) { return f.hand.min.x > start.min.x + 0.05f; }));
-    s.mouse(InputEvent::Type::MouseUp, x + 300, y);
-    s.pump();
+    ASSERT_TRUE(s.dragHandRight(0.05f));
     s.view->frame(1 / 60.0);  // the frame of the shown state, without the release's panel change
     const float after = check("after the drag");
     EXPECT_GT(after, before + 20.f) << "the hand was drawn where it started";

@@ -22,6 +22,7 @@
 #include "sim/boundary/rigid_motion.h"
 #include "sim/core/backend.h"
 #include "sim/scene.h"
+#include "tests/support/gl_context.h"
 #include "tests/support/test_support.h"
 
 namespace fs = std::filesystem;
@@ -30,10 +31,7 @@ using namespace orilla::render;
 
 namespace {
 
-EglContext& context() {
-    static std::unique_ptr<EglContext> ctx = std::make_unique<EglContext>();
-    return *ctx;
-}
+using test::context;
 
 // The orbit camera of a test: about `target` at `distance`, azimuth and elevation in degrees.
 Camera orbitCamera(float aspect, Vec3 target, float distance, float azimuth, float elevation) {

@@ -19,6 +19,7 @@
 #include "sim/core/backend.h"
 #include "sim/core/error.h"
 #include "sim/params.h"
+#include "tests/support/gl_context.h"
 #include "tests/support/test_support.h"
 #include "tests/support/video_probe.h"
 
@@ -28,10 +29,7 @@ using namespace orilla::render;
 
 namespace {
 
-EglContext& context() {
-    static std::unique_ptr<EglContext> ctx = std::make_unique<EglContext>();
-    return *ctx;
-}
+using test::context;
 
 // One particle on the host, drawn alone (no boundary, no colour bar).
 struct OneParticle {
