@@ -22,7 +22,7 @@
 #include "sim/boundary/rigid_motion.h"
 #include "sim/core/backend.h"
 #include "sim/scene.h"
-#include "tests/support/gl_context.h"
+#include "tests/support/render_support.h"
 #include "tests/support/test_support.h"
 
 namespace fs = std::filesystem;
@@ -43,25 +43,7 @@ Camera orbitCamera(float aspect, Vec3 target, float distance, float azimuth, flo
     return Camera::orbit(desc, aspect);
 }
 
-struct Particles {
-    std::vector<Vec4> x, v;
-    std::vector<float> p, rho;
-    void add(Vec3 c) {
-        x.push_back(toVec4(c));
-        v.push_back(Vec4{});
-        p.push_back(0.f);
-        rho.push_back(1000.f);
-    }
-    FluidView view() {
-        FluidView f;
-        f.n = int(x.size());
-        f.x = x.data();
-        f.v = v.data();
-        f.p = p.data();
-        f.rho = rho.data();
-        return f;
-    }
-};
+using Particles = test::HostParticles;
 
 // The eye ray through the centre of pixel (px, py) (origin top left), unit length.
 Vec3 eyeRay(const Camera& c, int w, int h, int px, int py) {

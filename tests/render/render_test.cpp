@@ -19,7 +19,7 @@
 #include "sim/core/backend.h"
 #include "sim/core/error.h"
 #include "sim/params.h"
-#include "tests/support/gl_context.h"
+#include "tests/support/render_support.h"
 #include "tests/support/test_support.h"
 #include "tests/support/video_probe.h"
 
@@ -32,19 +32,7 @@ namespace {
 using test::context;
 
 // One particle on the host, drawn alone (no boundary, no colour bar).
-struct OneParticle {
-    std::vector<Vec4> x, v;
-    std::vector<float> p, rho;
-    FluidView view() {
-        FluidView f;
-        f.n = int(x.size());
-        f.x = x.data();
-        f.v = v.data();
-        f.p = p.data();
-        f.rho = rho.data();
-        return f;
-    }
-};
+using OneParticle = test::HostParticles;
 
 // Ray-sphere intersection of the eye ray through pixel centre (px, py): the expected depth value.
 bool expectedDepth(const Camera& c, Vec3 centre, float r, int w, int h, int px, int py, float* depth) {
@@ -86,7 +74,8 @@ TEST(Render, ImpostorRadiusAndDepthMatchTheProjection) {
     // On the axis: the silhouette is a circle of radius f r / sqrt(D^2 - r^2) pixels, with
     // f = (H / 2) / tan(fov / 2) (a tangent cone of half-angle asin(r / D)).
     {
-        OneParticle one{{Vec4{0, 0, 0, 0}}, {Vec4{}}, {0.f}, {1000.f}};
+        OneParticle one;
+        one.add(Vec3{});
         renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, r);
         renderer.draw(cam, style);
         const std::vector<float> depth = renderer.readDepth();
@@ -104,7 +93,8 @@ TEST(Render, ImpostorRadiusAndDepthMatchTheProjection) {
     // Off the axis: every pixel's coverage and depth against the ray-sphere intersection.
     {
         const Vec3 c = makeVec3(0.3f, -0.25f, 0.2f);
-        OneParticle one{{toVec4(c)}, {Vec4{}}, {0.f}, {1000.f}};
+        OneParticle one;
+        one.add(c);
         renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, r);
         renderer.draw(cam, style);
         const std::vector<float> depth = renderer.readDepth();
