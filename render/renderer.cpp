@@ -76,18 +76,20 @@ struct WallVertex {
     float position[3], normal[3], color[4];
 };
 
-// x = R(q) (x_ref - pivot_ref) + pivot as a column-major matrix (rigid_motion.h).
+// The boundary's transform x = R(q) (x_ref - pivot_ref) + pivot (RigidMotion::toWorld) as a
+// column-major matrix: the reference axes turned into the world, the reference origin's image.
 Mat4 poseMatrix(const RigidMotion& m) {
     Mat4 a = Mat4::identity();
     if (!m.moved) return a;
-    const Vec3 axes[3] = {quatRotate(m.q, Vec3{1.f, 0.f, 0.f}), quatRotate(m.q, Vec3{0.f, 1.f, 0.f}),
-                          quatRotate(m.q, Vec3{0.f, 0.f, 1.f})};
     for (int c = 0; c < 3; ++c) {
-        a.at(0, c) = axes[c].x;
-        a.at(1, c) = axes[c].y;
-        a.at(2, c) = axes[c].z;
+        Vec3 axis;
+        componentRef(axis, c) = 1.f;
+        const Vec3 d = m.directionToWorld(axis);
+        a.at(0, c) = d.x;
+        a.at(1, c) = d.y;
+        a.at(2, c) = d.z;
     }
-    const Vec3 t = m.pivot - quatRotate(m.q, m.pivotRef);
+    const Vec3 t = m.toWorld(Vec3{});
     a.at(0, 3) = t.x;
     a.at(1, 3) = t.y;
     a.at(2, 3) = t.z;

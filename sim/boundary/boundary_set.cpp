@@ -69,7 +69,6 @@ std::vector<BoundarySample> sampleBox(const BoundaryDesc& desc, int boundaryId, 
 
 namespace {
 
-float& comp(Vec3& v, int a) { return a == 0 ? v.x : (a == 1 ? v.y : v.z); }
 Vec3 unit(Vec3 v) { return v / length(v); }
 
 // Cubic Hermite interpolation of keyframe values (positions as 3 scalars, the angle as one) with
@@ -499,8 +498,8 @@ void BoundarySet::updateBodyVelocity(int b, const BodyLoad& load, Vec3 gravity, 
     const Vec3 rhs = load.torque - cross(w, Iw);
     Vec3 omega = w + solve3(I, rhs, in.lockRotation) * dt;
     for (int a = 0; a < 3; ++a) {
-        if (in.lockTranslation[a]) comp(v, a) = 0.f;
-        if (in.lockRotation[a]) comp(omega, a) = 0.f;
+        if (in.lockTranslation[a]) componentRef(v, a) = 0.f;
+        if (in.lockRotation[a]) componentRef(omega, a) = 0.f;
     }
     st.velocity = v * damp;
     st.angularVelocity = omega * damp;
@@ -515,8 +514,8 @@ void BoundarySet::applyImpulse(int b, Vec3 impulse, Vec3 angularImpulse) {
     Vec3 v = st.velocity + impulse / in.mass;
     Vec3 omega = st.angularVelocity + solve3(I, angularImpulse, in.lockRotation);
     for (int a = 0; a < 3; ++a) {
-        if (in.lockTranslation[a]) comp(v, a) = 0.f;
-        if (in.lockRotation[a]) comp(omega, a) = 0.f;
+        if (in.lockTranslation[a]) componentRef(v, a) = 0.f;
+        if (in.lockRotation[a]) componentRef(omega, a) = 0.f;
     }
     st.velocity = v;
     st.angularVelocity = omega;
@@ -555,10 +554,10 @@ float BoundarySet::inverseMassAlong(int b, Vec3 r, Vec3 n) const {
     worldInertia(in, m_state[b].orientation, I);
     Vec3 lin = n / in.mass;  // the translation a unit impulse gives, with locked axes removed
     for (int a = 0; a < 3; ++a)
-        if (in.lockTranslation[a]) comp(lin, a) = 0.f;
+        if (in.lockTranslation[a]) componentRef(lin, a) = 0.f;
     Vec3 w = solve3(I, cross(r, n), in.lockRotation);
     for (int a = 0; a < 3; ++a)
-        if (in.lockRotation[a]) comp(w, a) = 0.f;
+        if (in.lockRotation[a]) componentRef(w, a) = 0.f;
     return dot(n, lin + cross(w, r));
 }
 
@@ -590,7 +589,7 @@ void BoundarySet::resolveContacts() {
             auto shift = [&](int k, Vec3 d) {
                 const BodyInertia& in = m_inertia.at(k);
                 for (int a = 0; a < 3; ++a)
-                    if (in.lockTranslation[a]) comp(d, a) = 0.f;
+                    if (in.lockTranslation[a]) componentRef(d, a) = 0.f;
                 m_state[k].position += d;
             };
             shift(b, n * (c.depth * mb / (mb + ms)));

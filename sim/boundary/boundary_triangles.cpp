@@ -13,14 +13,6 @@ namespace orilla {
 
 namespace {
 
-Vec3 axisVector(int a, float s) {
-    Vec3 v;
-    (a == 0 ? v.x : a == 1 ? v.y : v.z) = s;
-    return v;
-}
-
-void setComponent(Vec3& v, int a, float value) { (a == 0 ? v.x : a == 1 ? v.y : v.z) = value; }
-
 // Four corners counter-clockwise seen from the side `normal` points to, as two triangles.
 void quad(BoundaryTriangles& t, const Vec3 (&c)[4], Vec3 normal) {
     const uint32_t base = static_cast<uint32_t>(t.positions.size());
@@ -42,11 +34,13 @@ void boxFace(BoundaryTriangles& t, Vec3 lo, Vec3 hi, int axis, float sign) {
     const float us[4] = {component(lo, u), component(hi, u), component(hi, u), component(lo, u)};
     const float vs[4] = {component(lo, v), component(lo, v), component(hi, v), component(hi, v)};
     for (int k = 0; k < 4; ++k) {
-        setComponent(c[k], axis, plane);
-        setComponent(c[k], u, us[k]);
-        setComponent(c[k], v, vs[k]);
+        componentRef(c[k], axis) = plane;
+        componentRef(c[k], u) = us[k];
+        componentRef(c[k], v) = vs[k];
     }
-    quad(t, c, axisVector(axis, sign));
+    Vec3 normal;
+    componentRef(normal, axis) = sign;
+    quad(t, c, normal);
 }
 
 // A rectangle [x0, x1] x [z0, z1] in the plane y = 0, facing -y (a 2-D scene is seen along +y).

@@ -42,6 +42,7 @@ SPH_INLINE Vec3 cross(Vec3 a, Vec3 b) {
 SPH_INLINE Vec3 vmin(Vec3 a, Vec3 b) { return {fminf(a.x, b.x), fminf(a.y, b.y), fminf(a.z, b.z)}; }
 SPH_INLINE Vec3 vmax(Vec3 a, Vec3 b) { return {fmaxf(a.x, b.x), fmaxf(a.y, b.y), fmaxf(a.z, b.z)}; }
 SPH_INLINE float component(Vec3 a, int axis) { return axis == 0 ? a.x : (axis == 1 ? a.y : a.z); }
+SPH_INLINE float& componentRef(Vec3& a, int axis) { return axis == 0 ? a.x : (axis == 1 ? a.y : a.z); }
 
 SPH_INLINE int clampInt(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
 // NaN fails the comparison; infinities exceed the largest float.
