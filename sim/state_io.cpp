@@ -11,6 +11,7 @@
 #include <tuple>
 
 #include "sim/core/error.h"
+#include "sim/core/file_io.h"
 
 namespace orilla {
 
@@ -79,13 +80,21 @@ void getBodies(std::istream& in, SimState& s, const std::string& path) {
     for (size_t b = 0; b < count; ++b) s.bodies.push_back(unpackBody(&packed[b * kBodyFloats]));
 }
 SimState readRenderSnapshot(std::istream& in, const std::string& path);  // format 2, below
+// Opens a snapshot and reads its magic and format number (the stream then stands after them).
+uint32_t openSnapshot(std::ifstream& in, const std::string& path) {
+    in.open(path, std::ios::binary);
+    if (!in) throw Error(path + ": cannot open the snapshot");
+    char magic[8];
+    if (!in.read(magic, 8) || std::memcmp(magic, kMagic, 8) != 0)
+        throw Error(path + ": not an orilla snapshot");
+    uint32_t format = 0;
+    get(in, format, path);
+    return format;
+}
 }  // namespace
 
 void writeSnapshot(const std::string& path, const SimState& s) {
-    const std::string tmp = path + ".tmp";
-    {
-        std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-        if (!o) throw Error(path + ": cannot write the snapshot");
+    writeFileAtomic(path, [&](std::ostream& o) {
         o.write(kMagic, sizeof(kMagic));
         put(o, kFormat);
         put(o, static_cast<int32_t>(s.dimension));
@@ -107,19 +116,12 @@ void writeSnapshot(const std::string& path, const SimState& s) {
             put(o, s.dtScale);
         }
         putBodies(o, s);
-        if (!o.flush()) throw Error(path + ": snapshot write failed");
-    }
-    std::filesystem::rename(tmp, path);
+    });
 }
 
 SimState readSnapshot(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw Error(path + ": cannot open the snapshot");
-    char magic[8];
-    if (!in.read(magic, 8) || std::memcmp(magic, kMagic, 8) != 0)
-        throw Error(path + ": not an orilla snapshot");
-    uint32_t format = 0;
-    get(in, format, path);
+    std::ifstream in;
+    const uint32_t format = openSnapshot(in, path);
     if (format == kRenderFormat) return readRenderSnapshot(in, path);
     if (format != kFormat)
         throw Error(path + ": snapshot format " + std::to_string(format) + ", this build reads " +
@@ -210,8 +212,6 @@ constexpr double kBlockSpacings = 4;  // half: a block's edge in spacings (offse
 
 uint32_t precisionCode(SnapshotPrecision p) { return p == SnapshotPrecision::Half ? 2u : 1u; }
 
-void putHalves(std::ostream& o, const std::vector<uint16_t>& h) { putArray(o, h); }
-
 struct Block {
     int32_t b[3];
     uint32_t count;
@@ -244,10 +244,7 @@ void writeRenderSnapshot(const std::string& path, const SimState& s, const std::
     float pmax = 0;
     for (float p : s.p) pmax = std::max(pmax, std::fabs(p));
     const float pscale = pmax > 0 && std::isfinite(pmax) ? pmax / 16384.f : 1.f;
-    const std::string tmp = path + ".tmp";
-    {
-        std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-        if (!o) throw Error(path + ": cannot write the snapshot");
+    writeFileAtomic(path, [&](std::ostream& o) {
         o.write(kMagic, sizeof(kMagic));
         put(o, kRenderFormat);
         put(o, precisionCode(info.precision));
@@ -312,15 +309,13 @@ void writeRenderSnapshot(const std::string& path, const SimState& s, const std::
             }
             put(o, static_cast<uint64_t>(blocks.size()));
             putArray(o, blocks);
-            putHalves(o, x);
-            putHalves(o, v);
-            if (info.evaluated) putHalves(o, rho);
-            putHalves(o, p);
+            putArray(o, x);
+            putArray(o, v);
+            if (info.evaluated) putArray(o, rho);
+            putArray(o, p);
         }
         putBodies(o, s);
-        if (!o.flush()) throw Error(path + ": snapshot write failed");
-    }
-    std::filesystem::rename(tmp, path);
+    });
 }
 
 namespace {
@@ -406,13 +401,9 @@ SimState readRenderSnapshot(std::istream& in, const std::string& path) {
 }  // namespace
 
 SnapshotPrecision snapshotPrecision(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw Error(path + ": cannot open the snapshot");
-    char magic[8];
-    if (!in.read(magic, 8) || std::memcmp(magic, kMagic, 8) != 0)
-        throw Error(path + ": not an orilla snapshot");
-    uint32_t format = 0, code = 0;
-    get(in, format, path);
+    std::ifstream in;
+    const uint32_t format = openSnapshot(in, path);
+    uint32_t code = 0;
     if (format == kFormat) return SnapshotPrecision::Full;
     if (format != kRenderFormat) throw Error(path + ": snapshot format " + std::to_string(format));
     get(in, code, path);
