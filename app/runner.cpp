@@ -36,18 +36,18 @@ std::string resumableSnapshot(const std::string& dir, bool quiet) {
         throw Error("--resume " + dir + ": no snapshots/ folder there");
     const std::vector<std::string> all = listSnapshots(dir);
     if (all.empty()) throw Error("--resume " + dir + ": snapshots/ holds no snapshot");
+    const SnapshotPrecision latest = snapshotPrecision(all.back());
     for (size_t k = all.size(); k-- > 0;) {
-        const SnapshotPrecision p = snapshotPrecision(all[k]);
-        if (p == SnapshotPrecision::Full) {
+        if ((k + 1 == all.size() ? latest : snapshotPrecision(all[k])) == SnapshotPrecision::Full) {
             if (k + 1 < all.size() && !quiet)
                 std::fprintf(stderr,
                              "orilla: %s is a %s render snapshot (output.snapshot_precision) and cannot be "
                              "resumed from; continuing from the latest full snapshot, %s\n",
-                             all.back().c_str(), enumName(snapshotPrecision(all.back())), all[k].c_str());
+                             all.back().c_str(), enumName(latest), all[k].c_str());
             return all[k];
         }
     }
-    throw Error(all.back() + ": a " + std::string(enumName(snapshotPrecision(all.back()))) +
+    throw Error(all.back() + ": a " + std::string(enumName(latest)) +
                 " render snapshot (output.snapshot_precision) cannot be resumed from (it holds no "
                 "solver state), and no full snapshot is in " +
                 dir + "/snapshots");
@@ -340,10 +340,8 @@ void Runner::writeStatus(const std::string& status, const std::string& message) 
     run["steps"] = m_sim->stepIndex();
     run["time"] = m_sim->time();
     run["wall_seconds"] = m_progress.elapsed();
-    // --profile: where a step's time goes, per pass [ms per step over this invocation's steps].
-    const long steps = m_sim->stepIndex() - m_startStep;
-    if (m_opt.profile && steps > 0)
-        for (const auto& [pass, ms] : m_sim->passTimes()) run["pass_ms"][pass] = ms / double(steps);
+    if (m_opt.profile)
+        for (const auto& [pass, ms] : passMsPerStep()) run["pass_ms"][pass] = ms;
     writeFileAtomic((fs::path(m_out) / "run.json").string(), run.dump(2) + "\n");
 }
 
@@ -356,6 +354,16 @@ void Runner::flushOutputs() {
     if (m_profiles) std::fflush(m_profiles);
 }
 
+// --profile: where a step's time goes, per pass [ms per step over this invocation's steps; none
+// before a step].
+std::map<std::string, double> Runner::passMsPerStep() const {
+    std::map<std::string, double> out;
+    const long steps = m_sim->stepIndex() - m_startStep;
+    if (steps > 0)
+        for (const auto& [pass, ms] : m_sim->passTimes()) out[pass] = ms / double(steps);
+    return out;
+}
+
 void Runner::markDiverged(const std::string& message) {
     flushOutputs();
     writeStatus("diverged", message);
@@ -366,10 +374,9 @@ void Runner::finish() {
     flushOutputs();
     writeStatus("completed", "");
     if (m_opt.profile && !m_opt.quiet) {
-        const long steps = std::max(1l, m_sim->stepIndex() - m_startStep);
         std::fprintf(stderr, "ms per step by pass (--profile: the device synchronised after each):\n");
-        for (const auto& [pass, ms] : m_sim->passTimes())
-            std::fprintf(stderr, "  %-22s %9.4f\n", pass.c_str(), ms / double(steps));
+        for (const auto& [pass, ms] : passMsPerStep())
+            std::fprintf(stderr, "  %-22s %9.4f\n", pass.c_str(), ms);
     }
     if (!m_opt.quiet) {
         progress(true);

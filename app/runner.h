@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -66,6 +67,7 @@ private:
     std::string m_out;
     std::string m_runInfo;  // run.json as written at the start; its status is updated at the end
     void writeStatus(const std::string& status, const std::string& message);
+    std::map<std::string, double> passMsPerStep() const;
     std::FILE* m_metrics = nullptr;
     std::vector<std::FILE*> m_probeFiles;  // one per probe in scene order (null: wall_profile)
     std::FILE* m_profiles = nullptr;       // profiles.csv (wall_profile probes)
