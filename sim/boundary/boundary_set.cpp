@@ -434,8 +434,17 @@ void placeBoundarySamples(Backend backend, int n, Vec4* x, const Vec4* xRef, con
 }
 
 void BoundarySet::placeSamples() {
+    moveSamples();
+    sortSamples();
+}
+
+void BoundarySet::moveSamples() {
     if (m_n == 0) return;
     placeBoundarySamples(m_backend, m_n, m_x.data(), m_xRef.data(), m_boundaryId.data(), m_motion.data());
+}
+
+void BoundarySet::sortSamples() {
+    if (m_n == 0) return;
     m_grid.build(m_x.data(), m_n);
     m_scratchX.resize(m_n);
     m_scratchId.resize(m_n);
@@ -565,6 +574,7 @@ void BoundarySet::resolveContacts() {
     if (m_dynamic.empty()) return;
     const float e = 1e-3f * m_offset + 1e-5f;
     const bool flat = m_dimension == 2;
+    bool moved = false;
     // One contact per pair (body b, boundary s): against a fixed or moving wall, and once per pair
     // of dynamic bodies (from the lower index), measured both ways (each body's samples in the
     // other's surface) and resolved from the deeper one with equal and opposite impulses.
@@ -612,9 +622,11 @@ void BoundarySet::resolveContacts() {
                 applyImpulse(b, n * j, cross(rb, n * j));
                 if (m_isDynamic[s]) applyImpulse(s, n * -j, cross(rs, n * -j));
             }
-            uploadMotion();  // the next pair measures against the moved surfaces
-            placeSamples();
+            uploadMotion();  // the next pair measures against the moved surfaces and samples
+            moveSamples();
+            moved = true;
         }
+    if (moved) sortSamples();  // once: the measurement above reads the samples in any order
 }
 
 BoundaryView BoundarySet::view() const {

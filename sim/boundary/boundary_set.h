@@ -131,7 +131,9 @@ public:
 
 private:
     void uploadMotion();    // m_state -> the surfaces' and the samples' transforms
-    void placeSamples();    // x = R (x_ref - pivot_ref) + pivot, then the sort
+    void placeSamples();    // moveSamples(), then sortSamples()
+    void moveSamples();     // x = R (x_ref - pivot_ref) + pivot
+    void sortSamples();     // by cell (the models' walks), with their ids
     RigidMotion motionOf(int boundary) const;
     float inverseMassAlong(int boundary, Vec3 r, Vec3 n) const;
 
