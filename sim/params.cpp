@@ -370,6 +370,11 @@ ParamTable makeSceneTable() {
              "its mean density error is above this many times eta (1: any unconverged solve)");
     b.number("time.growth", "Step growth", ACCESS(SceneDesc, time.growth), 1, 10, "",
              "step growth per accepted step after a rejection");
+    b.number("time.hydrostatic_compression", "Hydrostatic compression",
+             ACCESS(SceneDesc, time.hydrostaticCompression), 0, kInf, "",
+             "PCISPH step bound: the compression (x eta) the deepest particle of a column "
+             "of the reference height may need to be held at the minimum iterations (0 = no bound)",
+             true);
 
     b.group = "Damping";
     b.number("damping.until", "Until", ACCESS(SceneDesc, damping.until), 0, kInf, "s",

@@ -18,6 +18,25 @@ struct PointProbe {
     int kind = kPointPressure;
 };
 
+// The pressure the probes read: the one whose gradient holds the fluid. PCISPH's pressure force
+// divides by rho0^2 (solver/forces.cpp), which is the standard form
+// -sum_j m (p~_i/rho_i^2 + p~_j/rho_j^2) grad W_ij with p~ = p (rho/rho0)^2 — the same forces, so
+// p~ is the pressure of the momentum equation (grad p~ = rho g at rest) and the one whose integral
+// over the floor is the fluid's weight. A PCISPH tank at rest carries about eta of compression,
+// so its own p reads about 2 eta low (the H/40 tank's floor force: 0.981 of the weight; docs/method.md,
+// "The pressure the probes read"). WCSPH divides by the densities: its p is that pressure already.
+struct ProbePressure {
+    float invRho0Squared;  // 0: the solver's p as it is
+    SPH_HOST_DEVICE float operator()(float p, float rho) const {
+        return invRho0Squared > 0.f ? p * (rho * rho * invRho0Squared) : p;
+    }
+};
+
+ProbePressure probePressure(const Simulation& sim) {
+    const float rho0 = sim.scene().fluid.restDensity;
+    return ProbePressure{sim.scene().solver.type == SolverType::Pcisph ? 1.f / (rho0 * rho0) : 0.f};
+}
+
 bool isPoint(const ProbeDesc& p) {
     return p.type == ProbeType::Pressure || p.type == ProbeType::Height || p.type == ProbeType::WallPressure;
 }
@@ -94,6 +113,7 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
     const float m = f.mass, spacing = sim.scene().fluid.spacing;
     const bool flat = sim.scene().dimension == 2;
     const Box dom = sim.derived().domain;
+    const ProbePressure pressureOf = probePressure(sim);
 
     const Vec3 gravity = flat ? Vec3{sim.scene().fluid.gravity.x, 0.f, sim.scene().fluid.gravity.z}
                               : sim.scene().fluid.gravity;
@@ -133,7 +153,7 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
                 grid.forEachNeighbor(x, k.supportRadius2, [&](int j, Vec3, float r2) {
                     const float w = m / f.rho[j] * k.W(sqrtf(r2));
                     colour += w;
-                    pressure += w * f.p[j];
+                    pressure += w * pressureOf(f.p[j], f.rho[j]);
                 });
             };
             const PointProbe pr = pin[q];
@@ -145,7 +165,7 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
                 grid.forEachNeighbor(pr.position, k.supportRadius2, [&](int j, Vec3 rwj, float r2) {
                     const float w = k.W(sqrtf(r2));
                     sumW += w;
-                    sumP += f.p[j] * w;
+                    sumP += pressureOf(f.p[j], f.rho[j]) * w;
                     sumRho += rwj * (f.rho[j] * w);  // rwj = x_w - x_j
                     colourW += m / f.rho[j] * w;
                 });
@@ -215,6 +235,7 @@ std::vector<WallProfile> ProbeSet::profiles(Simulation& sim) const {
     const std::vector<Surface> surfaces = sim.hostSurfaces();
     Buffer<Vec4> perParticle(sim.backend(), static_cast<size_t>(f.n));
     Vec4* pp = perParticle.data();
+    const ProbePressure pressureOf = probePressure(sim);
     for (const ProbeDesc& pr : m_profiles) {
         const Vec3 c = dim == 2 ? Vec3{pr.position.x, 0.f, pr.position.z} : pr.position;
         const Vec3 n = wallNormal(pr, surfaces, spacing, dim);
@@ -226,7 +247,8 @@ std::vector<WallProfile> ProbeSet::profiles(Simulation& sim) const {
             const float lateral = length(rel - n * d);
             const bool in = d < depth && lateral <= w;
             const float z = dot(x, up);
-            pp[i] = Vec4{in ? d : nanf(""), f.p[i], z, f.neighbours[i] >= 5 ? z : -kHuge};
+            pp[i] =
+                Vec4{in ? d : nanf(""), pressureOf(f.p[i], f.rho[i]), z, f.neighbours[i] >= 5 ? z : -kHuge};
         });
         const std::vector<Vec4> v = perParticle.download();
         WallProfile prof;

@@ -1,7 +1,9 @@
 // Probes: point pressure sensors, height gauges and the surge front, sampled on the state at which
 // the last step evaluated its forces (Simulation::fluidView / evalTime).
-//  - pressure: Shepard-normalised SPH interpolation of the solver pressure at the point,
+//  - pressure: Shepard-normalised SPH interpolation of the pressure at the point,
 //    sum_j V_j p_j W / sum_j V_j W (V_j = m/rho_j); NaN where the point is dry (sum V_j W < 0.5).
+//    Every probe reads the pressure of the momentum equation: WCSPH's p, PCISPH's p (rho/rho0)^2
+//    (its forces divide by rho0^2; probes.cpp, ProbePressure).
 //  - height: the free surface above (x, y): the highest z where the colour field sum_j V_j W
 //    reaches 0.5, scanned downwards in steps of spacing/4 and interpolated.
 //  - surge_front: the largest x (+ half a spacing) of particles within 2 spacings of the floor
@@ -35,7 +37,7 @@ struct WallProfile {
     static constexpr int kCounts = 6;      // integrated counts within k = 1..6 spacings
     static constexpr float kBin = 0.25f;   // bin width [spacings]
     std::vector<double> density;      // per bin: n(d) / n0
-    std::vector<double> pressure;     // per bin: mean solver pressure [Pa] (NaN where empty)
+    std::vector<double> pressure;     // per bin: mean pressure [Pa] (ProbePressure; NaN where empty)
     std::vector<double> hydrostatic;  // per bin: mean rho0 |g| (z_s - z) of the same particles [Pa]
     double count[kCounts] = {};       // particles within k spacings / (k spacings' worth of n0)
     double layerSpacing = 0;          // mean d of the second layer minus the first [spacings]

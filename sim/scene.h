@@ -120,6 +120,10 @@ struct TimeParams {
     float maxDensityError = 0.3f;    // guard: max (rho / rho0 - 1) of the solve
     float unconvergedTolerance = 1.f;  // guard: an unconverged PCISPH solve fails above this x eta
     float growth = 1.25f;            // step-scale growth per accepted step after a rejection
+    // PCISPH's hydrostatic bound (Simulation::chooseDt; docs/method.md, "The PCISPH step"): the
+    // compression, in units of eta, that the deepest particle of a column of the reference height
+    // may need for the solve to hold the column at its minimum iterations; 0 = no bound.
+    float hydrostaticCompression = 1.f;
 };
 
 // Optional damped settling phase (hydrostatic tanks): v <- v exp(-dt / timeScale) while t < until.

@@ -189,7 +189,8 @@ void Simulation::setState(const SimState& s) {
 // ---------------------------------------------------------------------------------------------
 // [SECTION] the step
 
-// WCSPH: 0.4 h_M / (c0 + v_max); PCISPH: 0.4 h_M / max(v_max, sqrt(2 g H)); never above time.dt.
+// WCSPH: cfl h_M / (c0 + v_max); PCISPH: cfl h_M / max(v_max, sqrt(2 g H)) and the hydrostatic
+// bound below; never above time.dt.
 float Simulation::chooseDt() const {
     const TimeParams& t = m_scene.time;
     if (t.step == TimeStep::Fixed) return t.dt;
@@ -198,9 +199,26 @@ float Simulation::chooseDt() const {
     if (m_scene.solver.type == SolverType::Wcsph) {
         limit = t.cfl * h / (m_derived.soundSpeed + m_speedMax);
     } else {
-        const float floorSpeed =
-            std::sqrt(2.f * length(m_scene.fluid.gravity) * m_derived.referenceHeight);
+        const float g = length(m_scene.fluid.gravity), height = m_derived.referenceHeight;
+        const float floorSpeed = std::sqrt(2.f * g * height);
         limit = t.cfl * h / std::max(m_speedMax, std::max(floorSpeed, 1e-6f));
+        // The hydrostatic bound. A resting column is held by the pressure its solve builds from
+        // the compression the state carries: a linear pressure has no divergence, so within a step
+        // the iterations cannot remove that compression, and k of them build p = k relax delta
+        // rho0 eps, delta = D / (gain dt^2) (pcisph.cpp). Holding rho0 g H at the floor with
+        // k = min_iterations then needs eps_floor = g H gain dt^2 / (k relax D), and
+        // eps_floor <= c eta gives the bound. Above it, the solve needs more iterations than
+        // its minimum to hold the column and sits at eta, where an H/160 tank's solves stall
+        // and the tank never rests (docs/method.md, "The PCISPH step": the bound predicts
+        // eps_floor = 2.1 % at cfl 0.4 and 7 iterations, the H/40 tank carries 1.85 %).
+        const SolverParams& sp = m_scene.solver;
+        const float c = t.hydrostaticCompression;
+        if (c > 0.f && g * height > 0.f) {
+            const float gain = makeIntegrator(m_scene, 1.f).pressureGain();
+            limit =
+                std::min(limit, std::sqrt(float(sp.minIterations) * sp.relaxation *
+                                          m_derived.pcisphDeltaFactor * c * sp.eta / (gain * g * height)));
+        }
     }
     return std::min(t.dt, limit);
 }
