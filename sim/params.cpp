@@ -373,8 +373,7 @@ ParamTable makeSceneTable() {
     b.number("time.hydrostatic_compression", "Hydrostatic compression",
              ACCESS(SceneDesc, time.hydrostaticCompression), 0, kInf, "",
              "PCISPH step bound: the compression (x eta) the deepest particle of a column "
-             "of the reference height may need to be held at the minimum iterations (0 = no bound)",
-             true);
+             "of the reference height may need to be held at the minimum iterations (0 = no bound)");
 
     b.group = "Damping";
     b.number("damping.until", "Until", ACCESS(SceneDesc, damping.until), 0, kInf, "s",

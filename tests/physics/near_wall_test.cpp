@@ -199,10 +199,11 @@ TankProfile runTank(const std::vector<std::string>& overrides, const std::string
     return r;
 }
 
-// A resting tank is chaotic at the particle level: the same scene at time.cfl 0.39 and 0.41
-// instead of 0.4 settles into a different arrangement of its first layers (docs/method.md, "How
-// far these numbers can be trusted"). The ensemble of the three, averaged field by field, is the
-// measurement the bands are checked on; each member is printed.
+// A resting tank is chaotic at the particle level: the same scene at a step 2.5 % shorter or
+// longer settles into a different arrangement of its first layers (docs/method.md, "How far these
+// numbers can be trusted"). The ensemble of the three, averaged field by field, is the measurement
+// the bands are checked on; each member is printed. The members change both step limits: the CFL
+// factor (WCSPH's step) and the hydrostatic bound (PCISPH's: dt ~ sqrt(compression)).
 TankProfile runTankEnsemble(const std::vector<std::string>& overrides,
                             const std::string& preset = "hydrostatic", float dp = 0.0075f,
                             Backend backend = Backend::Cpu);
@@ -238,10 +239,13 @@ double report(const char* label, const TankProfile& r) {
 TankProfile runTankEnsemble(const std::vector<std::string>& overrides, const std::string& preset,
                             float dp, Backend backend) {
     TankProfile sum;
-    const char* const steps[] = {"time.cfl=0.39", "time.cfl=0.4", "time.cfl=0.41"};
-    for (const char* step : steps) {
+    const char* const steps[][2] = {{"time.cfl=0.39", "time.hydrostatic_compression=0.95"},
+                                    {"time.cfl=0.4", "time.hydrostatic_compression=1"},
+                                    {"time.cfl=0.41", "time.hydrostatic_compression=1.05"}};
+    for (const auto& member : steps) {
         std::vector<std::string> o = overrides;
-        o.push_back(step);
+        o.insert(o.end(), std::begin(member), std::end(member));
+        const char* step = member[0];
         const TankProfile r = runTank(o, preset, dp, backend);
         report(step, r);
         for (int k = 0; k < WallProfile::kCounts; ++k)
@@ -399,7 +403,7 @@ TEST(NearWall, CollapsingColumnWallStripFallsWithTheBulk) {
     const ColumnLayer paper = runColumn(kPaperNearWall);
     EXPECT_LT(paper.speedRatio, 0.8);  // the metric sees the paper's film
     EXPECT_GT(paper.numberDensity, 1.3);
-    EXPECT_GT(paper.countWithin[1], 1.1);  // +21 % within 2 dp
+    EXPECT_GT(paper.countWithin[0], 1.3);  // +65 % within 1 dp (with the CFL step: +21 % within 2 dp)
     const ColumnLayer r = runColumn({});
     EXPECT_GE(r.speedRatio, 0.8);
     EXPECT_LE(r.speedRatio, 1.2);
@@ -437,7 +441,8 @@ TEST(StepRejection, AFailingStepIsRedoneAtHalfTheStep) {
     for (const char* mode : {"on", "off"}) {
         const SceneDesc scene = test::loadPreset(
             "martin_moyce", {"fluid.spacing=0.004", std::string("time.rejection=") + mode,
-                             "solver.max_iterations=3", "solver.eta=0.0005", "time.max_rejections=3"});
+                             "solver.max_iterations=3", "solver.eta=0.0005", "time.max_rejections=3",
+                             "time.hydrostatic_compression=0"});  // the CFL step's longer steps
         Simulation sim(scene, Backend::Cpu);
         int rejectedSteps = 0;
         for (int step = 0; step < 40; ++step) {
@@ -474,11 +479,14 @@ TEST(StepRejection, AStalledPcisphSolveIsNotRedone) {
     // The resting tank at H/dp = 80 settles to a mean density error just above eta, where PCISPH
     // stalls (a uniform compression: 1.0096 % to 1.0024 % in 100 iterations). With the default
     // tolerance (1) every such step is redone at half the step; with 2 eta the stalled step is
-    // accepted, unconverged, as it is (docs/method.md, "Step rejection").
+    // accepted, unconverged, as it is (docs/method.md, "Step rejection"). On the CFL step alone:
+    // the hydrostatic bound keeps the tank's solves off eta (they converge in 3 iterations).
     auto run = [](const char* tolerance, long& rejected, long& unconverged) {
-        Simulation sim(test::loadPreset("hydrostatic", {"boundary.method=perea_cordero", "fluid.spacing=0.00375",
-                                                        std::string("time.unconverged_tolerance=") + tolerance}),
-                       Backend::Cpu);
+        Simulation sim(
+            test::loadPreset("hydrostatic", {"boundary.method=perea_cordero", "fluid.spacing=0.00375",
+                                             "time.hydrostatic_compression=0",
+                                             std::string("time.unconverged_tolerance=") + tolerance}),
+            Backend::Cpu);
         rejected = unconverged = 0;
         while (sim.time() < 0.04) {
             sim.step();
@@ -496,7 +504,8 @@ TEST(StepRejection, AStalledPcisphSolveIsNotRedone) {
 
 TEST(StepRejection, ARetriedPcisphStepInjectsNoEnergy) {
     auto maxKineticEnergy = [](const std::vector<std::string>& o, long& rejected) {
-        std::vector<std::string> all = {"boundary.method=perea_cordero"};
+        // The CFL step's longer steps, where the capped solve fails often enough.
+        std::vector<std::string> all = {"boundary.method=perea_cordero", "time.hydrostatic_compression=0"};
         all.insert(all.end(), o.begin(), o.end());
         Simulation sim(test::loadPreset("hydrostatic", all), Backend::Cpu);
         double most = 0;
