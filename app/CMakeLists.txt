@@ -20,6 +20,17 @@ add_library(orilla_app STATIC runner.cpp bench.cpp cli.cpp mesh_info.cpp render_
             render_support.cpp render_output.cpp render_frames.cpp compare.cpp table.cpp methods.cpp expression.cpp validate.cpp sweep.cpp batch.cpp interrupt.cpp golden.cpp progress.cpp exports.cpp interactive.cpp view.cpp serve.cpp
             build_info_today.cpp ${ORILLA_BUILD_INFO} ${ORILLA_EMBEDDED_DATA})
 add_dependencies(orilla_app orilla_build_info)
+# How the binary was built, for the reports (orilla bench --json): build type, compiler and flags,
+# CUDA and its architectures. No ';' in it (a CMake list separator).
+string(TOUPPER "${CMAKE_BUILD_TYPE}" ORILLA_CONFIG_UPPER)
+string(STRIP "${CMAKE_BUILD_TYPE}, ${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${ORILLA_CONFIG_UPPER}}" ORILLA_BUILD_FLAGS)
+if(ORILLA_CUDA_ENABLED)
+  string(APPEND ORILLA_BUILD_FLAGS ", CUDA ${CMAKE_CUDA_COMPILER_VERSION} architectures ${CMAKE_CUDA_ARCHITECTURES}")
+else()
+  string(APPEND ORILLA_BUILD_FLAGS ", no CUDA")
+endif()
+string(REPLACE ";" " " ORILLA_BUILD_FLAGS "${ORILLA_BUILD_FLAGS}")
+set_source_files_properties(build_info_today.cpp PROPERTIES COMPILE_DEFINITIONS "ORILLA_BUILD_FLAGS=\"${ORILLA_BUILD_FLAGS}\"")
 # `orilla validate` finds its cases here when not run from a checkout (docs/validation.md).
 target_compile_definitions(orilla_app PRIVATE ORILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(orilla_app PUBLIC orilla_sim orilla_render)

@@ -12,8 +12,10 @@
 #include <ctime>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "app/build_info.h"
 #include "app/cli.h"
 #include "sim/core/error.h"
 #include "sim/core/memory.h"
@@ -162,6 +164,11 @@ int benchCommand(int argc, char** argv) {
         }
     if (!jsonPath.empty()) {
         Json out;
+        out["date"] = today();
+        out["commit"] = buildCommit();
+        out["build"] = buildFlags();
+        out["cpu"] = cpuModel();
+        out["cpu_threads"] = std::thread::hardware_concurrency();
         out["device"] = deviceDescription(backend);
         out["backend"] = orilla::backendName(backend);
         out["method"] = enumName(method);

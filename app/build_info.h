@@ -10,5 +10,9 @@ namespace orilla::app {
 const char* buildCommit();
 // Today's date in UTC, YYYY-MM-DD.
 std::string today();
+// How the binary was built: build type, compiler and flags, CUDA and its architectures.
+const char* buildFlags();
+// The host CPU's model name (/proc/cpuinfo; "unknown" elsewhere).
+std::string cpuModel();
 
 }  // namespace orilla::app

@@ -113,6 +113,28 @@ TEST(Cli, EveryCommandHasItsHelp) {
     EXPECT_EQ(log.find("orilla bench: orilla"), std::string::npos) << log;
 }
 
+// `orilla bench --json` says what produced its numbers: the date, the commit, the build's flags,
+// the CPU model and the device, beside one result per particle count.
+TEST(Cli, BenchJsonRecordsWhatProducedIt) {
+    const std::string dir = test::tempDir("cli_bench_json");
+    std::string log;
+    ASSERT_EQ(test::runOrilla(
+                  "bench --particles 3000 --support 2 --steps 1 --warmup 1 --json " + dir + "/b.json", &log),
+              0)
+        << log;
+    const Json b = Json::parse(test::readText(dir + "/b.json"));
+    for (const char* key : {"date", "commit", "build", "cpu", "device"}) {
+        ASSERT_TRUE(b.contains(key)) << key;
+        EXPECT_FALSE(b[key].get<std::string>().empty()) << key;
+    }
+    EXPECT_EQ(b["date"].get<std::string>().size(), 10u) << b["date"];  // YYYY-MM-DD
+    EXPECT_NE(b["build"].get<std::string>().find("CUDA"), std::string::npos)
+        << b["build"];  // "no CUDA" or its version
+    EXPECT_GE(b.value("cpu_threads", 0), 1);
+    ASSERT_EQ(b["results"].size(), 1u);
+    EXPECT_GT(b["results"][0].value("ms_per_step", 0.0), 0.0);
+}
+
 // Ctrl-C stops between steps: exit 130, run.json says interrupted, the files are whole, and the
 // snapshot written at the signal continues with --resume to the same end as an uninterrupted run.
 TEST(Cli, InterruptStopsBetweenStepsAndTheRunResumes) {

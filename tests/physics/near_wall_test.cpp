@@ -245,9 +245,9 @@ TankProfile runTankEnsemble(const std::vector<std::string>& overrides, const std
     for (const auto& member : steps) {
         std::vector<std::string> o = overrides;
         o.insert(o.end(), std::begin(member), std::end(member));
-        const char* step = member[0];
+        const std::string step = std::string(member[0]) + ", " + member[1];
         const TankProfile r = runTank(o, preset, dp, backend);
-        report(step, r);
+        report(step.c_str(), r);
         for (int k = 0; k < WallProfile::kCounts; ++k)
             sum.count[k] += r.count[k] / 3, sum.sideCount[k] += r.sideCount[k] / 3;
         sum.layer += r.layer / 3, sum.first += r.first / 3, sum.surface += r.surface / 3;
@@ -369,9 +369,11 @@ void expectTankBands(const TankProfile& r, double worst) {
 TEST(NearWall, DefaultReadingMeetsTheBandsOnPcisph) {
     // The default near-wall treatment (ghost fluid density and pressure force, contact on the
     // exact surface R_f - delta from it, solver_contact, contact layer), the ensemble of three
-    // perturbed steps. Measured (CPU): counts +0.8, +0.4, +0.3, +0.2, 0.0, 0.0 %; layer spacing
-    // 0.99 dp; worst interior pressure -2.0 %; the wall sensor -1.9 % (members -1.9, -1.8, -2.0 %);
-    // largest density error 2.03 % within 2 dp of a wall, 2.01 % in the bulk (the cfl 0.4 member).
+    // perturbed steps. Measured (CPU, with the hydrostatic bound): counts 0.0 % at every k, floor
+    // and side; layer spacing 0.99 dp; interior +1.4 % at its largest (2 dp above the floor: the
+    // compressed column's rho g (h - z)); the wall sensor +1.4 % (members +1.4, +1.4, +1.5 %);
+    // largest density error 1.00 % within 2 dp of a wall, 0.97 % in the bulk. (At the CFL step:
+    // counts +0.8 ... 0.0 %, interior -2.0 %, sensor -1.9 %, density errors 2.03 / 2.01 %.)
     const TankProfile r = runTankEnsemble({});
     expectTankBands(r, report("default near-wall treatment (ensemble)", r));
 }
