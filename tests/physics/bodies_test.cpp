@@ -334,9 +334,9 @@ TEST_P(EveryMethod, ArchimedesHalfSubmergedAtTenSpacings) {
     // 10 spacings; at 5 spacings no method is within it: docs/bodies.md); akinci2012 with its
     // samples where its fluid volume begins (1.46 R_f behind the surfaces, above). Measured with
     // the PCISPH hydrostatic bound: 0.5000 / 0.5004 / 0.5000 (perea_cordero, akinci2012,
-    // oger2006; 0.4906 / 0.4982 / 0.4943 at the CFL step). becker2009 floats at 0.5107-0.5129
-    // (the bound's compression 0.95-1.05; 0.5079 at the CFL step): outside the band, reported in
-    // docs/bodies.md and not asserted.
+    // oger2006; 0.4906 / 0.4982 / 0.4943 at the CFL step). becker2009 floats at the band's edge:
+    // 0.5107-0.5129 with the bound (compression 0.95-1.05), 0.5103 / 0.5125 / 0.5079 at CFL
+    // 0.181 / 0.3 / 0.4 without it; reported in docs/bodies.md, not asserted.
     if (GetParam() == BoundaryMethod::Becker2009)
         GTEST_SKIP() << "becker2009 at 10 spacings: 0.511-0.513 submerged (band 0.49-0.51), docs/bodies.md";
     const bool akinci = GetParam() == BoundaryMethod::Akinci2012;

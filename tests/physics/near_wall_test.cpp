@@ -390,6 +390,8 @@ TEST(NearWall, DefaultReadingMeetsTheBandsInTheThreeDimensionalSlab) {
     // The 3-D slab (hydrostatic_3d: 10 dp deep between y walls, H/dp = 30), the ensemble.
     // Measured (CPU): floor counts within -2.8 ... +3.9 % per member; layer 0.95-0.99 dp; the wall
     // sensor -1.6, -3.3, -3.3 % (ensemble -2.7 %, at its band's edge); interior within -2.8 ... 0 %.
+    // With the hydrostatic bound, one run at the defaults (CPU): counts -1.5 ... +0.5 %, layer
+    // 0.95 dp, wall sensor +1.5 %, interior at most +1.35 %; the ensemble has not run since.
     // Three 18k-particle runs of 2.5 s take over half an hour on CI's two cores: a GPU test.
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device (the CPU measurement: NearWall.DISABLED_Measure)";
     const TankProfile r = runTankEnsemble({}, "hydrostatic_3d", 0.01f, Backend::Cuda);
