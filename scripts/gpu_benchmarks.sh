@@ -7,7 +7,8 @@
 #         build-gpu/tests/orilla_copy_bandwidth
 # then on the node, carrying build-gpu/bundle:  scripts/gpu_benchmarks.sh build-gpu/bundle "$OUT"
 # Writes: gpu.txt, copy.json, tests.txt, cells_*.json, table_*.json, runs/*/{metrics.csv,run.json},
-# runs.md (the boundary-method comparison), ncu.txt when Nsight Compute is there.
+# runs.md (the boundary-method comparison), dam_profile/run.json (pass_ms), ncu.txt when Nsight
+# Compute is there.
 set -uo pipefail
 bundle=${1:-build-gpu/bundle}
 out=${2:-${OUT:-out/gpu}}
@@ -29,6 +30,11 @@ for cells in support half_support double_support; do
 done
 orilla bench --backend cuda --particles 1000000 --support 2 --iterations 3 --cell-size support \
   --prune --steps 20 --warmup 5 --json "$out/cells_support_pruned.json" >> "$out/bench.md" 2>&1
+
+# Where the 1M dam break's step goes (issue 16): the run's passes beside the bench's above.
+orilla run assets/scenes/dam_break.json --backend cuda --set fluid.spacing=0.0039 --steps 300 \
+  --profile --set output.snapshot_every=0 --quiet --out "$out/dam_profile" > "$out/dam_profile.log" 2>&1
+rm -rf "$out/dam_profile/snapshots"
 
 # The issue-3 table: PCISPH eta = 1 %, fixed dt, search every step, per boundary model.
 for method in akinci2012 perea_cordero; do
