@@ -209,7 +209,7 @@ float Simulation::chooseDt() const {
         // k = min_iterations then needs eps_floor = g H gain dt^2 / (k relax D), and
         // eps_floor <= c eta gives the bound. Above it, the solve needs more iterations than
         // its minimum to hold the column and sits at eta, where an H/160 tank's solves stall
-        // and the tank never rests (docs/method.md, "The PCISPH step": the bound predicts
+        // and the tank never rests (docs/method.md, "The PCISPH step": the formula predicts
         // eps_floor = 2.1 % at cfl 0.4 and 7 iterations, the H/40 tank carries 1.85 %).
         const SolverParams& sp = m_scene.solver;
         const float c = t.hydrostaticCompression;
