@@ -12,7 +12,6 @@
 #include <ctime>
 #include <fstream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "app/build_info.h"
@@ -168,7 +167,7 @@ int benchCommand(int argc, char** argv) {
         out["commit"] = buildCommit();
         out["build"] = buildFlags();
         out["cpu"] = cpuModel();
-        out["cpu_threads"] = std::thread::hardware_concurrency();
+        out["cpu_threads"] = cpuThreadCount();  // the CPU backend's (ORILLA_THREADS or every core)
         out["device"] = deviceDescription(backend);
         out["backend"] = orilla::backendName(backend);
         out["method"] = enumName(method);

@@ -10,7 +10,6 @@
 #include <cstdio>
 #include <fstream>
 #include <optional>
-#include <sstream>
 
 #include "sim/boundary/boundary_set.h"
 #include "sim/core/error.h"
@@ -351,11 +350,7 @@ TEST_P(EveryMethod, ArchimedesHalfSubmergedAtTenSpacings) {
 // ORILLA_FLOAT_METHOD with the overrides in ORILLA_FLOAT_SET (space-separated key=value). Run with
 //   orilla_tests --gtest_also_run_disabled_tests --gtest_filter=Bodies.DISABLED_MeasureArchimedes
 TEST(Bodies, DISABLED_MeasureArchimedes) {
-    std::vector<std::string> o;
-    if (const char* env = std::getenv("ORILLA_FLOAT_SET")) {
-        std::istringstream in(env);
-        for (std::string a; in >> a;) o.push_back(a);
-    }
+    const std::vector<std::string> o = test::overridesFromEnv("ORILLA_FLOAT_SET");
     const char* method = std::getenv("ORILLA_FLOAT_METHOD");
     const char* spacing = std::getenv("ORILLA_FLOAT_SPACING");
     const BoundaryMethod m = enumFromName<BoundaryMethod>(method ? method : "perea_cordero")

@@ -20,7 +20,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
-#include <sstream>
 
 #include "sim/boundary/wall_fraction.h"
 #include "sim/probes.h"
@@ -423,11 +422,7 @@ TEST(NearWall, CollapsingColumnWallStripFallsWithTheBulk) {
 // set: the ensemble of three perturbed steps). Run with
 //   orilla_tests --gtest_also_run_disabled_tests --gtest_filter=NearWall.DISABLED_Measure
 TEST(NearWall, DISABLED_Measure) {
-    std::vector<std::string> o;
-    if (const char* env = std::getenv("ORILLA_NEARWALL_SET")) {
-        std::istringstream in(env);
-        for (std::string a; in >> a;) o.push_back(a);
-    }
+    const std::vector<std::string> o = test::overridesFromEnv("ORILLA_NEARWALL_SET");
     const char* preset = std::getenv("ORILLA_NEARWALL_PRESET");  // e.g. hydrostatic_3d
     const char* spacing = std::getenv("ORILLA_NEARWALL_SPACING");
     const std::string p = preset ? preset : "hydrostatic";
@@ -538,12 +533,7 @@ TEST(NearWall, DISABLED_WhereIsTheCompression) {
     const char* path = std::getenv("ORILLA_DIAG_SCENE");
     if (!path) GTEST_SKIP() << "set ORILLA_DIAG_SCENE";
     const double until = std::getenv("ORILLA_DIAG_TIME") ? std::atof(std::getenv("ORILLA_DIAG_TIME")) : 1.0;
-    std::vector<std::string> overrides;
-    if (const char* set = std::getenv("ORILLA_DIAG_SET")) {
-        std::istringstream in(set);
-        for (std::string kv; in >> kv;) overrides.push_back(kv);
-    }
-    const SceneDesc scene = loadScene(path, overrides);
+    const SceneDesc scene = loadScene(path, test::overridesFromEnv("ORILLA_DIAG_SET"));
     Simulation sim(scene, Backend::Cpu);
     while (sim.time() < until) sim.step();
     const SimState st = sim.state();

@@ -50,6 +50,15 @@ std::string readText(const std::string& path) {
     return s.str();
 }
 
+std::vector<std::string> overridesFromEnv(const char* name) {
+    std::vector<std::string> out;
+    if (const char* value = std::getenv(name)) {
+        std::istringstream in(value);
+        for (std::string kv; in >> kv;) out.push_back(kv);
+    }
+    return out;
+}
+
 int runOrilla(const std::string& args, std::string* output, const std::string& env) {
     const std::string cmd =
         env + (env.empty() ? "" : " ") + fromEnv("ORILLA_BINARY", ORILLA_BINARY) + " " + args + " 2>&1";

@@ -26,6 +26,9 @@ std::string presetPath(const std::string& name);      // assets/scenes/<name>.js
 SceneDesc loadPreset(const std::string& name, const std::vector<std::string>& overrides = {});
 std::string tempDir(const std::string& name);          // a fresh, empty folder of this process
 std::string readText(const std::string& path);
+// Scene overrides from an environment variable, space-separated key=value (none when unset): the
+// measurement tools' ORILLA_*_SET.
+std::vector<std::string> overridesFromEnv(const char* name);
 std::string orillaBinary();  // the orilla under test ($ORILLA_BINARY or the build's)
 // Runs `orilla ARGS` (with optional environment assignments before it); returns the exit code,
 // stdout+stderr in `output`.

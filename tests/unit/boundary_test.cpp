@@ -7,7 +7,6 @@
 #include <cstdlib>
 #include <map>
 #include <set>
-#include <sstream>
 
 #include "sim/boundary/boundary_set.h"
 #include "sim/boundary/ghost_fluid.h"
@@ -207,10 +206,7 @@ TEST(GhostFluid, ImagesCoverTheSolidAroundACornerOnce) {
 // step checked (ORILLA_FIT_STEPS, ORILLA_FIT_SET="k=v ..." for a diagnosis).
 TEST(PlaneFit, GhostsOfTheFittedPlanesAreTheExactOnes) {
     std::vector<std::string> o = {"boundary.method=oger2006", "fluid.spacing=0.0075"};
-    if (const char* extra = std::getenv("ORILLA_FIT_SET")) {
-        std::istringstream in(extra);
-        for (std::string kv; in >> kv;) o.push_back(kv);
-    }
+    for (const std::string& kv : test::overridesFromEnv("ORILLA_FIT_SET")) o.push_back(kv);
     const SceneDesc scene = test::loadPreset("hydrostatic", o);
     Simulation sim(scene, Backend::Cpu);
     const long steps = std::getenv("ORILLA_FIT_STEPS") ? std::atol(std::getenv("ORILLA_FIT_STEPS")) : 20;
