@@ -20,6 +20,7 @@
 #include "sim/core/memory.h"
 #include "sim/derived_params.h"
 #include "sim/params.h"
+#include "sim/scene_loader.h"
 #include "sim/simulation.h"
 
 namespace orilla::app {
@@ -81,6 +82,7 @@ int benchCommand(int argc, char** argv) {
     int iterations = 3;
     float eta = 0.01f;
     SearchParams search;
+    std::vector<std::string> overrides;
     while (!args.done()) {
         const std::string a = args.next();
         if (a == "--backend") backendName = args.value(a);
@@ -104,6 +106,8 @@ int benchCommand(int argc, char** argv) {
         }
         else if (a == "--prune") search.prune = true;
         else if (a == "--json") jsonPath = args.value(a);
+        else if (a == "--set")
+            overrides.push_back(args.value(a));
         else throw UsageError("unknown option '" + a + "'");
     }
     const Backend backend = parseBackend(backendName);
@@ -121,6 +125,11 @@ int benchCommand(int argc, char** argv) {
         for (double sf : supports) {
             memory::resetPeak(backend);
             SceneDesc scene = damBreak(n, static_cast<float>(sf), iterations, eta, method, search);
+            if (!overrides.empty()) {  // --set: the scene's own parameter table, as in `run`
+                Json doc = sceneToJson(scene);
+                for (const std::string& o : overrides) applyOverride(doc, o);
+                scene = parseScene(doc, "bench --set");
+            }
             Simulation sim(scene, backend);
             for (long i = 0; i < warmup; ++i) sim.step();
             memory::synchronize(backend);
@@ -175,6 +184,7 @@ int benchCommand(int argc, char** argv) {
         out["steps"] = steps;
         out["cell_size"] = enumName(search.cellSize);
         out["prune"] = search.prune;
+        out["overrides"] = overrides;
         out["results"] = Json::array();
         for (const auto& r : results) {
             Json j = {{"fluid_particles", r.fluid},

@@ -81,6 +81,7 @@ const CommandHelp kCommands[] = {
         "      --particles 10000,100000  --support 2,2.4  --steps 20  --warmup 5\n"
         "      --iterations 3 | --eta 0.01   --cell-size auto|support|half_support|double_support   --prune   --backend ...\n"
         "      --method akinci2012|perea_cordero|oger2006|becker2009 (the boundary model)\n"
+        "      --set key=value (any scene parameter, e.g. search.neighbour_list=off; repeatable)\n"
         "      --json FILE\n"},
     {"compare",
         "  compare SCENE  run the boundary methods side by side: a labelled picture with the near-wall\n"

@@ -57,6 +57,14 @@ struct SolverParams {
     bool clampNegativePressure = true;
 };
 
+// A switch whose default depends on the rest of the scene.
+enum class AutoOnOff : int { Auto, On, Off };
+template <>
+struct EnumNames<AutoOnOff> {
+    using enum AutoOnOff;
+    static constexpr EnumName<AutoOnOff> list[] = {{Auto, "auto"}, {On, "on"}, {Off, "off"}};
+};
+
 // The grid cell edge of the neighbour search: support (27 cells) | half_support (125) |
 // double_support (8) | auto: the fastest measured, half_support on the CPU and on CUDA
 // (docs/BENCHMARKS.md). cellSizeOf (simulation.h) maps it to GridGeometry::CellSize.
@@ -74,6 +82,10 @@ struct EnumNames<SearchCellSize> {
 struct SearchParams {
     SearchCellSize cellSize = SearchCellSize::Auto;
     bool prune = false;       // skip the cells beyond the support ([PC17]'s pruned walk)
+    // The density pass records the neighbours for the step's later passes (sim/neighbor_list.h);
+    // auto: on the CPU, off on CUDA (docs/BENCHMARKS.md, "Neighbour lists").
+    AutoOnOff neighbourList = AutoOnOff::Auto;
+    float listHeadroom = 1.3f;  // slots per particle / lattice points within the support
 };
 
 enum class IntegratorType : int { SymplecticEuler, ModakSotelino };
@@ -94,14 +106,6 @@ template <>
 struct EnumNames<TimeStep> {
     using enum TimeStep;
     static constexpr EnumName<TimeStep> list[] = {{Fixed, "fixed"}, {Cfl, "cfl"}};
-};
-
-// A switch whose default depends on the rest of the scene.
-enum class AutoOnOff : int { Auto, On, Off };
-template <>
-struct EnumNames<AutoOnOff> {
-    using enum AutoOnOff;
-    static constexpr EnumName<AutoOnOff> list[] = {{Auto, "auto"}, {On, "on"}, {Off, "off"}};
 };
 
 struct TimeParams {

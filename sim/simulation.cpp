@@ -118,6 +118,19 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend)
     m_fluid.rho.zero();
     m_fluid.neighbours.zero();
     m_fluid.xEval.copyFrom(m_fluid.x);
+    const AutoOnOff listed = scene.search.neighbourList;
+    if (listed == AutoOnOff::On || (listed == AutoOnOff::Auto && backend == Backend::Cpu)) {
+        const int capacity = neighborListCapacity(m_derived.supportRadius, scene.fluid.spacing,
+                                                  scene.dimension, scene.search.listHeadroom);
+        // The list indexes its slots with 32-bit ints.
+        const bool fits = double(n) * capacity < 2147483647.0;
+        if (fits)
+            m_neighborList = NeighborList(backend, n, capacity);
+        else if (listed == AutoOnOff::On)
+            throw Error(scene.sourcePath + ": search.neighbour_list: " + std::to_string(n) + " particles x " +
+                        std::to_string(capacity) +
+                        " slots exceed the list's 32-bit index; set it to off or auto");
+    }
 
     float vmax = 0;
     for (const auto& vi : v) vmax = std::max(vmax, length(xyz(vi)));
@@ -387,8 +400,14 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
 }
 
 PassContext Simulation::passContext(float dt) {
-    return PassContext{m_backend, fluidView(), fluidGrid(), m_kernel, makeIntegrator(m_scene, dt),
-                       m_scene.fluid.restDensity, &m_timer};
+    return PassContext{m_backend,
+                       fluidView(),
+                       fluidGrid(),
+                       m_neighborList.view(),
+                       m_kernel,
+                       makeIntegrator(m_scene, dt),
+                       m_scene.fluid.restDensity,
+                       &m_timer};
 }
 
 // How the model's wall fields of the last step enter this step's solve (WallCoupling).

@@ -14,6 +14,7 @@
 #include "sim/fluid.h"
 #include "sim/grid.h"
 #include "sim/kernel.h"
+#include "sim/neighbor_list.h"
 #include "sim/scene.h"
 #include "sim/solver/pass_context.h"
 #include "sim/solver/pressure_solve.h"
@@ -123,6 +124,10 @@ public:
     const std::map<std::string, double>& passTimes() const { return m_timer.totals(); }
     // Fluid pairs within the support in the last density pass (bench: interactions/s).
     long long lastPairCount() const { return m_pairCount; }
+    // The neighbour list's slots per particle (0: none) and the particles of the last density
+    // pass that did not fit (they walked the grid).
+    int neighbourListCapacity() const { return m_neighborList.capacity(); }
+    int neighbourListOverflow() const { return m_neighborList.overflowing(); }
 
     // The parts of step(). Public only because nvcc's extended (__host__ __device__) lambdas
     // may not be defined inside private member functions.
@@ -145,6 +150,7 @@ private:
     FluidArrays m_fluid;
     BoundarySet m_boundary;
     NeighborGrid m_grid;
+    NeighborList m_neighborList;  // search.neighbour_list
     std::unique_ptr<BoundaryModel> m_model;
     StepStats m_stats;
     double m_time = 0, m_evalTime = 0;

@@ -9,6 +9,7 @@ template <class Terms>
 void computeDensity(const PassContext& ctx, const Terms& terms) {
     const FluidView f = ctx.f;
     const GridView grid = ctx.grid;
+    const NeighborListView list = ctx.list;
     const CubicSpline k = ctx.kernel;
     const float m = f.mass;
     ctx.timed("density", [&] {
@@ -16,10 +17,12 @@ void computeDensity(const PassContext& ctx, const Terms& terms) {
             const Vec3 xi = xyz(f.xEval[i]);
             float sum = 0;
             int count = 0;
-            grid.forEachNeighbor(xi, k.supportRadius2, [&](int, Vec3, float r2) {
+            // The walk that fills the neighbour list the later passes of the step read.
+            grid.forEachNeighbor(xi, k.supportRadius2, [&](int j, Vec3, float r2) {
                 sum += k.W(sqrtf(r2));
-                ++count;
+                list.record(i, count++, j);
             });
+            list.finish(i, count);
             f.rho[i] = terms.density(i, xi, m * sum, f.xEval);
             f.neighbours[i] = count - 1;  // without i itself
         });

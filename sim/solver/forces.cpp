@@ -10,7 +10,7 @@ namespace orilla {
 template <class Terms>
 void computeNonPressureForces(const PassContext& ctx, const Terms& terms, const NonPressureParams& params) {
     const FluidView f = ctx.f;
-    const GridView grid = ctx.grid;
+    const FluidNeighbors neighbors = ctx.neighbors();
     const CubicSpline k = ctx.kernel;
     const Integrator integ = ctx.integ;
     const float m = f.mass;
@@ -25,7 +25,7 @@ void computeNonPressureForces(const PassContext& ctx, const Terms& terms, const 
             Vec3 acc = gravity;
             if (artificial) {
                 const float h = k.smoothingLength, eps = 0.01f * h * h;
-                grid.forEachNeighbor(xi, k.supportRadius2, [&](int j, Vec3 rij, float r2) {
+                neighbors.forEach(i, xi, [&](int j, Vec3 rij, float r2) {
                     const Vec3 vij = vi - integ.evalVelocity(xyz(f.v[j]), xyz(f.a[j]));
                     const float vr = dot(vij, rij);
                     if (vr >= 0.f) return;
@@ -49,7 +49,7 @@ template <class Terms>
 void computePressureForces(const PassContext& ctx, const Terms& terms, const float* dens,
                            const float* pushThrough) {
     const FluidView f = ctx.f;
-    const GridView grid = ctx.grid;
+    const FluidNeighbors neighbors = ctx.neighbors();
     const CubicSpline k = ctx.kernel;
     const float m = f.mass, rho0 = ctx.restDensity;
     parallelFor(ctx.backend, "pressure_force", f.n, SPH_LAMBDA(int i) {
@@ -57,7 +57,7 @@ void computePressureForces(const PassContext& ctx, const Terms& terms, const flo
         const float pi = f.p[i], rhoi = dens ? dens[i] : rho0;
         const float fi = pi / (rhoi * rhoi);
         Vec3 acc;
-        grid.forEachNeighbor(xi, k.supportRadius2, [&](int j, Vec3 rij, float r2) {
+        neighbors.forEach(i, xi, [&](int j, Vec3 rij, float r2) {
             const float rhoj = dens ? dens[j] : rho0;
             const float pj = pushThrough ? f.p[j] + fmaxf(pushThrough[j], 0.f) : f.p[j];
             const float fj = pj / (rhoj * rhoj);

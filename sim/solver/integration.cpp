@@ -83,13 +83,13 @@ void integrate(const PassContext& ctx, float damp, bool flat, const RestrictionV
 // v_i += eps sum_j (m / rho_j) (v_j - v_i) W_ij, applied to v_{n+1} after the position update.
 void smoothVelocitiesXsph(const PassContext& ctx, float eps, Vec4* out) {
     const FluidView f = ctx.f;
-    const GridView grid = ctx.grid;
+    const FluidNeighbors neighbors = ctx.neighbors();
     const CubicSpline k = ctx.kernel;
     const float m = f.mass;
     parallelFor(ctx.backend, "xsph", f.n, SPH_LAMBDA(int i) {
         const Vec3 vi = xyz(f.v[i]);
         Vec3 dv;
-        grid.forEachNeighbor(xyz(f.xEval[i]), k.supportRadius2, [&](int j, Vec3, float r2) {
+        neighbors.forEach(i, xyz(f.xEval[i]), [&](int j, Vec3, float r2) {
             dv += (xyz(f.v[j]) - vi) * (m / f.rho[j] * k.W(sqrtf(r2)));
         });
         out[i] = toVec4(vi + dv * eps);

@@ -14,6 +14,7 @@
 #include "sim/grid.h"
 #include "sim/integrator.h"
 #include "sim/kernel.h"
+#include "sim/neighbor_list.h"
 
 namespace orilla {
 
@@ -44,10 +45,15 @@ struct PassContext {
     Backend backend;
     FluidView f;
     GridView grid;  // the fluid's, on f.xEval
+    NeighborListView list;  // filled by the density pass (none: every pass walks the grid)
     CubicSpline kernel;
     Integrator integ;  // this step's (dt)
     float restDensity = 0;
     PassTimer* timer = nullptr;
+
+    // The fluid's own neighbours within the support at f.xEval: the list where the density pass
+    // stored them, the grid walk otherwise.
+    FluidNeighbors neighbors() const { return FluidNeighbors{grid, list, kernel.supportRadius2}; }
 
     template <class F>
     void timed(const char* pass, F&& f) const {

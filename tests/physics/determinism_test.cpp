@@ -4,6 +4,7 @@
 // binary's own snapshots, byte for byte.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -116,6 +117,44 @@ TEST(Determinism, ResumedRunContinuesBitIdentically) {
         return out;
     };
     EXPECT_EQ(withoutTiming(metrics), withoutTiming(other));
+}
+
+// The neighbour list (search.neighbour_list) replays the density pass's walk: the same j in the
+// same order, so the state is bit-identical to walking the grid in every pass. With the headroom
+// at 1 the compressed particles overflow their slots and walk: both paths in one run.
+void expectListMatchesWalk(std::vector<std::string> overrides, int steps, bool expectOverflow) {
+    overrides.push_back("fluid.spacing=0.04");
+    auto with = [&](const std::string& list) {
+        std::vector<std::string> o = overrides;
+        o.push_back("search.neighbour_list=" + list);
+        return test::loadPreset("dam_break", o);
+    };
+    Simulation walked(with("off"), Backend::Cpu), listed(with("on"), Backend::Cpu);
+    ASSERT_EQ(walked.neighbourListCapacity(), 0);
+    ASSERT_GT(listed.neighbourListCapacity(), 0);
+    int overflow = 0;
+    for (int i = 0; i < steps; ++i) {
+        walked.step();
+        listed.step();
+        overflow = std::max(overflow, listed.neighbourListOverflow());
+    }
+    const SimState a = walked.state(), b = listed.state();
+    ASSERT_EQ(a.x.size(), b.x.size());
+    EXPECT_EQ(0, std::memcmp(a.x.data(), b.x.data(), a.x.size() * sizeof(Vec4)));
+    EXPECT_EQ(0, std::memcmp(a.v.data(), b.v.data(), a.v.size() * sizeof(Vec4)));
+    EXPECT_EQ(0, std::memcmp(a.p.data(), b.p.data(), a.p.size() * sizeof(float)));
+    EXPECT_EQ(a.time, b.time);
+    if (expectOverflow)
+        EXPECT_GT(overflow, 0) << "the walk fallback was not exercised";
+    else
+        EXPECT_EQ(overflow, 0);
+}
+
+TEST(NeighbourList, BitIdenticalToTheWalk) { expectListMatchesWalk({}, 40, false); }
+
+TEST(NeighbourList, BitIdenticalToTheWalkWithOverflowXsphAndPereaCordero) {
+    expectListMatchesWalk({"search.list_headroom=1", "fluid.viscosity=xsph", "boundary.method=perea_cordero"},
+                          30, true);
 }
 
 TEST(StateIo, SnapshotRoundTripAndContinuation) {

@@ -1,0 +1,86 @@
+// The fluid's neighbour list at the evaluation state (search.neighbour_list; docs/BENCHMARKS.md,
+// "Neighbour lists"). A step walks the grid around every particle in up to 8 passes (density,
+// non-pressure, the pressure forces of every PCISPH iteration, XSPH), and a walk tests about 4
+// candidates per neighbour. The density pass, which walks anyway, records each particle's
+// neighbours within the support in the walk's order; the other passes at the same positions and
+// radius read them instead of walking. The same j in the same order, the same rij and r2 computed
+// the same way: every sum is bit-identical with and without the list (tests/sim/grid_test.cpp).
+//
+// Each particle has `capacity` slots; one with more neighbours (count > capacity) keeps walking,
+// so the list is never wrong, only slower where the fluid is compressed beyond the capacity.
+// Layout: row-major on the CPU (a thread reads its particle's row), slot-major on CUDA (a warp
+// reads slot k of 32 consecutive particles in one transaction).
+#pragma once
+
+#include "sim/core/backend.h"
+#include "sim/core/memory.h"
+#include "sim/grid.h"
+
+namespace orilla {
+
+struct NeighborListView {
+    int* count = nullptr;  // neighbours of particle i (itself included); > capacity: not stored
+    int* index = nullptr;  // null: no list, every pass walks
+    int capacity = 0;
+    int rowStride = 0, slotStride = 0;  // slot k of particle i: index[i * rowStride + k * slotStride]
+
+    SPH_HOST_DEVICE bool stored(int i) const { return index && count[i] <= capacity; }
+    // The density pass's recording of particle i's k-th neighbour j, then its count.
+    SPH_HOST_DEVICE void record(int i, int k, int j) const {
+        if (index && k < capacity) index[i * rowStride + k * slotStride] = j;
+    }
+    SPH_HOST_DEVICE void finish(int i, int n) const {
+        if (index) count[i] = n;
+    }
+};
+
+// The fluid's own neighbours at the evaluation state within the support: the list where it holds
+// particle i, the grid walk otherwise.
+struct FluidNeighbors {
+    GridView grid;  // on xEval
+    NeighborListView list;
+    float radius2 = 0;  // the support radius squared
+
+    // f(j, rij = x_i - x_j, r2) for every j with r2 < radius2 at the evaluation positions, in the
+    // walk's order; xi = grid.positions[i].
+    template <class F>
+    SPH_HOST_DEVICE void forEach(int i, Vec3 xi, F&& f) const {
+        if (!list.stored(i)) return grid.forEachNeighbor(xi, radius2, f);
+        const int n = list.count[i];
+        const int* row = list.index + i * list.rowStride;
+        for (int k = 0; k < n; ++k) {
+            const int j = row[k * list.slotStride];
+            const Vec4 q = grid.positions[j];
+            const Vec3 rij{xi.x - q.x, xi.y - q.y, xi.z - q.z};
+            const float r2 = dot(rij, rij);
+            f(j, rij, r2);  // r2 < radius2: the list holds only those
+        }
+    }
+};
+
+// Owns the list's storage on the simulation's backend (slots for n particles at a capacity).
+class NeighborList {
+public:
+    NeighborList() = default;
+    NeighborList(Backend backend, int n, int capacity);
+    NeighborListView view() {
+        if (m_capacity == 0) return {};
+        const bool slotMajor = m_backend == Backend::Cuda;
+        return NeighborListView{m_count.data(), m_index.data(), m_capacity, slotMajor ? 1 : m_capacity,
+                                slotMajor ? m_n : 1};
+    }
+    int capacity() const { return m_capacity; }
+    // Particles whose neighbours did not fit in the last density pass (they walk).
+    int overflowing() const;
+
+private:
+    Backend m_backend = Backend::Cpu;
+    int m_n = 0, m_capacity = 0;
+    Buffer<int> m_count, m_index;
+};
+
+// The slots a particle gets: `headroom` times the lattice points within the support radius at
+// the fluid spacing (itself included), so that a compressed or disordered fluid still fits.
+int neighborListCapacity(float supportRadius, float spacing, int dimension, float headroom);
+
+}  // namespace orilla
