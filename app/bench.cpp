@@ -69,6 +69,10 @@ struct Result {
     double msStep = 0, particleStepsPerS = 0, neighbours = 0, interactionsPerS = 0, iterations = 0;
     double bytesPerParticle = 0, wallPerSimSecond = 0;
     std::vector<std::pair<std::string, double>> passMs;
+    // Bytes per fluid particle by holder (Simulation::memoryBreakdown) and the rest of the peak:
+    // arrays the model allocates at its first step, and the step's temporaries.
+    std::vector<std::pair<std::string, double>> memory;
+    int listCapacity = 0, listOverflow = 0;
 };
 
 }  // namespace
@@ -155,6 +159,14 @@ int benchCommand(int argc, char** argv) {
             // Fluid-fluid pairs x neighbour passes (density, non-pressure, 2 per iteration).
             r.interactionsPerS = pairs / steps * (2 + 2 * r.iterations) * steps / wall;
             r.bytesPerParticle = double(memory::peakBytes(backend)) / r.fluid;
+            size_t held = 0;
+            for (const auto& [name, bytes] : sim.memoryBreakdown()) {
+                r.memory.emplace_back(name, double(bytes) / r.fluid);
+                held += bytes;
+            }
+            r.memory.emplace_back("other", double(memory::peakBytes(backend) - held) / r.fluid);
+            r.listCapacity = sim.neighbourListCapacity();
+            r.listOverflow = sim.neighbourListOverflow();
             r.wallPerSimSecond = wall / (steps * scene.time.dt);
             for (const auto& [name, ms] : sim.passTimes()) r.passMs.emplace_back(name, ms / steps);
             std::string split;
@@ -167,6 +179,15 @@ int benchCommand(int argc, char** argv) {
                         r.fluid, r.support, r.msStep, r.particleStepsPerS, r.neighbours,
                         r.interactionsPerS, r.iterations, r.bytesPerParticle, r.wallPerSimSecond,
                         split.c_str());
+            std::string mem;
+            for (const auto& [name, b] : r.memory) {
+                char buf[80];
+                std::snprintf(buf, sizeof(buf), "%s%s %.1f", mem.empty() ? "" : ", ", name.c_str(), b);
+                mem += buf;
+            }
+            std::printf(
+                "#   bytes/particle by array: %s; neighbour list: %d slots, %d particles beyond them\n",
+                mem.c_str(), r.listCapacity, r.listOverflow);
             std::fflush(stdout);
             results.push_back(r);
         }
@@ -198,6 +219,9 @@ int benchCommand(int argc, char** argv) {
                       {"bytes_per_particle", r.bytesPerParticle},
                       {"wall_s_per_sim_s", r.wallPerSimSecond}};
             for (const auto& [name, ms] : r.passMs) j["pass_ms"][name] = ms;
+            for (const auto& [name, b] : r.memory) j["bytes_per_particle_by_array"][name] = b;
+            j["neighbour_list_slots"] = r.listCapacity;
+            j["neighbour_list_overflow"] = r.listOverflow;
             out["results"].push_back(j);
         }
         std::ofstream(jsonPath) << out.dump(2) << "\n";

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "sim/core/memory.h"
@@ -82,6 +83,19 @@ public:
         wallFlags.setBackend(b);
         wallFlags.resize(m_n);
         wallFlags.zero();
+    }
+    // Bytes per array, by the FluidView names (the memory breakdown of `orilla bench`).
+    std::vector<std::pair<const char*, size_t>> bytesByArray() const {
+        std::vector<std::pair<const char*, size_t>> out;
+        auto add = [&](const char* name, const auto& b) {
+            if (b.size()) out.emplace_back(name, b.size() * sizeof(*b.data()));
+        };
+        add("x", x), add("v", v), add("a", a), add("xEval", xEval), add("aOther", aOther);
+        add("aPressure", aPressure), add("xPred", xPred), add("swap4", swap4), add("p", p);
+        add("rho", rho), add("rhoPred", rhoPred), add("swap1", swap1), add("id", id);
+        add("swapId", swapId), add("neighbours", neighbours), add("pWall", pWall);
+        add("rhoWall", rhoWall), add("wallFlags", wallFlags);
+        return out;
     }
     bool hasWallFields() const { return pWall.size() == static_cast<size_t>(m_n) && m_n > 0; }
     int size() const { return m_n; }

@@ -167,6 +167,12 @@ public:
         return GridView{m_geometry, m_cellStart.data(), sortedPositions};
     }
     Backend backend() const { return m_backend; }
+    // Bytes held: the cell offsets, and the sort's keys, permutation and scratch.
+    size_t cellBytes() const { return m_cellStart.size() * sizeof(int); }
+    size_t sortBytes() const {
+        return (m_keys.size() + m_order.size() + m_sortedKeys.size() + m_iota.size()) * sizeof(int) +
+               m_sortTemp.size();
+    }
 
 private:
     Backend m_backend = Backend::Cpu;

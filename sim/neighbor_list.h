@@ -70,6 +70,7 @@ public:
                                 slotMajor ? m_n : 1};
     }
     int capacity() const { return m_capacity; }
+    size_t bytes() const { return (m_count.size() + m_index.size()) * sizeof(int); }
     // Particles whose neighbours did not fit in the last density pass (they walk).
     int overflowing() const;
 

@@ -83,9 +83,11 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend)
                                                scene.dimension, cellSizeOf(scene.search));
     geometry.prune = scene.search.prune;
     m_grid = NeighborGrid(backend, geometry);
+    const size_t before = memory::currentBytes(backend);
     m_boundary.build(scene, backend, geometry, m_derived.boundarySpacing,
                      m_derived.boundarySampleOffset);
     m_model->initialize(backend, m_boundary, m_kernel);
+    m_boundaryBytes = memory::currentBytes(backend) - before;
 
     // Fluid lattice; particles closer to a wall than the model's rest distance (at least R_f)
     // are not created: a first layer squeezed against the wall starts the run with an explosion.
@@ -139,6 +141,17 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend)
 }
 
 Simulation::~Simulation() = default;
+
+std::vector<std::pair<std::string, size_t>> Simulation::memoryBreakdown() const {
+    std::vector<std::pair<std::string, size_t>> out;
+    for (const auto& [name, bytes] : m_fluid.bytesByArray())
+        out.emplace_back(std::string("fluid.") + name, bytes);
+    if (m_neighborList.bytes()) out.emplace_back("neighbour_list", m_neighborList.bytes());
+    out.emplace_back("grid.cells", m_grid.cellBytes());
+    out.emplace_back("grid.sort", m_grid.sortBytes());
+    out.emplace_back("boundary", m_boundaryBytes);
+    return out;
+}
 
 SimState Simulation::state() const {
     SimState s;

@@ -128,6 +128,10 @@ public:
     // pass that did not fit (they walked the grid).
     int neighbourListCapacity() const { return m_neighborList.capacity(); }
     int neighbourListOverflow() const { return m_neighborList.overflowing(); }
+    // Bytes on the backend by holder: each fluid array ("fluid.x", ...), the neighbour list, the
+    // grid's cells and sort buffers, and the boundary (samples, their grid, the model's arrays).
+    // Temporaries of a step (reductions) are not in it: peak minus the sum (orilla bench).
+    std::vector<std::pair<std::string, size_t>> memoryBreakdown() const;
 
     // The parts of step(). Public only because nvcc's extended (__host__ __device__) lambdas
     // may not be defined inside private member functions.
@@ -158,6 +162,7 @@ private:
     float m_speedMax = 0;  // of the current velocities (CFL step)
     float m_dtScale = 1;   // step rejection: the step is chooseDt() * m_dtScale
     long long m_pairCount = 0;
+    size_t m_boundaryBytes = 0;  // allocated by the boundary set and the model's initialisation
     PassTimer m_timer;
     // Dynamic bodies: the wall terms' reaction of the accepted solve, and the last step's total.
     std::map<int, BodyLoad> m_solveLoads, m_lastLoads;
