@@ -6,7 +6,9 @@
 #   scripts/gpu_bundle.sh build-gpu/bundle build-gpu/app/orilla build-gpu/tests/orilla_tests \
 #         build-gpu/tests/orilla_copy_bandwidth
 # then on the node, carrying build-gpu/bundle:  scripts/gpu_benchmarks.sh build-gpu/bundle "$OUT"
-# Writes: gpu.txt, copy.json, tests.txt, cells_*.json, table_*.json, runs/*/{metrics.csv,run.json},
+# Writes: gpu.txt, copy.json, tests.txt, cells_*.json, table_*.json, list_*.json, cpu_t*.json,
+# bench.md (every bench's markdown rows and bytes by array, as printed), dam_1s/run.json,
+# runs/*/{metrics.csv,run.json},
 # runs.md (the boundary-method comparison), dam_profile/run.json (pass_ms), ncu.txt when Nsight
 # Compute is there.
 set -uo pipefail
@@ -21,7 +23,8 @@ nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm,clocks.max
 orilla_copy_bandwidth > "$out/copy.json" 2>&1
 
 # Parity (CPU vs CUDA) and the determinism / Perea-Cordero unit tests on this machine.
-orilla_tests --gtest_filter='Parity*:Determinism*:PereaCordero.*:NeighborGrid*' > "$out/tests.txt" 2>&1
+orilla_tests --gtest_filter='Parity*:Determinism*:NeighbourList*:PereaCordero.*:NeighborGrid*' \
+  > "$out/tests.txt" 2>&1
 
 # Neighbour-search variants at 1M particles, support 2, three fixed PCISPH iterations.
 for cells in support half_support double_support; do
@@ -40,6 +43,27 @@ rm -rf "$out/dam_profile/snapshots"
 for method in akinci2012 perea_cordero; do
   orilla bench --backend cuda --method $method --particles 100000,1000000,4000000 --support 2,2.4 \
     --eta 0.01 --steps 20 --warmup 10 --json "$out/table_$method.json" >> "$out/bench.md" 2>&1
+done
+
+# Issue 16's table: three fixed iterations, with the neighbour list (search.neighbour_list) and
+# without (the CUDA default), and 1 simulated second of the 1M dam break.
+for list in off on; do
+  orilla bench --backend cuda --particles 100000,1000000,4000000 --support 2,2.4 --iterations 3 \
+    --steps 20 --warmup 5 --set search.neighbour_list=$list --json "$out/list_$list.json" \
+    >> "$out/bench.md" 2>&1
+done
+orilla run assets/scenes/dam_break.json --backend cuda --set fluid.spacing=0.0039 --time 1 --profile \
+  --set output.snapshot_every=0 --quiet --out "$out/dam_1s" > "$out/dam_1s.log" 2>&1
+rm -rf "$out/dam_1s/snapshots"
+
+# The CPU backend's thread scaling on this node (SPlisHSPlasH's PCISPH work: about 100k fluid,
+# 28 neighbours, 3 iterations), with and without the neighbour list.
+for t in $(nproc) 8 4 2 1; do
+  for list in on off; do
+    ORILLA_THREADS=$t orilla bench --backend cpu --particles 97336 --support 2 --iterations 3 \
+      --steps 40 --warmup 3 --set search.neighbour_list=$list --json "$out/cpu_t${t}_list_$list.json" \
+      >> "$out/bench.md" 2>&1
+  done
 done
 
 # Boundary methods side by side on the paper's set-up (3-D) and the dam break, CUDA.

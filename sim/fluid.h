@@ -31,6 +31,9 @@ struct FluidView {
     float* rho = nullptr;    // density at xEval
     float* rhoPred = nullptr;  // PCISPH predicted density
     int* neighbours = nullptr;  // fluid neighbours within the support (density pass)
+    // The pressure forces' j-term p_j / rho_j^2, once per particle (computePressureForces), in
+    // swap1's storage: free during the solve (the sort and the end-state stats use it).
+    float* pressureTerm = nullptr;
     // Wall fields of a restricting boundary model (null otherwise): P' (eq. 20) and rho' (eq. 22)
     // of the last step, < 0 where none (reordered by every sort: the next solve may read them),
     // and the per-particle outcome flags of the last restriction (WallFlag).
@@ -116,6 +119,7 @@ public:
         f.rho = rho.data();
         f.rhoPred = rhoPred.data();
         f.neighbours = neighbours.data();
+        f.pressureTerm = swap1.data();
         if (hasWallFields()) {
             f.pWall = pWall.data();
             f.rhoWall = rhoWall.data();
@@ -128,6 +132,7 @@ public:
     FluidView endOfStepView(float mass) {
         FluidView f = view(mass);
         f.aOther = f.aPressure = f.xPred = nullptr;
+        f.pressureTerm = nullptr;
         return f;
     }
     // Where the restriction's arrays live: storage of the solve that integration has read (the

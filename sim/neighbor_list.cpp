@@ -13,6 +13,8 @@ NeighborList::NeighborList(Backend backend, int n, int capacity)
     m_count.resize(n);
     m_count.zero();
     m_index.resize(static_cast<size_t>(n) * capacity);
+    m_gradFactor.setBackend(backend);
+    m_gradFactor.resize(static_cast<size_t>(n) * capacity);
 }
 
 int NeighborList::overflowing() const {

@@ -15,22 +15,44 @@
 #include "sim/core/backend.h"
 #include "sim/core/memory.h"
 #include "sim/grid.h"
+#include "sim/kernel.h"
 
 namespace orilla {
 
 struct NeighborListView {
     int* count = nullptr;  // neighbours of particle i (itself included); > capacity: not stored
     int* index = nullptr;  // null: no list, every pass walks
+    // Per slot, the pair's kernel-gradient factor dW/dr / r (<= 0: the kernel falls with r), so
+    // that grad W = rij * factor costs no square root, branch or division in the passes that
+    // read it; kCoincident where r <= 1e-12, whose gradient is zero (CubicSpline::gradW).
+    float* gradFactor = nullptr;
     int capacity = 0;
     int rowStride = 0, slotStride = 0;  // slot k of particle i: index[i * rowStride + k * slotStride]
+    static constexpr float kCoincident = 1.f;
 
     SPH_HOST_DEVICE bool stored(int i) const { return index && count[i] <= capacity; }
-    // The density pass's recording of particle i's k-th neighbour j, then its count.
-    SPH_HOST_DEVICE void record(int i, int k, int j) const {
-        if (index && k < capacity) index[i * rowStride + k * slotStride] = j;
+    // The density pass's recording of particle i's k-th neighbour j at distance r, then its count.
+    SPH_HOST_DEVICE void record(int i, int k, int j, float r, const CubicSpline& kernel) const {
+        if (!index || k >= capacity) return;
+        const int slot = i * rowStride + k * slotStride;
+        index[slot] = j;
+        gradFactor[slot] = r <= 1e-12f ? kCoincident : kernel.dWdr(r) / r;  // as in gradW
     }
     SPH_HOST_DEVICE void finish(int i, int n) const {
         if (index) count[i] = n;
+    }
+};
+
+// grad_i W of one pair, evaluated when asked for: from the list's factor, or computed.
+struct PairGradient {
+    const CubicSpline& kernel;
+    Vec3 rij;
+    float r2;
+    float factor;  // the list's (the same float CubicSpline::gradW computes), when listed
+    bool listed;
+    SPH_HOST_DEVICE Vec3 operator()() const {
+        if (listed) return factor > 0.f ? Vec3{} : rij * factor;
+        return kernel.gradW(rij, sqrtf(r2));
     }
 };
 
@@ -56,6 +78,23 @@ struct FluidNeighbors {
             f(j, rij, r2);  // r2 < radius2: the list holds only those
         }
     }
+    // The same, with f(j, rij, r2, gradW) where gradW() is the pair's kernel gradient.
+    template <class F>
+    SPH_HOST_DEVICE void forEachWithGradient(int i, Vec3 xi, const CubicSpline& kernel, F&& f) const {
+        if (!list.stored(i))
+            return grid.forEachNeighbor(xi, radius2, [&](int j, Vec3 rij, float r2) {
+                f(j, rij, r2, PairGradient{kernel, rij, r2, 0.f, false});
+            });
+        const int n = list.count[i];
+        const int* row = list.index + i * list.rowStride;
+        const float* factors = list.gradFactor + i * list.rowStride;
+        for (int k = 0; k < n; ++k) {
+            const int j = row[k * list.slotStride];
+            const Vec4 q = grid.positions[j];
+            const Vec3 rij{xi.x - q.x, xi.y - q.y, xi.z - q.z};
+            f(j, rij, dot(rij, rij), PairGradient{kernel, rij, 0.f, factors[k * list.slotStride], true});
+        }
+    }
 };
 
 // Owns the list's storage on the simulation's backend (slots for n particles at a capacity).
@@ -66,11 +105,12 @@ public:
     NeighborListView view() {
         if (m_capacity == 0) return {};
         const bool slotMajor = m_backend == Backend::Cuda;
-        return NeighborListView{m_count.data(), m_index.data(), m_capacity, slotMajor ? 1 : m_capacity,
-                                slotMajor ? m_n : 1};
+        return NeighborListView{
+            m_count.data(),     m_index.data(), m_gradFactor.data(), m_capacity, slotMajor ? 1 : m_capacity,
+            slotMajor ? m_n : 1};
     }
     int capacity() const { return m_capacity; }
-    size_t bytes() const { return (m_count.size() + m_index.size()) * sizeof(int); }
+    size_t bytes() const { return (m_count.size() + m_index.size() + m_gradFactor.size()) * 4; }
     // Particles whose neighbours did not fit in the last density pass (they walk).
     int overflowing() const;
 
@@ -78,6 +118,7 @@ private:
     Backend m_backend = Backend::Cpu;
     int m_n = 0, m_capacity = 0;
     Buffer<int> m_count, m_index;
+    Buffer<float> m_gradFactor;
 };
 
 // The slots a particle gets: `headroom` times the lattice points within the support radius at

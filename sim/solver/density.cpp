@@ -19,8 +19,9 @@ void computeDensity(const PassContext& ctx, const Terms& terms) {
             int count = 0;
             // The walk that fills the neighbour list the later passes of the step read.
             grid.forEachNeighbor(xi, k.supportRadius2, [&](int j, Vec3, float r2) {
-                sum += k.W(sqrtf(r2));
-                list.record(i, count++, j);
+                const float r = sqrtf(r2);
+                sum += k.W(r);
+                list.record(i, count++, j, r, k);
             });
             list.finish(i, count);
             f.rho[i] = terms.density(i, xi, m * sum, f.xEval);

@@ -25,14 +25,15 @@ void computeNonPressureForces(const PassContext& ctx, const Terms& terms, const 
             Vec3 acc = gravity;
             if (artificial) {
                 const float h = k.smoothingLength, eps = 0.01f * h * h;
-                neighbors.forEach(i, xi, [&](int j, Vec3 rij, float r2) {
-                    const Vec3 vij = vi - integ.evalVelocity(xyz(f.v[j]), xyz(f.a[j]));
-                    const float vr = dot(vij, rij);
-                    if (vr >= 0.f) return;
-                    const float mu = h * vr / (r2 + eps);
-                    const float pij = -alphaVisc * c0 * mu / (0.5f * (rhoi + f.rho[j]));
-                    acc -= k.gradW(rij, sqrtf(r2)) * (m * pij);
-                });
+                neighbors.forEachWithGradient(
+                    i, xi, k, [&](int j, Vec3 rij, float r2, const PairGradient& gradW) {
+                        const Vec3 vij = vi - integ.evalVelocity(xyz(f.v[j]), xyz(f.a[j]));
+                        const float vr = dot(vij, rij);
+                        if (vr >= 0.f) return;
+                        const float mu = h * vr / (r2 + eps);
+                        const float pij = -alphaVisc * c0 * mu / (0.5f * (rhoi + f.rho[j]));
+                        acc -= gradW() * (m * pij);
+                    });
             }
             acc += terms.viscosityAccel(i, xi, vi, rhoi);
             f.aOther[i] = toVec4(acc);
@@ -52,16 +53,21 @@ void computePressureForces(const PassContext& ctx, const Terms& terms, const flo
     const FluidNeighbors neighbors = ctx.neighbors();
     const CubicSpline k = ctx.kernel;
     const float m = f.mass, rho0 = ctx.restDensity;
+    float* term = f.pressureTerm;
+    // The j-term once per particle rather than once per pair (a division each).
+    parallelFor(
+        ctx.backend, "pressure_term", f.n, SPH_LAMBDA(int j) {
+            const float rhoj = dens ? dens[j] : rho0;
+            const float pj = pushThrough ? f.p[j] + fmaxf(pushThrough[j], 0.f) : f.p[j];
+            term[j] = pj / (rhoj * rhoj);
+        });
     parallelFor(ctx.backend, "pressure_force", f.n, SPH_LAMBDA(int i) {
         const Vec3 xi = xyz(f.xEval[i]);
         const float pi = f.p[i], rhoi = dens ? dens[i] : rho0;
         const float fi = pi / (rhoi * rhoi);
         Vec3 acc;
-        neighbors.forEach(i, xi, [&](int j, Vec3 rij, float r2) {
-            const float rhoj = dens ? dens[j] : rho0;
-            const float pj = pushThrough ? f.p[j] + fmaxf(pushThrough[j], 0.f) : f.p[j];
-            const float fj = pj / (rhoj * rhoj);
-            acc -= k.gradW(rij, sqrtf(r2)) * (m * (fi + fj));
+        neighbors.forEachWithGradient(i, xi, k, [&](int j, Vec3, float, const PairGradient& gradW) {
+            acc -= gradW() * (m * (fi + term[j]));
         });
         acc += terms.pressureAccel(i, xi, pi, rhoi, dens);
         f.aPressure[i] = toVec4(acc);

@@ -122,14 +122,15 @@ TEST(Determinism, ResumedRunContinuesBitIdentically) {
 // The neighbour list (search.neighbour_list) replays the density pass's walk: the same j in the
 // same order, so the state is bit-identical to walking the grid in every pass. With the headroom
 // at 1 the compressed particles overflow their slots and walk: both paths in one run.
-void expectListMatchesWalk(std::vector<std::string> overrides, int steps, bool expectOverflow) {
+void expectListMatchesWalk(std::vector<std::string> overrides, int steps, bool expectOverflow,
+                           Backend backend = Backend::Cpu) {
     overrides.push_back("fluid.spacing=0.04");
     auto with = [&](const std::string& list) {
         std::vector<std::string> o = overrides;
         o.push_back("search.neighbour_list=" + list);
         return test::loadPreset("dam_break", o);
     };
-    Simulation walked(with("off"), Backend::Cpu), listed(with("on"), Backend::Cpu);
+    Simulation walked(with("off"), backend), listed(with("on"), backend);
     ASSERT_EQ(walked.neighbourListCapacity(), 0);
     ASSERT_GT(listed.neighbourListCapacity(), 0);
     int overflow = 0;
@@ -155,6 +156,12 @@ TEST(NeighbourList, BitIdenticalToTheWalk) { expectListMatchesWalk({}, 40, false
 TEST(NeighbourList, BitIdenticalToTheWalkWithOverflowXsphAndPereaCordero) {
     expectListMatchesWalk({"search.list_headroom=1", "fluid.viscosity=xsph", "boundary.method=perea_cordero"},
                           30, true);
+}
+
+TEST(NeighbourList, BitIdenticalToTheWalkOnCuda) {
+    if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
+    expectListMatchesWalk({"search.list_headroom=1", "boundary.method=perea_cordero"}, 30, true,
+                          Backend::Cuda);
 }
 
 TEST(StateIo, SnapshotRoundTripAndContinuation) {
