@@ -64,17 +64,54 @@ public:
         return 0.5f * (lo + hi);
     }
 
+    // The fluid particles' clearance from the samples, on the evaluation state of this step.
+    void prepare(Backend backend, const FluidView& fluid, const GridView&,
+                 const BoundaryView& wall) override {
+        m_clearance.setBackend(backend);
+        m_clearance.resize(fluid.n);
+        sampleClearance(backend, wall, fluid.xEval, fluid.n, m_clearance.data());
+        m_xEval = fluid.xEval;
+    }
+
     BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const override {
-        return Akinci2012Terms{wall, kernel, m_restDensity, m_params.viscosity, m_soundSpeed,
-                               m_params.pressure == AkinciPressure::Single ? 1.f : 2.f};
+        Akinci2012Terms t{wall,          kernel,
+                          m_restDensity, m_params.viscosity,
+                          m_soundSpeed,  m_params.pressure == AkinciPressure::Single ? 1.f : 2.f};
+        if (m_clearance.size()) {
+            t.clearance = m_clearance.data();
+            t.xEval = m_xEval;
+        }
+        return t;
     }
 
 private:
     Akinci2012Params m_params;
     float m_restDensity, m_soundSpeed;
+    Buffer<float> m_clearance;
+    const Vec4* m_xEval = nullptr;
 };
 
 }  // namespace
+
+void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* positions, int n,
+                     float* clearance) {
+    GridView grid = wall.grid;
+    GridGeometry& g = grid.geometry;
+    g.reach = g.reach == 0 ? 1 : g.reach + 1;  // the 8-cell block's cells take the 27-cell walk
+    g.prune = false;
+    // Every sample outside the walked cells lies at least `reach` cells from the particle.
+    const float certified = g.reach * g.cellSize;
+    const Vec4* samples = grid.positions;  // the samples in the grid's order
+    parallelFor(
+        backend, "akinci.clearance", n, SPH_LAMBDA(int i) {
+            const Vec3 p = xyz(positions[i]);
+            float nearest2 = certified * certified;
+            grid.forEachCandidateRange(p, [&](int b, int e) {
+                for (int k = b; k < e; ++k) nearest2 = fminf(nearest2, length2(p - xyz(samples[k])));
+            });
+            clearance[i] = sqrtf(nearest2);
+        });
+}
 
 void storeSampleVolumes(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) {
     const BoundaryView wall = boundary.view();

@@ -16,13 +16,28 @@ struct Akinci2012Terms {
     float friction = 0;    // sigma; 0 = free slip
     float soundSpeed = 0;  // c_s of the friction term
     float pressureFactor = 2;  // 2: mirrored p_k = p_i in the symmetric term; 1: the single term
+    // Per fluid particle, from the model's prepare pass: a distance from its evaluation position
+    // within which no sample lies (sampleClearance below), and those positions. A particle that
+    // is farther than the support from every sample skips the walk over the sample grid, which
+    // finds nothing there: the same sums, bit for bit, without the walk (null: always walk).
+    const float* clearance = nullptr;
+    const Vec4* xEval = nullptr;
+
+    // No sample lies within the support of x, a position of fluid particle i (its evaluation
+    // position or its PCISPH prediction): |x_k - x| >= clearance_i - |x - xEval_i|.
+    SPH_HOST_DEVICE bool farFromSamples(int i, Vec3 x) const {
+        if (!clearance) return false;
+        const Vec3 d = x - xyz(xEval[i]);
+        return clearance[i] > 1.0001f * kernel.supportRadius + sqrtf(dot(d, d));
+    }
 
     // rho_i = sum_j m_j W_ij + sum_k rho0 V_k W_ik   [Akinci 2012, eq. 4]
-    SPH_HOST_DEVICE float density(int, Vec3 xi, float fluidSum, const Vec4*) const {
+    SPH_HOST_DEVICE float density(int i, Vec3 xi, float fluidSum, const Vec4*) const {
         float sum = 0;
-        wall.grid.forEachNeighbor(xi, kernel.supportRadius2, [&](int k, Vec3, float r2) {
-            sum += wall.x[k].w * kernel.W(sqrtf(r2));
-        });
+        if (!farFromSamples(i, xi))
+            wall.grid.forEachNeighbor(xi, kernel.supportRadius2, [&](int k, Vec3, float r2) {
+                sum += wall.x[k].w * kernel.W(sqrtf(r2));
+            });
         return fluidSum + restDensity * sum;
     }
 
@@ -33,8 +48,9 @@ struct Akinci2012Terms {
     // -sum_k rho0 V_k (p_i/rho_i^2 + p_k/rho_k^2) grad W_ik with p_k = p_i, rho_k = rho_i, i.e.
     // factor 2 (default, `mirrored`); `single` keeps one p_i/rho_i^2 as Akinci et al. 2012 print it.
     // docs/method.md gives the measured difference (floor-zone pressure 36 % high with `single`).
-    SPH_HOST_DEVICE Vec3 pressureAccel(int, Vec3 xi, float pi, float rhoi, const float*) const {
+    SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3 xi, float pi, float rhoi, const float*) const {
         Vec3 a;
+        if (farFromSamples(i, xi)) return a;
         const float f = -pressureFactor * restDensity * pi / (rhoi * rhoi);
         wall.grid.forEachNeighbor(xi, kernel.supportRadius2, [&](int k, Vec3 rik, float r2) {
             a += kernel.gradW(rik, sqrtf(r2)) * (f * wall.x[k].w);
@@ -44,9 +60,9 @@ struct Akinci2012Terms {
 
     // Boundary friction: Pi_ik = -nu min(v_ik . x_ik, 0) / (|x_ik|^2 + 0.01 h^2),
     // nu = sigma h c_s / (2 rho_i), a_i = -rho0 V_k Pi_ik grad W_ik   [Akinci 2012, eq. 11-12]
-    SPH_HOST_DEVICE Vec3 viscosityAccel(int, Vec3 xi, Vec3 vi, float rhoi) const {
+    SPH_HOST_DEVICE Vec3 viscosityAccel(int i, Vec3 xi, Vec3 vi, float rhoi) const {
         Vec3 a;
-        if (friction <= 0.f) return a;
+        if (friction <= 0.f || farFromSamples(i, xi)) return a;
         const float h = kernel.smoothingLength;
         const float nu = friction * h * soundSpeed / (2.f * rhoi);
         wall.grid.forEachNeighbor(xi, kernel.supportRadius2, [&](int k, Vec3 rik, float r2) {
@@ -60,6 +76,12 @@ struct Akinci2012Terms {
         return a;
     }
 };
+
+// clearance[i] for the fluid particles at `positions`: the distance to the nearest sample, or
+// the radius the walk certifies empty when none is nearer (the sample grid walked one cell
+// farther than the neighbour walk: 1.5 support radii with half-support cells).
+void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* positions, int n,
+                     float* clearance);
 
 // V_k = 1 / sum_l W(x_k - x_l) over all samples, k included [Akinci 2012, eq. 2], stored in the
 // samples' w (BoundaryView::x[k].w).

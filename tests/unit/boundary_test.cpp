@@ -5,9 +5,12 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <map>
 #include <set>
+#include <vector>
 
+#include "sim/boundary/akinci2012.h"
 #include "sim/boundary/boundary_set.h"
 #include "sim/boundary/ghost_fluid.h"
 #include "sim/boundary/plane_fit.h"
@@ -102,6 +105,47 @@ TEST(Akinci2012, RestDistanceAndFill) {
     // the bottom row.
     EXPECT_EQ(sim.fluidCount(), 58 * 29);
     EXPECT_EQ(sim.stats().penetrating, 0);
+}
+
+// The particles farther than the support from every sample skip the walk over the sample grid
+// (Akinci2012Terms::farFromSamples): the terms with the clearance equal the walked ones bit for
+// bit, at the evaluation positions and displaced by up to one smoothing length (the PCISPH
+// prediction's reach), and the skip is taken by most of a dam break's particles.
+TEST(Akinci2012, ClearanceSkipsOnlyWalksThatFindNoSample) {
+    const SceneDesc s =
+        test::loadPreset("dam_break", {"fluid.spacing=0.03", "boundary.akinci2012.viscosity=0.05"});
+    Simulation sim(s, Backend::Cpu);
+    for (int i = 0; i < 3; ++i) sim.step();
+    const FluidView f = sim.fluidView();
+    const BoundaryView wall = sim.boundaryView();
+    std::vector<float> clearance(f.n);
+    sampleClearance(Backend::Cpu, wall, f.xEval, f.n, clearance.data());
+    const CubicSpline& k = sim.kernel();
+    Akinci2012Terms walked{wall, k, 1000.f, 0.05f, 20.f, 2.f};
+    Akinci2012Terms skipping = walked;
+    skipping.clearance = clearance.data();
+    skipping.xEval = f.xEval;
+    int skipped = 0, differing = 0;
+    std::srand(7);
+    for (int i = 0; i < f.n; ++i)
+        for (int trial = 0; trial < 3; ++trial) {
+            Vec3 x = xyz(f.xEval[i]);
+            if (trial > 0) {
+                const Vec3 dir{std::rand() / float(RAND_MAX) - 0.5f, std::rand() / float(RAND_MAX) - 0.5f,
+                               std::rand() / float(RAND_MAX) - 0.5f};
+                x += dir * (trial * k.smoothingLength / (length(dir) + 1e-6f) / 2.f);
+            }
+            skipped += skipping.farFromSamples(i, x);
+            const float a = walked.density(i, x, 1.f, f.xEval), b = skipping.density(i, x, 1.f, f.xEval);
+            const Vec3 pa = walked.pressureAccel(i, x, 500.f, 1000.f, nullptr),
+                       pb = skipping.pressureAccel(i, x, 500.f, 1000.f, nullptr);
+            const Vec3 va = walked.viscosityAccel(i, x, Vec3{0.1f, 0.f, -0.3f}, 1000.f),
+                       vb = skipping.viscosityAccel(i, x, Vec3{0.1f, 0.f, -0.3f}, 1000.f);
+            differing += std::memcmp(&a, &b, sizeof a) != 0 || std::memcmp(&pa, &pb, sizeof pa) != 0 ||
+                         std::memcmp(&va, &vb, sizeof va) != 0;
+        }
+    EXPECT_EQ(differing, 0);
+    EXPECT_GT(skipped, f.n);  // of 3 n evaluations: most particles are away from the walls
 }
 
 }  // namespace
