@@ -17,6 +17,11 @@ option(ORILLA_BUILD_TESTS "Build the GoogleTest suite" ON)
 # float operations as the CPU backend (which has no FMA on the x86-64 baseline): CPU/GPU parity
 # then holds to rounding of sqrt/pow only. ON trades that for speed (docs/BENCHMARKS.md).
 option(ORILLA_CUDA_FMAD "Let nvcc contract multiply-adds into FMA instructions" OFF)
+# The host code's target CPU for a local build, e.g. -DORILLA_MARCH=native (AVX2/AVX-512 where the
+# machine has them). Empty (the default) keeps the portable x86-64 baseline that CI and packages
+# use. Results stay bit-identical either way: contraction is off (-ffp-contract=off below), so
+# wider vectors perform the same float operations.
+set(ORILLA_MARCH "" CACHE STRING "Host -march for a local build (empty: portable)")
 set(ORILLA_WITH_CUDA "AUTO" CACHE STRING "Build the CUDA backend: AUTO (when nvcc is found), ON, OFF")
 set_property(CACHE ORILLA_WITH_CUDA PROPERTY STRINGS AUTO ON OFF)
 
@@ -73,6 +78,10 @@ endif()
 # Bit-identical CPU results need the same floating-point operations whatever the compiler sees:
 # no fast-math, no FMA contraction differences between the CPU and the reference.
 target_compile_options(orilla_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
+if(ORILLA_MARCH)
+  target_compile_options(orilla_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-march=${ORILLA_MARCH}>
+                         $<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-march=${ORILLA_MARCH}>)
+endif()
 target_include_directories(orilla_options INTERFACE ${PROJECT_SOURCE_DIR})
 if(ORILLA_CUDA_ENABLED)
   target_compile_definitions(orilla_options INTERFACE ORILLA_WITH_CUDA=1)
