@@ -1,10 +1,11 @@
-// The fluid's neighbour list at the evaluation state (search.neighbour_list; docs/BENCHMARKS.md,
-// "Neighbour lists"). A step walks the grid around every particle in up to 8 passes (density,
+// The fluid's neighbour list at the evaluation state (search.neighbour_list; docs/method.md,
+// "Neighbour search"). A step walks the grid around every particle in up to 8 passes (density,
 // non-pressure, the pressure forces of every PCISPH iteration, XSPH), and a walk tests about 4
 // candidates per neighbour. The density pass, which walks anyway, records each particle's
 // neighbours within the support in the walk's order; the other passes at the same positions and
 // radius read them instead of walking. The same j in the same order, the same rij and r2 computed
-// the same way: every sum is bit-identical with and without the list (tests/sim/grid_test.cpp).
+// the same way: every sum is bit-identical with and without the list (tests/physics/determinism_test.cpp,
+// NeighbourList.*).
 //
 // Each particle has `capacity` slots; one with more neighbours (count > capacity) keeps walking,
 // so the list is never wrong, only slower where the fluid is compressed beyond the capacity.
