@@ -35,6 +35,21 @@ GridGeometry::CellSize cellSizeOf(const SearchParams& s) {
     return GridGeometry::CellSize::HalfSupport;
 }
 
+bool wantsNeighbourList(AutoOnOff setting, Backend backend, int n, int capacity, const std::string& source) {
+    if (setting == AutoOnOff::Off || (setting == AutoOnOff::Auto && backend != Backend::Cpu)) return false;
+    // The list indexes its slots with 32-bit ints. auto also keeps it under 2 GiB (8 bytes a
+    // slot: 3.6M particles at support 2.4), so that a large CPU run does not run out of memory
+    // for a speed-up; `on` asks for it whatever it costs.
+    const double slots = double(n) * capacity;
+    if (slots >= 2147483647.0) {
+        if (setting == AutoOnOff::Auto) return false;
+        throw Error(source + ": search.neighbour_list: " + std::to_string(n) + " particles x " +
+                    std::to_string(capacity) +
+                    " slots exceed the list's 32-bit index; set it to off or auto");
+    }
+    return setting == AutoOnOff::On || slots * 8.0 <= 2147483648.0;
+}
+
 std::vector<FluidSeed> initialFluid(const SceneDesc& s) {
     const float sp = s.fluid.spacing;
     std::vector<FluidSeed> out;
@@ -120,19 +135,10 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend)
     m_fluid.rho.zero();
     m_fluid.neighbours.zero();
     m_fluid.xEval.copyFrom(m_fluid.x);
-    const AutoOnOff listed = scene.search.neighbourList;
-    if (listed == AutoOnOff::On || (listed == AutoOnOff::Auto && backend == Backend::Cpu)) {
-        const int capacity = neighborListCapacity(m_derived.supportRadius, scene.fluid.spacing,
-                                                  scene.dimension, scene.search.listHeadroom);
-        // The list indexes its slots with 32-bit ints.
-        const bool fits = double(n) * capacity < 2147483647.0;
-        if (fits)
-            m_neighborList = NeighborList(backend, n, capacity);
-        else if (listed == AutoOnOff::On)
-            throw Error(scene.sourcePath + ": search.neighbour_list: " + std::to_string(n) + " particles x " +
-                        std::to_string(capacity) +
-                        " slots exceed the list's 32-bit index; set it to off or auto");
-    }
+    const int capacity = neighborListCapacity(m_derived.supportRadius, scene.fluid.spacing, scene.dimension,
+                                              scene.search.listHeadroom);
+    if (wantsNeighbourList(scene.search.neighbourList, backend, n, capacity, scene.sourcePath))
+        m_neighborList = NeighborList(backend, n, capacity);
 
     float vmax = 0;
     for (const auto& vi : v) vmax = std::max(vmax, length(xyz(vi)));

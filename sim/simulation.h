@@ -67,6 +67,10 @@ struct SimState {
 };
 
 GridGeometry::CellSize cellSizeOf(const SearchParams& search);
+// Whether the fluid gets the neighbour list (search.neighbour_list) at `capacity` slots for n
+// particles: auto on the CPU while it takes at most 2 GiB; `on` throws, naming `source` and the
+// parameter, when the slots exceed the list's 32-bit index.
+bool wantsNeighbourList(AutoOnOff setting, Backend backend, int n, int capacity, const std::string& source);
 // The fluid particles of the scene's blocks: a lattice at the spacing with each block's velocity,
 // in id order (before the wall clearance is applied).
 struct FluidSeed {

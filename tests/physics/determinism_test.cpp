@@ -158,6 +158,24 @@ TEST(NeighbourList, BitIdenticalToTheWalkWithOverflowXsphAndPereaCordero) {
                           30, true);
 }
 
+TEST(NeighbourList, AutoOnTheCpuUnderTwoGibibytes) {
+    EXPECT_TRUE(wantsNeighbourList(AutoOnOff::Auto, Backend::Cpu, 100000, 36, "s.json"));
+    EXPECT_FALSE(wantsNeighbourList(AutoOnOff::Auto, Backend::Cuda, 100000, 36, "s.json"));
+    EXPECT_FALSE(wantsNeighbourList(AutoOnOff::Off, Backend::Cpu, 100000, 36, "s.json"));
+    EXPECT_TRUE(wantsNeighbourList(AutoOnOff::On, Backend::Cuda, 100000, 36, "s.json"));
+    // 4M particles at support 2.4 (75 slots): 2.4 GB, so auto walks; `on` still takes it.
+    EXPECT_FALSE(wantsNeighbourList(AutoOnOff::Auto, Backend::Cpu, 4000000, 75, "s.json"));
+    EXPECT_TRUE(wantsNeighbourList(AutoOnOff::On, Backend::Cpu, 4000000, 75, "s.json"));
+    // Beyond the 32-bit index: auto walks, `on` is an error naming the file and the parameter.
+    EXPECT_FALSE(wantsNeighbourList(AutoOnOff::Auto, Backend::Cpu, 40000000, 75, "s.json"));
+    try {
+        wantsNeighbourList(AutoOnOff::On, Backend::Cpu, 40000000, 75, "s.json");
+        FAIL() << "no error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("s.json: search.neighbour_list"), std::string::npos) << e.what();
+    }
+}
+
 TEST(NeighbourList, BitIdenticalToTheWalkOnCuda) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
     expectListMatchesWalk({"search.list_headroom=1", "boundary.method=perea_cordero"}, 30, true,
