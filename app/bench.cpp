@@ -75,6 +75,17 @@ struct Result {
     int listCapacity = 0, listOverflow = 0;
 };
 
+// "name value, name value, ..." with each value in `format`.
+std::string joined(const std::vector<std::pair<std::string, double>>& items, const char* format) {
+    std::string out;
+    for (const auto& [name, value] : items) {
+        char number[32];
+        std::snprintf(number, sizeof(number), format, value);
+        out += (out.empty() ? "" : ", ") + name + " " + number;
+    }
+    return out;
+}
+
 }  // namespace
 
 int benchCommand(int argc, char** argv) {
@@ -169,22 +180,12 @@ int benchCommand(int argc, char** argv) {
             r.listOverflow = sim.neighbourListOverflow();
             r.wallPerSimSecond = wall / (steps * scene.time.dt);
             for (const auto& [name, ms] : sim.passTimes()) r.passMs.emplace_back(name, ms / steps);
-            std::string split;
-            for (const auto& [name, ms] : r.passMs) {
-                char buf[64];
-                std::snprintf(buf, sizeof(buf), "%s%s %.2f", split.empty() ? "" : ", ", name.c_str(), ms);
-                split += buf;
-            }
+            const std::string split = joined(r.passMs, "%.2f");
             std::printf("| %d | %.1f | %.2f | %.2e | %.1f | %.2e | %.1f | %.0f | %.3g | %s |\n",
                         r.fluid, r.support, r.msStep, r.particleStepsPerS, r.neighbours,
                         r.interactionsPerS, r.iterations, r.bytesPerParticle, r.wallPerSimSecond,
                         split.c_str());
-            std::string mem;
-            for (const auto& [name, b] : r.memory) {
-                char buf[80];
-                std::snprintf(buf, sizeof(buf), "%s%s %.1f", mem.empty() ? "" : ", ", name.c_str(), b);
-                mem += buf;
-            }
+            const std::string mem = joined(r.memory, "%.1f");
             std::printf(
                 "#   bytes/particle by array: %s; neighbour list: %d slots, %d particles beyond them\n",
                 mem.c_str(), r.listCapacity, r.listOverflow);

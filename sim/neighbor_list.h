@@ -62,28 +62,14 @@ struct PairGradient {
 struct FluidNeighbors {
     GridView grid;  // on xEval
     NeighborListView list;
-    float radius2 = 0;  // the support radius squared
+    CubicSpline kernel;  // its support radius is the neighbours' radius
 
-    // f(j, rij = x_i - x_j, r2) for every j with r2 < radius2 at the evaluation positions, in the
-    // walk's order; xi = grid.positions[i].
+    // f(j, rij = x_i - x_j, r2, gradW) for every j with r2 < r_s^2 at the evaluation positions, in
+    // the walk's order, where gradW() is the pair's kernel gradient; xi = grid.positions[i].
     template <class F>
-    SPH_HOST_DEVICE void forEach(int i, Vec3 xi, F&& f) const {
-        if (!list.stored(i)) return grid.forEachNeighbor(xi, radius2, f);
-        const int n = list.count[i];
-        const int* row = list.index + i * list.rowStride;
-        for (int k = 0; k < n; ++k) {
-            const int j = row[k * list.slotStride];
-            const Vec4 q = grid.positions[j];
-            const Vec3 rij{xi.x - q.x, xi.y - q.y, xi.z - q.z};
-            const float r2 = dot(rij, rij);
-            f(j, rij, r2);  // r2 < radius2: the list holds only those
-        }
-    }
-    // The same, with f(j, rij, r2, gradW) where gradW() is the pair's kernel gradient.
-    template <class F>
-    SPH_HOST_DEVICE void forEachWithGradient(int i, Vec3 xi, const CubicSpline& kernel, F&& f) const {
+    SPH_HOST_DEVICE void forEachWithGradient(int i, Vec3 xi, F&& f) const {
         if (!list.stored(i))
-            return grid.forEachNeighbor(xi, radius2, [&](int j, Vec3 rij, float r2) {
+            return grid.forEachNeighbor(xi, kernel.supportRadius2, [&](int j, Vec3 rij, float r2) {
                 f(j, rij, r2, PairGradient{kernel, rij, r2, 0.f, false});
             });
         const int n = list.count[i];
@@ -93,8 +79,14 @@ struct FluidNeighbors {
             const int j = row[k * list.slotStride];
             const Vec4 q = grid.positions[j];
             const Vec3 rij{xi.x - q.x, xi.y - q.y, xi.z - q.z};
+            // r2 < r_s^2: the list holds only those.
             f(j, rij, dot(rij, rij), PairGradient{kernel, rij, 0.f, factors[k * list.slotStride], true});
         }
+    }
+    // The same without the gradient: f(j, rij, r2).
+    template <class F>
+    SPH_HOST_DEVICE void forEach(int i, Vec3 xi, F&& f) const {
+        forEachWithGradient(i, xi, [&](int j, Vec3 rij, float r2, const PairGradient&) { f(j, rij, r2); });
     }
 };
 
@@ -111,7 +103,9 @@ public:
             slotMajor ? m_n : 1};
     }
     int capacity() const { return m_capacity; }
-    size_t bytes() const { return (m_count.size() + m_index.size() + m_gradFactor.size()) * 4; }
+    size_t bytes() const {
+        return (m_count.size() + m_index.size()) * sizeof(int) + m_gradFactor.size() * sizeof(float);
+    }
     // Particles whose neighbours did not fit in the last density pass (they walk).
     int overflowing() const;
 

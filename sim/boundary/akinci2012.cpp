@@ -21,6 +21,7 @@ public:
 
     void initialize(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) override {
         storeSampleVolumes(backend, boundary, kernel);
+        m_clearance.setBackend(backend);
     }
     // V_k over the samples of all boundaries where they are now [Akinci 2012, eq. 2]: with the
     // volumes of the start, a floor under a piston kept the small volumes of the samples the
@@ -67,8 +68,7 @@ public:
     // The fluid particles' clearance from the samples, on the evaluation state of this step.
     void prepare(Backend backend, const FluidView& fluid, const GridView&,
                  const BoundaryView& wall) override {
-        m_clearance.setBackend(backend);
-        m_clearance.resize(fluid.n);
+        m_clearance.resize(fluid.n);  // allocates once (the backend is set in initialize)
         sampleClearance(backend, wall, fluid.xEval, fluid.n, m_clearance.data());
         m_xEval = fluid.xEval;
     }

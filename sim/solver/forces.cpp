@@ -26,7 +26,7 @@ void computeNonPressureForces(const PassContext& ctx, const Terms& terms, const 
             if (artificial) {
                 const float h = k.smoothingLength, eps = 0.01f * h * h;
                 neighbors.forEachWithGradient(
-                    i, xi, k, [&](int j, Vec3 rij, float r2, const PairGradient& gradW) {
+                    i, xi, [&](int j, Vec3 rij, float r2, const PairGradient& gradW) {
                         const Vec3 vij = vi - integ.evalVelocity(xyz(f.v[j]), xyz(f.a[j]));
                         const float vr = dot(vij, rij);
                         if (vr >= 0.f) return;
@@ -66,7 +66,7 @@ void computePressureForces(const PassContext& ctx, const Terms& terms, const flo
         const float pi = f.p[i], rhoi = dens ? dens[i] : rho0;
         const float fi = pi / (rhoi * rhoi);
         Vec3 acc;
-        neighbors.forEachWithGradient(i, xi, k, [&](int j, Vec3, float, const PairGradient& gradW) {
+        neighbors.forEachWithGradient(i, xi, [&](int j, Vec3, float, const PairGradient& gradW) {
             acc -= gradW() * (m * (fi + term[j]));
         });
         acc += terms.pressureAccel(i, xi, pi, rhoi, dens);

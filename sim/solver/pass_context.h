@@ -53,7 +53,7 @@ struct PassContext {
 
     // The fluid's own neighbours within the support at f.xEval: the list where the density pass
     // stored them, the grid walk otherwise.
-    FluidNeighbors neighbors() const { return FluidNeighbors{grid, list, kernel.supportRadius2}; }
+    FluidNeighbors neighbors() const { return FluidNeighbors{grid, list, kernel}; }
 
     template <class F>
     void timed(const char* pass, F&& f) const {
