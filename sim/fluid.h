@@ -9,6 +9,7 @@
 
 #include "sim/core/memory.h"
 #include "sim/core/vec.h"
+#include "sim/grid.h"
 
 namespace orilla {
 
@@ -58,22 +59,28 @@ struct RestrictionView {
 // (Perea-Cordero's WallFlag).
 constexpr uint32_t kWallRestricted = 3u;
 
+// Storage is reused wherever a pass leaves an array free (docs/BENCHMARKS.md, "Memory"): the
+// sort's keys, permutation and radix scratch live in the solve's aPressure and aOther, its
+// gathers go through xPred; with symplectic Euler the restriction reads r^n from xEval and the
+// passes after integration write into xPred, so only Modak-Sotelino has a spare array (swap4).
 class FluidArrays {
 public:
-    void allocate(Backend b, int n) {
+    // separateEvalPositions: the integrator evaluates the forces away from the start positions
+    // (Modak-Sotelino), so the restriction needs its own copy of r^n.
+    void allocate(Backend b, int n, bool separateEvalPositions) {
         m_n = n;
-        for (Buffer<Vec4>* buf : {&x, &v, &a, &xEval, &aOther, &aPressure, &xPred, &swap4}) {
+        for (Buffer<Vec4>* buf : {&x, &v, &a, &xEval, &aOther, &aPressure, &xPred}) {
             buf->setBackend(b);
             buf->resize(n);
         }
+        swap4.setBackend(b);
+        swap4.resize(separateEvalPositions ? n : 0);
         for (Buffer<float>* buf : {&p, &rho, &rhoPred, &swap1}) {
             buf->setBackend(b);
             buf->resize(n);
         }
         id.setBackend(b);
         id.resize(n);
-        swapId.setBackend(b);
-        swapId.resize(n);
         neighbours.setBackend(b);
         neighbours.resize(n);
     }
@@ -96,7 +103,7 @@ public:
         add("x", x), add("v", v), add("a", a), add("xEval", xEval), add("aOther", aOther);
         add("aPressure", aPressure), add("xPred", xPred), add("swap4", swap4), add("p", p);
         add("rho", rho), add("rhoPred", rhoPred), add("swap1", swap1), add("id", id);
-        add("swapId", swapId), add("neighbours", neighbours), add("pWall", pWall);
+        add("neighbours", neighbours), add("pWall", pWall);
         add("rhoWall", rhoWall), add("wallFlags", wallFlags);
         return out;
     }
@@ -135,16 +142,29 @@ public:
         f.pressureTerm = nullptr;
         return f;
     }
+    // What the sort may use at the start of a step, before the solve writes its arrays: the
+    // grid's ints in aPressure (4 n ints fill its n Vec4), the radix scratch in aOther.
+    SortScratch sortScratch() {
+        return SortScratch{reinterpret_cast<int*>(aPressure.data()), aOther.data(),
+                           aOther.size() * sizeof(Vec4)};
+    }
+    // The target of the sort's gathers (free then: the sort's own arrays are elsewhere).
+    Buffer<Vec4>& sortTarget() { return xPred; }
+    // The out-of-place target of the passes after integration (XSPH, the restricted velocity):
+    // free once integration has read the PCISPH prediction, unless the restriction keeps r^n there.
+    Buffer<Vec4>& spareAfterIntegration() { return swap4.size() ? swap4 : xPred; }
     // Where the restriction's arrays live: storage of the solve that integration has read (the
-    // non-pressure and pressure accelerations, the PCISPH prediction) and the swap target (free
-    // outside the sort and the XSPH pass, which both swap it in before the restriction runs).
+    // non-pressure and pressure accelerations, the PCISPH prediction) and the spare target. With
+    // symplectic Euler r^n is xEval itself (forces are evaluated at the start positions), which
+    // integration then leaves as it is; Modak-Sotelino saves it in xPred.
     RestrictionView restrictionView() {
-        return RestrictionView{xPred.data(), aPressure.data(), aOther.data(), swap4.data()};
+        Vec4* start = swap4.size() ? xPred.data() : xEval.data();
+        return RestrictionView{start, aPressure.data(), aOther.data(), spareAfterIntegration().data()};
     }
     // x <- r', v <- v' (the storage of restrictionView().restricted*).
     void acceptRestricted() {
         x.swap(aOther);
-        v.swap(swap4);
+        v.swap(spareAfterIntegration());
     }
 
     Buffer<Vec4> x, v, a, xEval, aOther, aPressure, xPred;
@@ -153,11 +173,11 @@ public:
     Buffer<int> neighbours;
     Buffer<float> pWall, rhoWall;
     Buffer<uint32_t> wallFlags;
-    // Out-of-place targets, swapped in after the pass: the sort's gathers, the XSPH velocity, the
-    // restricted velocity (swap4), the stats' per-particle phi (swap1, free between sorts).
+    // Out-of-place targets, swapped in after the pass: Modak-Sotelino's XSPH velocity and
+    // restricted velocity (swap4, empty with symplectic Euler), the sort's scalar gathers and the
+    // stats' per-particle phi (swap1, free between sorts).
     Buffer<Vec4> swap4;
     Buffer<float> swap1;
-    Buffer<uint32_t> swapId;
 
 private:
     int m_n = 0;

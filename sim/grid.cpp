@@ -46,22 +46,29 @@ NeighborGrid::NeighborGrid(Backend backend, const GridGeometry& geometry)
     m_cellStart.resize(static_cast<size_t>(geometry.cellCount()) + 1);
 }
 
-void NeighborGrid::build(const Vec4* positions, int n) {
+void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
     const int cells = m_geometry.cellCount();
     if (n == 0) {
         m_cellStart.zero();
         return;
     }
-    m_keys.resize(n);
-    m_order.resize(n);
-    int* keys = m_keys.data();
+    // The keys and the permutation (and on CUDA the sorted keys and the identity): n ints each,
+    // in the lent scratch or in the grid's own buffers.
+    int* lent = scratch.ints;
+    auto ints = [&](Buffer<int>& own, int k) {
+        if (lent) return lent + static_cast<size_t>(k) * n;
+        own.resize(n);
+        return own.data();
+    };
+    int* keys = ints(m_keys, 0);
+    int* order = ints(m_order, 1);
+    m_orderPtr = order;
     const GridGeometry g = m_geometry;
     parallelFor(m_backend, "grid.keys", n, SPH_LAMBDA(int i) {
         const Vec4 p = positions[i];
         keys[i] = g.cellOf(Vec3{p.x, p.y, p.z});
     });
     int* cellStart = m_cellStart.data();
-    int* order = m_order.data();
 
     if (m_backend == Backend::Cpu) {
         // Counting sort: histogram, exclusive prefix (which is cellStart), stable scatter.
@@ -73,19 +80,21 @@ void NeighborGrid::build(const Vec4* positions, int n) {
         return;
     }
 #if defined(__CUDACC__)
-    m_sortedKeys.resize(n);
-    m_iota.resize(n);
-    int* iota = m_iota.data();
+    int* sortedKeys = ints(m_sortedKeys, 2);
+    int* iota = ints(m_iota, 3);
     parallelFor(m_backend, "grid.iota", n, SPH_LAMBDA(int i) { iota[i] = i; });
     int endBit = 1;
     while (endBit < 32 && (1ll << endBit) <= cells) ++endBit;
     size_t tempBytes = 0;
-    CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, tempBytes, keys, m_sortedKeys.data(), iota,
-                                               order, n, 0, endBit));
-    if (m_sortTemp.size() < tempBytes) m_sortTemp.resize(tempBytes);
-    CUDA_CHECK(cub::DeviceRadixSort::SortPairs(m_sortTemp.data(), tempBytes, keys,
-                                               m_sortedKeys.data(), iota, order, n, 0, endBit));
-    const int* sorted = m_sortedKeys.data();
+    CUDA_CHECK(
+        cub::DeviceRadixSort::SortPairs(nullptr, tempBytes, keys, sortedKeys, iota, order, n, 0, endBit));
+    void* temp = scratch.temp;
+    if (tempBytes > scratch.tempBytes || !temp) {
+        if (m_sortTemp.size() < tempBytes) m_sortTemp.resize(tempBytes);
+        temp = m_sortTemp.data();
+    }
+    CUDA_CHECK(cub::DeviceRadixSort::SortPairs(temp, tempBytes, keys, sortedKeys, iota, order, n, 0, endBit));
+    const int* sorted = sortedKeys;
     // cellStart[c] = first sorted index with key >= c, one thread per cell (a binary search of
     // the sorted keys): parallel over the cells, however many of them are empty.
     parallelFor(m_backend, "grid.cellStart", cells + 1, SPH_LAMBDA(int c) {
@@ -100,6 +109,12 @@ void NeighborGrid::build(const Vec4* positions, int n) {
 #else
     throwNoCuda("grid.sort");
 #endif
+}
+
+void NeighborGrid::releaseSortBuffers() {
+    for (Buffer<int>* b : {&m_keys, &m_order, &m_sortedKeys, &m_iota}) b->resize(0);
+    m_sortTemp.resize(0);
+    m_orderPtr = nullptr;
 }
 
 template <class T>

@@ -150,6 +150,16 @@ struct GridView {
     }
 };
 
+// Memory a caller lends one build of the sort instead of the grid's own buffers: `ints` holds 4 n
+// ints (the keys, the permutation, and on CUDA the sorted keys and the identity), `temp` the radix
+// sort's scratch (tempBytes of it; a larger need falls back to the grid's own buffer). The fluid
+// lends its solve arrays, free at the sort (FluidArrays::sortScratch): one set of sort buffers.
+struct SortScratch {
+    int* ints = nullptr;
+    void* temp = nullptr;
+    size_t tempBytes = 0;
+};
+
 // Owns the sort: keys, the permutation and cellStart, on the simulation's backend.
 class NeighborGrid {
 public:
@@ -157,10 +167,13 @@ public:
     NeighborGrid(Backend backend, const GridGeometry& geometry);
 
     // Sorts `positions` (n entries) by cell, stably: order()[i] is the old index of the particle
-    // that goes to place i. The caller gathers its arrays with it (gather() below).
-    void build(const Vec4* positions, int n);
+    // that goes to place i. The caller gathers its arrays with it (gather() below). With lent
+    // scratch, order() lives there and is valid until the lender reuses it.
+    void build(const Vec4* positions, int n, SortScratch scratch = {});
+    // Frees the sort's own buffers (a static set of samples, sorted once, keeps only cellStart).
+    void releaseSortBuffers();
 
-    const int* order() const { return m_order.data(); }
+    const int* order() const { return m_orderPtr; }
     const int* cellStart() const { return m_cellStart.data(); }
     const GridGeometry& geometry() const { return m_geometry; }
     GridView view(const Vec4* sortedPositions) const {
@@ -179,6 +192,7 @@ private:
     GridGeometry m_geometry;
     Buffer<int> m_cellStart, m_keys, m_order, m_sortedKeys, m_iota;
     Buffer<unsigned char> m_sortTemp;
+    const int* m_orderPtr = nullptr;  // m_order, or the lent scratch's
 };
 
 // dst[i] = src[order[i]] for i < n.

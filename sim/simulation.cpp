@@ -80,7 +80,7 @@ std::vector<FluidSeed> initialFluid(const SceneDesc& s) {
 // ---------------------------------------------------------------------------------------------
 // [SECTION] construction and state
 
-Simulation::Simulation(const SceneDesc& scene, Backend backend)
+Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layout)
     : m_scene(scene), m_backend(backend), m_timer(backend) {
     checkScene(scene);
     // c0 does not depend on where the samples lie; the model then says where they do, unless
@@ -123,7 +123,9 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend)
         throw Error(scene.sourcePath + ": /fluid_blocks: no fluid particle lies inside the "
                                        "boundaries, clear of the walls");
     const int n = static_cast<int>(x.size());
-    m_fluid.allocate(backend, n);
+    m_fluid.allocate(
+        backend, n,
+        layout == FluidLayout::SeparateStart || scene.integrator.type == IntegratorType::ModakSotelino);
     if (m_model->coupling().usesWallFields) m_fluid.allocateWallFields(backend);
     m_fluid.x.upload(x);
     m_fluid.v.upload(v);
@@ -263,11 +265,12 @@ void Simulation::sortAndEvaluate(float dt) {
         parallelFor(m_backend, "eval.position", f.n, SPH_LAMBDA(int i) {
             f.xEval[i] = toVec4(integ.evalPosition(xyz(f.x[i]), xyz(f.v[i]), xyz(f.a[i])));
         });
-        m_grid.build(f.xEval, f.n);
+        m_grid.build(f.xEval, f.n, m_fluid.sortScratch());
         const int* order = m_grid.order();
+        Buffer<Vec4>& target = m_fluid.sortTarget();
         auto reorder4 = [&](Buffer<Vec4>& b) {
-            gather(m_backend, order, b.data(), m_fluid.swap4.data(), f.n);
-            b.swap(m_fluid.swap4);
+            gather(m_backend, order, b.data(), target.data(), f.n);
+            b.swap(target);
         };
         reorder4(m_fluid.x);
         reorder4(m_fluid.v);
@@ -275,8 +278,10 @@ void Simulation::sortAndEvaluate(float dt) {
         reorder4(m_fluid.xEval);
         gather(m_backend, order, m_fluid.p.data(), m_fluid.swap1.data(), f.n);
         m_fluid.p.swap(m_fluid.swap1);
-        gather(m_backend, order, m_fluid.id.data(), m_fluid.swapId.data(), f.n);
-        m_fluid.id.swap(m_fluid.swapId);
+        // The ids through the target's storage and back (no id-typed spare array).
+        uint32_t* ids = reinterpret_cast<uint32_t*>(target.data());
+        gather(m_backend, order, m_fluid.id.data(), ids, f.n);
+        memory::copyWithin(m_backend, m_fluid.id.data(), ids, sizeof(uint32_t) * f.n);
         if (m_fluid.hasWallFields())  // P' and rho' may feed this step's solve
             for (Buffer<float>* b : {&m_fluid.pWall, &m_fluid.rhoWall}) {
                 gather(m_backend, order, b->data(), m_fluid.swap1.data(), f.n);
@@ -411,8 +416,9 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
     integrate(ctx, damp, m_scene.dimension == 2, m_model->restricts() ? &end : nullptr);
     if (fluid.viscosity == Viscosity::Xsph) {
         ctx.timed("xsph", [&] {
-            smoothVelocitiesXsph(ctx, fluid.xsphEpsilon, m_fluid.swap4.data());
-            m_fluid.v.swap(m_fluid.swap4);
+            Buffer<Vec4>& out = m_fluid.spareAfterIntegration();
+            smoothVelocitiesXsph(ctx, fluid.xsphEpsilon, out.data());
+            m_fluid.v.swap(out);
         });
     }
     return true;

@@ -78,9 +78,14 @@ struct FluidSeed {
 };
 std::vector<FluidSeed> initialFluid(const SceneDesc& scene);
 
+// Where the fluid keeps the restriction's start positions (FluidArrays): Lean reads them from
+// xEval when the integrator evaluates there (symplectic Euler); SeparateStart always saves a copy,
+// as Modak-Sotelino must (a test runs both and compares them bit for bit).
+enum class FluidLayout { Lean, SeparateStart };
+
 class Simulation {
 public:
-    Simulation(const SceneDesc& scene, Backend backend);
+    Simulation(const SceneDesc& scene, Backend backend, FluidLayout layout = FluidLayout::Lean);
     ~Simulation();
 
     // Advances one step. Throws DivergenceError (NaN, escaping particles, runaway speed).

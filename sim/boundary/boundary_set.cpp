@@ -392,6 +392,8 @@ void BoundarySet::build(const SceneDesc& scene, Backend backend, const GridGeome
             placeSamples();
             break;
         }
+    // Static samples are sorted once: the grid keeps only its cells.
+    if (!m_moving) m_grid.releaseSortBuffers();
 }
 
 RigidMotion BoundarySet::motionOf(int b) const {

@@ -57,18 +57,17 @@ std::string rejectionReason(const PassContext& ctx, const PressureSolveResult& s
 void integrate(const PassContext& ctx, float damp, bool flat, const RestrictionView* saveStart) {
     const FluidView f = ctx.f;
     const Integrator integ = ctx.integ;
-    Vec4* saveX = saveStart ? saveStart->startPosition : nullptr;
+    // With symplectic Euler r^n is xEval itself (FluidArrays::restrictionView): nothing to save.
+    Vec4* saveX = saveStart && saveStart->startPosition != f.xEval ? saveStart->startPosition : nullptr;
     Vec4* saveV = saveStart ? saveStart->startVelocity : nullptr;
     ctx.timed("integrate", [&] {
         parallelFor(ctx.backend, "integrate", f.n, SPH_LAMBDA(int i) {
             const Vec3 x = xyz(f.x[i]), v = xyz(f.v[i]);
             const Vec3 other = integ.alpha(xyz(f.aOther[i])), pres = integ.alpha(xyz(f.aPressure[i]));
-            // saveX lives in xPred's storage and saveV in aPressure's (RestrictionView): each
+            // saveX lives in xPred's storage (Modak-Sotelino only) and saveV in aPressure's: each
             // particle reads its own aPressure above before writing its saveV.
-            if (saveX) {
-                saveX[i] = f.x[i];
-                saveV[i] = f.v[i];
-            }
+            if (saveX) saveX[i] = f.x[i];
+            if (saveV) saveV[i] = f.v[i];
             const Vec3 acc = other + pres;
             Vec3 vn = integ.endVelocity(v, acc) * damp;
             Vec3 xn = integ.endPosition(x, v, other, pres);

@@ -182,6 +182,36 @@ TEST(NeighbourList, BitIdenticalToTheWalkOnCuda) {
                           Backend::Cuda);
 }
 
+// The lean fluid layout (FluidArrays): with symplectic Euler the restriction reads r^n from
+// xEval and XSPH and the restricted velocity write into xPred, instead of a saved copy and a
+// spare array. Both layouts must give the same state, bit for bit, with the restricting models
+// and XSPH, and the lean one holds one Vec4 array less and no sort buffers of the fluid grid.
+TEST(FluidLayout, LeanIsBitIdenticalToTheSeparateStartCopy) {
+    for (const char* method : {"perea_cordero", "becker2009"}) {
+        const SceneDesc scene = test::loadPreset("dam_break", {"fluid.spacing=0.04", "fluid.viscosity=xsph",
+                                                               std::string("boundary.method=") + method});
+        Simulation lean(scene, Backend::Cpu), separate(scene, Backend::Cpu, FluidLayout::SeparateStart);
+        for (int i = 0; i < 30; ++i) {
+            lean.step();
+            separate.step();
+        }
+        const SimState a = lean.state(), b = separate.state();
+        ASSERT_EQ(a.x.size(), b.x.size());
+        EXPECT_EQ(0, std::memcmp(a.x.data(), b.x.data(), a.x.size() * sizeof(Vec4))) << method;
+        EXPECT_EQ(0, std::memcmp(a.v.data(), b.v.data(), a.v.size() * sizeof(Vec4))) << method;
+        EXPECT_EQ(0, std::memcmp(a.a.data(), b.a.data(), a.a.size() * sizeof(Vec4))) << method;
+        EXPECT_EQ(0, std::memcmp(a.p.data(), b.p.data(), a.p.size() * sizeof(float))) << method;
+        auto bytes = [](const Simulation& s, const std::string& name) {
+            for (const auto& [n, b] : s.memoryBreakdown())
+                if (n == name) return b;
+            return size_t(0);
+        };
+        EXPECT_EQ(bytes(lean, "fluid.swap4"), 0u);
+        EXPECT_EQ(bytes(separate, "fluid.swap4"), a.x.size() * sizeof(Vec4));
+        EXPECT_EQ(bytes(lean, "grid.sort"), 0u);
+    }
+}
+
 TEST(StateIo, SnapshotRoundTripAndContinuation) {
     const SceneDesc scene = test::loadPreset("dam_break", {"fluid.spacing=0.05"});
     Simulation a(scene, Backend::Cpu);

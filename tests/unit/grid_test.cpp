@@ -10,6 +10,8 @@
 #include <utility>
 #include <vector>
 
+#include "sim/core/backend.h"
+#include "sim/core/memory.h"
 #include "sim/grid.h"
 
 using namespace orilla;
@@ -137,6 +139,38 @@ TEST(NeighborGrid, StableSortAndConsistentCellStart) {
         }
     }
     EXPECT_TRUE(std::all_of(seen.begin(), seen.end(), [](int s) { return s == 1; }));
+}
+
+// The fluid lends the sort its solve arrays (SortScratch): the same permutation and cellStart
+// as with the grid's own buffers, on every backend, and the grid then holds no sort buffers.
+static void expectLentScratchSortsAlike(Backend backend) {
+    const Vec3 lo{0.f, 0.f, 0.f}, hi{1.f, 1.f, 1.f};
+    const auto host = randomPoints(5000, lo, hi, 3, 6);
+    const int n = static_cast<int>(host.size());
+    Buffer<Vec4> p(backend, host.size());
+    p.upload(host);
+    const GridGeometry g = GridGeometry::make(lo, hi, 0.1f, 3, GridGeometry::CellSize::HalfSupport);
+    NeighborGrid own(backend, g), lent(backend, g);
+    own.build(p.data(), n);
+    Buffer<Vec4> ints(backend, host.size()), temp(backend, host.size());  // aPressure, aOther
+    lent.build(p.data(), n,
+               SortScratch{reinterpret_cast<int*>(ints.data()), temp.data(), temp.size() * sizeof(Vec4)});
+    EXPECT_EQ(lent.sortBytes(), 0u);
+    EXPECT_GT(own.sortBytes(), 0u);
+    auto down = [&](const int* d, size_t count) {
+        std::vector<int> h(count);
+        memory::copyToHost(backend, h.data(), d, count * sizeof(int));
+        return h;
+    };
+    EXPECT_EQ(down(own.order(), n), down(lent.order(), n));
+    EXPECT_EQ(down(own.cellStart(), g.cellCount() + 1), down(lent.cellStart(), g.cellCount() + 1));
+}
+
+TEST(NeighborGrid, LentScratchSortsAsTheOwnBuffers) { expectLentScratchSortsAlike(Backend::Cpu); }
+
+TEST(NeighborGrid, LentScratchSortsAsTheOwnBuffersOnCuda) {
+    if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
+    expectLentScratchSortsAlike(Backend::Cuda);
 }
 
 TEST(NeighborGrid, PrunedWalkVisitsFewerCandidates) {
