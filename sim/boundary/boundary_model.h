@@ -19,6 +19,12 @@
 // Adding a model: a Terms struct with the four functions, a BoundaryModel subclass, an entry in
 // BoundaryTerms, ORILLA_FOR_EACH_BOUNDARY_TERMS and makeBoundaryModel() (boundary_model.cpp). The
 // solver passes (sim/solver/) are templates over the Terms type and stay untouched.
+//
+// Each pass runs the fluid's walk and the model's term as two kernels, the second adding the
+// term to what the first stored (the same float operations, so bit-identical to one kernel):
+// a term with a walk of its own (Oger's and Perea-Cordero's ghosts, the sample walks) needs up
+// to 103 registers and a 480-byte stack, and in one kernel with the fluid walk it set the
+// occupancy of every particle's walk (docs/BENCHMARKS.md, "Registers of the passes").
 #pragma once
 
 #include <memory>

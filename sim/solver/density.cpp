@@ -24,9 +24,12 @@ void computeDensity(const PassContext& ctx, const Terms& terms) {
                 list.record(i, count++, j, r, k);
             });
             list.finish(i, count);
-            f.rho[i] = terms.density(i, xi, m * sum, f.xEval);
+            f.rho[i] = m * sum;           // the fluid's share; the model's term follows in its own kernel
             f.neighbours[i] = count - 1;  // without i itself
         });
+        parallelFor(
+            ctx.backend, "density.wall", f.n,
+            SPH_LAMBDA(int i) { f.rho[i] = terms.density(i, xyz(f.xEval[i]), f.rho[i], f.xEval); });
     });
 }
 

@@ -18,26 +18,33 @@ void computeNonPressureForces(const PassContext& ctx, const Terms& terms, const 
     const bool artificial = params.artificialViscosity;
     const float alphaVisc = params.viscosityAlpha, c0 = params.soundSpeed;
     ctx.timed("non_pressure", [&] {
-        parallelFor(ctx.backend, "non_pressure", f.n, SPH_LAMBDA(int i) {
-            const Vec3 xi = xyz(f.xEval[i]);
-            const Vec3 vi = integ.evalVelocity(xyz(f.v[i]), xyz(f.a[i]));
-            const float rhoi = f.rho[i];
-            Vec3 acc = gravity;
-            if (artificial) {
-                const float h = k.smoothingLength, eps = 0.01f * h * h;
-                neighbors.forEachWithGradient(
-                    i, xi, [&](int j, Vec3 rij, float r2, const PairGradient& gradW) {
-                        const Vec3 vij = vi - integ.evalVelocity(xyz(f.v[j]), xyz(f.a[j]));
-                        const float vr = dot(vij, rij);
-                        if (vr >= 0.f) return;
-                        const float mu = h * vr / (r2 + eps);
-                        const float pij = -alphaVisc * c0 * mu / (0.5f * (rhoi + f.rho[j]));
-                        acc -= gradW() * (m * pij);
-                    });
-            }
-            acc += terms.viscosityAccel(i, xi, vi, rhoi);
-            f.aOther[i] = toVec4(acc);
-        });
+        parallelFor(
+            ctx.backend, "non_pressure", f.n, SPH_LAMBDA(int i) {
+                const Vec3 xi = xyz(f.xEval[i]);
+                const Vec3 vi = integ.evalVelocity(xyz(f.v[i]), xyz(f.a[i]));
+                const float rhoi = f.rho[i];
+                Vec3 acc = gravity;
+                if (artificial) {
+                    const float h = k.smoothingLength, eps = 0.01f * h * h;
+                    neighbors.forEachWithGradient(
+                        i, xi, [&](int j, Vec3 rij, float r2, const PairGradient& gradW) {
+                            const Vec3 vij = vi - integ.evalVelocity(xyz(f.v[j]), xyz(f.a[j]));
+                            const float vr = dot(vij, rij);
+                            if (vr >= 0.f) return;
+                            const float mu = h * vr / (r2 + eps);
+                            const float pij = -alphaVisc * c0 * mu / (0.5f * (rhoi + f.rho[j]));
+                            acc -= gradW() * (m * pij);
+                        });
+                }
+                f.aOther[i] = toVec4(acc);  // the model's term follows in its own kernel
+            });
+        parallelFor(
+            ctx.backend, "non_pressure.wall", f.n, SPH_LAMBDA(int i) {
+                const Vec3 vi = integ.evalVelocity(xyz(f.v[i]), xyz(f.a[i]));
+                Vec3 acc = xyz(f.aOther[i]);
+                acc += terms.viscosityAccel(i, xyz(f.xEval[i]), vi, f.rho[i]);
+                f.aOther[i] = toVec4(acc);
+            });
     });
 }
 
@@ -61,17 +68,24 @@ void computePressureForces(const PassContext& ctx, const Terms& terms, const flo
             const float pj = pushThrough ? f.p[j] + fmaxf(pushThrough[j], 0.f) : f.p[j];
             term[j] = pj / (rhoj * rhoj);
         });
-    parallelFor(ctx.backend, "pressure_force", f.n, SPH_LAMBDA(int i) {
-        const Vec3 xi = xyz(f.xEval[i]);
-        const float pi = f.p[i], rhoi = dens ? dens[i] : rho0;
-        const float fi = pi / (rhoi * rhoi);
-        Vec3 acc;
-        neighbors.forEachWithGradient(i, xi, [&](int j, Vec3, float, const PairGradient& gradW) {
-            acc -= gradW() * (m * (fi + term[j]));
+    parallelFor(
+        ctx.backend, "pressure_force", f.n, SPH_LAMBDA(int i) {
+            const Vec3 xi = xyz(f.xEval[i]);
+            const float pi = f.p[i], rhoi = dens ? dens[i] : rho0;
+            const float fi = pi / (rhoi * rhoi);
+            Vec3 acc;
+            neighbors.forEachWithGradient(i, xi, [&](int j, Vec3, float, const PairGradient& gradW) {
+                acc -= gradW() * (m * (fi + term[j]));
+            });
+            f.aPressure[i] = toVec4(acc);  // the model's term follows in its own kernel
         });
-        acc += terms.pressureAccel(i, xi, pi, rhoi, dens);
-        f.aPressure[i] = toVec4(acc);
-    });
+    parallelFor(
+        ctx.backend, "pressure_force.wall", f.n, SPH_LAMBDA(int i) {
+            const float rhoi = dens ? dens[i] : rho0;
+            Vec3 acc = xyz(f.aPressure[i]);
+            acc += terms.pressureAccel(i, xyz(f.xEval[i]), f.p[i], rhoi, dens);
+            f.aPressure[i] = toVec4(acc);
+        });
 }
 
 #define ORILLA_INSTANTIATE(T)                                                                      \

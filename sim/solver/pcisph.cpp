@@ -70,23 +70,28 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
                     i, integ.endPosition(xyz(f.x[i]), xyz(f.v[i]), integ.alpha(xyz(f.aOther[i])),
                                          integ.alpha(xyz(f.aPressure[i])))));
             });
-            parallelFor(ctx.backend, "pcisph.density", n, SPH_LAMBDA(int i) {
-                const Vec3 xp = xyz(f.xPred[i]);
-                float sum = 0;
-                // Candidates from the evaluation-state grid, distances at the prediction.
-                grid.forEachCandidateRange(xyz(f.xEval[i]), [&](int b, int e) {
-                    for (int j = b; j < e; ++j) {
-                        const float r2 = length2(xp - xyz(f.xPred[j]));
-                        if (r2 < k.supportRadius2) sum += k.W(sqrtf(r2));
-                    }
+            parallelFor(
+                ctx.backend, "pcisph.density", n, SPH_LAMBDA(int i) {
+                    const Vec3 xp = xyz(f.xPred[i]);
+                    float sum = 0;
+                    // Candidates from the evaluation-state grid, distances at the prediction.
+                    grid.forEachCandidateRange(xyz(f.xEval[i]), [&](int b, int e) {
+                        for (int j = b; j < e; ++j) {
+                            const float r2 = length2(xp - xyz(f.xPred[j]));
+                            if (r2 < k.supportRadius2) sum += k.W(sqrtf(r2));
+                        }
+                    });
+                    f.rhoPred[i] = m * sum;  // the fluid's share (the model's term in its own kernel)
                 });
-                float rhoStar = terms.density(i, xp, m * sum, f.xPred);
-                // density_restriction carry: rho' starts the first error evaluation.
-                if (carriedDensity && first && carriedDensity[i] > 0.f) rhoStar = carriedDensity[i];
-                f.rhoPred[i] = rhoStar;
-                float p = f.p[i] + relax * delta * (rhoStar - target.at(i));
-                f.p[i] = clampP ? fmaxf(p, 0.f) : p;
-            });
+            parallelFor(
+                ctx.backend, "pcisph.density_wall", n, SPH_LAMBDA(int i) {
+                    float rhoStar = terms.density(i, xyz(f.xPred[i]), f.rhoPred[i], f.xPred);
+                    // density_restriction carry: rho' starts the first error evaluation.
+                    if (carriedDensity && first && carriedDensity[i] > 0.f) rhoStar = carriedDensity[i];
+                    f.rhoPred[i] = rhoStar;
+                    float p = f.p[i] + relax * delta * (rhoStar - target.at(i));
+                    f.p[i] = clampP ? fmaxf(p, 0.f) : p;
+                });
             // The error comes back while the pressure forces run (the one read-back of a
             // step's solve, asynchronous: reduceAsync).
             auto pendingError = reduceAsync(
