@@ -46,7 +46,7 @@ for method in akinci2012 perea_cordero; do
 done
 
 # Issue 16's table: three fixed iterations, with the neighbour list (search.neighbour_list) and
-# without (the CUDA default), and 1 simulated second of the 1M dam break.
+# without (auto takes it on CUDA while it fits a quarter of the card), and 1 simulated second of the 1M dam break.
 for list in off on; do
   orilla bench --backend cuda --particles 100000,1000000,4000000 --support 2,2.4 --iterations 3 \
     --steps 20 --warmup 5 --set search.neighbour_list=$list --json "$out/list_$list.json" \

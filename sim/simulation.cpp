@@ -35,11 +35,15 @@ GridGeometry::CellSize cellSizeOf(const SearchParams& s) {
     return GridGeometry::CellSize::HalfSupport;
 }
 
-bool wantsNeighbourList(AutoOnOff setting, Backend backend, int n, int capacity, const std::string& source) {
-    if (setting == AutoOnOff::Off || (setting == AutoOnOff::Auto && backend != Backend::Cpu)) return false;
-    // The list indexes its slots with 32-bit ints. auto also keeps it under 2 GiB (8 bytes a
-    // slot: 3.6M particles at support 2.4), so that a large CPU run does not run out of memory
-    // for a speed-up; `on` asks for it whatever it costs.
+size_t neighbourListBudget(Backend backend) {
+    return backend == Backend::Cuda ? cudaDeviceMemoryBytes() / 4 : size_t(2) << 30;
+}
+
+bool wantsNeighbourList(AutoOnOff setting, int n, int capacity, size_t budget, const std::string& source) {
+    if (setting == AutoOnOff::Off) return false;
+    // The list indexes its slots with 32-bit ints. auto also keeps it within the budget (8 bytes
+    // a slot), so that a large run does not run out of memory for a speed-up; `on` asks for it
+    // whatever it costs.
     const double slots = double(n) * capacity;
     if (slots >= 2147483647.0) {
         if (setting == AutoOnOff::Auto) return false;
@@ -47,7 +51,7 @@ bool wantsNeighbourList(AutoOnOff setting, Backend backend, int n, int capacity,
                     std::to_string(capacity) +
                     " slots exceed the list's 32-bit index; set it to off or auto");
     }
-    return setting == AutoOnOff::On || slots * 8.0 <= 2147483648.0;
+    return setting == AutoOnOff::On || slots * 8.0 <= double(budget);
 }
 
 std::vector<FluidSeed> initialFluid(const SceneDesc& s) {
@@ -139,7 +143,8 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
     m_fluid.xEval.copyFrom(m_fluid.x);
     const int capacity = neighborListCapacity(m_derived.supportRadius, scene.fluid.spacing, scene.dimension,
                                               scene.search.listHeadroom);
-    if (wantsNeighbourList(scene.search.neighbourList, backend, n, capacity, scene.sourcePath))
+    if (wantsNeighbourList(scene.search.neighbourList, n, capacity, neighbourListBudget(backend),
+                           scene.sourcePath))
         m_neighborList = NeighborList(backend, n, capacity);
 
     float vmax = 0;

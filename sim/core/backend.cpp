@@ -31,6 +31,14 @@ bool cudaAvailable() {
 #endif
 }
 
+size_t cudaDeviceMemoryBytes() {
+#if defined(ORILLA_WITH_CUDA)
+    size_t free = 0, total = 0;
+    if (cudaAvailable() && cudaMemGetInfo(&free, &total) == cudaSuccess) return total;
+#endif
+    return 0;
+}
+
 Backend parseBackend(const std::string& name) {
     if (name == "cpu") return Backend::Cpu;
     if (name == "cuda") {

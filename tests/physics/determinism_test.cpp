@@ -158,18 +158,22 @@ TEST(NeighbourList, BitIdenticalToTheWalkWithOverflowXsphAndPereaCordero) {
                           30, true);
 }
 
-TEST(NeighbourList, AutoOnTheCpuUnderTwoGibibytes) {
-    EXPECT_TRUE(wantsNeighbourList(AutoOnOff::Auto, Backend::Cpu, 100000, 36, "s.json"));
-    EXPECT_FALSE(wantsNeighbourList(AutoOnOff::Auto, Backend::Cuda, 100000, 36, "s.json"));
-    EXPECT_FALSE(wantsNeighbourList(AutoOnOff::Off, Backend::Cpu, 100000, 36, "s.json"));
-    EXPECT_TRUE(wantsNeighbourList(AutoOnOff::On, Backend::Cuda, 100000, 36, "s.json"));
-    // 4M particles at support 2.4 (75 slots): 2.4 GB, so auto walks; `on` still takes it.
-    EXPECT_FALSE(wantsNeighbourList(AutoOnOff::Auto, Backend::Cpu, 4000000, 75, "s.json"));
-    EXPECT_TRUE(wantsNeighbourList(AutoOnOff::On, Backend::Cpu, 4000000, 75, "s.json"));
+TEST(NeighbourList, AutoWithinTheBackendsBudget) {
+    const size_t cpu = neighbourListBudget(Backend::Cpu), gib = size_t(1) << 30;
+    EXPECT_EQ(cpu, 2 * gib);
+    EXPECT_TRUE(wantsNeighbourList(AutoOnOff::Auto, 100000, 36, cpu, "s.json"));
+    EXPECT_FALSE(wantsNeighbourList(AutoOnOff::Off, 100000, 36, cpu, "s.json"));
+    EXPECT_TRUE(wantsNeighbourList(AutoOnOff::On, 100000, 36, 0, "s.json"));
+    // 4M particles at support 2.4 (75 slots): 2.4 GB, so auto walks on the CPU; `on` still takes
+    // it, and a card of 80 GB (a budget of 20) takes it under auto.
+    EXPECT_FALSE(wantsNeighbourList(AutoOnOff::Auto, 4000000, 75, cpu, "s.json"));
+    EXPECT_TRUE(wantsNeighbourList(AutoOnOff::On, 4000000, 75, cpu, "s.json"));
+    EXPECT_TRUE(wantsNeighbourList(AutoOnOff::Auto, 4000000, 75, 20 * gib, "s.json"));
+    if (!cudaAvailable()) EXPECT_EQ(neighbourListBudget(Backend::Cuda), 0u);
     // Beyond the 32-bit index: auto walks, `on` is an error naming the file and the parameter.
-    EXPECT_FALSE(wantsNeighbourList(AutoOnOff::Auto, Backend::Cpu, 40000000, 75, "s.json"));
+    EXPECT_FALSE(wantsNeighbourList(AutoOnOff::Auto, 40000000, 75, 64 * gib, "s.json"));
     try {
-        wantsNeighbourList(AutoOnOff::On, Backend::Cpu, 40000000, 75, "s.json");
+        wantsNeighbourList(AutoOnOff::On, 40000000, 75, cpu, "s.json");
         FAIL() << "no error";
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("s.json: search.neighbour_list"), std::string::npos) << e.what();
