@@ -1,6 +1,6 @@
 // Passes of the neighbour search: cell keys, stable sort by cell (a counting sort on the CPU, CUB's
-// radix sort on CUDA; both stable, so the order is deterministic), the cellStart prefix array and
-// the gather that reorders particle arrays.
+// radix sort on CUDA; both stable, so the order is deterministic), the cells' particle ranges
+// (GridView) and the gather that reorders particle arrays.
 #include "sim/grid.h"
 
 #include <cmath>
@@ -40,16 +40,91 @@ GridGeometry GridGeometry::make(Vec3 lo, Vec3 hi, float supportRadius, int dimen
 
 NeighborGrid::NeighborGrid(Backend backend, const GridGeometry& geometry)
     : m_backend(backend), m_geometry(geometry) {
-    for (Buffer<int>* b : {&m_cellStart, &m_keys, &m_order, &m_sortedKeys, &m_iota})
+    for (Buffer<int>* b : {&m_rowStart, &m_cellStart, &m_keys, &m_order, &m_sortedKeys, &m_iota})
         b->setBackend(backend);
+    m_cellOffset.setBackend(backend);
     m_sortTemp.setBackend(backend);
-    m_cellStart.resize(static_cast<size_t>(geometry.cellCount()) + 1);
+    // Empty cells until the first build.
+    m_rowStart.resize(static_cast<size_t>(geometry.ny) * geometry.nz + 1);
+    m_cellOffset.resize(static_cast<size_t>(geometry.cellCount()) + 1);
+    m_rowStart.zero();
+    m_cellOffset.zero();
+}
+
+namespace {
+// The first sorted index whose key is >= cell c: from a host prefix (the CPU's counting sort), or
+// a binary search of the sorted keys (CUDA), parallel over the cells however many are empty.
+struct CellStarts {
+    const int* prefix = nullptr;
+    const int* sorted = nullptr;
+    int n = 0;
+    SPH_HOST_DEVICE int operator()(int c) const {
+        if (prefix) return prefix[c];
+        int lo = 0, hi = n;
+        while (lo < hi) {
+            const int mid = (lo + hi) >> 1;
+            if (sorted[mid] < c)
+                lo = mid + 1;
+            else
+                hi = mid;
+        }
+        return lo;
+    }
+};
+
+// The compact ranges from the cells' 32-bit starts, or the 32-bit prefix itself when a row holds
+// more particles than a 16-bit offset reaches (a free function: nvcc's extended lambdas may not
+// live in a private member). Returns whether the prefix was kept.
+bool setCellRanges(Backend backend, const GridGeometry& g, CellStarts start, Buffer<int>& rowStarts,
+                   Buffer<uint16_t>& offsets, Buffer<int>& cellStarts) {
+    const int cells = g.cellCount(), rows = g.ny * g.nz, nx = g.nx;
+    // A row beyond the offsets (possible only with more particles than they reach).
+    const bool wide = start.n > GridView::kMaxRowParticles &&
+                      reduce(
+                          backend, "grid.row_max", rows, 0,
+                          SPH_LAMBDA(int r) { return start((r + 1) * nx) - start(r * nx); },
+                          SPH_LAMBDA(int a, int b) { return a > b ? a : b; }) > GridView::kMaxRowParticles;
+    if (wide) {
+        rowStarts.resize(0);
+        offsets.resize(0);
+        cellStarts.resize(static_cast<size_t>(cells) + 1);
+        int* cellStart = cellStarts.data();
+        parallelFor(
+            backend, "grid.cellStart", cells + 1, SPH_LAMBDA(int c) { cellStart[c] = start(c); });
+        return true;
+    }
+    cellStarts.resize(0);
+    rowStarts.resize(static_cast<size_t>(rows) + 1);
+    offsets.resize(static_cast<size_t>(cells) + 1);
+    int* rowStart = rowStarts.data();
+    uint16_t* offset = offsets.data();
+    parallelFor(
+        backend, "grid.rowStart", rows + 1, SPH_LAMBDA(int r) { rowStart[r] = start(r * nx); });
+    parallelFor(
+        backend, "grid.cellOffset", cells + 1, SPH_LAMBDA(int c) {
+            offset[c] = static_cast<uint16_t>(c == cells ? 0 : start(c) - start(c / nx * nx));
+        });
+    return false;
+}
+}  // namespace
+
+std::vector<int> NeighborGrid::hostCellStart() const {
+    if (m_wide) return m_cellStart.download();
+    const std::vector<int> rows = m_rowStart.download();
+    const std::vector<uint16_t> offset = m_cellOffset.download();
+    const int cells = m_geometry.cellCount(), nx = m_geometry.nx;
+    std::vector<int> out(static_cast<size_t>(cells) + 1);
+    for (int c = 0; c < cells; ++c) out[c] = rows[c / nx] + offset[c];
+    out[cells] = rows.back();
+    return out;
 }
 
 void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
     const int cells = m_geometry.cellCount();
     if (n == 0) {
-        m_cellStart.zero();
+        const std::vector<int> none(static_cast<size_t>(cells) + 1, 0);
+        m_wide = setCellRanges(m_backend, m_geometry, CellStarts{none.data(), nullptr, 0}, m_rowStart,
+                               m_cellOffset, m_cellStart);
         return;
     }
     // The keys and the permutation (and on CUDA the sorted keys and the identity): n ints each,
@@ -64,18 +139,19 @@ void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
     int* order = ints(m_order, 1);
     m_orderPtr = order;
     const GridGeometry g = m_geometry;
-    parallelFor(m_backend, "grid.keys", n, SPH_LAMBDA(int i) {
-        const Vec4 p = positions[i];
-        keys[i] = g.cellOf(Vec3{p.x, p.y, p.z});
-    });
-    int* cellStart = m_cellStart.data();
+    parallelFor(
+        m_backend, "grid.keys", n, SPH_LAMBDA(int i) {
+            const Vec4 p = positions[i];
+            keys[i] = g.cellOf(Vec3{p.x, p.y, p.z});
+        });
 
     if (m_backend == Backend::Cpu) {
-        // Counting sort: histogram, exclusive prefix (which is cellStart), stable scatter.
+        // Counting sort: histogram, exclusive prefix (the cells' starts), stable scatter.
         std::vector<int> count(static_cast<size_t>(cells) + 1, 0);
         for (int i = 0; i < n; ++i) ++count[keys[i] + 1];
         for (int c = 0; c < cells; ++c) count[c + 1] += count[c];
-        for (int c = 0; c <= cells; ++c) cellStart[c] = count[c];
+        m_wide = setCellRanges(m_backend, m_geometry, CellStarts{count.data(), nullptr, n}, m_rowStart,
+                               m_cellOffset, m_cellStart);
         for (int i = 0; i < n; ++i) order[count[keys[i]]++] = i;
         return;
     }
@@ -94,18 +170,8 @@ void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
         temp = m_sortTemp.data();
     }
     CUDA_CHECK(cub::DeviceRadixSort::SortPairs(temp, tempBytes, keys, sortedKeys, iota, order, n, 0, endBit));
-    const int* sorted = sortedKeys;
-    // cellStart[c] = first sorted index with key >= c, one thread per cell (a binary search of
-    // the sorted keys): parallel over the cells, however many of them are empty.
-    parallelFor(m_backend, "grid.cellStart", cells + 1, SPH_LAMBDA(int c) {
-        int lo = 0, hi = n;
-        while (lo < hi) {
-            const int mid = (lo + hi) >> 1;
-            if (sorted[mid] < c) lo = mid + 1;
-            else hi = mid;
-        }
-        cellStart[c] = lo;
-    });
+    m_wide = setCellRanges(m_backend, m_geometry, CellStarts{nullptr, sortedKeys, n}, m_rowStart,
+                           m_cellOffset, m_cellStart);
 #else
     throwNoCuda("grid.sort");
 #endif

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include "sim/core/memory.h"
 #include "sim/core/vec.h"
@@ -56,11 +57,33 @@ struct GridGeometry {
     }
 };
 
-// What a kernel needs to walk the cells: geometry, the prefix array and the sorted positions.
+// What a kernel needs to walk the cells: geometry, the cells' particle ranges and the sorted
+// positions. The ranges are compact: the first particle of every x-row (rowStart, 4 bytes a row)
+// and each cell's offset from it (cellOffset, 2 bytes a cell) — half the bytes of a 32-bit prefix
+// over every cell, most of which a tank leaves empty (docs/BENCHMARKS.md, "Memory"). A build in
+// which some row holds more than 65535 particles (escaped particles clamp into the border rows)
+// keeps the 32-bit prefix instead (cellStart, null otherwise).
 struct GridView {
     GridGeometry geometry;
-    const int* cellStart = nullptr;  // cellCount() + 1 entries
+    const int* rowStart = nullptr;         // ny nz + 1 entries (the last: n)
+    const uint16_t* cellOffset = nullptr;  // cellCount() + 1 entries, 0 at each row's first cell
+    const int* cellStart = nullptr;        // cellCount() + 1 entries, only when a row overflows
     const Vec4* positions = nullptr;
+
+    static constexpr int kMaxRowParticles = 65535;
+
+    // [begin, end): the particles of cells a..b of x-row r (the cells of a row are adjacent in
+    // the sorted order). b + 1 = nx reads the next row's first cell, whose offset is 0.
+    SPH_HOST_DEVICE void rowRange(int r, int a, int b, int& begin, int& end) const {
+        const int row = r * geometry.nx;
+        if (cellStart) {
+            begin = cellStart[row + a];
+            end = cellStart[row + b + 1];
+            return;
+        }
+        begin = rowStart[r] + cellOffset[row + a];
+        end = rowStart[r + (b + 1 == geometry.nx ? 1 : 0)] + cellOffset[row + b + 1];
+    }
 
     // Distance from v to cell c along one axis (border cells are unbounded: they hold the
     // clamped particles of everything beyond the domain).
@@ -122,8 +145,9 @@ struct GridView {
                     if (ca > a) a = ca;
                     if (cb < b) b = cb;
                 }
-                const int row = (z * g.ny + y) * g.nx;
-                visit(cellStart[row + a], cellStart[row + b + 1]);
+                int begin, end;
+                rowRange(z * g.ny + y, a, b, begin, end);
+                visit(begin, end);
             }
         }
     }
@@ -160,7 +184,7 @@ struct SortScratch {
     size_t tempBytes = 0;
 };
 
-// Owns the sort: keys, the permutation and cellStart, on the simulation's backend.
+// Owns the sort: keys, the permutation and the cell ranges, on the simulation's backend.
 class NeighborGrid {
 public:
     NeighborGrid() = default;
@@ -174,14 +198,21 @@ public:
     void releaseSortBuffers();
 
     const int* order() const { return m_orderPtr; }
-    const int* cellStart() const { return m_cellStart.data(); }
+    // The first particle of every cell (cellCount() + 1 entries), on the host, from either form.
+    std::vector<int> hostCellStart() const;
+    // The last build kept the 32-bit prefix (a row held more than 65535 particles).
+    bool wide() const { return m_wide; }
     const GridGeometry& geometry() const { return m_geometry; }
     GridView view(const Vec4* sortedPositions) const {
-        return GridView{m_geometry, m_cellStart.data(), sortedPositions};
+        if (m_wide) return GridView{m_geometry, nullptr, nullptr, m_cellStart.data(), sortedPositions};
+        return GridView{m_geometry, m_rowStart.data(), m_cellOffset.data(), nullptr, sortedPositions};
     }
     Backend backend() const { return m_backend; }
-    // Bytes held: the cell offsets, and the sort's keys, permutation and scratch.
-    size_t cellBytes() const { return m_cellStart.size() * sizeof(int); }
+    // Bytes held: the cell ranges, and the sort's keys, permutation and scratch.
+    size_t cellBytes() const {
+        return (m_rowStart.size() + m_cellStart.size()) * sizeof(int) +
+               m_cellOffset.size() * sizeof(uint16_t);
+    }
     size_t sortBytes() const {
         return (m_keys.size() + m_order.size() + m_sortedKeys.size() + m_iota.size()) * sizeof(int) +
                m_sortTemp.size();
@@ -190,9 +221,11 @@ public:
 private:
     Backend m_backend = Backend::Cpu;
     GridGeometry m_geometry;
-    Buffer<int> m_cellStart, m_keys, m_order, m_sortedKeys, m_iota;
+    Buffer<int> m_rowStart, m_cellStart, m_keys, m_order, m_sortedKeys, m_iota;
+    Buffer<uint16_t> m_cellOffset;
     Buffer<unsigned char> m_sortTemp;
     const int* m_orderPtr = nullptr;  // m_order, or the lent scratch's
+    bool m_wide = false;
 };
 
 // dst[i] = src[order[i]] for i < n.

@@ -318,8 +318,9 @@ SPH_HOST_DEVICE void forEachCellInBox(const GridView& grid, Vec3 lo, Vec3 hi, F&
     const int z0 = g.coord(lo.z, g.origin.z, g.nz), z1 = g.coord(hi.z, g.origin.z, g.nz);
     for (int z = z0; z <= z1; ++z)
         for (int y = y0; y <= y1; ++y) {
-            const int row = (z * g.ny + y) * g.nx;
-            visit(grid.cellStart[row + x0], grid.cellStart[row + x1 + 1]);
+            int begin, end;
+            grid.rowRange(z * g.ny + y, x0, x1, begin, end);
+            visit(begin, end);
         }
 }
 

@@ -124,7 +124,8 @@ TEST(NeighborGrid, StableSortAndConsistentCellStart) {
     NeighborGrid grid(Backend::Cpu, g);
     grid.build(p.data(), static_cast<int>(p.size()));
     const int* order = grid.order();
-    const int* start = grid.cellStart();
+    const std::vector<int> starts = grid.hostCellStart();
+    const int* start = starts.data();
     EXPECT_EQ(start[0], 0);
     EXPECT_EQ(start[g.cellCount()], static_cast<int>(p.size()));
     std::vector<int> seen(p.size(), 0);
@@ -163,7 +164,7 @@ static void expectLentScratchSortsAlike(Backend backend) {
         return h;
     };
     EXPECT_EQ(down(own.order(), n), down(lent.order(), n));
-    EXPECT_EQ(down(own.cellStart(), g.cellCount() + 1), down(lent.cellStart(), g.cellCount() + 1));
+    EXPECT_EQ(own.hostCellStart(), lent.hostCellStart());
 }
 
 TEST(NeighborGrid, LentScratchSortsAsTheOwnBuffers) { expectLentScratchSortsAlike(Backend::Cpu); }
@@ -171,6 +172,44 @@ TEST(NeighborGrid, LentScratchSortsAsTheOwnBuffers) { expectLentScratchSortsAlik
 TEST(NeighborGrid, LentScratchSortsAsTheOwnBuffersOnCuda) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
     expectLentScratchSortsAlike(Backend::Cuda);
+}
+
+// The cell ranges are 16-bit offsets within a row; a row holding more than 65535 particles (a
+// pile of escaped particles clamped into a border row) keeps the 32-bit prefix for that build.
+// Both forms must find every neighbour: the queries of the sparse points and of some in the pile
+// against brute force, with 60,000 piled (compact) and 70,000 (wide).
+TEST(NeighborGrid, RowsBeyondSixteenBitOffsetsKeepTheFullPrefix) {
+    const Vec3 lo{0.f, 0.f, 0.f}, hi{1.f, 1.f, 1.f};
+    const float radius = 0.1f;
+    for (const int pile : {60000, 70000}) {
+        auto p = randomPoints(pile, Vec3{-0.35f, 0.41f, 0.41f}, Vec3{-0.3f, 0.44f, 0.44f}, 3, 8);
+        const auto sparse = randomPoints(1500, lo, hi, 3, 9);
+        p.insert(p.end(), sparse.begin(), sparse.end());
+        const GridGeometry g = GridGeometry::make(lo, hi, radius, 3, GridGeometry::CellSize::HalfSupport);
+        NeighborGrid grid(Backend::Cpu, g);
+        grid.build(p.data(), static_cast<int>(p.size()));
+        EXPECT_EQ(grid.wide(), pile > GridView::kMaxRowParticles) << pile;
+        EXPECT_EQ(grid.cellBytes(), grid.wide() ? (g.cellCount() + 1) * sizeof(int)
+                                                : (g.ny * g.nz + 1) * sizeof(int) + (g.cellCount() + 1) * 2);
+        std::vector<Vec4> sorted(p.size());
+        std::vector<int> placeOf(p.size());
+        for (size_t i = 0; i < p.size(); ++i)
+            sorted[i] = p[grid.order()[i]], placeOf[grid.order()[i]] = int(i);
+        const GridView view = grid.view(sorted.data());
+        long checked = 0;
+        for (size_t q = pile - 50; q < p.size(); ++q) {
+            std::set<int> walked, brute;
+            view.forEachNeighbor(xyz(p[q]), radius * radius,
+                                 [&](int j, Vec3, float) { walked.insert(grid.order()[j]); });
+            for (size_t j = 0; j < p.size(); ++j) {
+                const Vec3 d = xyz(p[q]) - xyz(p[j]);
+                if (dot(d, d) < radius * radius) brute.insert(int(j));
+            }
+            ASSERT_EQ(walked, brute) << "point " << q << " with " << pile << " piled";
+            checked += long(brute.size());
+        }
+        EXPECT_GT(checked, 50L * 60000) << "the piled queries see the pile";
+    }
 }
 
 TEST(NeighborGrid, PrunedWalkVisitsFewerCandidates) {
