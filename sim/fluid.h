@@ -19,7 +19,7 @@ struct FluidView {
     // State at t_n (persistent; reordered by every sort).
     Vec4* x = nullptr;   // position
     Vec4* v = nullptr;   // velocity
-    Vec4* a = nullptr;   // acceleration of the last step (Modak-Sotelino's predictor uses it)
+    Vec4* a = nullptr;   // acceleration of the last step (null unless kept: output.acceleration)
     float* p = nullptr;  // pressure of the last solve (a boundary model may seed the next one)
     uint32_t* id = nullptr;  // stable particle id (outputs are written in id order)
     // Per-step arrays of the solve (not reordered). After integration aOther, aPressure and xPred
@@ -41,6 +41,10 @@ struct FluidView {
     float* pWall = nullptr;
     float* rhoWall = nullptr;
     uint32_t* wallFlags = nullptr;
+
+    // The last step's acceleration, or zero where it is not kept (symplectic Euler never needs
+    // it: Integrator::evalPosition and evalVelocity ignore it).
+    SPH_HOST_DEVICE Vec3 lastAcceleration(int i) const { return a ? xyz(a[i]) : Vec3{}; }
 };
 
 // What a restricting boundary model reads and writes after the solve (docs/method.md, "Time
@@ -66,13 +70,15 @@ constexpr uint32_t kWallRestricted = 3u;
 class FluidArrays {
 public:
     // separateEvalPositions: the integrator evaluates the forces away from the start positions
-    // (Modak-Sotelino), so the restriction needs its own copy of r^n.
-    void allocate(Backend b, int n, bool separateEvalPositions) {
+    // (Modak-Sotelino), so the restriction needs its own copy of r^n. keepAcceleration: the
+    // last step's acceleration a (Modak-Sotelino's predictor, the snapshots and the exports).
+    void allocate(Backend b, int n, bool separateEvalPositions, bool keepAcceleration) {
         m_n = n;
         for (Buffer<Vec4>* buf : {&x, &v, &a, &xEval, &aOther, &aPressure, &xPred}) {
             buf->setBackend(b);
             buf->resize(n);
         }
+        a.resize(keepAcceleration ? n : 0);
         swap4.setBackend(b);
         swap4.resize(separateEvalPositions ? n : 0);
         for (Buffer<float>* buf : {&p, &rho, &rhoPred, &swap1}) {
@@ -116,7 +122,7 @@ public:
         f.mass = mass;
         f.x = x.data();
         f.v = v.data();
-        f.a = a.data();
+        f.a = a.size() ? a.data() : nullptr;
         f.p = p.data();
         f.id = id.data();
         f.xEval = xEval.data();

@@ -540,6 +540,9 @@ ParamTable makeSceneTable() {
 
     b.group = "Output";
     b.apply = ParamApply::Hidden;
+    b.flag("output.acceleration", "Keep acceleration", ACCESS(SceneDesc, output.acceleration),
+           "keep the last step's acceleration (16 bytes a particle) for the snapshots and the exports' "
+           "acceleration field; off leaves it out of both (Modak-Sotelino keeps it: its predictor reads it)");
     b.number("output.snapshot_every", "Snapshot interval", ACCESS(SceneDesc, output.snapshotEvery), 0, kInf,
              "s", "snapshot interval of simulated time (0 = only at the end)");
     b.choice("output.snapshot_precision", "Snapshot precision", ACCESS(SceneDesc, output.snapshotPrecision),

@@ -599,6 +599,9 @@ struct EnumNames<SnapshotPrecision> {
 };
 
 struct OutputDesc {
+    // Keep the last step's acceleration (FluidView::a, 16 B a particle) for the snapshots and the
+    // exports; off, they leave it out (Modak-Sotelino keeps it whatever: its predictor reads it).
+    bool acceleration = true;
     double snapshotEvery = 0.0;  // [s] of simulated time; 0 = only at the end
     SnapshotPrecision snapshotPrecision = SnapshotPrecision::Full;  // of the periodic snapshots
     // The surface mesh of `--export surface.ply,surface.obj` (sim/export/surface_mesh.h), in fluid

@@ -127,9 +127,9 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
         throw Error(scene.sourcePath + ": /fluid_blocks: no fluid particle lies inside the "
                                        "boundaries, clear of the walls");
     const int n = static_cast<int>(x.size());
-    m_fluid.allocate(
-        backend, n,
-        layout == FluidLayout::SeparateStart || scene.integrator.type == IntegratorType::ModakSotelino);
+    const bool modakSotelino = scene.integrator.type == IntegratorType::ModakSotelino;
+    m_fluid.allocate(backend, n, layout == FluidLayout::SeparateStart || modakSotelino,
+                     modakSotelino || scene.output.acceleration);
     if (m_model->coupling().usesWallFields) m_fluid.allocateWallFields(backend);
     m_fluid.x.upload(x);
     m_fluid.v.upload(v);
@@ -190,7 +190,8 @@ void Simulation::setState(const SimState& s) {
     if (s.dimension != m_scene.dimension)
         throw Error("snapshot: dimension " + std::to_string(s.dimension) + " does not match the "
                     "scene's " + std::to_string(m_scene.dimension));
-    if (s.x.size() != n || s.v.size() != n || s.a.size() != n || s.p.size() != n || s.id.size() != n)
+    if (s.x.size() != n || s.v.size() != n || (s.a.size() != n && !s.a.empty()) || s.p.size() != n ||
+        s.id.size() != n)
         throw Error("snapshot: it holds " + std::to_string(s.x.size()) + " fluid particles, the "
                     "scene makes " + std::to_string(n));
     m_step = s.step;
@@ -198,7 +199,12 @@ void Simulation::setState(const SimState& s) {
     m_dtScale = s.dtScale;
     m_fluid.x.upload(s.x);
     m_fluid.v.upload(s.v);
-    m_fluid.a.upload(s.a);
+    if (m_fluid.a.size()) {  // a snapshot without it (output.acceleration off) starts from zero
+        if (s.a.empty())
+            m_fluid.a.zero();
+        else
+            m_fluid.a.upload(s.a);
+    }
     m_fluid.p.upload(s.p);
     m_fluid.id.upload(s.id);
     if (m_fluid.hasWallFields()) {
@@ -267,9 +273,10 @@ void Simulation::sortAndEvaluate(float dt) {
     const Integrator integ = makeIntegrator(m_scene, dt);
     FluidView f = fluidView();
     m_timer("neighbour_search", [&] {
-        parallelFor(m_backend, "eval.position", f.n, SPH_LAMBDA(int i) {
-            f.xEval[i] = toVec4(integ.evalPosition(xyz(f.x[i]), xyz(f.v[i]), xyz(f.a[i])));
-        });
+        parallelFor(
+            m_backend, "eval.position", f.n, SPH_LAMBDA(int i) {
+                f.xEval[i] = toVec4(integ.evalPosition(xyz(f.x[i]), xyz(f.v[i]), f.lastAcceleration(i)));
+            });
         m_grid.build(f.xEval, f.n, m_fluid.sortScratch());
         const int* order = m_grid.order();
         Buffer<Vec4>& target = m_fluid.sortTarget();
@@ -279,7 +286,7 @@ void Simulation::sortAndEvaluate(float dt) {
         };
         reorder4(m_fluid.x);
         reorder4(m_fluid.v);
-        reorder4(m_fluid.a);
+        if (m_fluid.a.size()) reorder4(m_fluid.a);
         reorder4(m_fluid.xEval);
         gather(m_backend, order, m_fluid.p.data(), m_fluid.swap1.data(), f.n);
         m_fluid.p.swap(m_fluid.swap1);
@@ -317,7 +324,8 @@ BodyLoad wallTermsLoad(const PassContext& ctx, const Terms& terms, SurfaceList s
             if (surfaces.nearest(xi, &phi) != body || !(phi < far)) return load;
             const float rhoi = dens ? dens[i] : rho0;
             Vec3 a = terms.pressureAccel(i, xi, f.p[i], rhoi, dens);
-            a += terms.viscosityAccel(i, xi, integ.evalVelocity(xyz(f.v[i]), xyz(f.a[i])), f.rho[i]);
+            a +=
+                terms.viscosityAccel(i, xi, integ.evalVelocity(xyz(f.v[i]), f.lastAcceleration(i)), f.rho[i]);
             const Vec3 force = a * (-m);
             load.force = force;
             load.torque = cross(xi - centre, force);

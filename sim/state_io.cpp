@@ -22,6 +22,7 @@ constexpr uint32_t kRenderFormat = 2;  // a render snapshot (compact or half)
 // Optional trailing section of format 1: the wall fields (SimState::pWall, rhoWall).
 constexpr char kWallSection[4] = {'W', 'A', 'L', 'L'};
 constexpr char kStepSection[4] = {'S', 'T', 'E', 'P'};  // optional: the step-rejection scale
+constexpr char kNoAccelerationSection[4] = {'N', 'O', 'A', 'C'};  // optional: `a` holds no state
 // Optional: the boundaries' rigid states (count, then BodyState records; docs/bodies.md).
 constexpr char kBodySection[4] = {'B', 'O', 'D', 'Y'};
 // Each state as 13 floats (position, orientation x y z w, velocity, angular velocity): the
@@ -103,7 +104,9 @@ void writeSnapshot(const std::string& path, const SimState& s) {
         put(o, s.time);
         putArray(o, s.x);
         putArray(o, s.v);
-        putArray(o, s.a);
+        // No acceleration kept (output.acceleration off): zeros in its place and a section that
+        // says so, so that the reader leaves it out rather than reading zeros as a state.
+        putArray(o, s.a.empty() ? std::vector<Vec4>(s.x.size()) : s.a);
         putArray(o, s.p);
         putArray(o, s.id);
         if (!s.pWall.empty()) {
@@ -115,6 +118,7 @@ void writeSnapshot(const std::string& path, const SimState& s) {
             o.write(kStepSection, sizeof(kStepSection));
             put(o, s.dtScale);
         }
+        if (s.a.empty()) o.write(kNoAccelerationSection, sizeof(kNoAccelerationSection));
         putBodies(o, s);
     });
 }
@@ -149,6 +153,8 @@ SimState readSnapshot(const std::string& path) {
             getArray(in, s.rhoWall, n, path);
         } else if (std::memcmp(section, kStepSection, sizeof(section)) == 0) {
             get(in, s.dtScale, path);
+        } else if (std::memcmp(section, kNoAccelerationSection, sizeof(section)) == 0) {
+            s.a.clear();
         } else if (std::memcmp(section, kBodySection, sizeof(section)) == 0) {
             getBodies(in, s, path);
         } else {
@@ -345,7 +351,7 @@ SimState readRenderSnapshot(std::istream& in, const std::string& path) {
     const bool evaluated = flags & 1u;
     s.x.resize(n);
     s.v.resize(n);
-    s.a.assign(n, Vec4{});
+    // No acceleration in a render snapshot (s.a empty): the exports leave the field out.
     s.p.resize(n);
     s.id.resize(n);
     std::iota(s.id.begin(), s.id.end(), 0u);

@@ -182,7 +182,7 @@ void Becker2009Model::afterWallsMoved(StepContext& ctx) {
         xOut[i] = toVec4(x);
         vOut[i] = toVec4(v);
         f.wallFlags[i] = flags;
-        if (flags && vStart) f.a[i] = toVec4((v - xyz(vStart[i])) / dt);
+        if (flags && vStart && f.a) f.a[i] = toVec4((v - xyz(vStart[i])) / dt);
     });
 
     const Vec4* v1 = vOut;

@@ -521,7 +521,7 @@ void PereaCorderoModel::afterWallsMoved(StepContext& ctx) {
             if (flat) r.y = 0.f;
             xOut[i] = toVec4(r);
         }
-        if (velocityChanged && vStart) f.a[i] = toVec4((xyz(vOut[i]) - xyz(vStart[i])) / dt);
+        if (velocityChanged && vStart && f.a) f.a[i] = toVec4((xyz(vOut[i]) - xyz(vStart[i])) / dt);
         f.wallFlags[i] = flags;
     });
 

@@ -32,7 +32,7 @@ ParticleFrame fluidFrame(Simulation& sim) {
     f.step = s.step;
     f.position.resize(n);
     f.velocity.resize(n);
-    f.acceleration.resize(n);
+    if (!s.a.empty()) f.acceleration.resize(n);  // none kept: the field is left out
     f.density.resize(n);
     f.pressure.resize(n);
     f.id.resize(n);
@@ -49,7 +49,7 @@ ParticleFrame fluidFrame(Simulation& sim) {
         seen[k] = 1;
         f.position[k] = xyz(s.x[i]);
         f.velocity[k] = xyz(s.v[i]);
-        f.acceleration[k] = xyz(s.a[i]);
+        if (!s.a.empty()) f.acceleration[k] = xyz(s.a[i]);
         f.density[k] = rho[i];
         f.pressure[k] = s.p[i];
         f.id[k] = k;

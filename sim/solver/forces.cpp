@@ -21,14 +21,14 @@ void computeNonPressureForces(const PassContext& ctx, const Terms& terms, const 
         parallelFor(
             ctx.backend, "non_pressure", f.n, SPH_LAMBDA(int i) {
                 const Vec3 xi = xyz(f.xEval[i]);
-                const Vec3 vi = integ.evalVelocity(xyz(f.v[i]), xyz(f.a[i]));
+                const Vec3 vi = integ.evalVelocity(xyz(f.v[i]), f.lastAcceleration(i));
                 const float rhoi = f.rho[i];
                 Vec3 acc = gravity;
                 if (artificial) {
                     const float h = k.smoothingLength, eps = 0.01f * h * h;
                     neighbors.forEachWithGradient(
                         i, xi, [&](int j, Vec3 rij, float r2, const PairGradient& gradW) {
-                            const Vec3 vij = vi - integ.evalVelocity(xyz(f.v[j]), xyz(f.a[j]));
+                            const Vec3 vij = vi - integ.evalVelocity(xyz(f.v[j]), f.lastAcceleration(j));
                             const float vr = dot(vij, rij);
                             if (vr >= 0.f) return;
                             const float mu = h * vr / (r2 + eps);
@@ -40,7 +40,7 @@ void computeNonPressureForces(const PassContext& ctx, const Terms& terms, const 
             });
         parallelFor(
             ctx.backend, "non_pressure.wall", f.n, SPH_LAMBDA(int i) {
-                const Vec3 vi = integ.evalVelocity(xyz(f.v[i]), xyz(f.a[i]));
+                const Vec3 vi = integ.evalVelocity(xyz(f.v[i]), f.lastAcceleration(i));
                 Vec3 acc = xyz(f.aOther[i]);
                 acc += terms.viscosityAccel(i, xyz(f.xEval[i]), vi, f.rho[i]);
                 f.aOther[i] = toVec4(acc);

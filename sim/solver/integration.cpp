@@ -74,7 +74,7 @@ void integrate(const PassContext& ctx, float damp, bool flat, const RestrictionV
             if (flat) vn.y = xn.y = 0.f;
             f.x[i] = toVec4(xn);
             f.v[i] = toVec4(vn);
-            f.a[i] = toVec4(acc);
+            if (f.a) f.a[i] = toVec4(acc);
         });
     });
 }

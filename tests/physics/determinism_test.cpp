@@ -216,6 +216,43 @@ TEST(FluidLayout, LeanIsBitIdenticalToTheSeparateStartCopy) {
     }
 }
 
+// output.acceleration = false drops the last step's acceleration (16 B a particle): the state
+// is the same bit for bit (symplectic Euler never reads it), the snapshot says that it holds
+// none, a resumed run continues bit-identically, and the exports leave the field out.
+TEST(FluidLayout, WithoutTheAccelerationTheStateAndTheResumeAreTheSame) {
+    const std::string pc = "--set boundary.method=perea_cordero --set fluid.viscosity=xsph";
+    const std::string off = pc + " --set output.acceleration=false";
+    const SimState kept = readSnapshot(runSnapshot("accel_on", pc, "", 40));
+    const std::string straight = runSnapshot("accel_off", off, "", 40);
+    const SimState dropped = readSnapshot(straight);
+    ASSERT_EQ(kept.x.size(), dropped.x.size());
+    EXPECT_EQ(kept.a.size(), kept.x.size());
+    EXPECT_TRUE(dropped.a.empty());
+    EXPECT_EQ(0, std::memcmp(kept.x.data(), dropped.x.data(), kept.x.size() * sizeof(Vec4)));
+    EXPECT_EQ(0, std::memcmp(kept.v.data(), dropped.v.data(), kept.v.size() * sizeof(Vec4)));
+    EXPECT_EQ(0, std::memcmp(kept.p.data(), dropped.p.data(), kept.p.size() * sizeof(float)));
+
+    const std::string out = test::tempDir("accel_off_resumed");
+    std::string log;
+    const std::string base = "run " + test::presetPath("dam_break") + " " + kSmallDamBreak + " " + off;
+    ASSERT_EQ(test::runOrilla(base + " --steps 25 --out " + out, &log), 0) << log;
+    ASSERT_EQ(test::runOrilla(base + " --steps 40 --resume " + out, &log), 0) << log;
+    EXPECT_EQ(test::readText(straight), test::readText(out + "/snapshots/step_000000040.bin"));
+
+    for (const bool keep : {true, false}) {
+        const std::string dir = test::tempDir(keep ? "accel_vtu_on" : "accel_vtu_off");
+        ASSERT_EQ(test::runOrilla("run " + test::presetPath("dam_break") + " " + kSmallDamBreak +
+                                      " --steps 3 --export vtu" +
+                                      (keep ? "" : " --set output.acceleration=false") + " --out " + dir,
+                                  &log),
+                  0)
+            << log;
+        const std::string vtu = test::readText(dir + "/exports/particles_00000.vtu");
+        ASSERT_FALSE(vtu.empty());
+        EXPECT_EQ(vtu.find("\"acceleration\"") != std::string::npos, keep) << (keep ? "kept" : "dropped");
+    }
+}
+
 TEST(StateIo, SnapshotRoundTripAndContinuation) {
     const SceneDesc scene = test::loadPreset("dam_break", {"fluid.spacing=0.05"});
     Simulation a(scene, Backend::Cpu);
