@@ -6,11 +6,11 @@
 #   scripts/gpu_bundle.sh build-gpu/bundle build-gpu/app/orilla build-gpu/tests/orilla_tests \
 #         build-gpu/tests/orilla_copy_bandwidth
 # then on the node, carrying build-gpu/bundle:  scripts/gpu_benchmarks.sh build-gpu/bundle "$OUT"
-# Writes: gpu.txt, copy.json, tests.txt, cells_*.json, table_*.json, list_*.json, cpu_t*.json,
-# bench.md (every bench's markdown rows and bytes by array, as printed), dam_1s/run.json,
-# runs/*/{metrics.csv,run.json},
-# runs.md (the boundary-method comparison), dam_profile/run.json (pass_ms), ncu.txt when Nsight
-# Compute is there.
+# Writes: gpu.txt, copy.json, tests.txt, cells_*.json, table_*.json, the issue-16 table's
+# {akinci2012,perea_cordero}_{list_off,list_on,lean}.json, cpu_t*.json, bench.md (every bench's
+# markdown rows and bytes by array, as printed), dam_1s/run.json, runs/*/{metrics.csv,run.json},
+# runs.md (the boundary-method comparison), dam_profile/run.json (pass_ms), and where Nsight
+# Compute is there ncu_*.csv with ncu_*.md (per pass: time, DRAM, issue, occupancy, the floor).
 set -uo pipefail
 bundle=${1:-build-gpu/bundle}
 out=${2:-${OUT:-out/gpu}}
@@ -45,12 +45,18 @@ for method in akinci2012 perea_cordero; do
     --eta 0.01 --steps 20 --warmup 10 --json "$out/table_$method.json" >> "$out/bench.md" 2>&1
 done
 
-# Issue 16's table: three fixed iterations, with the neighbour list (search.neighbour_list) and
-# without (auto takes it on CUDA while it fits a quarter of the card), and 1 simulated second of the 1M dam break.
-for list in off on; do
-  orilla bench --backend cuda --particles 100000,1000000,4000000 --support 2,2.4 --iterations 3 \
-    --steps 20 --warmup 5 --set search.neighbour_list=$list --json "$out/list_$list.json" \
-    >> "$out/bench.md" 2>&1
+# Issue 16's table: three fixed iterations, both boundary models, with the neighbour list and
+# without (auto takes it on CUDA while it fits a quarter of the card), the lean memory
+# configuration (no list, output.acceleration=false), and 1 simulated second of the 1M dam break.
+for method in akinci2012 perea_cordero; do
+  for list in off on; do
+    orilla bench --backend cuda --method $method --particles 100000,1000000,4000000 --support 2,2.4 \
+      --iterations 3 --steps 20 --warmup 5 --set search.neighbour_list=$list \
+      --json "$out/${method}_list_$list.json" >> "$out/bench.md" 2>&1
+  done
+  orilla bench --backend cuda --method $method --particles 100000,1000000,4000000 --support 2,2.4 \
+    --iterations 3 --steps 20 --warmup 5 --set search.neighbour_list=off --set output.acceleration=false \
+    --json "$out/${method}_lean.json" >> "$out/bench.md" 2>&1
 done
 orilla run assets/scenes/dam_break.json --backend cuda --set fluid.spacing=0.0039 --time 1 --profile \
   --set output.snapshot_every=0 --quiet --out "$out/dam_1s" > "$out/dam_1s.log" 2>&1
@@ -91,12 +97,22 @@ args=()
 for d in "$out"/runs/*/; do n=$(basename "$d"); args+=("$n=$d"); done
 python3 scripts/summarize_runs.py "${args[@]}" > "$out/runs.md" 2>&1
 
-# Achieved DRAM bandwidth of the heaviest kernels (when Nsight Compute is installed and allowed).
-if command -v ncu > /dev/null; then
-  ncu --metrics dram__bytes_read.sum,dram__bytes_write.sum,gpu__time_duration.sum \
-    --kernel-name regex:parallelForKernel --launch-skip 120 --launch-count 60 \
-    orilla bench --backend cuda --particles 1000000 --support 2 --iterations 3 --steps 4 --warmup 4 \
-    > "$out/ncu.txt" 2>&1
+# Where the limit is, per pass (when Nsight Compute is installed and allowed): every kernel of one
+# step at 1M particles, support 2 — time, DRAM bytes, warp instructions, issue-slot use,
+# occupancy, registers — and scripts/ncu_passes.py's floor model beside the measured time.
+ncu_bin=$(command -v ncu || ls /usr/local/cuda*/bin/ncu /opt/nvidia/nsight-compute/*/ncu 2> /dev/null | head -1)
+if [ -n "$ncu_bin" ]; then
+  metrics=gpu__time_duration.sum,dram__bytes_read.sum,dram__bytes_write.sum,smsp__inst_executed.sum
+  metrics+=,sm__inst_issued.avg.pct_of_peak_sustained_active,sm__warps_active.avg.pct_of_peak_sustained_active
+  metrics+=,launch__registers_per_thread,sm__cycles_elapsed.avg.per_second,device__attribute_multiprocessor_count
+  copy=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['copy_kernel_GBps'])" "$out/copy.json" 2> /dev/null || echo 0)
+  for cfg in "akinci2012 on" "perea_cordero on" "akinci2012 off"; do
+    set -- $cfg
+    "$ncu_bin" --csv --metrics "$metrics" orilla bench --backend cuda --method "$1" --particles 1000000 \
+      --support 2 --iterations 3 --steps 1 --warmup 1 --set search.neighbour_list="$2" \
+      > "$out/ncu_$1_list_$2.csv" 2> "$out/ncu_$1_list_$2.err"
+    python3 scripts/ncu_passes.py "$out/ncu_$1_list_$2.csv" "$copy" > "$out/ncu_$1_list_$2.md" 2>&1
+  done
 else
   echo "ncu: not installed" > "$out/ncu.txt"
 fi

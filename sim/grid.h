@@ -194,7 +194,7 @@ public:
     // that goes to place i. The caller gathers its arrays with it (gather() below). With lent
     // scratch, order() lives there and is valid until the lender reuses it.
     void build(const Vec4* positions, int n, SortScratch scratch = {});
-    // Frees the sort's own buffers (a static set of samples, sorted once, keeps only cellStart).
+    // Frees the sort's own buffers (a static set of samples, sorted once, keeps its cell ranges).
     void releaseSortBuffers();
 
     const int* order() const { return m_orderPtr; }

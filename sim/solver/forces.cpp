@@ -58,7 +58,6 @@ void computePressureForces(const PassContext& ctx, const Terms& terms, const flo
                            const float* pushThrough) {
     const FluidView f = ctx.f;
     const FluidNeighbors neighbors = ctx.neighbors();
-    const CubicSpline k = ctx.kernel;
     const float m = f.mass, rho0 = ctx.restDensity;
     float* term = f.pressureTerm;
     // The j-term once per particle rather than once per pair (a division each).

@@ -169,7 +169,9 @@ TEST(NeighbourList, AutoWithinTheBackendsBudget) {
     EXPECT_FALSE(wantsNeighbourList(AutoOnOff::Auto, 4000000, 75, cpu, "s.json"));
     EXPECT_TRUE(wantsNeighbourList(AutoOnOff::On, 4000000, 75, cpu, "s.json"));
     EXPECT_TRUE(wantsNeighbourList(AutoOnOff::Auto, 4000000, 75, 20 * gib, "s.json"));
-    if (!cudaAvailable()) EXPECT_EQ(neighbourListBudget(Backend::Cuda), 0u);
+    if (!cudaAvailable()) {
+        EXPECT_EQ(neighbourListBudget(Backend::Cuda), 0u);
+    }
     // Beyond the 32-bit index: auto walks, `on` is an error naming the file and the parameter.
     EXPECT_FALSE(wantsNeighbourList(AutoOnOff::Auto, 40000000, 75, 64 * gib, "s.json"));
     try {
