@@ -3,6 +3,7 @@
 // (GridView) and the gather that reorders particle arrays.
 #include "sim/grid.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -46,7 +47,7 @@ NeighborGrid::NeighborGrid(Backend backend, const GridGeometry& geometry)
     m_sortTemp.setBackend(backend);
     // Empty cells until the first build.
     m_rowStart.resize(static_cast<size_t>(geometry.ny) * geometry.nz + 1);
-    m_cellOffset.resize(static_cast<size_t>(geometry.cellCount()) + 1);
+    m_cellOffset.resize(static_cast<size_t>(geometry.ny) * geometry.nz * (geometry.nx + 1));
     m_rowStart.zero();
     m_cellOffset.zero();
 }
@@ -78,6 +79,32 @@ struct CellStarts {
 bool setCellRanges(Backend backend, const GridGeometry& g, CellStarts start, Buffer<int>& rowStarts,
                    Buffer<uint16_t>& offsets, Buffer<int>& cellStarts) {
     const int cells = g.cellCount(), rows = g.ny * g.nz, nx = g.nx;
+    if (backend == Backend::Cpu) {
+        // One sequential pass over the host prefix (as fast as copying it).
+        const int* prefix = start.prefix;
+        int widest = 0;
+        for (int r = 0; r < rows; ++r) widest = std::max(widest, prefix[(r + 1) * nx] - prefix[r * nx]);
+        if (widest > GridView::kMaxRowParticles) {
+            rowStarts.resize(0);
+            offsets.resize(0);
+            cellStarts.resize(static_cast<size_t>(cells) + 1);
+            std::copy(prefix, prefix + cells + 1, cellStarts.data());
+            return true;
+        }
+        cellStarts.resize(0);
+        rowStarts.resize(static_cast<size_t>(rows) + 1);
+        offsets.resize(static_cast<size_t>(rows) * (nx + 1));
+        int* rowStart = rowStarts.data();
+        uint16_t* offset = offsets.data();
+        for (int r = 0; r < rows; ++r) {
+            const int* cell = prefix + static_cast<size_t>(r) * nx;  // cell[nx]: the next row's start
+            rowStart[r] = cell[0];
+            for (int x = 0; x <= nx; ++x)
+                offset[static_cast<size_t>(r) * (nx + 1) + x] = static_cast<uint16_t>(cell[x] - cell[0]);
+        }
+        rowStart[rows] = prefix[cells];
+        return false;
+    }
     // A row beyond the offsets (possible only with more particles than they reach).
     const bool wide = start.n > GridView::kMaxRowParticles &&
                       reduce(
@@ -95,14 +122,15 @@ bool setCellRanges(Backend backend, const GridGeometry& g, CellStarts start, Buf
     }
     cellStarts.resize(0);
     rowStarts.resize(static_cast<size_t>(rows) + 1);
-    offsets.resize(static_cast<size_t>(cells) + 1);
+    offsets.resize(static_cast<size_t>(rows) * (nx + 1));
     int* rowStart = rowStarts.data();
     uint16_t* offset = offsets.data();
     parallelFor(
         backend, "grid.rowStart", rows + 1, SPH_LAMBDA(int r) { rowStart[r] = start(r * nx); });
     parallelFor(
-        backend, "grid.cellOffset", cells + 1, SPH_LAMBDA(int c) {
-            offset[c] = static_cast<uint16_t>(c == cells ? 0 : start(c) - start(c / nx * nx));
+        backend, "grid.cellOffset", rows * (nx + 1), SPH_LAMBDA(int k) {
+            const int r = k / (nx + 1), x = k - r * (nx + 1);  // x = nx: the row's count
+            offset[k] = static_cast<uint16_t>(start(r * nx + x) - start(r * nx));
         });
     return false;
 }
@@ -114,7 +142,7 @@ std::vector<int> NeighborGrid::hostCellStart() const {
     const std::vector<uint16_t> offset = m_cellOffset.download();
     const int cells = m_geometry.cellCount(), nx = m_geometry.nx;
     std::vector<int> out(static_cast<size_t>(cells) + 1);
-    for (int c = 0; c < cells; ++c) out[c] = rows[c / nx] + offset[c];
+    for (int c = 0; c < cells; ++c) out[c] = rows[c / nx] + offset[c / nx * (nx + 1) + c % nx];
     out[cells] = rows.back();
     return out;
 }

@@ -59,30 +59,33 @@ struct GridGeometry {
 
 // What a kernel needs to walk the cells: geometry, the cells' particle ranges and the sorted
 // positions. The ranges are compact: the first particle of every x-row (rowStart, 4 bytes a row)
-// and each cell's offset from it (cellOffset, 2 bytes a cell) — half the bytes of a 32-bit prefix
+// and each cell's offset from it (cellOffset, 2 bytes a cell, and the row's count after its last
+// cell, so that a row's range takes one start and two offsets) — half the bytes of a 32-bit prefix
 // over every cell, most of which a tank leaves empty (docs/BENCHMARKS.md, "Memory"). A build in
 // which some row holds more than 65535 particles (escaped particles clamp into the border rows)
 // keeps the 32-bit prefix instead (cellStart, null otherwise).
 struct GridView {
     GridGeometry geometry;
     const int* rowStart = nullptr;         // ny nz + 1 entries (the last: n)
-    const uint16_t* cellOffset = nullptr;  // cellCount() + 1 entries, 0 at each row's first cell
+    const uint16_t* cellOffset = nullptr;  // nx + 1 a row: its cells' starts, then its count
     const int* cellStart = nullptr;        // cellCount() + 1 entries, only when a row overflows
     const Vec4* positions = nullptr;
 
     static constexpr int kMaxRowParticles = 65535;
 
     // [begin, end): the particles of cells a..b of x-row r (the cells of a row are adjacent in
-    // the sorted order). b + 1 = nx reads the next row's first cell, whose offset is 0.
+    // the sorted order): the row's start and two of its offsets.
     SPH_HOST_DEVICE void rowRange(int r, int a, int b, int& begin, int& end) const {
-        const int row = r * geometry.nx;
         if (cellStart) {
+            const int row = r * geometry.nx;
             begin = cellStart[row + a];
             end = cellStart[row + b + 1];
             return;
         }
-        begin = rowStart[r] + cellOffset[row + a];
-        end = rowStart[r + (b + 1 == geometry.nx ? 1 : 0)] + cellOffset[row + b + 1];
+        const int first = rowStart[r];
+        const uint16_t* offset = cellOffset + r * (geometry.nx + 1);
+        begin = first + offset[a];
+        end = first + offset[b + 1];
     }
 
     // Distance from v to cell c along one axis (border cells are unbounded: they hold the

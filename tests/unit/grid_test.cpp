@@ -189,12 +189,11 @@ TEST(NeighborGrid, RowsBeyondSixteenBitOffsetsKeepTheFullPrefix) {
         NeighborGrid grid(Backend::Cpu, g);
         grid.build(p.data(), static_cast<int>(p.size()));
         EXPECT_EQ(grid.wide(), pile > GridView::kMaxRowParticles) << pile;
-        EXPECT_EQ(grid.cellBytes(), grid.wide() ? (g.cellCount() + 1) * sizeof(int)
-                                                : (g.ny * g.nz + 1) * sizeof(int) + (g.cellCount() + 1) * 2);
+        EXPECT_EQ(grid.cellBytes(),
+                  grid.wide() ? (g.cellCount() + 1) * sizeof(int)
+                              : (g.ny * g.nz + 1) * sizeof(int) + size_t(g.ny) * g.nz * (g.nx + 1) * 2);
         std::vector<Vec4> sorted(p.size());
-        std::vector<int> placeOf(p.size());
-        for (size_t i = 0; i < p.size(); ++i)
-            sorted[i] = p[grid.order()[i]], placeOf[grid.order()[i]] = int(i);
+        for (size_t i = 0; i < p.size(); ++i) sorted[i] = p[grid.order()[i]];
         const GridView view = grid.view(sorted.data());
         long checked = 0;
         for (size_t q = pile - 50; q < p.size(); ++q) {
