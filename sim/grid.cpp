@@ -79,23 +79,26 @@ struct CellStarts {
 bool setCellRanges(Backend backend, const GridGeometry& g, CellStarts start, Buffer<int>& rowStarts,
                    Buffer<uint16_t>& offsets, Buffer<int>& cellStarts) {
     const int cells = g.cellCount(), rows = g.ny * g.nz, nx = g.nx;
+    // A row beyond the offsets is possible only with more particles than they reach.
+    const bool wide = start.n > GridView::kMaxRowParticles &&
+                      reduce(
+                          backend, "grid.row_max", rows, 0,
+                          SPH_LAMBDA(int r) { return start((r + 1) * nx) - start(r * nx); },
+                          SPH_LAMBDA(int a, int b) { return a > b ? a : b; }) > GridView::kMaxRowParticles;
+    cellStarts.resize(wide ? static_cast<size_t>(cells) + 1 : 0);
+    rowStarts.resize(wide ? 0 : static_cast<size_t>(rows) + 1);
+    offsets.resize(wide ? 0 : static_cast<size_t>(rows) * (nx + 1));
+    int* cellStart = cellStarts.data();
+    int* rowStart = rowStarts.data();
+    uint16_t* offset = offsets.data();
     if (backend == Backend::Cpu) {
-        // One sequential pass over the host prefix (as fast as copying it).
+        // Sequential passes over the host prefix, as fast as copying it (a pass per cell with a
+        // division each cost the 100k step 1 ms).
         const int* prefix = start.prefix;
-        int widest = 0;
-        for (int r = 0; r < rows; ++r) widest = std::max(widest, prefix[(r + 1) * nx] - prefix[r * nx]);
-        if (widest > GridView::kMaxRowParticles) {
-            rowStarts.resize(0);
-            offsets.resize(0);
-            cellStarts.resize(static_cast<size_t>(cells) + 1);
-            std::copy(prefix, prefix + cells + 1, cellStarts.data());
+        if (wide) {
+            std::copy(prefix, prefix + cells + 1, cellStart);
             return true;
         }
-        cellStarts.resize(0);
-        rowStarts.resize(static_cast<size_t>(rows) + 1);
-        offsets.resize(static_cast<size_t>(rows) * (nx + 1));
-        int* rowStart = rowStarts.data();
-        uint16_t* offset = offsets.data();
         for (int r = 0; r < rows; ++r) {
             const int* cell = prefix + static_cast<size_t>(r) * nx;  // cell[nx]: the next row's start
             rowStart[r] = cell[0];
@@ -105,26 +108,11 @@ bool setCellRanges(Backend backend, const GridGeometry& g, CellStarts start, Buf
         rowStart[rows] = prefix[cells];
         return false;
     }
-    // A row beyond the offsets (possible only with more particles than they reach).
-    const bool wide = start.n > GridView::kMaxRowParticles &&
-                      reduce(
-                          backend, "grid.row_max", rows, 0,
-                          SPH_LAMBDA(int r) { return start((r + 1) * nx) - start(r * nx); },
-                          SPH_LAMBDA(int a, int b) { return a > b ? a : b; }) > GridView::kMaxRowParticles;
     if (wide) {
-        rowStarts.resize(0);
-        offsets.resize(0);
-        cellStarts.resize(static_cast<size_t>(cells) + 1);
-        int* cellStart = cellStarts.data();
         parallelFor(
             backend, "grid.cellStart", cells + 1, SPH_LAMBDA(int c) { cellStart[c] = start(c); });
         return true;
     }
-    cellStarts.resize(0);
-    rowStarts.resize(static_cast<size_t>(rows) + 1);
-    offsets.resize(static_cast<size_t>(rows) * (nx + 1));
-    int* rowStart = rowStarts.data();
-    uint16_t* offset = offsets.data();
     parallelFor(
         backend, "grid.rowStart", rows + 1, SPH_LAMBDA(int r) { rowStart[r] = start(r * nx); });
     parallelFor(
