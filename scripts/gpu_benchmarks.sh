@@ -46,7 +46,7 @@ for method in akinci2012 perea_cordero; do
 done
 
 # Issue 16's table: three fixed iterations, both boundary models, with the neighbour list and
-# without (auto takes it on CUDA while it fits a quarter of the card), the lean memory
+# without (auto takes it on CUDA while it fits a quarter of the card's free memory), the lean memory
 # configuration (no list, output.acceleration=false), and 1 simulated second of the 1M dam break.
 for method in akinci2012 perea_cordero; do
   for list in off on; do

@@ -32,7 +32,8 @@ GridGeometry GridGeometry::make(Vec3 lo, Vec3 hi, float supportRadius, int dimen
     g.nx = count(lo.x, hi.x);
     g.ny = dimension == 3 ? count(lo.y, hi.y) : 1;
     g.nz = count(lo.z, hi.z);
-    const double total = double(g.nx) * g.ny * g.nz;
+    // The cells and the rows' offsets (nx + 1 a row) are indexed with ints.
+    const double total = double(g.nx + 1) * g.ny * g.nz;
     if (total > 2e9)
         throw Error("domain: the neighbour grid would need " + std::to_string(total) +
                     " cells; shrink the domain or enlarge the particle spacing");
@@ -138,9 +139,12 @@ std::vector<int> NeighborGrid::hostCellStart() const {
 void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
     const int cells = m_geometry.cellCount();
     if (n == 0) {
-        const std::vector<int> none(static_cast<size_t>(cells) + 1, 0);
-        m_wide = setCellRanges(m_backend, m_geometry, CellStarts{none.data(), nullptr, 0}, m_rowStart,
-                               m_cellOffset, m_cellStart);
+        // Every cell empty: a zero prefix on the host; on CUDA the binary search of no keys (a
+        // host pointer must not reach a kernel).
+        const bool host = m_backend == Backend::Cpu;
+        const std::vector<int> none(host ? static_cast<size_t>(cells) + 1 : 0, 0);
+        m_wide = setCellRanges(m_backend, m_geometry, CellStarts{host ? none.data() : nullptr, nullptr, 0},
+                               m_rowStart, m_cellOffset, m_cellStart);
         return;
     }
     // The keys and the permutation (and on CUDA the sorted keys and the identity): n ints each,

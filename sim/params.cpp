@@ -345,7 +345,7 @@ ParamTable makeSceneTable() {
     b.choice("search.neighbour_list", "Neighbour list", ACCESS(SceneDesc, search.neighbourList),
              "the density pass records each particle's neighbours and the step's later passes read "
              "them instead of walking the grid (the same sums, bit for bit); auto: on while the list "
-             "takes at most 2 GiB on the CPU, a quarter of the card's memory on CUDA");
+             "takes at most 2 GiB on the CPU, a quarter of the card's free memory on CUDA");
     b.number("search.list_headroom", "List headroom", ACCESS(SceneDesc, search.listHeadroom), 1, 4, "",
              "neighbour-list slots per particle over the lattice points within the support (a "
              "particle with more neighbours walks the grid)");

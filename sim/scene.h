@@ -83,7 +83,8 @@ struct SearchParams {
     SearchCellSize cellSize = SearchCellSize::Auto;
     bool prune = false;       // skip the cells beyond the support ([PC17]'s pruned walk)
     // The density pass records the neighbours for the step's later passes (sim/neighbor_list.h);
-    // auto: on while it fits neighbourListBudget() (2 GiB on the CPU, a quarter of the card on CUDA).
+    // auto: on while it fits neighbourListBudget() (2 GiB on the CPU, a quarter of the card's free memory on
+    // CUDA).
     AutoOnOff neighbourList = AutoOnOff::Auto;
     float listHeadroom = 1.3f;  // slots per particle / lattice points within the support
 };

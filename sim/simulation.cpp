@@ -36,7 +36,9 @@ GridGeometry::CellSize cellSizeOf(const SearchParams& s) {
 }
 
 size_t neighbourListBudget(Backend backend) {
-    return backend == Backend::Cuda ? cudaDeviceMemoryBytes() / 4 : size_t(2) << 30;
+    // The card's free memory when the simulation is built: a second simulation on the card (the
+    // renderer's evaluation, an interactive reset) sees what the first one took.
+    return backend == Backend::Cuda ? cudaFreeMemoryBytes() / 4 : size_t(2) << 30;
 }
 
 bool wantsNeighbourList(AutoOnOff setting, int n, int capacity, size_t budget, const std::string& source) {

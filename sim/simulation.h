@@ -71,8 +71,8 @@ GridGeometry::CellSize cellSizeOf(const SearchParams& search);
 // particles: auto while it takes at most `budget` bytes; `on` throws, naming `source` and the
 // parameter, when the slots exceed the list's 32-bit index.
 bool wantsNeighbourList(AutoOnOff setting, int n, int capacity, size_t budget, const std::string& source);
-// auto's budget for the list: 2 GiB of host memory on the CPU, a quarter of the card's memory on
-// CUDA (docs/BENCHMARKS.md: the list pays 1.2x on the GPU and 1.6x on the CPU).
+// auto's budget for the list: 2 GiB of host memory on the CPU, a quarter of the card's free memory
+// on CUDA (docs/BENCHMARKS.md: the list pays 1.2x on the GPU and 1.6x on the CPU).
 size_t neighbourListBudget(Backend backend);
 // The fluid particles of the scene's blocks: a lattice at the spacing with each block's velocity,
 // in id order (before the wall clearance is applied).

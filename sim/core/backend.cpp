@@ -31,10 +31,10 @@ bool cudaAvailable() {
 #endif
 }
 
-size_t cudaDeviceMemoryBytes() {
+size_t cudaFreeMemoryBytes() {
 #if defined(ORILLA_WITH_CUDA)
     size_t free = 0, total = 0;
-    if (cudaAvailable() && cudaMemGetInfo(&free, &total) == cudaSuccess) return total;
+    if (cudaAvailable() && cudaMemGetInfo(&free, &total) == cudaSuccess) return free;
 #endif
     return 0;
 }

@@ -10,8 +10,8 @@ enum class Backend { Cpu, Cuda };
 
 // Built with CUDA and at least one usable device.
 bool cudaAvailable();
-// The CUDA device's total memory in bytes (0 without a device).
-size_t cudaDeviceMemoryBytes();
+// The CUDA device's free memory in bytes now (0 without a device).
+size_t cudaFreeMemoryBytes();
 // Parses "cpu" | "cuda" | "auto" ("auto" picks CUDA when available); throws Error otherwise.
 Backend parseBackend(const std::string& name);
 const char* backendName(Backend b);

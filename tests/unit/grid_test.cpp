@@ -211,6 +211,28 @@ TEST(NeighborGrid, RowsBeyondSixteenBitOffsetsKeepTheFullPrefix) {
     }
 }
 
+// A grid of no particles (a scene without boundary samples builds one): every cell empty, on
+// every backend — on CUDA without a host array reaching a kernel.
+static void expectEmptyBuildHasEmptyCells(Backend backend) {
+    const GridGeometry g =
+        GridGeometry::make({0, 0, 0}, {1, 1, 1}, 0.1f, 3, GridGeometry::CellSize::HalfSupport);
+    NeighborGrid grid(backend, g);
+    Buffer<Vec4> none(backend, 0);
+    grid.build(none.data(), 0);
+    memory::synchronize(backend);
+    const std::vector<int> starts = grid.hostCellStart();
+    ASSERT_EQ(starts.size(), size_t(g.cellCount()) + 1);
+    EXPECT_TRUE(std::all_of(starts.begin(), starts.end(), [](int s) { return s == 0; }));
+    EXPECT_FALSE(grid.wide());
+}
+
+TEST(NeighborGrid, EmptyBuildHasEmptyCells) { expectEmptyBuildHasEmptyCells(Backend::Cpu); }
+
+TEST(NeighborGrid, EmptyBuildHasEmptyCellsOnCuda) {
+    if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
+    expectEmptyBuildHasEmptyCells(Backend::Cuda);
+}
+
 TEST(NeighborGrid, PrunedWalkVisitsFewerCandidates) {
     const float s = 0.01f, radius = 2.4f * s;
     std::vector<Vec4> p;
