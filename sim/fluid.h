@@ -74,10 +74,11 @@ public:
     // last step's acceleration a (Modak-Sotelino's predictor, the snapshots and the exports).
     void allocate(Backend b, int n, bool separateEvalPositions, bool keepAcceleration) {
         m_n = n;
-        for (Buffer<Vec4>* buf : {&x, &v, &a, &xEval, &aOther, &aPressure, &xPred}) {
+        for (Buffer<Vec4>* buf : {&x, &v, &xEval, &aOther, &aPressure, &xPred}) {
             buf->setBackend(b);
             buf->resize(n);
         }
+        a.setBackend(b);
         a.resize(keepAcceleration ? n : 0);
         swap4.setBackend(b);
         swap4.resize(separateEvalPositions ? n : 0);

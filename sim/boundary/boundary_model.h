@@ -24,7 +24,7 @@
 // term to what the first stored (the same float operations, so bit-identical to one kernel):
 // a term with a walk of its own (Oger's and Perea-Cordero's ghosts, the sample walks) needs up
 // to 103 registers and a 480-byte stack, and in one kernel with the fluid walk it set the
-// occupancy of every particle's walk (docs/BENCHMARKS.md, "Registers of the passes").
+// occupancy of every particle's walk (docs/BENCHMARKS.md, "Issue 16's table").
 #pragma once
 
 #include <memory>
