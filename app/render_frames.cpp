@@ -118,7 +118,8 @@ void FrameDrawer::attach(Simulation& sim) {
     m_style.rangeMin = m_options.rangeMin.value_or(def.lo);
     m_style.rangeMax = m_options.rangeMax.value_or(def.hi);
     m_style.surface = m_options.surface;
-    m_style.colorBar = m_options.colorBar && !m_options.surface;  // the surface shows no field
+    // The water surface shows the field only when tinted by it (render.surface_field).
+    m_style.colorBar = m_options.colorBar && (!m_options.surface || m_style.surfaceField);
     m_style.barTitle = std::string(enumName(field)) + " [" + render::colorFieldUnit(field) + "]";
     if (field == ColorField::Boundary && !sim.fluidView().wallFlags) {
         // The boundary-interaction flag is the restricting model's (perea_cordero); Akinci's
@@ -141,9 +142,11 @@ render::Image FrameDrawer::draw(Simulation& sim, int fps, const CameraDesc& pose
     updateBoundary(m_renderer, sim, m_style);  // moving and dynamic boundaries where they are now
     const render::Camera camera = render::Camera::orbit(pose, float(m_width) / m_height);
     FluidView fluid = sim.fluidView();
+    // The spray is told by the density too.
     const bool needsEvaluation = m_style.field == ColorField::Pressure ||
                                  m_style.field == ColorField::Density ||
-                                 m_style.field == ColorField::DensityError;
+                                 m_style.field == ColorField::DensityError ||
+                                 (m_style.surface && m_style.sprayBelow > 0.f);
     if (needsEvaluation && sim.stepIndex() == m_unevaluatedStep) {
         if (!m_evaluation) m_evaluation = std::make_unique<Simulation>(sim.scene(), sim.backend());
         if (m_evaluatedFrom != sim.stepIndex()) {

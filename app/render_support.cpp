@@ -82,6 +82,10 @@ void applySceneLook(render::FrameStyle& style, const SceneDesc& scene, const Ren
     style.background = look.background;
     style.lightDirection = look.lightDirection;
     style.glassOpacity = look.glassOpacity;
+    style.waterColor = look.waterColor;
+    style.absorption = look.absorption;
+    style.surfaceField = look.surfaceField;
+    style.sprayBelow = look.spray;
 }
 
 // Fixed over the animation (colours compare between frames), from the scene: hydrostatic scales.

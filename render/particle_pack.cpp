@@ -28,8 +28,8 @@ const char* colorFieldUnit(ColorField f) {
     return "";
 }
 
-void packFluid(Backend backend, const FluidView& f, ColorField field, float restDensity,
-               Vec4* dst) {
+void packFluid(Backend backend, const FluidView& f, ColorField field, float restDensity, Vec4* dst,
+               float* relativeDensity) {
     const Vec4* x = f.x;
     const Vec4* v = f.v;
     const float* p = f.p;
@@ -48,6 +48,7 @@ void packFluid(Backend backend, const FluidView& f, ColorField field, float rest
             case ColorField::Boundary: s = wall && (wall[i] & kWallRestricted) ? 1.f : 0.f; break;
         }
         dst[i] = Vec4{x[i].x, x[i].y, x[i].z, s};
+        if (relativeDensity) relativeDensity[i] = rho[i] * invRho0;
     });
 }
 

@@ -19,8 +19,12 @@ const char* colorFieldUnit(ColorField f);             // "m/s", "Pa", ...
 // input:  f.x (positions), f.v, f.p, f.rho on `backend` (any order: the arrays are cell-sorted);
 //         f.wallFlags: the boundary model's per-particle flags (Perea-Cordero), or null.
 // output: dst[i] = (x_i, scalar_i) for i < f.n, on `backend` (device memory, e.g. a mapped GL
-//         buffer, on CUDA).
-void packFluid(Backend backend, const FluidView& f, ColorField field, float restDensity,
-               Vec4* dst);
+//         buffer, on CUDA); relativeDensity[i] (when not null) = rho_i / rho0, the surface's
+//         spray test (docs/rendering.md, "The water surface").
+void packFluid(Backend backend, const FluidView& f, ColorField field, float restDensity, Vec4* dst,
+               float* relativeDensity = nullptr);
+
+// What a fluid packed elsewhere (without densities) is drawn with: never spray.
+inline constexpr float kBulkDensity = 1.f;
 
 }  // namespace orilla::render

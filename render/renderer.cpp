@@ -179,6 +179,7 @@ Renderer::Renderer(int width, int height) : m_width(width), m_height(height) {
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, sizeof(Vec4), nullptr);
     glVertexAttribDivisor(0, 1);
+    glVertexAttribDivisor(2, 1);  // rho / rho0, after the capacity's Vec4s (ensureFluidCapacity)
 
     glGenVertexArrays(1, &m_boundaryVao);
     glGenBuffers(1, &m_boundaryVbo);
@@ -298,8 +299,14 @@ void Renderer::ensureFluidCapacity(int n) {
     if (n <= m_fluidCapacity) return;
     m_interop.reset();
     m_interopTried = false;
+    // One buffer (one interop mapping): n packed particles, then their n relative densities.
     glBindBuffer(GL_ARRAY_BUFFER, m_fluidVbo);
-    glBufferData(GL_ARRAY_BUFFER, size_t(n) * sizeof(Vec4), nullptr, GL_DYNAMIC_DRAW);
+    glBufferData(GL_ARRAY_BUFFER, size_t(n) * (sizeof(Vec4) + sizeof(float)), nullptr, GL_DYNAMIC_DRAW);
+    glBindVertexArray(m_fluidVao);
+    glEnableVertexAttribArray(2);
+    glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, sizeof(float),
+                          reinterpret_cast<void*>(size_t(n) * sizeof(Vec4)));
+    glBindVertexArray(0);
     m_fluidCapacity = n;
     glCheck("fluid buffer allocation");
 }
@@ -330,7 +337,7 @@ void Renderer::setFluid(Backend backend, const FluidView& fluid, ColorField fiel
         Vec4* dst = static_cast<Vec4*>(m_interop->buffer.map());
         m_timings.mapMs = nowMs() - t;
         t = nowMs();
-        packFluid(backend, fluid, field, restDensity, dst);
+        packFluid(backend, fluid, field, restDensity, dst, reinterpret_cast<float*>(dst + m_fluidCapacity));
         CudaGlBuffer::synchronize();
         m_timings.packMs = nowMs() - t;
         t = nowMs();
@@ -342,18 +349,28 @@ void Renderer::setFluid(Backend backend, const FluidView& fluid, ColorField fiel
     double t = nowMs();
     if (backend == Backend::Cpu) {
         m_host.resize(fluid.n);
-        packFluid(backend, fluid, field, restDensity, m_host.data());
+        m_hostDensity.resize(fluid.n);
+        packFluid(backend, fluid, field, restDensity, m_host.data(), m_hostDensity.data());
     } else {
         // CUDA simulation, GL on another device (e.g. llvmpipe): pack on the device, copy to host.
         Buffer<Vec4> staging(backend, fluid.n);
-        packFluid(backend, fluid, field, restDensity, staging.data());
+        Buffer<float> density(backend, fluid.n);
+        packFluid(backend, fluid, field, restDensity, staging.data(), density.data());
         m_host = staging.download();
+        m_hostDensity = density.download();
     }
     m_timings.packMs = nowMs() - t;
     t = nowMs();
-    glBindBuffer(GL_ARRAY_BUFFER, m_fluidVbo);
-    glBufferSubData(GL_ARRAY_BUFFER, 0, size_t(fluid.n) * sizeof(Vec4), m_host.data());
+    uploadFluid(m_host.data(), m_hostDensity.data(), fluid.n);
     m_timings.uploadMs = nowMs() - t;
+}
+
+void Renderer::uploadFluid(const Vec4* packed, const float* relativeDensity, int n) {
+    glBindBuffer(GL_ARRAY_BUFFER, m_fluidVbo);
+    if (n == 0) return;
+    glBufferSubData(GL_ARRAY_BUFFER, 0, size_t(n) * sizeof(Vec4), packed);
+    glBufferSubData(GL_ARRAY_BUFFER, size_t(m_fluidCapacity) * sizeof(Vec4), size_t(n) * sizeof(float),
+                    relativeDensity);
 }
 
 void Renderer::setPackedFluid(const std::vector<Vec4>& packed, float radius) {
@@ -363,8 +380,8 @@ void Renderer::setPackedFluid(const std::vector<Vec4>& packed, float radius) {
     m_fluidRadius = radius;
     m_timings = FrameTimings{};
     const double t = nowMs();
-    glBindBuffer(GL_ARRAY_BUFFER, m_fluidVbo);
-    if (n) glBufferSubData(GL_ARRAY_BUFFER, 0, size_t(n) * sizeof(Vec4), packed.data());
+    m_hostDensity.assign(size_t(n), kBulkDensity);
+    uploadFluid(packed.data(), m_hostDensity.data(), n);
     m_timings.uploadMs = nowMs() - t;
 }
 
@@ -396,8 +413,10 @@ Renderer::Target Renderer::makeTarget(unsigned colorFormat, bool depth) {
     return t;
 }
 
-// output: 0 shaded colour, 1 eye depth, 2 thickness (impostor.frag's uOutput).
-void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int output, bool boundary) {
+// output: 0 shaded colour, 1 eye depth, 2 thickness (impostor.frag's uOutput); spray: which fluid
+// particles (impostor.vert's uSpray).
+void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int output, bool boundary,
+                             int spray) {
     const Mat4 view = camera.view(), proj = camera.projection();
     const ShaderProgram& p = *m_impostor;
     glUseProgram(p.id());
@@ -415,6 +434,13 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
         glUniform1f(p.uniform("uRadius"), m_fluidRadius);
         glUniform1i(p.uniform("uUniformColor"), style.uniformFluid ? 1 : 0);
         glUniform3f(p.uniform("uColor"), 0.25f, 0.45f, 0.85f);
+        glUniform1i(p.uniform("uSpray"), style.sprayBelow > 0.f ? spray : 0);
+        glUniform1f(p.uniform("uSprayBelow"), style.sprayBelow);
+        if (spray == 2) {  // droplets: white and smaller, shaded like the spheres
+            glUniform1f(p.uniform("uRadius"), 0.7f * m_fluidRadius);
+            glUniform1i(p.uniform("uUniformColor"), 1);
+            glUniform3f(p.uniform("uColor"), 0.92f, 0.95f, 0.97f);
+        }
         glBindVertexArray(m_fluidVao);
         glVertexAttrib4f(1, 0.f, 0.f, 0.f, 0.f);  // no normal: never culled
         glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_fluidCount);
@@ -430,6 +456,7 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
     }
     if (boundary && m_boundaryCount > 0 && anySamples) {
         glUniform1uiv(p.uniform("uSampleMask"), 8, mask);
+        glUniform1i(p.uniform("uSpray"), 0);
         glUniform1f(p.uniform("uRadius"), m_boundaryRadius);
         glUniform1i(p.uniform("uUniformColor"), 1);
         glUniform3f(p.uniform("uColor"), kBoundaryGrey[0], kBoundaryGrey[1], kBoundaryGrey[2]);
@@ -654,7 +681,7 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     if (!m_scene.fbo) {
         m_scene = makeTarget(GL_RGBA8, true);
         m_fluidDepth = makeTarget(GL_R32F, true);
-        m_thickness = makeTarget(GL_R16F, false);
+        m_thickness = makeTarget(GL_RG16F, false);  // chords, chords x field
         m_smoothed[0] = makeTarget(GL_R32F, false);
         m_smoothed[1] = makeTarget(GL_R32F, false);
         m_smooth = std::make_unique<ShaderProgram>("fullscreen.vert", "surface_smooth.frag");
@@ -678,15 +705,15 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     glClearColor(0.f, 0.f, 0.f, 0.f);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     glBeginQuery(GL_TIME_ELAPSED, m_query);
-    drawParticles(camera, style, 1, false);
+    drawParticles(camera, style, 1, false, 1);  // spray is drawn as droplets in 6.
     glEndQuery(GL_TIME_ELAPSED);
-    // 3. Thickness: chord lengths summed over all spheres.
+    // 3. Thickness: chord lengths summed over all spheres (and the chord-weighted field).
     glBindFramebuffer(GL_FRAMEBUFFER, m_thickness.fbo);
     glClear(GL_COLOR_BUFFER_BIT);
     glDisable(GL_DEPTH_TEST);
     glEnable(GL_BLEND);
     glBlendFunc(GL_ONE, GL_ONE);
-    drawParticles(camera, style, 2, false);
+    drawParticles(camera, style, 2, false, 1);
     glDisable(GL_BLEND);
     // 4. Bilateral smoothing, three times horizontal + vertical; the kernel spans about three particle
     //    radii on screen at the camera's target distance.
@@ -719,7 +746,10 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     glUseProgram(c.id());
     const Mat4 proj = camera.projection();
     glUniformMatrix4fv(c.uniform("uProj"), 1, GL_FALSE, proj.m.data());
-    glUniform3f(c.uniform("uAbsorption"), 14.0f, 5.0f, 2.5f);
+    glUniform3f(c.uniform("uAbsorption"), style.absorption.x, style.absorption.y, style.absorption.z);
+    glUniform3f(c.uniform("uWaterColor"), style.waterColor.x, style.waterColor.y, style.waterColor.z);
+    glUniform1i(c.uniform("uField"), style.surfaceField && !style.uniformFluid ? 1 : 0);
+    setColormap(c);
     glUniform1f(c.uniform("uRefraction"), 0.08f);
     setLight(c, camera, style);
     const unsigned textures[3] = {source, m_thickness.color, m_scene.color};
@@ -732,6 +762,8 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glActiveTexture(GL_TEXTURE0);
     glBindVertexArray(0);
+    // 6. Spray: the isolated particles as white droplets, depth-tested against the surface.
+    if (style.sprayBelow > 0.f) drawParticles(camera, style, 0, false, 2);
     drawWalls(camera, style, true);  // glass over the surface, depth-tested against it
     drawScreen(camera, style);
     GLuint64 ns = 0;

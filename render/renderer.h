@@ -34,7 +34,13 @@ struct FrameStyle {
     bool colorBar = true;
     bool uniformFluid = false;             // the field is unavailable: one colour, barTitle says why
     std::vector<std::string> textLines;    // top left (the plain overlay without ImGui)
-    bool surface = false;  // screen-space fluid surface instead of coloured spheres (no field)
+    bool surface = false;  // screen-space fluid surface instead of coloured spheres
+    // Surface mode: the water's look (sim/scene.h RenderDesc), the tint by the field, and the
+    // rho / rho0 below which a particle is spray (0: none).
+    bool surfaceField = false;
+    Vec3 waterColor{0.05f, 0.25f, 0.45f};
+    Vec3 absorption{14.f, 5.f, 2.5f};
+    float sprayBelow = 0.f;
     // Per boundary id; a boundary past the end of the list is drawn as its samples (a bare style
     // draws the method pictures' look; the scene's look comes from app::sceneLook).
     std::vector<BoundaryLook> boundaries;
@@ -87,6 +93,7 @@ public:
     void setFluid(Backend backend, const FluidView& fluid, ColorField field, float restDensity,
                   float radius);
     // The fluid already packed on the host (packFluid's layout), e.g. by a simulation thread.
+    // Without densities no particle is spray.
     void setPackedFluid(const std::vector<Vec4>& packed, float radius);
     unsigned framebuffer() const { return m_fbo; }  // the offscreen target draw() fills
     // Draws into the framebuffer; overlay callbacks may draw after it (same framebuffer bound).
@@ -102,8 +109,11 @@ public:
 
 private:
     void ensureFluidCapacity(int n);
+    void uploadFluid(const Vec4* packed, const float* relativeDensity, int n);  // host arrays -> the buffer
     void drawScreen(const Camera& camera, const FrameStyle& style);
-    void drawParticles(const Camera& camera, const FrameStyle& style, int output, bool boundary);
+    // spray: 0 every fluid particle, 1 all but the spray (the surface's passes), 2 the spray only.
+    void drawParticles(const Camera& camera, const FrameStyle& style, int output, bool boundary,
+                       int spray = 0);
     void drawSurface(const Camera& camera, const FrameStyle& style);
     void drawWalls(const Camera& camera, const FrameStyle& style, bool glass);
     void setLight(const class ShaderProgram& p, const Camera& camera, const FrameStyle& style) const;
@@ -142,6 +152,7 @@ private:
     unsigned m_emptyVao = 0;
     Target makeTarget(unsigned colorFormat, bool depth);
     std::vector<Vec4> m_host;
+    std::vector<float> m_hostDensity;
     FrameTimings m_timings;
     struct Interop;
     std::unique_ptr<Interop> m_interop;

@@ -6,11 +6,13 @@ uniform mat4 uProj;
 uniform float uRadius;
 uniform float uAmbient;
 uniform vec3 uLight;  // unit, view space, towards the key light
-uniform int uOutput;  // 0 shaded colour; surface mode: 1 eye distance along -z, 2 thickness (additive)
+uniform int uOutput;  // 0 shaded colour; surface mode: 1 eye distance along -z, 2 thickness and
+                      // the chord-weighted field (additive)
 
 in vec3 vViewPos;
 flat in vec3 vCentre;
 flat in vec3 vColor;
+flat in float vField;
 
 layout(depth_greater) out float gl_FragDepth;
 layout(location = 0) out vec4 outColor;
@@ -30,7 +32,8 @@ void main() {
         return;
     }
     if (uOutput == 2) {
-        outColor = vec4(2.0 * sqrt(disc), 0.0, 0.0, 1.0);  // chord length through the sphere
+        float chord = 2.0 * sqrt(disc);  // through the sphere
+        outColor = vec4(chord, chord * vField, 0.0, 1.0);
         return;
     }
     // Blinn-Phong with the key light (by default from the upper left behind the eye).

@@ -4,6 +4,7 @@
 // every point of the sphere lies behind it (which the fragment shader's depth_greater relies on).
 layout(location = 0) in vec4 aParticle;  // xyz world position, w colour scalar
 layout(location = 1) in vec4 aNormal;    // boundary samples: fluid-side normal, w = 1 + boundary id; fluid: w = 0
+layout(location = 2) in float aDensity;  // fluid: rho / rho0
 
 uniform mat4 uView, uProj;
 uniform float uRadius;
@@ -12,10 +13,13 @@ uniform vec3 uEye;         // world
 uniform int uUniformColor; // 1: draw every particle in uColor (boundary context, no field)
 uniform vec3 uColor;
 uniform uint uSampleMask[8];  // boundary samples: bit b set = boundary b drawn as samples (b < 256)
+uniform int uSpray;           // 0 every particle; fluid below uSprayBelow (rho / rho0: spray):
+uniform float uSprayBelow;    // 1 dropped (the surface's passes), 2 the only ones drawn
 
 out vec3 vViewPos;
 flat out vec3 vCentre;
 flat out vec3 vColor;
+flat out float vField;  // the colour scalar mapped to [0, 1] (the surface's tint)
 
 void main() {
     vec2 corner = vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1)) * 2.0 - 1.0;
@@ -26,6 +30,10 @@ void main() {
     if (aNormal.w > 0.5) {  // and only the boundaries drawn as samples (the others as walls)
         int id = min(int(aNormal.w + 0.5) - 1, 255);
         hidden = hidden || ((uSampleMask[id >> 5] >> uint(id & 31)) & 1u) == 0u;
+    }
+    if (uSpray != 0 && aNormal.w < 0.5) {
+        bool spray = aDensity < uSprayBelow;
+        hidden = hidden || (uSpray == 1 ? spray : !spray);
     }
     if (d <= uRadius * 1.001 || hidden) {
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);  // outside the clip volume: dropped
@@ -39,7 +47,7 @@ void main() {
     float halfSize = near * uRadius / sqrt(d * d - uRadius * uRadius);
     vViewPos = w * near + (u * corner.x + v * corner.y) * halfSize;
     vCentre = c;
-    vColor = uUniformColor == 1 ? uColor
-                                : colormap((aParticle.w - uRange.x) / (uRange.y - uRange.x));
+    vField = clamp((aParticle.w - uRange.x) / (uRange.y - uRange.x), 0.0, 1.0);
+    vColor = uUniformColor == 1 ? uColor : colormap(vField);
     gl_Position = uProj * vec4(vViewPos, 1.0);
 }

@@ -2,12 +2,15 @@
 // the reconstructed eye positions (the smaller one-sided difference, so edges do not bleed);
 // refraction of the scene behind (offset by the normal, more through thicker fluid); Beer-Lambert
 // absorption exp(-k T) over the thickness T; Schlick's Fresnel reflection of a sky gradient
-// (Schlick 1994, F0 = 0.02 for water); a specular highlight. Writes the surface's depth.
+// (Schlick 1994, F0 = 0.02 for water); a specular highlight. Writes the surface's depth. With a
+// field, the water scatters the colour map of the chord-weighted mean field along the pixel's ray.
 uniform sampler2D uDepth;      // smoothed eye depth, 0 = no fluid
-uniform sampler2D uThickness;  // summed chord lengths [m]
+uniform sampler2D uThickness;  // r: summed chord lengths [m]; g: summed chord x field in [0, 1]
 uniform sampler2D uScene;      // the scene without the fluid
 uniform mat4 uProj;
 uniform vec3 uAbsorption;      // [1/m] per channel
+uniform vec3 uWaterColor;      // scattered by thick water
+uniform int uField;            // 1: uWaterColor is the field's colour map instead
 uniform float uRefraction;     // screen offset per metre of thickness
 uniform vec3 uLight;           // unit, view space, towards the key light
 in vec2 vUv;
@@ -37,10 +40,19 @@ void main() {
     vec3 v = normalize(-P);
     if (dot(n, v) < 0.0) n = -n;
 
-    float t = texelFetch(uThickness, p, 0).r;
+    vec2 tf = texelFetch(uThickness, p, 0).rg;
+    float t = tf.r;
     vec2 uv = vUv + n.xy * uRefraction * min(t, 0.2);
     vec3 behind = texture(uScene, uv).rgb;
-    vec3 transmitted = behind * exp(-uAbsorption * t) + vec3(0.05, 0.25, 0.45) * (1.0 - exp(-8.0 * t));
+    vec3 body = uWaterColor;
+    float scatter = 1.0 - exp(-8.0 * t);
+    if (uField == 1) {
+        // The field shows through thin fluid too: scattering saturates within about a particle.
+        body = colormap(t > 0.0 ? tf.g / t : 0.0);
+        scatter = 1.0 - exp(-60.0 * t);
+    }
+    vec3 absorbed = behind * exp(-uAbsorption * t);
+    vec3 transmitted = uField == 1 ? mix(absorbed, body, scatter) : absorbed + body * scatter;
     vec3 r = reflect(-v, n);
     vec3 sky = mix(vec3(0.20, 0.22, 0.26), vec3(0.75, 0.85, 0.95), clamp(r.y * 0.5 + 0.5, 0.0, 1.0));
     float fresnel = 0.02 + 0.98 * pow(1.0 - max(dot(n, v), 0.0), 5.0);

@@ -537,6 +537,15 @@ ParamTable makeSceneTable() {
     b.vec3("render.background", "Background", ACCESS(SceneDesc, render.background), "", "RGB in [0, 1]");
     b.vec3OrAuto("render.light_direction", "Key light", ACCESS(SceneDesc, render.lightDirection), "",
                  "world direction towards the key light; auto: from the upper left behind the camera");
+    b.vec3("render.water_color", "Water colour", ACCESS(SceneDesc, render.waterColor), "",
+           "surface mode: RGB in [0, 1] that thick water scatters");
+    b.vec3("render.absorption", "Absorption", ACCESS(SceneDesc, render.absorption), "1/m",
+           "surface mode: Beer-Lambert absorption per RGB channel (the scene behind, through the thickness)");
+    b.number("render.spray", "Spray", ACCESS(SceneDesc, render.spray), 0, 1, "",
+             "surface mode: a particle whose density is below this fraction of the rest density (a "
+             "droplet, the thinnest sheets) is drawn as white spray outside the surface; 0 = none");
+    b.flag("render.surface_field", "Surface field", ACCESS(SceneDesc, render.surfaceField),
+           "surface mode: tint the water by the colour field (output.color), with its colour bar");
 
     b.group = "Output";
     b.apply = ParamApply::Hidden;

@@ -579,6 +579,15 @@ struct RenderDesc {
     Vec3 background{0.11f, 0.12f, 0.14f};
     std::optional<Vec3> lightDirection;  // world, towards the key light; unset: from the upper
                                          // left behind the camera (it follows the camera)
+    // The screen-space surface (orilla render --surface; docs/rendering.md, "The water surface"):
+    Vec3 waterColor{0.05f, 0.25f, 0.45f};  // scattered in thick water (linear RGB)
+    Vec3 absorption{14.f, 5.f, 2.5f};      // Beer-Lambert, per channel [1/m]
+    // A particle whose density (walls included) is below this fraction of the rest density is
+    // spray: a droplet or the thinnest sheet, drawn white outside the surface; 0 = no spray.
+    // (A lone particle carries m W(0) / rho0 = 0.18 at a support of 2.4 spacings, a flat free
+    // surface about 0.55.)
+    float spray = 0.35f;
+    bool surfaceField = false;  // tint the water by the colour field (with its colour bar)
 };
 
 // A boundary's style with `auto` resolved: its own, else the scene's, else triangles.

@@ -375,7 +375,6 @@ void BoundarySet::build(const SceneDesc& scene, Backend backend, const GridGeome
     m_motion.setBackend(backend);
     m_surfaces.setBackend(backend);
     m_x.upload(sortedPos);
-    m_xRef.upload(sortedPos);
     m_boundaryId.upload(bid);
     m_surfaceId.upload(sid);
     m_alsoSurfaces.upload(also);
@@ -394,6 +393,13 @@ void BoundarySet::build(const SceneDesc& scene, Backend backend, const GridGeome
         }
     // Static samples are sorted once: the grid keeps only its cells.
     if (!m_moving) m_grid.releaseSortBuffers();
+}
+
+// The reference copy exists only once the samples move. Until then they sit at their reference
+// pose (every motion so far the identity, which toWorld skips), so x is the reference: a static
+// set keeps no second copy (16 B a sample; issue 16's memory at 100k).
+void BoundarySet::ensureReference() {
+    if (m_xRef.size() != static_cast<size_t>(m_n)) m_xRef.copyFrom(m_x);
 }
 
 RigidMotion BoundarySet::motionOf(int b) const {
@@ -442,6 +448,7 @@ void BoundarySet::placeSamples() {
 
 void BoundarySet::moveSamples() {
     if (m_n == 0) return;
+    ensureReference();
     placeBoundarySamples(m_backend, m_n, m_x.data(), m_xRef.data(), m_boundaryId.data(), m_motion.data());
 }
 

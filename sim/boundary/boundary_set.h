@@ -134,6 +134,7 @@ private:
     void placeSamples();    // moveSamples(), then sortSamples()
     void moveSamples();     // x = R (x_ref - pivot_ref) + pivot
     void sortSamples();     // by cell (the models' walks), with their ids
+    void ensureReference(); // m_xRef from m_x, the first time the samples move
     RigidMotion motionOf(int boundary) const;
     float inverseMassAlong(int boundary, Vec3 r, Vec3 n) const;
 
@@ -141,7 +142,7 @@ private:
     float m_offset = 0;
     int m_dimension = 3;
     Buffer<Vec4> m_x;
-    Buffer<Vec4> m_xRef;    // the samples in their boundary's reference frame
+    Buffer<Vec4> m_xRef;    // the samples in their boundary's reference frame; empty until they move
     Buffer<int> m_boundaryId, m_surfaceId, m_alsoSurfaces;
     Buffer<RigidMotion> m_motion;  // per boundary
     Buffer<Surface> m_surfaces;

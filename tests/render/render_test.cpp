@@ -4,8 +4,10 @@
 // machine has: llvmpipe in CI), its bad-input handling and its video.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 
 #include "render/camera.h"
@@ -415,6 +417,104 @@ TEST(RenderCli, SurfaceModeDrawsWater) {
     count(readPng(out + "/frames/frame_000000.png"), &water, &mapped);
     EXPECT_GT(water, 1500) << "water pixels";
     EXPECT_LT(mapped, 2000) << "the surface frame is not coloured by the map";
+}
+
+TEST(RenderCli, SprayIsDrawnWhiteOutsideTheSurface) {
+    // The dam break's column and one particle alone in the air: in surface mode the lone particle
+    // (rho / rho0 = 0.18 < render.spray) is a white droplet and the only thing render.spray=0
+    // changes; the column (no particle of it below the threshold at t = 0) is the same frame.
+    const std::string dir = test::tempDir("render_spray");
+    std::string scene = test::readText(test::presetPath("dam_break"));
+    const std::string blocks = "\"fluid_blocks\": [";
+    scene.replace(scene.find(blocks), blocks.size(),
+                  blocks + "{\"min\": [0.7, 0.18, 0.4], \"max\": [0.73, 0.21, 0.43]},");
+    {
+        std::ofstream(dir + "/scene.json") << scene;
+    }
+    auto frame = [&](const std::string& name, const std::string& spray) {
+        std::string log;
+        EXPECT_EQ(test::runOrilla("render " + dir + "/scene.json --set fluid.spacing=0.03 --frames 1"
+                                  " --size 320x180 --backend cpu --quiet --surface --no-colorbar"
+                                  " --set render.spray=" + spray + " --out " + dir + "/" + name, &log), 0)
+            << log;
+        return readPng(dir + "/" + name + "/frames/frame_000000.png");
+    };
+    const Image spray = frame("spray", "0.35"), none = frame("none", "0");
+    long changed = 0, white = 0;
+    int brightest = 0;
+    int x0 = spray.width, x1 = -1, y0 = spray.height, y1 = -1;
+    for (int y = 0; y < spray.height; ++y)
+        for (int x = 0; x < spray.width; ++x) {
+            const uint8_t *p = spray.pixel(x, y), *q = none.pixel(x, y);
+            int d = 0;
+            for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(p[c] - q[c]));
+            if (d <= 8) continue;  // the column's thickness summed in another order: 1 at most
+            ++changed;
+            // White, shaded: grey to white, not the water's blue (its rim darkens with the light).
+            const int lo = std::min({p[0], p[1], p[2]}), hi = std::max({p[0], p[1], p[2]});
+            white += hi > 90 && hi - lo < 40;
+            brightest = std::max(brightest, lo);
+            x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+        }
+    std::printf("spray: %ld pixels changed, %ld of them grey to white (the brightest %d), in a %dx%d box\n",
+                changed, white, brightest, x1 - x0 + 1, y1 - y0 + 1);
+    EXPECT_GT(changed, 3) << "the droplet is drawn";
+    EXPECT_EQ(white, changed) << "as white";
+    EXPECT_GT(brightest, 200);
+    EXPECT_LE(x1 - x0, 12) << "and nothing but the droplet changes";
+    EXPECT_LE(y1 - y0, 12);
+}
+
+TEST(RenderCli, SurfaceTintedByTheFieldWithItsBar) {
+    // render.surface_field: the water scatters the colour map of the field along each ray, with
+    // the colour bar. Over the water's pixels, the tinted frame's red + green follows the spheres
+    // frame's (each particle in its colour of the map; measured correlation 0.60), the plain
+    // water's does not (0.05).
+    const std::string golden = test::sourcePath("tests/golden/dam_break_small");
+    auto frame = [&](const std::string& name, const std::string& args) {
+        const std::string out = test::tempDir("surface_field_" + name);
+        std::string log;
+        EXPECT_EQ(test::runOrilla("render " + golden + "/scene.json --resume " + golden +
+                                  " --frames 1 --size 320x180 --backend cpu --quiet --color pressure"
+                                  " --out " + out + " " + args, &log), 0) << log;
+        return readPng(out + "/frames/frame_000000.png");
+    };
+    const Image spheres = frame("spheres", "--no-colorbar"), plain = frame("plain", "--surface"),
+                tinted = frame("tinted", "--surface --no-colorbar --set render.surface_field=true"),
+                barred = frame("barred", "--surface --set render.surface_field=true");
+    std::vector<std::pair<int, int>> water;  // the plain frame's blue pixels
+    for (int y = 0; y < plain.height; ++y)
+        for (int x = 0; x < plain.width; ++x) {
+            const uint8_t* p = plain.pixel(x, y);
+            if (p[2] > p[0] + 40 && p[2] > 90) water.emplace_back(x, y);
+        }
+    ASSERT_GT(water.size(), 1500u);
+    auto correlation = [&](const Image& a, const Image& b) {
+        double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+        for (auto [x, y] : water) {
+            const double u = a.pixel(x, y)[0] + a.pixel(x, y)[1], v = b.pixel(x, y)[0] + b.pixel(x, y)[1];
+            sa += u, sb += v, saa += u * u, sbb += v * v, sab += u * v;
+        }
+        const double n = double(water.size());
+        return (sab - sa * sb / n) / std::sqrt((saa - sa * sa / n) * (sbb - sb * sb / n));
+    };
+    const double tint = correlation(tinted, spheres), none = correlation(plain, spheres);
+    std::printf("red + green against the spheres' over %zu water pixels: tinted %.2f, plain %.2f\n",
+                water.size(), tint, none);
+    EXPECT_GT(tint, 0.4);
+    EXPECT_LT(none, 0.2);
+    // The colour bar's yellow end at the right edge: drawn with the tint, not over plain water.
+    auto barPixels = [](const Image& img) {
+        long k = 0;
+        for (int y = 0; y < img.height; ++y)
+            for (int x = img.width * 3 / 4; x < img.width; ++x) {
+                const uint8_t* p = img.pixel(x, y);
+                k += p[1] > 200 && p[0] > 200 && p[2] < 80;
+            }
+        return k;
+    };
+    EXPECT_GT(barPixels(barred), 20);
+    EXPECT_EQ(barPixels(plain), 0);
 }
 
 TEST(RenderCli, FramesAtTheFrameRateAndBadInput) {
