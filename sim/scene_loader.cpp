@@ -306,6 +306,10 @@ void validate(SceneDesc& s, const std::string& src) {
     };
     checkColor(s.render.wallColor, "/render/wall_color");
     checkColor(s.render.background, "/render/background");
+    checkColor(s.render.waterColor, "/render/water_color");
+    for (int a = 0; a < 3; ++a)
+        if (!(component(s.render.absorption, a) >= 0.f && std::isfinite(component(s.render.absorption, a))))
+            fail(at("/render/absorption/" + std::to_string(a)), "an absorption coefficient must be finite and >= 0");
     for (size_t i = 0; i < s.boundaries.size(); ++i)
         if (s.boundaries[i].color)
             checkColor(*s.boundaries[i].color, "/boundaries/" + std::to_string(i) + "/color");

@@ -283,6 +283,9 @@ TEST(SceneLoader, RenderLookKeysAreCheckedAndRoundTrip) {
              {"render.boundaries=wire", "/render/boundaries: unknown value 'wire'"},
              {"boundaries.0.draw=glas", "/boundaries/0/draw: unknown value 'glas'"},
              {"render.glass_opacity=2", "/render/glass_opacity: must be in [0, 1]"},
+             {"render.water_color=[0,0,2]", "/render/water_color/2: a colour component must be in [0, 1]"},
+             {"render.absorption=[1,-1,0]", "/render/absorption/1: an absorption coefficient must be finite and >= 0"},
+             {"render.spray=1.5", "/render/spray: must be in [0, 1]"},
          }) {
         const std::string e = errorOf(kMinimal, {set});
         EXPECT_NE(e.find("scene.json: " + message), std::string::npos) << set << ": " << e;
