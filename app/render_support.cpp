@@ -86,6 +86,7 @@ void applySceneLook(render::FrameStyle& style, const SceneDesc& scene, const Ren
     style.absorption = look.absorption;
     style.surfaceField = look.surfaceField;
     style.sprayBelow = look.spray;
+    style.pointSprites = look.pointSprites;
 }
 
 // Fixed over the animation (colours compare between frames), from the scene: hydrostatic scales.

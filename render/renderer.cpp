@@ -180,6 +180,10 @@ Renderer::Renderer(int width, int height) : m_width(width), m_height(height) {
     glVertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, sizeof(Vec4), nullptr);
     glVertexAttribDivisor(0, 1);
     glVertexAttribDivisor(2, 1);  // rho / rho0, after the capacity's Vec4s (ensureFluidCapacity)
+    glGenVertexArrays(1, &m_fluidPointVao);
+    glBindVertexArray(m_fluidPointVao);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, sizeof(Vec4), nullptr);
 
     glGenVertexArrays(1, &m_boundaryVao);
     glGenBuffers(1, &m_boundaryVbo);
@@ -191,6 +195,17 @@ Renderer::Renderer(int width, int height) : m_width(width), m_height(height) {
                               reinterpret_cast<void*>(a * sizeof(Vec4)));
         glVertexAttribDivisor(a, 1);
     }
+    glGenVertexArrays(1, &m_boundaryPointVao);
+    glBindVertexArray(m_boundaryPointVao);
+    for (int a = 0; a < 2; ++a) {
+        glEnableVertexAttribArray(a);
+        glVertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, 2 * sizeof(Vec4),
+                              reinterpret_cast<void*>(a * sizeof(Vec4)));
+    }
+    glEnable(GL_PROGRAM_POINT_SIZE);
+    GLfloat pointRange[2] = {1, 1};
+    glGetFloatv(GL_POINT_SIZE_RANGE, pointRange);
+    m_maxPointSize = pointRange[1];
 
     glGenVertexArrays(1, &m_wallVao);
     glGenBuffers(1, &m_wallVbo);
@@ -234,8 +249,8 @@ Renderer::~Renderer() {
     glDeleteQueries(1, &m_query);
     const GLuint buffers[] = {m_fluidVbo, m_boundaryVbo, m_screenVbo, m_wallVbo, m_wallEbo};
     glDeleteBuffers(5, buffers);
-    const GLuint arrays[] = {m_fluidVao, m_boundaryVao, m_screenVao, m_wallVao};
-    glDeleteVertexArrays(4, arrays);
+    const GLuint arrays[] = {m_fluidVao, m_boundaryVao, m_screenVao, m_wallVao, m_fluidPointVao, m_boundaryPointVao};
+    glDeleteVertexArrays(6, arrays);
     glDeleteFramebuffers(1, &m_fbo);
     const GLuint textures[] = {m_color, m_depth};
     glDeleteTextures(2, textures);
@@ -246,7 +261,9 @@ void Renderer::setBoundary(const std::vector<Vec4>& positions, const std::vector
     std::vector<Vec4> interleaved;
     interleaved.reserve(2 * positions.size());
     m_boundaryIds = 0;
+    m_samplesLo = makeVec3(1e30f, 1e30f, 1e30f), m_samplesHi = makeVec3(-1e30f, -1e30f, -1e30f);
     for (size_t i = 0; i < positions.size(); ++i) {
+        m_samplesLo = vmin(m_samplesLo, xyz(positions[i])), m_samplesHi = vmax(m_samplesHi, xyz(positions[i]));
         // w = 1 + the boundary id (exact in a float): the shader draws the boundaries drawn as samples.
         const int id = i < boundaryIds.size() ? boundaryIds[i] : 0;
         m_boundaryIds = std::max(m_boundaryIds, id + 1);
@@ -303,6 +320,10 @@ void Renderer::ensureFluidCapacity(int n) {
     glBindBuffer(GL_ARRAY_BUFFER, m_fluidVbo);
     glBufferData(GL_ARRAY_BUFFER, size_t(n) * (sizeof(Vec4) + sizeof(float)), nullptr, GL_DYNAMIC_DRAW);
     glBindVertexArray(m_fluidVao);
+    glEnableVertexAttribArray(2);
+    glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, sizeof(float),
+                          reinterpret_cast<void*>(size_t(n) * sizeof(Vec4)));
+    glBindVertexArray(m_fluidPointVao);
     glEnableVertexAttribArray(2);
     glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, sizeof(float),
                           reinterpret_cast<void*>(size_t(n) * sizeof(Vec4)));
@@ -385,6 +406,30 @@ void Renderer::setPackedFluid(const std::vector<Vec4>& packed, float radius) {
     m_timings.uploadMs = nowMs() - t;
 }
 
+void Renderer::setParticleBounds(Vec3 lo, Vec3 hi) {
+    m_haveBounds = true;
+    m_boundsLo = lo, m_boundsHi = hi;
+}
+
+// A sprite's side is at most the tangent quad's projection, 2 f r / sqrt(D^2 - r^2) at the
+// distance D of the bounds' nearest point, stretched by at most 1 / cos^2 of the frame corner's
+// angle off the axis, plus the rim pixel. Points are also clipped by their centre and depth: the
+// bounds must lie well beyond the near plane (20 radii and the plane), so no sphere crosses it.
+bool Renderer::pointSprites(const Camera& camera, const FrameStyle& style) const {
+    if (!style.pointSprites || !m_haveBounds) return false;
+    const float r = std::max(m_fluidRadius, m_boundaryRadius);
+    Vec3 lo = m_boundsLo, hi = m_boundsHi;
+    if (m_boundaryCount > 0) lo = vmin(lo, m_samplesLo), hi = vmax(hi, m_samplesHi);
+    const Vec3 nearest = vmin(vmax(camera.eye, lo), hi);
+    const float D = length(camera.eye - nearest) - r;  // to the nearest sphere surface
+    if (!(D > 20.f * r + camera.zNear)) return false;
+    const float t = std::tan(0.5f * camera.fovY);
+    const float corner2 = t * t * (1.f + camera.aspect * camera.aspect);  // tan^2 of the corner's angle
+    const float focal = 0.5f * float(m_height) / t;
+    const float side = 2.f * focal * r / std::sqrt(D * D - r * r) * (1.f + corner2) + 2.f;
+    return side <= m_maxPointSize;
+}
+
 void Renderer::bindFramebuffer() {
     glBindFramebuffer(GL_FRAMEBUFFER, m_fbo);
     glViewport(0, 0, m_width, m_height);
@@ -428,6 +473,9 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
                 style.rangeMax > style.rangeMin ? style.rangeMax : style.rangeMin + 1.f);
     glUniform1f(p.uniform("uAmbient"), 0.3f);
     glUniform1i(p.uniform("uOutput"), output);
+    const bool points = pointSprites(camera, style);
+    glUniform1i(p.uniform("uPoints"), points ? 1 : 0);
+    glUniform2f(p.uniform("uViewport"), float(m_width), float(m_height));
     setLight(p, camera, style);
     setShadows(p, camera);
     if (!boundary && m_fluidCount > 0) {
@@ -441,9 +489,12 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
             glUniform1i(p.uniform("uUniformColor"), 1);
             glUniform3f(p.uniform("uColor"), 0.92f, 0.95f, 0.97f);
         }
-        glBindVertexArray(m_fluidVao);
+        glBindVertexArray(points ? m_fluidPointVao : m_fluidVao);
         glVertexAttrib4f(1, 0.f, 0.f, 0.f, 0.f);  // no normal: never culled
-        glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_fluidCount);
+        if (points)
+            glDrawArrays(GL_POINTS, 0, m_fluidCount);
+        else
+            glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_fluidCount);
     }
     // The boundaries drawn as samples (the others are walls or hidden).
     GLuint mask[8];
@@ -460,8 +511,11 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
         glUniform1f(p.uniform("uRadius"), m_boundaryRadius);
         glUniform1i(p.uniform("uUniformColor"), 1);
         glUniform3f(p.uniform("uColor"), kBoundaryGrey[0], kBoundaryGrey[1], kBoundaryGrey[2]);
-        glBindVertexArray(m_boundaryVao);
-        glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_boundaryCount);
+        glBindVertexArray(points ? m_boundaryPointVao : m_boundaryVao);
+        if (points)
+            glDrawArrays(GL_POINTS, 0, m_boundaryCount);
+        else
+            glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_boundaryCount);
     }
     glBindVertexArray(0);
 }

@@ -51,6 +51,9 @@ struct FrameStyle {
     // With a world light: a shadow map from it (the opaque walls the camera draws and the fluid
     // spheres cast; walls, floor and fluid receive). The headlight casts none.
     bool shadows = true;
+    // Impostors as point sprites where no particle can come near the eye (Renderer::pointSprites;
+    // render.point_sprites), else instanced quads.
+    bool pointSprites = true;
 };
 
 // Wall time of the parts of the last frame [ms]. impostorMs is GPU time (timer query).
@@ -95,6 +98,12 @@ public:
     // The fluid already packed on the host (packFluid's layout), e.g. by a simulation thread.
     // Without densities no particle is spray.
     void setPackedFluid(const std::vector<Vec4>& packed, float radius);
+    // Where the fluid can be (the simulation's domain): what lets the impostors be point sprites.
+    // Without it they are quads.
+    void setParticleBounds(Vec3 lo, Vec3 hi);
+    // Whether this camera's impostors are point sprites: every sprite a box can hold (the nearest
+    // point of the bounds, stretched at the frame's corner) fits the GL's largest point size.
+    bool pointSprites(const Camera& camera, const FrameStyle& style) const;
     unsigned framebuffer() const { return m_fbo; }  // the offscreen target draw() fills
     // Draws into the framebuffer; overlay callbacks may draw after it (same framebuffer bound).
     void draw(const Camera& camera, const FrameStyle& style);
@@ -123,6 +132,11 @@ private:
     int m_width, m_height;
     unsigned m_fbo = 0, m_color = 0, m_depth = 0;
     unsigned m_fluidVao = 0, m_fluidVbo = 0, m_boundaryVao = 0, m_boundaryVbo = 0;
+    unsigned m_fluidPointVao = 0, m_boundaryPointVao = 0;  // the same buffers, one vertex a particle
+    float m_maxPointSize = 1;
+    bool m_haveBounds = false;
+    Vec3 m_boundsLo, m_boundsHi;          // setParticleBounds
+    Vec3 m_samplesLo{}, m_samplesHi{};    // the boundary samples'
     unsigned m_screenVao = 0, m_screenVbo = 0, m_query = 0;
     int m_fluidCount = 0, m_fluidCapacity = 0, m_boundaryCount = 0;
     float m_fluidRadius = 0, m_boundaryRadius = 0;

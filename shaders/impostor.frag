@@ -6,6 +6,8 @@ uniform mat4 uProj;
 uniform float uRadius;
 uniform float uAmbient;
 uniform vec3 uLight;  // unit, view space, towards the key light
+uniform int uPoints;     // 1: a point sprite: the ray through the pixel centre (impostor.vert)
+uniform vec2 uViewport;  // pixels
 uniform int uOutput;  // 0 shaded colour; surface mode: 1 eye distance along -z, 2 thickness and
                       // the chord-weighted field (additive)
 
@@ -19,6 +21,10 @@ layout(location = 0) out vec4 outColor;
 
 void main() {
     vec3 d = normalize(vViewPos);
+    if (uPoints == 1) {
+        vec2 ndc = gl_FragCoord.xy / uViewport * 2.0 - 1.0;
+        d = normalize(vec3(ndc.x / uProj[0][0], ndc.y / uProj[1][1], -1.0));
+    }
     float b = dot(d, vCentre);
     float disc = b * b - dot(vCentre, vCentre) + uRadius * uRadius;
     if (disc < 0.0) discard;

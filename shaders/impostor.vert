@@ -2,6 +2,11 @@
 // The quad faces the eye and sits at the sphere's nearest distance D - r, sized to the tangent
 // cone there, (D - r) r / sqrt(D^2 - r^2): it covers the silhouette exactly under perspective and
 // every point of the sphere lies behind it (which the fragment shader's depth_greater relies on).
+// Point sprites (uPoints = 1, GL_POINTS, one vertex a particle: a few-pixel particle costs a
+// vertex, not an instance of four): the sprite is the pixel bounding square of that quad, at the
+// depth of the sphere's plane nearest to the eye (z = c.z + r, in front of all of it), and the
+// fragment shader takes its ray from gl_FragCoord. The renderer draws points only where no
+// particle can be near the eye (Renderer::pointSprites).
 layout(location = 0) in vec4 aParticle;  // xyz world position, w colour scalar
 layout(location = 1) in vec4 aNormal;    // boundary samples: fluid-side normal, w = 1 + boundary id; fluid: w = 0
 layout(location = 2) in float aDensity;  // fluid: rho / rho0
@@ -15,6 +20,8 @@ uniform vec3 uColor;
 uniform uint uSampleMask[8];  // boundary samples: bit b set = boundary b drawn as samples (b < 256)
 uniform int uSpray;           // 0 every particle; fluid below uSprayBelow (rho / rho0: spray):
 uniform float uSprayBelow;    // 1 dropped (the surface's passes), 2 the only ones drawn
+uniform int uPoints;          // 1: a point sprite (above)
+uniform vec2 uViewport;       // pixels
 
 out vec3 vViewPos;
 flat out vec3 vCentre;
@@ -47,7 +54,20 @@ void main() {
     float halfSize = near * uRadius / sqrt(d * d - uRadius * uRadius);
     vViewPos = w * near + (u * corner.x + v * corner.y) * halfSize;
     vCentre = c;
+    if (uPoints == 1) {
+        vec2 lo = vec2(1e30), hi = vec2(-1e30);
+        for (int k = 0; k < 4; ++k) {
+            vec2 q = vec2(float(k & 1), float(k >> 1)) * 2.0 - 1.0;
+            vec4 p = uProj * vec4(w * near + (u * q.x + v * q.y) * halfSize, 1.0);
+            vec2 px = (p.xy / p.w * 0.5 + 0.5) * uViewport;
+            lo = min(lo, px);
+            hi = max(hi, px);
+        }
+        vec4 front = uProj * vec4(0.0, 0.0, c.z + uRadius, 1.0);
+        gl_Position = vec4((lo + hi) / uViewport - 1.0, front.z / front.w, 1.0);
+        gl_PointSize = max(hi.x - lo.x, hi.y - lo.y) + 1.0;  // + 1: pixel centres on the rim
+    }
     vField = clamp((aParticle.w - uRange.x) / (uRange.y - uRange.x), 0.0, 1.0);
     vColor = uUniformColor == 1 ? uColor : colormap(vField);
-    gl_Position = uProj * vec4(vViewPos, 1.0);
+    if (uPoints == 0) gl_Position = uProj * vec4(vViewPos, 1.0);
 }

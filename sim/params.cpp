@@ -546,6 +546,9 @@ ParamTable makeSceneTable() {
              "droplet, the thinnest sheets) is drawn as white spray outside the surface; 0 = none");
     b.flag("render.surface_field", "Surface field", ACCESS(SceneDesc, render.surfaceField),
            "surface mode: tint the water by the colour field (output.color), with its colour bar");
+    b.flag("render.point_sprites", "Point sprites", ACCESS(SceneDesc, render.pointSprites),
+           "draw the particles as point sprites (one vertex each) where the camera keeps away from the "
+           "domain; false: instanced quads (the same pixels)");
 
     b.group = "Output";
     b.apply = ParamApply::Hidden;

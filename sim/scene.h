@@ -588,6 +588,8 @@ struct RenderDesc {
     // surface about 0.55.)
     float spray = 0.35f;
     bool surfaceField = false;  // tint the water by the colour field (with its colour bar)
+    // Impostors as point sprites where the camera keeps away from the domain (render/renderer.h).
+    bool pointSprites = true;
 };
 
 // A boundary's style with `auto` resolved: its own, else the scene's, else triangles.

@@ -118,6 +118,106 @@ TEST(Render, ImpostorRadiusAndDepthMatchTheProjection) {
     }
 }
 
+// Point sprites (render.point_sprites): the same pixels as the quads, each against the ray-sphere
+// intersection — on the axis, off it and at the frame's corner, where the projection stretches
+// the silhouette most; and quads where a particle may come near the eye.
+TEST(Render, PointSpritesCoverTheSilhouetteAndItsDepth) {
+    context();
+    constexpr int W = 256, H = 192;
+    Renderer renderer(W, H);
+    CameraDesc desc;
+    desc.target = makeVec3(0.f, 0.f, 0.f);
+    desc.distance = 2.f;
+    desc.azimuth = 30.f;
+    desc.elevation = 20.f;
+    desc.fov = 40.f;
+    const Camera cam = Camera::orbit(desc, float(W) / H);
+    const float r = 0.08f;
+    FrameStyle style;
+    style.colorBar = false;
+    const Vec3 f = (cam.target - cam.eye) / length(cam.target - cam.eye);
+    const Vec3 side = cross(f, cam.up) / length(cross(f, cam.up)), up = cross(side, f);
+    const float t = std::tan(0.5f * cam.fovY);
+    // Through the frame's corner at 85 % of its half-diagonal, 2 m from the eye.
+    const Vec3 corner = cam.eye + (f + side * (0.85f * t * cam.aspect) + up * (0.85f * t)) * 2.f;
+    for (const Vec3 c : {cam.target, makeVec3(0.3f, -0.25f, 0.2f), corner}) {
+        OneParticle one;
+        one.add(c);
+        renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, r);
+        renderer.setParticleBounds(c - makeVec3(0.5f, 0.5f, 0.5f) * r, c + makeVec3(0.5f, 0.5f, 0.5f) * r);
+        ASSERT_TRUE(renderer.pointSprites(cam, style));
+        std::vector<float> depth[2];
+        for (int points = 0; points < 2; ++points) {
+            style.pointSprites = points == 1;
+            renderer.draw(cam, style);
+            depth[points] = renderer.readDepth();
+        }
+        int expected = 0, mismatched[2] = {0, 0};
+        float maxErr[2] = {0, 0};
+        for (int y = 0; y < H; ++y)
+            for (int x = 0; x < W; ++x) {
+                float e = 0;
+                const bool hit = expectedDepth(cam, c, r, W, H, x, y, &e);
+                expected += hit;
+                for (int k = 0; k < 2; ++k) {
+                    const float d = depth[k][size_t(y) * W + x];
+                    mismatched[k] += hit != (d < 1.f);
+                    if (hit && d < 1.f) maxErr[k] = std::max(maxErr[k], std::fabs(d - e));
+                }
+            }
+        std::printf("sphere at (%.2f, %.2f, %.2f): %d pixels; mismatched: quads %d, sprites %d; depth error "
+                    "%.1e / %.1e\n", c.x, c.y, c.z, expected, mismatched[0], mismatched[1], maxErr[0], maxErr[1]);
+        EXPECT_GT(expected, 150);
+        EXPECT_LE(mismatched[1], 4);  // rim pixels
+        EXPECT_LT(maxErr[1], 1e-5f);
+    }
+    // Overlapping spheres (a lattice at 1.5 radii, as the fluid's spheres overlap): per pixel the
+    // nearest of them, in both modes.
+    {
+        OneParticle many;
+        std::vector<Vec3> centres;
+        for (int i = 0; i < 6; ++i)
+            for (int j = 0; j < 6; ++j)
+                for (int k = 0; k < 6; ++k) centres.push_back(makeVec3(i - 2.5f, j - 2.5f, k - 2.5f) * (1.5f * 0.03f));
+        for (const Vec3& c : centres) many.add(c);
+        renderer.setFluid(Backend::Cpu, many.view(), ColorField::Velocity, 1000.f, 0.03f);
+        renderer.setParticleBounds(makeVec3(-0.2f, -0.2f, -0.2f), makeVec3(0.2f, 0.2f, 0.2f));
+        ASSERT_TRUE(renderer.pointSprites(cam, style));
+        std::vector<float> depth[2];
+        for (int points = 0; points < 2; ++points) {
+            style.pointSprites = points == 1;
+            renderer.draw(cam, style);
+            depth[points] = renderer.readDepth();
+        }
+        int expected = 0, mismatched[2] = {0, 0};
+        for (int y = 0; y < H; ++y)
+            for (int x = 0; x < W; ++x) {
+                float nearest = 2.f;
+                for (const Vec3& c : centres) {
+                    float e = 0;
+                    if (expectedDepth(cam, c, 0.03f, W, H, x, y, &e)) nearest = std::min(nearest, e);
+                }
+                expected += nearest < 2.f;
+                // A pixel on a nearer sphere's rim may show the one behind it instead (1e-5 of
+                // depth is about a millimetre here, the spheres lie 4.5 cm apart): a rim pixel.
+                for (int k = 0; k < 2; ++k) {
+                    const float d = depth[k][size_t(y) * W + x];
+                    mismatched[k] += (nearest < 2.f) != (d < 1.f) || (nearest < 2.f && std::fabs(d - nearest) > 1e-5f);
+                }
+            }
+        std::printf("216 overlapping spheres: %d pixels; rim pixels not the nearest sphere's: quads %d, sprites %d\n",
+                    expected, mismatched[0], mismatched[1]);
+        EXPECT_GT(expected, 1500);
+        EXPECT_LE(mismatched[1], 8);
+    }
+    // Near the eye (the bounds 10 radii from it), quads.
+    renderer.setParticleBounds(cam.eye + f * 0.3f, cam.eye + f * 0.33f);  // 10 radii of 0.03
+    EXPECT_FALSE(renderer.pointSprites(cam, style));
+    style.pointSprites = false;
+    renderer.setParticleBounds(cam.target, cam.target);
+    EXPECT_FALSE(renderer.pointSprites(cam, style)) << "render.point_sprites = false";
+}
+
 TEST(Render, ColorBarShowsTheMapAndLabelsItsValues) {
     context();
     constexpr int W = 320, H = 240;
