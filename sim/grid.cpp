@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #include "sim/core/error.h"
 #include "sim/core/parallel.h"
+#include "sim/core/thread_pool.h"
 
 #if defined(__CUDACC__)
 #include <cub/device/device_radix_sort.cuh>
@@ -100,12 +102,21 @@ bool setCellRanges(Backend backend, const GridGeometry& g, CellStarts start, Buf
             std::copy(prefix, prefix + cells + 1, cellStart);
             return true;
         }
-        for (int r = 0; r < rows; ++r) {
-            const int* cell = prefix + static_cast<size_t>(r) * nx;  // cell[nx]: the next row's start
-            rowStart[r] = cell[0];
-            for (int x = 0; x <= nx; ++x)
-                offset[static_cast<size_t>(r) * (nx + 1) + x] = static_cast<uint16_t>(cell[x] - cell[0]);
-        }
+        struct Rows {
+            const int* prefix;
+            int* rowStart;
+            uint16_t* offset;
+            int nx;
+        } ctx{prefix, rowStart, offset, nx};
+        ThreadPool::global().run(rows, 64, [](void* c, int64_t b, int64_t e) {
+            const Rows& q = *static_cast<const Rows*>(c);
+            for (int64_t r = b; r < e; ++r) {
+                const int* cell = q.prefix + static_cast<size_t>(r) * q.nx;  // cell[nx]: the next row's start
+                q.rowStart[r] = cell[0];
+                for (int x = 0; x <= q.nx; ++x)
+                    q.offset[static_cast<size_t>(r) * (q.nx + 1) + x] = static_cast<uint16_t>(cell[x] - cell[0]);
+            }
+        }, &ctx);
         rowStart[rows] = prefix[cells];
         return false;
     }
@@ -122,6 +133,83 @@ bool setCellRanges(Backend backend, const GridGeometry& g, CellStarts start, Buf
             offset[k] = static_cast<uint16_t>(start(r * nx + x) - start(r * nx));
         });
     return false;
+}
+}  // namespace
+
+// The CPU's stable counting sort, on the thread pool: the particles scattered by bucket (a run of
+// cells) from per-chunk histograms, then each bucket counting-sorted by cell on its own. A stable
+// sort's result is unique, so order and prefix are those of the one-thread counting sort, bit for
+// bit, at any thread count. byBucket: n ints of scratch.
+namespace {
+void countingSortCpu(const int* keys, int n, int cells, int* order, int* prefix, int* byBucket) {
+    int shift = 0;
+    while ((static_cast<int64_t>(cells) >> shift) > 4096) ++shift;
+    const int buckets = static_cast<int>(((static_cast<int64_t>(cells) - 1) >> shift) + 1);
+    const int chunkSize = 16384, chunks = (n + chunkSize - 1) / chunkSize;
+    std::vector<int> at(static_cast<size_t>(chunks) * buckets, 0);  // [chunk][bucket]
+    struct Ctx {
+        const int* keys;
+        int n, cells, shift, buckets, chunkSize;
+        int* order;
+        int* prefix;
+        int* byBucket;
+        int* at;
+        std::vector<int> bucketStart;
+    } c{keys, n, cells, shift, buckets, chunkSize, order, prefix, byBucket, at.data(), {}};
+    ThreadPool& pool = ThreadPool::global();
+    pool.run(chunks, 1, [](void* p, int64_t b, int64_t e) {  // histograms per chunk
+        Ctx& q = *static_cast<Ctx*>(p);
+        for (int64_t k = b; k < e; ++k) {
+            int* h = q.at + k * q.buckets;
+            const int end = static_cast<int>(std::min<int64_t>(q.n, (k + 1) * q.chunkSize));
+            for (int i = static_cast<int>(k * q.chunkSize); i < end; ++i) ++h[q.keys[i] >> q.shift];
+        }
+    }, &c);
+    // Each (chunk, bucket)'s first place: bucket-major, then by chunk (stability).
+    c.bucketStart.resize(static_cast<size_t>(buckets) + 1);
+    int sum = 0;
+    for (int bk = 0; bk < buckets; ++bk) {
+        c.bucketStart[bk] = sum;
+        for (int k = 0; k < chunks; ++k) {
+            int& a = at[static_cast<size_t>(k) * buckets + bk];
+            const int count = a;
+            a = sum;
+            sum += count;
+        }
+    }
+    c.bucketStart[buckets] = sum;
+    pool.run(chunks, 1, [](void* p, int64_t b, int64_t e) {  // scatter by bucket
+        Ctx& q = *static_cast<Ctx*>(p);
+        for (int64_t k = b; k < e; ++k) {
+            int* a = q.at + k * q.buckets;
+            const int end = static_cast<int>(std::min<int64_t>(q.n, (k + 1) * q.chunkSize));
+            for (int i = static_cast<int>(k * q.chunkSize); i < end; ++i) q.byBucket[a[q.keys[i] >> q.shift]++] = i;
+        }
+    }, &c);
+    pool.run(buckets, 1, [](void* p, int64_t b, int64_t e) {  // each bucket by cell
+        Ctx& q = *static_cast<Ctx*>(p);
+        for (int64_t bk = b; bk < e; ++bk) {
+            const int c0 = static_cast<int>(bk << q.shift);
+            const int c1 = static_cast<int>(std::min<int64_t>(q.cells, (bk + 1) << q.shift));
+            const int s0 = q.bucketStart[bk], s1 = q.bucketStart[bk + 1];
+            int* start = q.prefix + c0;  // the cells' starts, counted first in place
+            std::fill(start, start + (c1 - c0), 0);
+            for (int k = s0; k < s1; ++k) ++start[q.keys[q.byBucket[k]] - c0];
+            int run = s0;
+            for (int cc = 0; cc < c1 - c0; ++cc) {
+                const int count = start[cc];
+                start[cc] = run;
+                run += count;
+            }
+            thread_local std::vector<int> cursor;
+            cursor.assign(start, start + (c1 - c0));
+            for (int k = s0; k < s1; ++k) {
+                const int i = q.byBucket[k];
+                q.order[cursor[q.keys[i] - c0]++] = i;
+            }
+        }
+    }, &c);
+    prefix[cells] = n;
 }
 }  // namespace
 
@@ -166,13 +254,11 @@ void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
         });
 
     if (m_backend == Backend::Cpu) {
-        // Counting sort: histogram, exclusive prefix (the cells' starts), stable scatter.
-        std::vector<int> count(static_cast<size_t>(cells) + 1, 0);
-        for (int i = 0; i < n; ++i) ++count[keys[i] + 1];
-        for (int c = 0; c < cells; ++c) count[c + 1] += count[c];
-        m_wide = setCellRanges(m_backend, m_geometry, CellStarts{count.data(), nullptr, n}, m_rowStart,
+        // The cells' starts: host memory for this build only, as the ranges keep their compact form.
+        const std::unique_ptr<int[]> prefix(new int[static_cast<size_t>(cells) + 1]);
+        countingSortCpu(keys, n, cells, order, prefix.get(), ints(m_sortedKeys, 2));
+        m_wide = setCellRanges(m_backend, m_geometry, CellStarts{prefix.get(), nullptr, n}, m_rowStart,
                                m_cellOffset, m_cellStart);
-        for (int i = 0; i < n; ++i) order[count[keys[i]]++] = i;
         return;
     }
 #if defined(__CUDACC__)

@@ -117,10 +117,10 @@ TEST(NeighborGrid, PointsOutsideTheDomainStayExact) {
     EXPECT_EQ(gridPairs(p, 0.2f, lo, hi, 3), brutePairs(p, 0.2f));
 }
 
-TEST(NeighborGrid, StableSortAndConsistentCellStart) {
+static void expectStableSortAndConsistentCellStart(int n, float support) {
     const Vec3 lo{0.f, 0.f, 0.f}, hi{1.f, 1.f, 1.f};
-    const auto p = randomPoints(5000, lo, hi, 3, 5);
-    const GridGeometry g = GridGeometry::make(lo, hi, 0.1f, 3);
+    const auto p = randomPoints(n, lo, hi, 3, 5);
+    const GridGeometry g = GridGeometry::make(lo, hi, support, 3);
     NeighborGrid grid(Backend::Cpu, g);
     grid.build(p.data(), static_cast<int>(p.size()));
     const int* order = grid.order();
@@ -141,6 +141,12 @@ TEST(NeighborGrid, StableSortAndConsistentCellStart) {
     }
     EXPECT_TRUE(std::all_of(seen.begin(), seen.end(), [](int s) { return s == 1; }));
 }
+
+TEST(NeighborGrid, StableSortAndConsistentCellStart) { expectStableSortAndConsistentCellStart(5000, 0.1f); }
+
+// The CPU sort's chunks (16384 particles) and buckets (runs of cells, at most 4096 of them): 60000
+// particles in 54^3 cells: 4 chunks, 2461 buckets of 64 cells.
+TEST(NeighborGrid, StableSortAcrossChunksAndBuckets) { expectStableSortAndConsistentCellStart(60000, 0.02f); }
 
 // The fluid lends the sort its solve arrays (SortScratch): the same permutation and cellStart
 // as with the grid's own buffers, on every backend, and the grid then holds no sort buffers.
