@@ -108,7 +108,6 @@ void FrameDrawer::loaded(const Simulation& sim, bool evaluated) {
 
 void FrameDrawer::attach(Simulation& sim) {
     uploadBoundary(m_renderer, sim);
-    m_renderer.setParticleBounds(sim.derived().domain.min, sim.derived().domain.max);
     applySceneLook(m_style, sim.scene(), sim.scene().render);
     const ColorField field =
         m_options.color ? render::parseColorField(*m_options.color) : m_scene.output.color;

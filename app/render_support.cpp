@@ -55,6 +55,7 @@ void uploadBoundary(render::Renderer& r, Simulation& sim) {
     r.setBoundary(b.x, b.normal, b.boundaryId, b.radius);
     r.setWalls(boundaryWalls(sim.scene()));
     r.setWallPoses(boundaryPoses(sim));
+    r.setParticleBounds(sim.derived().domain.min, sim.derived().domain.max);  // point sprites
 }
 
 void updateBoundary(render::Renderer& r, Simulation& sim, const render::FrameStyle& style) {
