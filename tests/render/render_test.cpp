@@ -519,6 +519,24 @@ TEST(RenderCli, SurfaceModeDrawsWater) {
     EXPECT_LT(mapped, 2000) << "the surface frame is not coloured by the map";
 }
 
+// The surface mode's golden frame (tests/golden/dam_break_surface: the dam_break_small snapshot,
+// its `args` --surface): water, spray and the refracted tank within the goldens' tolerance; red
+// water instead fails it.
+TEST(RenderCli, SurfaceGoldenFrame) {
+    const std::string golden = test::sourcePath("tests/golden/dam_break_surface");
+    auto render = [&](const std::string& extra, std::string* log) {
+        const std::string out = test::tempDir("golden_surface");
+        return test::runOrilla("render " + golden + "/scene.json --resume " + golden +
+                                   " --frames 1 --size 320x180 --backend cpu --quiet --surface --overwrite --out " +
+                                   out + " --compare " + golden + extra,
+                               log);
+    };
+    std::string log;
+    ASSERT_EQ(render("", &log), 0) << log;
+    EXPECT_NE(log.find("compare frame_000000.png: ok"), std::string::npos) << log;
+    EXPECT_EQ(render(" --set 'render.water_color=[0.45,0.05,0.05]'", &log), 4) << log;
+}
+
 TEST(RenderCli, SprayIsDrawnWhiteOutsideTheSurface) {
     // The dam break's column and one particle alone in the air: in surface mode the lone particle
     // (rho / rho0 = 0.18 < render.spray) is a white droplet and the only thing render.spray=0
