@@ -52,6 +52,17 @@ bool expectedDepth(const Camera& c, Vec3 centre, float r, int w, int h, int px, 
     return true;
 }
 
+// The impostor tests' camera: 2 m from the origin, off every axis.
+CameraDesc impostorCamera() {
+    CameraDesc desc;
+    desc.target = makeVec3(0.f, 0.f, 0.f);
+    desc.distance = 2.f;
+    desc.azimuth = 30.f;
+    desc.elevation = 20.f;
+    desc.fov = 40.f;
+    return desc;
+}
+
 }  // namespace
 
 TEST(Render, ContextIsGl43Core) {
@@ -62,12 +73,7 @@ TEST(Render, ImpostorRadiusAndDepthMatchTheProjection) {
     context();
     constexpr int W = 256, H = 192;
     Renderer renderer(W, H);
-    CameraDesc desc;
-    desc.target = makeVec3(0.f, 0.f, 0.f);
-    desc.distance = 2.f;
-    desc.azimuth = 30.f;
-    desc.elevation = 20.f;
-    desc.fov = 40.f;
+    const CameraDesc desc = impostorCamera();
     const Camera cam = Camera::orbit(desc, float(W) / H);
     const float r = 0.15f;
     FrameStyle style;
@@ -125,12 +131,7 @@ TEST(Render, PointSpritesCoverTheSilhouetteAndItsDepth) {
     context();
     constexpr int W = 256, H = 192;
     Renderer renderer(W, H);
-    CameraDesc desc;
-    desc.target = makeVec3(0.f, 0.f, 0.f);
-    desc.distance = 2.f;
-    desc.azimuth = 30.f;
-    desc.elevation = 20.f;
-    desc.fov = 40.f;
+    const CameraDesc desc = impostorCamera();
     const Camera cam = Camera::orbit(desc, float(W) / H);
     const float r = 0.08f;
     FrameStyle style;
