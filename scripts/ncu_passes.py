@@ -23,7 +23,9 @@ def label(n):
     for key, m in rules:
         if key in n:
             if 'reduceKernel' in n: return 'pcisph error (reduce)'
-            g = re.findall(r'lambda\(int\)#(\d+)', n)
+            # The lambda's number: ncu demangles it as "[lambda(int) (instance N)]" (the last
+            # one in the name is the kernel's own), some tools as "lambda(int)#N".
+            g = re.findall(r'\(instance (\d+)\)', n) or re.findall(r'lambda\(int\)#(\d+)', n)
             return m.get(int(g[-1]) if g else 1, key)
     if 'cub::' in n or 'DeviceRadixSort' in n or 'Onesweep' in n or 'RadixSort' in n: return 'grid sort (CUB)'
     if 'NeighborGrid' in n or 'setCellRanges' in n: return 'grid ranges'
