@@ -414,12 +414,19 @@ void Renderer::setParticleBounds(Vec3 lo, Vec3 hi) {
 // A sprite's side is at most the tangent quad's projection, 2 f r / sqrt(D^2 - r^2) at the
 // distance D of the bounds' nearest point, stretched by at most 1 / cos^2 of the frame corner's
 // angle off the axis, plus the rim pixel. Points are also clipped by their centre and depth: the
-// bounds must lie well beyond the near plane (20 radii and the plane), so no sphere crosses it.
+// bounds must lie well beyond the near plane (20 radii and the plane), so no sphere crosses it,
+// and inside the frame, so no sphere whose centre is outside shows a part of itself.
 bool Renderer::pointSprites(const Camera& camera, const FrameStyle& style) const {
     if (!style.pointSprites || !m_haveBounds) return false;
     const float r = std::max(m_fluidRadius, m_boundaryRadius);
     Vec3 lo = m_boundsLo, hi = m_boundsHi;
     if (m_boundaryCount > 0) lo = vmin(lo, m_samplesLo), hi = vmax(hi, m_samplesHi);
+    const Mat4 toClip = camera.projection() * camera.view();
+    for (int c = 0; c < 8; ++c) {
+        const Vec4 q = toClip * toVec4(makeVec3(c & 1 ? hi.x + r : lo.x - r, c & 2 ? hi.y + r : lo.y - r,
+                                                c & 4 ? hi.z + r : lo.z - r), 1.f);
+        if (!(q.w > 0.f && std::fabs(q.x) <= q.w && std::fabs(q.y) <= q.w)) return false;
+    }
     const Vec3 nearest = vmin(vmax(camera.eye, lo), hi);
     const float D = length(camera.eye - nearest) - r;  // to the nearest sphere surface
     if (!(D > 20.f * r + camera.zNear)) return false;

@@ -139,8 +139,8 @@ TEST(Render, PointSpritesCoverTheSilhouetteAndItsDepth) {
     const Vec3 f = (cam.target - cam.eye) / length(cam.target - cam.eye);
     const Vec3 side = cross(f, cam.up) / length(cross(f, cam.up)), up = cross(side, f);
     const float t = std::tan(0.5f * cam.fovY);
-    // Through the frame's corner at 85 % of its half-diagonal, 2 m from the eye.
-    const Vec3 corner = cam.eye + (f + side * (0.85f * t * cam.aspect) + up * (0.85f * t)) * 2.f;
+    // Through the frame's corner at 75 % of its half-diagonal, 2 m from the eye.
+    const Vec3 corner = cam.eye + (f + side * (0.75f * t * cam.aspect) + up * (0.75f * t)) * 2.f;
     for (const Vec3 c : {cam.target, makeVec3(0.3f, -0.25f, 0.2f), corner}) {
         OneParticle one;
         one.add(c);
@@ -211,6 +211,9 @@ TEST(Render, PointSpritesCoverTheSilhouetteAndItsDepth) {
         EXPECT_GT(expected, 1500);
         EXPECT_LE(mismatched[1], 8);
     }
+    // Bounds beyond the frame's edge (a sphere there may be cut by it), quads.
+    renderer.setParticleBounds(corner, corner + side * 2.f);
+    EXPECT_FALSE(renderer.pointSprites(cam, style));
     // Near the eye (the bounds 10 radii from it), quads.
     renderer.setParticleBounds(cam.eye + f * 0.3f, cam.eye + f * 0.33f);  // 10 radii of 0.03
     EXPECT_FALSE(renderer.pointSprites(cam, style));
