@@ -810,6 +810,16 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     glUniform3f(c.uniform("uAbsorption"), style.absorption.x, style.absorption.y, style.absorption.z);
     glUniform3f(c.uniform("uWaterColor"), style.waterColor.x, style.waterColor.y, style.waterColor.z);
     glUniform1i(c.uniform("uField"), style.surfaceField && !style.uniformFluid ? 1 : 0);
+    {
+        // The view's rotation is orthonormal: its inverse is its transpose (column-major: the
+        // 3x3 of view.m read row by row).
+        const Mat4 view = camera.view();
+        float toWorld[9];
+        for (int col = 0; col < 3; ++col)
+            for (int row = 0; row < 3; ++row) toWorld[col * 3 + row] = view.at(col, row);
+        glUniformMatrix3fv(c.uniform("uViewToWorld"), 1, GL_FALSE, toWorld);
+        glUniform3f(c.uniform("uBackground"), style.background.x, style.background.y, style.background.z);
+    }
     setColormap(c);
     glUniform1f(c.uniform("uRefraction"), 0.08f);
     setLight(c, camera, style);

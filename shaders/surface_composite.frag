@@ -1,7 +1,9 @@
 // Screen-space fluid surface, step 3: shade the smoothed depth as a water surface. Normals from
 // the reconstructed eye positions (the smaller one-sided difference, so edges do not bleed);
 // refraction of the scene behind (offset by the normal, more through thicker fluid); Beer-Lambert
-// absorption exp(-k T) over the thickness T; Schlick's Fresnel reflection of a sky gradient
+// absorption exp(-k T) over the thickness T; Schlick's Fresnel reflection of an environment (a
+// world-space sky: the scene's background below the horizon, a gradient to the zenith above it,
+// fixed in the world as the camera moves)
 // (Schlick 1994, F0 = 0.02 for water); a specular highlight. Writes the surface's depth. With a
 // field, the water scatters the colour map of the chord-weighted mean field along the pixel's ray.
 uniform sampler2D uDepth;      // smoothed eye depth, 0 = no fluid
@@ -13,6 +15,8 @@ uniform vec3 uWaterColor;      // scattered by thick water
 uniform int uField;            // 1: uWaterColor is the field's colour map instead
 uniform float uRefraction;     // screen offset per metre of thickness
 uniform vec3 uLight;           // unit, view space, towards the key light
+uniform mat3 uViewToWorld;     // the view's rotation, inverted (world z is up)
+uniform vec3 uBackground;      // the scene's background: the environment below the horizon
 in vec2 vUv;
 layout(location = 0) out vec4 outColor;
 
@@ -54,7 +58,9 @@ void main() {
     vec3 absorbed = behind * exp(-uAbsorption * t);
     vec3 transmitted = uField == 1 ? mix(absorbed, body, scatter) : absorbed + body * scatter;
     vec3 r = reflect(-v, n);
-    vec3 sky = mix(vec3(0.20, 0.22, 0.26), vec3(0.75, 0.85, 0.95), clamp(r.y * 0.5 + 0.5, 0.0, 1.0));
+    float up = (uViewToWorld * r).z;  // the reflected ray's elevation, world
+    vec3 horizon = vec3(0.55, 0.62, 0.70), zenith = vec3(0.75, 0.85, 0.95);
+    vec3 sky = up >= 0.0 ? mix(horizon, zenith, sqrt(up)) : mix(horizon, uBackground, clamp(-4.0 * up, 0.0, 1.0));
     float fresnel = 0.02 + 0.98 * pow(1.0 - max(dot(n, v), 0.0), 5.0);
     vec3 l = uLight;
     float spec = pow(max(dot(n, normalize(l + v)), 0.0), 40.0);
