@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -52,7 +53,7 @@ bool expectedDepth(const Camera& c, Vec3 centre, float r, int w, int h, int px, 
     return true;
 }
 
-// The impostor tests' camera: 2 m from the origin, off every axis.
+// The impostor tests' frame: 256x192, the camera 2 m from the origin and off every axis, no bar.
 CameraDesc impostorCamera() {
     CameraDesc desc;
     desc.target = makeVec3(0.f, 0.f, 0.f);
@@ -62,6 +63,18 @@ CameraDesc impostorCamera() {
     desc.fov = 40.f;
     return desc;
 }
+struct ImpostorScene {
+    static constexpr int W = 256, H = 192;
+    bool contextMade = (context(), true);  // first: the renderer needs the GL context
+    Renderer renderer{W, H};
+    CameraDesc desc = impostorCamera();
+    Camera cam = Camera::orbit(desc, float(W) / H);
+    FrameStyle style = [] {
+        FrameStyle s;
+        s.colorBar = false;
+        return s;
+    }();
+};
 
 }  // namespace
 
@@ -70,14 +83,10 @@ TEST(Render, ContextIsGl43Core) {
 }
 
 TEST(Render, ImpostorRadiusAndDepthMatchTheProjection) {
-    context();
-    constexpr int W = 256, H = 192;
-    Renderer renderer(W, H);
-    const CameraDesc desc = impostorCamera();
-    const Camera cam = Camera::orbit(desc, float(W) / H);
+    ImpostorScene scene;
+    auto& [contextMade, renderer, desc, cam, style] = scene;
+    constexpr int W = ImpostorScene::W, H = ImpostorScene::H;
     const float r = 0.15f;
-    FrameStyle style;
-    style.colorBar = false;
 
     // On the axis: the silhouette is a circle of radius f r / sqrt(D^2 - r^2) pixels, with
     // f = (H / 2) / tan(fov / 2) (a tangent cone of half-angle asin(r / D)).
@@ -128,17 +137,23 @@ TEST(Render, ImpostorRadiusAndDepthMatchTheProjection) {
 // intersection — on the axis, off it and at the frame's corner, where the projection stretches
 // the silhouette most; and quads where a particle may come near the eye.
 TEST(Render, PointSpritesCoverTheSilhouetteAndItsDepth) {
-    context();
-    constexpr int W = 256, H = 192;
-    Renderer renderer(W, H);
-    const CameraDesc desc = impostorCamera();
-    const Camera cam = Camera::orbit(desc, float(W) / H);
+    ImpostorScene scene;
+    auto& [contextMade, renderer, desc, cam, style] = scene;
+    constexpr int W = ImpostorScene::W, H = ImpostorScene::H;
     const float r = 0.08f;
-    FrameStyle style;
-    style.colorBar = false;
     const Vec3 f = (cam.target - cam.eye) / length(cam.target - cam.eye);
     const Vec3 side = cross(f, cam.up) / length(cross(f, cam.up)), up = cross(side, f);
     const float t = std::tan(0.5f * cam.fovY);
+    // The depth buffer drawn with quads, then with sprites.
+    auto quadsThenSprites = [&] {
+        std::array<std::vector<float>, 2> depth;
+        for (int points = 0; points < 2; ++points) {
+            style.pointSprites = points == 1;
+            renderer.draw(cam, style);
+            depth[points] = renderer.readDepth();
+        }
+        return depth;
+    };
     // Through the frame's corner at 75 % of its half-diagonal, 2 m from the eye.
     const Vec3 corner = cam.eye + (f + side * (0.75f * t * cam.aspect) + up * (0.75f * t)) * 2.f;
     for (const Vec3 c : {cam.target, makeVec3(0.3f, -0.25f, 0.2f), corner}) {
@@ -147,12 +162,7 @@ TEST(Render, PointSpritesCoverTheSilhouetteAndItsDepth) {
         renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, r);
         renderer.setParticleBounds(c - makeVec3(0.5f, 0.5f, 0.5f) * r, c + makeVec3(0.5f, 0.5f, 0.5f) * r);
         ASSERT_TRUE(renderer.pointSprites(cam, style));
-        std::vector<float> depth[2];
-        for (int points = 0; points < 2; ++points) {
-            style.pointSprites = points == 1;
-            renderer.draw(cam, style);
-            depth[points] = renderer.readDepth();
-        }
+        const std::array<std::vector<float>, 2> depth = quadsThenSprites();
         int expected = 0, mismatched[2] = {0, 0};
         float maxErr[2] = {0, 0};
         for (int y = 0; y < H; ++y)
@@ -184,12 +194,7 @@ TEST(Render, PointSpritesCoverTheSilhouetteAndItsDepth) {
         renderer.setFluid(Backend::Cpu, many.view(), ColorField::Velocity, 1000.f, 0.03f);
         renderer.setParticleBounds(makeVec3(-0.2f, -0.2f, -0.2f), makeVec3(0.2f, 0.2f, 0.2f));
         ASSERT_TRUE(renderer.pointSprites(cam, style));
-        std::vector<float> depth[2];
-        for (int points = 0; points < 2; ++points) {
-            style.pointSprites = points == 1;
-            renderer.draw(cam, style);
-            depth[points] = renderer.readDepth();
-        }
+        const std::array<std::vector<float>, 2> depth = quadsThenSprites();
         int expected = 0, mismatched[2] = {0, 0};
         for (int y = 0; y < H; ++y)
             for (int x = 0; x < W; ++x) {
