@@ -172,36 +172,30 @@ Renderer::Renderer(int width, int height) : m_width(width), m_height(height) {
     m_screen = std::make_unique<ShaderProgram>("screen.vert", "screen.frag");
     m_wall = std::make_unique<ShaderProgram>("wall.vert", "wall.frag");
 
-    glGenVertexArrays(1, &m_fluidVao);
+    // Each particle buffer has two vertex arrays: one vertex a particle (point sprites) and one
+    // instance a particle (quads, divisor 1). Fluid: a Vec4 each, then rho / rho0 after the
+    // capacity's Vec4s (ensureFluidCapacity sets that pointer); samples: position and normal.
     glGenBuffers(1, &m_fluidVbo);
-    glBindVertexArray(m_fluidVao);
-    glBindBuffer(GL_ARRAY_BUFFER, m_fluidVbo);
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, sizeof(Vec4), nullptr);
-    glVertexAttribDivisor(0, 1);
-    glVertexAttribDivisor(2, 1);  // rho / rho0, after the capacity's Vec4s (ensureFluidCapacity)
-    glGenVertexArrays(1, &m_fluidPointVao);
-    glBindVertexArray(m_fluidPointVao);
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, sizeof(Vec4), nullptr);
-
-    glGenVertexArrays(1, &m_boundaryVao);
     glGenBuffers(1, &m_boundaryVbo);
-    glBindVertexArray(m_boundaryVao);
-    glBindBuffer(GL_ARRAY_BUFFER, m_boundaryVbo);
-    for (int a = 0; a < 2; ++a) {
-        glEnableVertexAttribArray(a);
-        glVertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, 2 * sizeof(Vec4),
-                              reinterpret_cast<void*>(a * sizeof(Vec4)));
-        glVertexAttribDivisor(a, 1);
-    }
+    glGenVertexArrays(1, &m_fluidVao);
+    glGenVertexArrays(1, &m_fluidPointVao);
+    glGenVertexArrays(1, &m_boundaryVao);
     glGenVertexArrays(1, &m_boundaryPointVao);
-    glBindVertexArray(m_boundaryPointVao);
-    for (int a = 0; a < 2; ++a) {
-        glEnableVertexAttribArray(a);
-        glVertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, 2 * sizeof(Vec4),
-                              reinterpret_cast<void*>(a * sizeof(Vec4)));
-    }
+    auto vertexArray = [](unsigned vao, unsigned vbo, int vec4s, int divisor) {
+        glBindVertexArray(vao);
+        glBindBuffer(GL_ARRAY_BUFFER, vbo);
+        for (int a = 0; a < vec4s; ++a) {
+            glEnableVertexAttribArray(a);
+            glVertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, vec4s * sizeof(Vec4),
+                                  reinterpret_cast<void*>(a * sizeof(Vec4)));
+            glVertexAttribDivisor(a, divisor);
+        }
+        glVertexAttribDivisor(2, divisor);
+    };
+    vertexArray(m_fluidVao, m_fluidVbo, 1, 1);
+    vertexArray(m_fluidPointVao, m_fluidVbo, 1, 0);
+    vertexArray(m_boundaryVao, m_boundaryVbo, 2, 1);
+    vertexArray(m_boundaryPointVao, m_boundaryVbo, 2, 0);
     glEnable(GL_PROGRAM_POINT_SIZE);
     GLfloat pointRange[2] = {1, 1};
     glGetFloatv(GL_POINT_SIZE_RANGE, pointRange);
@@ -319,16 +313,15 @@ void Renderer::ensureFluidCapacity(int n) {
     // One buffer (one interop mapping): n packed particles, then their n relative densities.
     glBindBuffer(GL_ARRAY_BUFFER, m_fluidVbo);
     glBufferData(GL_ARRAY_BUFFER, size_t(n) * (sizeof(Vec4) + sizeof(float)), nullptr, GL_DYNAMIC_DRAW);
-    glBindVertexArray(m_fluidVao);
-    glEnableVertexAttribArray(2);
-    glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, sizeof(float),
-                          reinterpret_cast<void*>(size_t(n) * sizeof(Vec4)));
-    glBindVertexArray(m_fluidPointVao);
-    glEnableVertexAttribArray(2);
-    glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, sizeof(float),
-                          reinterpret_cast<void*>(size_t(n) * sizeof(Vec4)));
+    for (unsigned vao : {m_fluidVao, m_fluidPointVao}) {
+        glBindVertexArray(vao);
+        glEnableVertexAttribArray(2);
+        glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, sizeof(float),
+                              reinterpret_cast<void*>(size_t(n) * sizeof(Vec4)));
+    }
     glBindVertexArray(0);
     m_fluidCapacity = n;
+    m_bulkDensities = 0;  // a new buffer holds nothing yet
     glCheck("fluid buffer allocation");
 }
 
@@ -337,6 +330,7 @@ void Renderer::ensureFluidCapacity(int n) {
 void Renderer::setFluid(Backend backend, const FluidView& fluid, ColorField field,
                         float restDensity, float radius) {
     ensureFluidCapacity(fluid.n);
+    m_bulkDensities = 0;  // this pack writes the fluid's own
     m_fluidCount = fluid.n;
     m_fluidRadius = radius;
     m_timings = FrameTimings{};
@@ -390,8 +384,9 @@ void Renderer::uploadFluid(const Vec4* packed, const float* relativeDensity, int
     glBindBuffer(GL_ARRAY_BUFFER, m_fluidVbo);
     if (n == 0) return;
     glBufferSubData(GL_ARRAY_BUFFER, 0, size_t(n) * sizeof(Vec4), packed);
-    glBufferSubData(GL_ARRAY_BUFFER, size_t(m_fluidCapacity) * sizeof(Vec4), size_t(n) * sizeof(float),
-                    relativeDensity);
+    if (relativeDensity)
+        glBufferSubData(GL_ARRAY_BUFFER, size_t(m_fluidCapacity) * sizeof(Vec4), size_t(n) * sizeof(float),
+                        relativeDensity);
 }
 
 void Renderer::setPackedFluid(const std::vector<Vec4>& packed, float radius) {
@@ -401,8 +396,13 @@ void Renderer::setPackedFluid(const std::vector<Vec4>& packed, float radius) {
     m_fluidRadius = radius;
     m_timings = FrameTimings{};
     const double t = nowMs();
-    m_hostDensity.assign(size_t(n), kBulkDensity);
-    uploadFluid(packed.data(), m_hostDensity.data(), n);
+    // The bulk densities once: only setFluid writes others (m_bulkDensities says how many are in).
+    const bool fill = m_bulkDensities < n;
+    if (fill) {
+        m_hostDensity.assign(size_t(n), kBulkDensity);
+        m_bulkDensities = n;
+    }
+    uploadFluid(packed.data(), fill ? m_hostDensity.data() : nullptr, n);
     m_timings.uploadMs = nowMs() - t;
 }
 
@@ -482,6 +482,13 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
     glUniform1i(p.uniform("uOutput"), output);
     const bool points = pointSprites(camera, style);
     glUniform1i(p.uniform("uPoints"), points ? 1 : 0);
+    auto drawImpostors = [points](unsigned quadVao, unsigned pointVao, int count) {
+        glBindVertexArray(points ? pointVao : quadVao);
+        if (points)
+            glDrawArrays(GL_POINTS, 0, count);
+        else
+            glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, count);
+    };
     glUniform2f(p.uniform("uViewport"), float(m_width), float(m_height));
     setLight(p, camera, style);
     setShadows(p, camera);
@@ -496,12 +503,8 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
             glUniform1i(p.uniform("uUniformColor"), 1);
             glUniform3f(p.uniform("uColor"), 0.92f, 0.95f, 0.97f);
         }
-        glBindVertexArray(points ? m_fluidPointVao : m_fluidVao);
         glVertexAttrib4f(1, 0.f, 0.f, 0.f, 0.f);  // no normal: never culled
-        if (points)
-            glDrawArrays(GL_POINTS, 0, m_fluidCount);
-        else
-            glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_fluidCount);
+        drawImpostors(m_fluidVao, m_fluidPointVao, m_fluidCount);
     }
     // The boundaries drawn as samples (the others are walls or hidden).
     GLuint mask[8];
@@ -518,11 +521,7 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
         glUniform1f(p.uniform("uRadius"), m_boundaryRadius);
         glUniform1i(p.uniform("uUniformColor"), 1);
         glUniform3f(p.uniform("uColor"), kBoundaryGrey[0], kBoundaryGrey[1], kBoundaryGrey[2]);
-        glBindVertexArray(points ? m_boundaryPointVao : m_boundaryVao);
-        if (points)
-            glDrawArrays(GL_POINTS, 0, m_boundaryCount);
-        else
-            glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, m_boundaryCount);
+        drawImpostors(m_boundaryVao, m_boundaryPointVao, m_boundaryCount);
     }
     glBindVertexArray(0);
 }

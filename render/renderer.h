@@ -118,7 +118,8 @@ public:
 
 private:
     void ensureFluidCapacity(int n);
-    void uploadFluid(const Vec4* packed, const float* relativeDensity, int n);  // host arrays -> the buffer
+    // Host arrays -> the buffer (relativeDensity null: the densities there stay).
+    void uploadFluid(const Vec4* packed, const float* relativeDensity, int n);
     void drawScreen(const Camera& camera, const FrameStyle& style);
     // spray: 0 every fluid particle, 1 all but the spray (the surface's passes), 2 the spray only.
     void drawParticles(const Camera& camera, const FrameStyle& style, int output, bool boundary,
@@ -167,6 +168,7 @@ private:
     Target makeTarget(unsigned colorFormat, bool depth);
     std::vector<Vec4> m_host;
     std::vector<float> m_hostDensity;
+    int m_bulkDensities = 0;  // the buffer's first densities hold kBulkDensity (setPackedFluid)
     FrameTimings m_timings;
     struct Interop;
     std::unique_ptr<Interop> m_interop;

@@ -102,21 +102,13 @@ bool setCellRanges(Backend backend, const GridGeometry& g, CellStarts start, Buf
             std::copy(prefix, prefix + cells + 1, cellStart);
             return true;
         }
-        struct Rows {
-            const int* prefix;
-            int* rowStart;
-            uint16_t* offset;
-            int nx;
-        } ctx{prefix, rowStart, offset, nx};
-        ThreadPool::global().run(rows, 64, [](void* c, int64_t b, int64_t e) {
-            const Rows& q = *static_cast<const Rows*>(c);
-            for (int64_t r = b; r < e; ++r) {
-                const int* cell = q.prefix + static_cast<size_t>(r) * q.nx;  // cell[nx]: the next row's start
-                q.rowStart[r] = cell[0];
-                for (int x = 0; x <= q.nx; ++x)
-                    q.offset[static_cast<size_t>(r) * (q.nx + 1) + x] = static_cast<uint16_t>(cell[x] - cell[0]);
-            }
-        }, &ctx);
+        auto row = [&](int64_t r) {
+            const int* cell = prefix + static_cast<size_t>(r) * nx;  // cell[nx]: the next row's start
+            rowStart[r] = cell[0];
+            for (int x = 0; x <= nx; ++x)
+                offset[static_cast<size_t>(r) * (nx + 1) + x] = static_cast<uint16_t>(cell[x] - cell[0]);
+        };
+        ThreadPool::global().forEach(rows, 64, row);
         rowStart[rows] = prefix[cells];
         return false;
     }
@@ -147,29 +139,18 @@ void countingSortCpu(const int* keys, int n, int cells, int* order, int* prefix,
     const int buckets = static_cast<int>(((static_cast<int64_t>(cells) - 1) >> shift) + 1);
     const int chunkSize = 16384, chunks = (n + chunkSize - 1) / chunkSize;
     std::vector<int> at(static_cast<size_t>(chunks) * buckets, 0);  // [chunk][bucket]
-    struct Ctx {
-        const int* keys;
-        int n, cells, shift, buckets, chunkSize;
-        int* order;
-        int* prefix;
-        int* byBucket;
-        int* at;
-        std::vector<int> bucketStart;
-    } c{keys, n, cells, shift, buckets, chunkSize, order, prefix, byBucket, at.data(), {}};
+    auto chunkEnd = [&](int64_t k) { return static_cast<int>(std::min<int64_t>(n, (k + 1) * chunkSize)); };
     ThreadPool& pool = ThreadPool::global();
-    pool.run(chunks, 1, [](void* p, int64_t b, int64_t e) {  // histograms per chunk
-        Ctx& q = *static_cast<Ctx*>(p);
-        for (int64_t k = b; k < e; ++k) {
-            int* h = q.at + k * q.buckets;
-            const int end = static_cast<int>(std::min<int64_t>(q.n, (k + 1) * q.chunkSize));
-            for (int i = static_cast<int>(k * q.chunkSize); i < end; ++i) ++h[q.keys[i] >> q.shift];
-        }
-    }, &c);
+    auto histogram = [&](int64_t k) {
+        int* h = at.data() + k * buckets;
+        for (int i = static_cast<int>(k * chunkSize), end = chunkEnd(k); i < end; ++i) ++h[keys[i] >> shift];
+    };
+    pool.forEach(chunks, 1, histogram);
     // Each (chunk, bucket)'s first place: bucket-major, then by chunk (stability).
-    c.bucketStart.resize(static_cast<size_t>(buckets) + 1);
+    std::vector<int> bucketStart(static_cast<size_t>(buckets) + 1);
     int sum = 0;
     for (int bk = 0; bk < buckets; ++bk) {
-        c.bucketStart[bk] = sum;
+        bucketStart[bk] = sum;
         for (int k = 0; k < chunks; ++k) {
             int& a = at[static_cast<size_t>(k) * buckets + bk];
             const int count = a;
@@ -177,38 +158,34 @@ void countingSortCpu(const int* keys, int n, int cells, int* order, int* prefix,
             sum += count;
         }
     }
-    c.bucketStart[buckets] = sum;
-    pool.run(chunks, 1, [](void* p, int64_t b, int64_t e) {  // scatter by bucket
-        Ctx& q = *static_cast<Ctx*>(p);
-        for (int64_t k = b; k < e; ++k) {
-            int* a = q.at + k * q.buckets;
-            const int end = static_cast<int>(std::min<int64_t>(q.n, (k + 1) * q.chunkSize));
-            for (int i = static_cast<int>(k * q.chunkSize); i < end; ++i) q.byBucket[a[q.keys[i] >> q.shift]++] = i;
+    bucketStart[buckets] = sum;
+    auto scatter = [&](int64_t k) {
+        int* a = at.data() + k * buckets;
+        for (int i = static_cast<int>(k * chunkSize), end = chunkEnd(k); i < end; ++i)
+            byBucket[a[keys[i] >> shift]++] = i;
+    };
+    pool.forEach(chunks, 1, scatter);
+    auto byCell = [&](int64_t bk) {
+        const int c0 = static_cast<int>(bk << shift);
+        const int c1 = static_cast<int>(std::min<int64_t>(cells, (bk + 1) << shift));
+        const int s0 = bucketStart[bk], s1 = bucketStart[bk + 1];
+        int* start = prefix + c0;  // the cells' starts, counted first in place
+        std::fill(start, start + (c1 - c0), 0);
+        for (int k = s0; k < s1; ++k) ++start[keys[byBucket[k]] - c0];
+        int run = s0;
+        for (int cc = 0; cc < c1 - c0; ++cc) {
+            const int count = start[cc];
+            start[cc] = run;
+            run += count;
         }
-    }, &c);
-    pool.run(buckets, 1, [](void* p, int64_t b, int64_t e) {  // each bucket by cell
-        Ctx& q = *static_cast<Ctx*>(p);
-        for (int64_t bk = b; bk < e; ++bk) {
-            const int c0 = static_cast<int>(bk << q.shift);
-            const int c1 = static_cast<int>(std::min<int64_t>(q.cells, (bk + 1) << q.shift));
-            const int s0 = q.bucketStart[bk], s1 = q.bucketStart[bk + 1];
-            int* start = q.prefix + c0;  // the cells' starts, counted first in place
-            std::fill(start, start + (c1 - c0), 0);
-            for (int k = s0; k < s1; ++k) ++start[q.keys[q.byBucket[k]] - c0];
-            int run = s0;
-            for (int cc = 0; cc < c1 - c0; ++cc) {
-                const int count = start[cc];
-                start[cc] = run;
-                run += count;
-            }
-            thread_local std::vector<int> cursor;
-            cursor.assign(start, start + (c1 - c0));
-            for (int k = s0; k < s1; ++k) {
-                const int i = q.byBucket[k];
-                q.order[cursor[q.keys[i] - c0]++] = i;
-            }
+        thread_local std::vector<int> cursor;
+        cursor.assign(start, start + (c1 - c0));
+        for (int k = s0; k < s1; ++k) {
+            const int i = byBucket[k];
+            order[cursor[keys[i] - c0]++] = i;
         }
-    }, &c);
+    };
+    pool.forEach(buckets, 1, byCell);
     prefix[cells] = n;
 }
 }  // namespace

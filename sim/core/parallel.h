@@ -74,13 +74,8 @@ void parallelFor(Backend backend, const char* name, int n, F f) {
         throwNoCuda(name);
 #endif
     }
-    ThreadPool::global().run(
-        n, kCpuGrain,
-        [](void* ctx, int64_t b, int64_t e) {
-            F& fn = *static_cast<F*>(ctx);
-            for (int64_t i = b; i < e; ++i) fn(static_cast<int>(i));
-        },
-        &f);
+    auto each = [&f](int64_t i) { f(static_cast<int>(i)); };
+    ThreadPool::global().forEach(n, kCpuGrain, each);
 }
 
 // A reduction whose value the host reads later. On CUDA the block partials are copied into

@@ -24,6 +24,17 @@ public:
     int threads() const { return static_cast<int>(m_workers.size()) + 1; }
     // Runs fn(ctx, b, e) over [0, n) in chunks of `grain`; the calling thread takes part.
     void run(int64_t n, int64_t grain, RangeFn fn, void* ctx);
+    // The same with a callable: f(i) for every i in [0, n), in chunks of `grain`.
+    template <class F>
+    void forEach(int64_t n, int64_t grain, F& f) {
+        run(
+            n, grain,
+            [](void* ctx, int64_t b, int64_t e) {
+                F& fn = *static_cast<F*>(ctx);
+                for (int64_t i = b; i < e; ++i) fn(i);
+            },
+            &f);
+    }
 
     static ThreadPool& global();
 
