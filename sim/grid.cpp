@@ -62,9 +62,11 @@ struct CellStarts {
     const int* prefix = nullptr;
     const int* sorted = nullptr;
     int n = 0;
-    SPH_HOST_DEVICE int operator()(int c) const {
-        if (prefix) return prefix[c];
-        int lo = 0, hi = n;
+    SPH_HOST_DEVICE int operator()(int c) const { return prefix ? prefix[c] : search(c, 0, n); }
+    // The same within [lo, hi), a range known to hold it (a row's particles: most rows of a
+    // tank are empty, so most cells search nothing; one search of all n keys per cell cost the
+    // 1M step 0.2 ms on an H200).
+    SPH_HOST_DEVICE int search(int c, int lo, int hi) const {
         while (lo < hi) {
             const int mid = (lo + hi) >> 1;
             if (sorted[mid] < c)
@@ -122,7 +124,8 @@ bool setCellRanges(Backend backend, const GridGeometry& g, CellStarts start, Buf
     parallelFor(
         backend, "grid.cellOffset", rows * (nx + 1), SPH_LAMBDA(int k) {
             const int r = k / (nx + 1), x = k - r * (nx + 1);  // x = nx: the row's count
-            offset[k] = static_cast<uint16_t>(start(r * nx + x) - start(r * nx));
+            const int first = rowStart[r], last = rowStart[r + 1];
+            offset[k] = static_cast<uint16_t>((x == nx ? last : start.search(r * nx + x, first, last)) - first);
         });
     return false;
 }

@@ -87,7 +87,7 @@ std::vector<FluidSeed> initialFluid(const SceneDesc& s) {
 // [SECTION] construction and state
 
 Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layout)
-    : m_scene(scene), m_backend(backend), m_timer(backend) {
+    : m_scene(scene), m_backend(backend), m_wallParticles(backend), m_timer(backend) {
     checkScene(scene);
     // c0 does not depend on where the samples lie; the model then says where they do, unless
     // the scene does.
@@ -162,6 +162,7 @@ std::vector<std::pair<std::string, size_t>> Simulation::memoryBreakdown() const 
     for (const auto& [name, bytes] : m_fluid.bytesByArray())
         out.emplace_back(std::string("fluid.") + name, bytes);
     if (m_neighborList.bytes()) out.emplace_back("neighbour_list", m_neighborList.bytes());
+    if (m_wallParticles.bytes()) out.emplace_back("wall_particles", m_wallParticles.bytes());
     out.emplace_back("grid.cells", m_grid.cellBytes());
     out.emplace_back("grid.sort", m_grid.sortBytes());
     out.emplace_back("boundary", m_boundaryBytes);
@@ -381,11 +382,20 @@ BodyLoad Simulation::bodyLoad(int boundary) const {
     return it->second;
 }
 
+// The particles whose wall terms may not vanish at their evaluation positions (a free function:
+// nvcc's extended lambdas may not live in a private member).
+template <class Terms>
+IndexList selectWallParticles(IndexSelection& selection, int n, const Terms& terms) {
+    return selection.select("wall_particles", n, SPH_LAMBDA(int i) { return !terms.wallFreeAtEval(i); });
+}
+
 // The solve of one attempt at the step (the passes: sim/solver/). Returns false when a rejection
 // guard fails (nothing integrated: redo it).
 template <class Terms>
 bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
-    const PassContext ctx = passContext(dt);
+    PassContext ctx = passContext(dt);
+    ctx.timed("wall_particles",
+              [&] { ctx.wallParticles = selectWallParticles(m_wallParticles, ctx.f.n, terms); });
     const float c0 = m_derived.soundSpeed;
     computeDensity(ctx, terms);
     const FluidParams& fluid = m_scene.fluid;
@@ -447,7 +457,8 @@ PassContext Simulation::passContext(float dt) {
                        m_kernel,
                        makeIntegrator(m_scene, dt),
                        m_scene.fluid.restDensity,
-                       &m_timer};
+                       &m_timer,
+                       IndexList{nullptr, m_fluid.size()}};
 }
 
 // How the model's wall fields of the last step enter this step's solve (WallCoupling).

@@ -167,6 +167,7 @@ private:
     BoundarySet m_boundary;
     NeighborGrid m_grid;
     NeighborList m_neighborList;  // search.neighbour_list
+    IndexSelection m_wallParticles;  // of each solve: the particles with wall terms at xEval
     std::unique_ptr<BoundaryModel> m_model;
     StepStats m_stats;
     double m_time = 0, m_evalTime = 0;

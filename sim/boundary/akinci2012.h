@@ -31,6 +31,10 @@ struct Akinci2012Terms {
         return clearance[i] > 1.0001f * kernel.supportRadius + sqrtf(dot(d, d));
     }
 
+    // At its evaluation position particle i has no sample within the support: density adds
+    // exactly 0 and both accelerations are 0 (the passes at xEval then skip it: IndexSelection).
+    SPH_HOST_DEVICE bool wallFreeAtEval(int i) const { return farFromSamples(i, xyz(xEval[i])); }
+
     // rho_i = sum_j m_j W_ij + sum_k rho0 V_k W_ik   [Akinci 2012, eq. 4]
     SPH_HOST_DEVICE float density(int i, Vec3 xi, float fluidSum, const Vec4*) const {
         float sum = 0;

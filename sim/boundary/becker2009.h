@@ -32,6 +32,8 @@ struct Becker2009Terms {
     CubicSpline kernel;
 
     SPH_HOST_DEVICE bool nearWall(int i) const { return plane[i].w < farFromWalls; }
+    // No term at xEval: the density is the fluid's sum and no wall force (see Akinci2012Terms).
+    SPH_HOST_DEVICE bool wallFreeAtEval(int i) const { return !nearWall(i); }
     // gamma at x, floored so that a particle deep in a 3-D corner (gamma ~ 1/8) stays bounded.
     SPH_HOST_DEVICE float gammaAt(int i, Vec3 x) const {
         return linearisedFraction(fraction[i], xyz(xEval[i]), x, 0.1f);

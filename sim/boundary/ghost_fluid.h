@@ -173,6 +173,10 @@ struct GhostFluid {
         }
         return w;
     }
+    // planesNear(i) is empty: particle i has no ghosts, so every ghost sum of it is 0.
+    SPH_HOST_DEVICE bool noPlanesNear(int i) const {
+        return fitted ? fitted[i].count == 0 : !(plane[i].w < kernel.supportRadius);
+    }
     // visit(ghost position, j, r2, planes, mask) for every ghost of fluid particle j within the
     // support of x (particle i's position at `at`: xEval or the PCISPH prediction; candidates
     // from the evaluation-state grid around the image of i's evaluation point). j = i is

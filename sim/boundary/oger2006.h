@@ -18,6 +18,9 @@ struct Oger2006Terms {
     float alpha = 0;            // Monaghan alpha of the ghost pairs
     float soundSpeed = 0;
 
+    // No wall plane within the support: no ghosts, so no term at all (see Akinci2012Terms).
+    SPH_HOST_DEVICE bool wallFreeAtEval(int i) const { return ghosts.noPlanesNear(i); }
+
     // rho_i = sum_j m W_ij + sum_G m W_iG
     SPH_HOST_DEVICE float density(int i, Vec3 xi, float fluidSum, const Vec4* at) const {
         return fluidSum + ghosts.density(i, xi, at);

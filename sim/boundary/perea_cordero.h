@@ -49,6 +49,14 @@ struct PereaCorderoTerms {
     SPH_HOST_DEVICE float gammaAt(int i, Vec3 x) const {
         return linearisedFraction(fraction[i], xyz(xEval[i]), x, 0.f);
     }
+    // Exactly no wall term at xEval (see Akinci2012Terms): only the readings whose terms are
+    // ghost sums (none without ghosts) are known to vanish; the fractions' terms run everywhere.
+    SPH_HOST_DEVICE bool wallFreeAtEval(int i) const {
+        const bool ghostDensity = mode == WallDensity::None || mode == WallDensity::Ghost;
+        const bool ghostForce = force == WallForce::None || force == WallForce::Ghost;
+        if (!ghostDensity || !ghostForce) return false;
+        return (mode == WallDensity::None && force == WallForce::None) || ghosts.noPlanesNear(i);
+    }
     SPH_HOST_DEVICE float density(int i, Vec3 x, float fluidSum, const Vec4* at) const {
         switch (mode) {
             case WallDensity::Ghost: return fluidSum + ghosts.density(i, x, at);

@@ -38,8 +38,10 @@ void computeNonPressureForces(const PassContext& ctx, const Terms& terms, const 
                 }
                 f.aOther[i] = toVec4(acc);  // the model's term follows in its own kernel
             });
+        const IndexList near = ctx.wallParticles;
         parallelFor(
-            ctx.backend, "non_pressure.wall", f.n, SPH_LAMBDA(int i) {
+            ctx.backend, "non_pressure.wall", near.count, SPH_LAMBDA(int k) {
+                const int i = near[k];
                 const Vec3 vi = integ.evalVelocity(xyz(f.v[i]), f.lastAcceleration(i));
                 Vec3 acc = xyz(f.aOther[i]);
                 acc += terms.viscosityAccel(i, xyz(f.xEval[i]), vi, f.rho[i]);
@@ -78,8 +80,10 @@ void computePressureForces(const PassContext& ctx, const Terms& terms, const flo
             });
             f.aPressure[i] = toVec4(acc);  // the model's term follows in its own kernel
         });
+    const IndexList near = ctx.wallParticles;
     parallelFor(
-        ctx.backend, "pressure_force.wall", f.n, SPH_LAMBDA(int i) {
+        ctx.backend, "pressure_force.wall", near.count, SPH_LAMBDA(int k) {
+            const int i = near[k];
             const float rhoi = dens ? dens[i] : rho0;
             Vec3 acc = xyz(f.aPressure[i]);
             acc += terms.pressureAccel(i, xyz(f.xEval[i]), f.p[i], rhoi, dens);

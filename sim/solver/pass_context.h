@@ -10,6 +10,7 @@
 
 #include "sim/core/backend.h"
 #include "sim/core/memory.h"
+#include "sim/core/select.h"
 #include "sim/fluid.h"
 #include "sim/grid.h"
 #include "sim/integrator.h"
@@ -50,6 +51,10 @@ struct PassContext {
     Integrator integ;  // this step's (dt)
     float restDensity = 0;
     PassTimer* timer = nullptr;
+    // The particles whose wall terms at f.xEval may not vanish (Terms::wallFreeAtEval is false):
+    // the wall kernels of the passes at xEval run over these only (every particle without an
+    // index). The PCISPH predicted density, at other positions, runs over all.
+    IndexList wallParticles{nullptr, 0};
 
     // The fluid's own neighbours within the support at f.xEval: the list where the density pass
     // stored them, the grid walk otherwise.
