@@ -394,8 +394,9 @@ IndexList selectWallParticles(IndexSelection& selection, int n, const Terms& ter
 template <class Terms>
 bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
     PassContext ctx = passContext(dt);
-    ctx.timed("wall_particles",
-              [&] { ctx.wallParticles = selectWallParticles(m_wallParticles, ctx.f.n, terms); });
+    if (m_selectWalls)
+        ctx.timed("wall_particles",
+                  [&] { ctx.wallParticles = selectWallParticles(m_wallParticles, ctx.f.n, terms); });
     const float c0 = m_derived.soundSpeed;
     computeDensity(ctx, terms);
     const FluidParams& fluid = m_scene.fluid;

@@ -140,6 +140,11 @@ public:
     // pass that did not fit (they walked the grid).
     int neighbourListCapacity() const { return m_neighborList.capacity(); }
     int neighbourListOverflow() const { return m_neighborList.overflowing(); }
+    // The particles the last solve's wall kernels at the evaluation positions ran over (the
+    // others have no wall term there: Terms::wallFreeAtEval). Off, they run over every particle
+    // (tests compare the two bit for bit).
+    int wallParticleCount() const { return m_wallParticles.view().count; }
+    void setWallSelection(bool on) { m_selectWalls = on; }
     // Bytes on the backend by holder: each fluid array ("fluid.x", ...), the neighbour list, the
     // grid's cells and sort buffers, and the boundary (samples, their grid, the model's arrays).
     // Temporaries of a step (reductions) are not in it: peak minus the sum (orilla bench).
@@ -168,6 +173,7 @@ private:
     NeighborGrid m_grid;
     NeighborList m_neighborList;  // search.neighbour_list
     IndexSelection m_wallParticles;  // of each solve: the particles with wall terms at xEval
+    bool m_selectWalls = true;
     std::unique_ptr<BoundaryModel> m_model;
     StepStats m_stats;
     double m_time = 0, m_evalTime = 0;

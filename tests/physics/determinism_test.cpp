@@ -188,6 +188,43 @@ TEST(NeighbourList, BitIdenticalToTheWalkOnCuda) {
                           Backend::Cuda);
 }
 
+// The wall kernels at the evaluation positions run over the particles that have a wall term there
+// (Terms::wallFreeAtEval, IndexSelection): the same state bit for bit as running them over every
+// particle, for each model (with Oger's fitted planes and Akinci's friction, whose terms have
+// walks of their own), and the selection leaves out the particles away from the walls.
+void expectWallSelectionMatchesAll(Backend backend) {
+    for (const char* method : {"akinci2012", "perea_cordero", "oger2006", "becker2009"}) {
+        std::vector<std::string> o = {"fluid.spacing=0.04", std::string("boundary.method=") + method,
+                                      "boundary.oger2006.planes=samples", "boundary.akinci2012.viscosity=0.05"};
+        const SceneDesc scene = test::loadPreset("dam_break", o);
+        Simulation selected(scene, backend), all(scene, backend);
+        all.setWallSelection(false);
+        int fewest = selected.fluidCount(), most = 0;
+        for (int i = 0; i < 30; ++i) {
+            selected.step();
+            all.step();
+            fewest = std::min(fewest, selected.wallParticleCount());
+            most = std::max(most, selected.wallParticleCount());
+        }
+        EXPECT_EQ(all.wallParticleCount(), 0) << method;
+        EXPECT_GT(fewest, 0) << method;
+        EXPECT_LT(most, selected.fluidCount() * 3 / 4) << method;  // a coarse tank: most are near a wall
+        const SimState a = selected.state(), b = all.state();
+        ASSERT_EQ(a.x.size(), b.x.size());
+        EXPECT_EQ(0, std::memcmp(a.x.data(), b.x.data(), a.x.size() * sizeof(Vec4))) << method;
+        EXPECT_EQ(0, std::memcmp(a.v.data(), b.v.data(), a.v.size() * sizeof(Vec4))) << method;
+        EXPECT_EQ(0, std::memcmp(a.p.data(), b.p.data(), a.p.size() * sizeof(float))) << method;
+        EXPECT_EQ(selected.density(), all.density()) << method;
+    }
+}
+
+TEST(WallSelection, BitIdenticalToEveryParticle) { expectWallSelectionMatchesAll(Backend::Cpu); }
+
+TEST(WallSelection, BitIdenticalToEveryParticleOnCuda) {
+    if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
+    expectWallSelectionMatchesAll(Backend::Cuda);
+}
+
 // The lean fluid layout (FluidArrays): with symplectic Euler the restriction reads r^n from
 // xEval and XSPH and the restricted velocity write into xPred, instead of a saved copy and a
 // spare array. Both layouts must give the same state, bit for bit, with the restricting models
