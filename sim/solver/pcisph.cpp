@@ -23,6 +23,26 @@ struct PcisphTarget {
     }
 };
 
+// The model's term of the predicted density and the pressure correction of particle i
+// [Solenthaler & Pajarola 2009, Algorithm 1]: rho*_i (the fluid's share is in rhoPred), then
+// p_i += relaxation * delta * (rho*_i - target).
+template <class Terms>
+struct PcisphCorrection {
+    Terms terms;
+    FluidView f;
+    PcisphTarget target;
+    const float* carriedDensity;  // density_restriction carry: rho' starts the first evaluation
+    bool first, clampP;
+    float relaxDelta;
+    SPH_HOST_DEVICE void operator()(int i) const {
+        float rhoStar = terms.density(i, xyz(f.xPred[i]), f.rhoPred[i], f.xPred);
+        if (carriedDensity && first && carriedDensity[i] > 0.f) rhoStar = carriedDensity[i];
+        f.rhoPred[i] = rhoStar;
+        const float p = f.p[i] + relaxDelta * (rhoStar - target.at(i));
+        f.p[i] = clampP ? fmaxf(p, 0.f) : p;
+    }
+};
+
 // The error reduction of an iteration (at namespace scope for nvcc's extended lambdas).
 struct PcisphErrorSum {
     double positiveSum = 0;
@@ -47,6 +67,7 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
     const float* wallSeed = wall.seed;
     const float* carriedDensity = wall.carriedDensity;
     const PcisphTarget target{rho0, params.keep, f.rho};
+    const IndexList near = ctx.wallParticles;
     PressureSolveResult out;
     ctx.timed("pressure", [&] {
         if (wallSeed) {
@@ -83,15 +104,20 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
                     });
                     f.rhoPred[i] = m * sum;  // the fluid's share (the model's term in its own kernel)
                 });
+            // The correction of the particles without a wall term at xEval (whose term at the
+            // prediction is almost always none), then of the selected ones, which walk the walls,
+            // in warps of their own (IndexSelection): each particle once, the same operations.
+            const PcisphCorrection<Terms> correct{terms, f,     target, carriedDensity,
+                                                  first, clampP, relax * delta};
             parallelFor(
                 ctx.backend, "pcisph.density_wall", n, SPH_LAMBDA(int i) {
-                    float rhoStar = terms.density(i, xyz(f.xPred[i]), f.rhoPred[i], f.xPred);
-                    // density_restriction carry: rho' starts the first error evaluation.
-                    if (carriedDensity && first && carriedDensity[i] > 0.f) rhoStar = carriedDensity[i];
-                    f.rhoPred[i] = rhoStar;
-                    float p = f.p[i] + relax * delta * (rhoStar - target.at(i));
-                    f.p[i] = clampP ? fmaxf(p, 0.f) : p;
+                    if (near.index && !terms.wallFreeAtEval(i)) return;
+                    correct(i);
                 });
+            if (near.index)
+                parallelFor(
+                    ctx.backend, "pcisph.density_wall_near", near.count,
+                    SPH_LAMBDA(int k) { correct(near[k]); });
             // The error comes back while the pressure forces run (the one read-back of a
             // step's solve, asynchronous: reduceAsync).
             auto pendingError = reduceAsync(
