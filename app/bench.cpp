@@ -73,6 +73,7 @@ struct Result {
     // arrays the model allocates at its first step, and the step's temporaries.
     std::vector<std::pair<std::string, double>> memory;
     int listCapacity = 0, listOverflow = 0;
+    int wallParticles = 0;  // the last solve's particles with wall terms (the wall kernels' threads)
 };
 
 // "name value, name value, ..." with each value in `format`.
@@ -178,6 +179,7 @@ int benchCommand(int argc, char** argv) {
             r.memory.emplace_back("other", double(memory::peakBytes(backend) - held) / r.fluid);
             r.listCapacity = sim.neighbourListCapacity();
             r.listOverflow = sim.neighbourListOverflow();
+            r.wallParticles = sim.wallParticleCount();
             r.wallPerSimSecond = wall / (steps * scene.time.dt);
             for (const auto& [name, ms] : sim.passTimes()) r.passMs.emplace_back(name, ms / steps);
             const std::string split = joined(r.passMs, "%.2f");
@@ -187,8 +189,9 @@ int benchCommand(int argc, char** argv) {
                         split.c_str());
             const std::string mem = joined(r.memory, "%.1f");
             std::printf(
-                "#   bytes/particle by array: %s; neighbour list: %d slots, %d particles beyond them\n",
-                mem.c_str(), r.listCapacity, r.listOverflow);
+                "#   bytes/particle by array: %s; neighbour list: %d slots, %d particles beyond them; "
+                "wall terms: %d particles (%.1f %%)\n",
+                mem.c_str(), r.listCapacity, r.listOverflow, r.wallParticles, 100.0 * r.wallParticles / r.fluid);
             std::fflush(stdout);
             results.push_back(r);
         }
@@ -223,6 +226,7 @@ int benchCommand(int argc, char** argv) {
             for (const auto& [name, b] : r.memory) j["bytes_per_particle_by_array"][name] = b;
             j["neighbour_list_slots"] = r.listCapacity;
             j["neighbour_list_overflow"] = r.listOverflow;
+            j["wall_particles"] = r.wallParticles;
             out["results"].push_back(j);
         }
         std::ofstream(jsonPath) << out.dump(2) << "\n";
