@@ -143,7 +143,7 @@ public:
     // The particles the last solve's wall kernels at the evaluation positions ran over (the
     // others have no wall term there: Terms::wallFreeAtEval). Off, they run over every particle
     // (tests compare the two bit for bit).
-    int wallParticleCount() const { return m_wallParticles.view().count; }
+    int wallParticleCount() const { return m_selectWalls ? m_wallParticles.count() : 0; }
     void setWallSelection(bool on) { m_selectWalls = on; }
     // Bytes on the backend by holder: each fluid array ("fluid.x", ...), the neighbour list, the
     // grid's cells and sort buffers, and the boundary (samples, their grid, the model's arrays).

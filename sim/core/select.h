@@ -8,9 +8,14 @@
 // order varies from run to run: use it only for passes whose per-index results do not depend on
 // the order in which the indices run (each writes its own particle and reads nothing another
 // writes), which then stay bit for bit what a pass over every index gives.
+//
+// On CUDA the count stays on the device: the selection and the passes over it are queued without
+// waiting for the host (a read-back of the count before the step's first pass cost the 100k step
+// 0.1 ms on an H200). The passes' kernels loop over the device's count with as many threads as
+// the last selection had indices (read back asynchronously), so any thread count is correct.
 #pragma once
 
-#include <memory>
+#include <algorithm>
 #include <vector>
 
 #include "sim/core/memory.h"
@@ -19,50 +24,72 @@
 
 namespace orilla {
 
-// What a pass captures: index k of the selection (all of [0, n) without one).
+// What a pass captures: the selected indices, or all of [0, count) without an index.
 struct IndexList {
-    const int* index = nullptr;  // null: the identity
-    int count = 0;
-    SPH_HOST_DEVICE int operator[](int k) const { return index ? index[k] : k; }
+    const int* index = nullptr;        // null: the identity over [0, count)
+    int count = 0;                     // the CPU's count; on CUDA the n it was selected from
+    const int* deviceCount = nullptr;  // CUDA: the count, on the device
+    int threads = 0;                   // CUDA: threads for a pass over it (any number is correct)
 };
 
 #if defined(__CUDACC__)
 template <class Pred>
-__global__ void selectIndicesKernel(int n, Pred pred, int* out, int* count, int capacity) {
+__global__ void selectIndicesKernel(int n, Pred pred, int* out, int* count) {
     const int i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i < n && pred(i)) {
-        const int k = atomicAdd(count, 1);
-        if (k < capacity) out[k] = i;
-    }
+    if (i < n && pred(i)) out[atomicAdd(count, 1)] = i;
+}
+
+template <class F>
+__global__ void forEachSelectedKernel(const int* index, const int* count, F f) {
+    const int c = *count;
+    for (int k = blockIdx.x * blockDim.x + threadIdx.x; k < c; k += gridDim.x * blockDim.x) f(index[k]);
 }
 #endif
 
+// f(i) for every i of the list (a SPH_LAMBDA).
+template <class F>
+void parallelForSelected(Backend backend, const char* name, const IndexList& list, F f) {
+    if (!list.index) return parallelFor(backend, name, list.count, f);
+    if (backend == Backend::Cuda) {
+#if defined(__CUDACC__)
+        const int threads = list.threads > 0 ? list.threads : 1;
+        forEachSelectedKernel<<<(threads + kBlockSize - 1) / kBlockSize, kBlockSize>>>(list.index,
+                                                                                    list.deviceCount, f);
+        cudaAfterLaunch(name);
+        return;
+#else
+        throwNoCuda(name);
+#endif
+    }
+    const int* index = list.index;
+    auto each = [&](int64_t k) { f(index[k]); };
+    ThreadPool::global().forEach(list.count, kCpuGrain, each);
+}
+
 class IndexSelection {
 public:
-    explicit IndexSelection(Backend backend = Backend::Cpu) : m_backend(backend) {
-        m_indices.setBackend(backend);
-        m_counter.setBackend(backend);
+    explicit IndexSelection(Backend backend = Backend::Cpu);
+    ~IndexSelection();
+    IndexSelection(IndexSelection&& o) noexcept { swap(o); }
+    IndexSelection& operator=(IndexSelection&& o) noexcept {
+        swap(o);
+        return *this;
     }
 
-    // Selects the i in [0, n) with pred(i) (a SPH_LAMBDA; one read-back of the count on CUDA).
+    // Selects the i in [0, n) with pred(i) (a SPH_LAMBDA).
     template <class Pred>
     IndexList select(const char* name, int n, Pred pred) {
+        m_n = n;
         m_count = 0;
         if (n <= 0) return view();
+        m_indices.resize(static_cast<size_t>(n));  // room for all: no read-back to size it
         if (m_backend == Backend::Cuda) {
 #if defined(__CUDACC__)
-            if (m_counter.size() != 1) m_counter.resize(1);
-            for (int attempt = 0; attempt < 2; ++attempt) {
-                m_counter.zero();
-                const int capacity = static_cast<int>(m_indices.size());
-                selectIndicesKernel<<<(n + kBlockSize - 1) / kBlockSize, kBlockSize>>>(
-                    n, pred, m_indices.data(), m_counter.data(), capacity);
-                cudaAfterLaunch(name);
-                memory::copyToHost(m_backend, &m_count, m_counter.data(), sizeof(int));
-                if (m_count <= capacity) break;
-                // Grown with an eighth to spare (capped at n), then selected again.
-                m_indices.resize(std::min<size_t>(n, static_cast<size_t>(m_count) + m_count / 8 + 64));
-            }
+            beginDeviceSelection();
+            selectIndicesKernel<<<(n + kBlockSize - 1) / kBlockSize, kBlockSize>>>(n, pred, m_indices.data(),
+                                                                                m_counter.data());
+            cudaAfterLaunch(name);
+            endDeviceSelection();
             return view();
 #else
             throwNoCuda(name);
@@ -81,8 +108,6 @@ public:
         pool.forEach(chunks, 1, count);
         for (int c = 0; c < chunks; ++c) start[c + 1] += start[c];
         m_count = start[chunks];
-        if (m_indices.size() < static_cast<size_t>(m_count))
-            m_indices.resize(std::min<size_t>(n, static_cast<size_t>(m_count) + m_count / 8 + 64));
         int* out = m_indices.data();
         auto write = [&](int64_t c) {
             const int b = static_cast<int>(c) * kChunk, e = std::min(n, b + kChunk);
@@ -94,14 +119,22 @@ public:
         return view();
     }
 
-    IndexList view() const { return IndexList{m_indices.data(), m_count}; }
+    IndexList view() const;
+    // The last selection's count (on CUDA it waits for the device).
+    int count() const;
     size_t bytes() const { return m_indices.size() * sizeof(int); }
 
 private:
-    Backend m_backend;
+    void beginDeviceSelection();  // the count zeroed, the pass threads from the last count
+    void endDeviceSelection();    // the count copied to the host, asynchronously
+    void swap(IndexSelection& o) noexcept;
+
+    Backend m_backend = Backend::Cpu;
     Buffer<int> m_indices;
-    Buffer<int> m_counter;  // CUDA: the selected count
-    int m_count = 0;
+    Buffer<int> m_counter;      // CUDA: the selected count
+    int* m_pinned = nullptr;    // CUDA: its asynchronous copy on the host
+    int m_n = 0, m_count = 0;   // CPU: the count
+    int m_threads = 0;          // CUDA: threads of a pass over the selection
 };
 
 }  // namespace orilla

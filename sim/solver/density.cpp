@@ -27,10 +27,8 @@ void computeDensity(const PassContext& ctx, const Terms& terms) {
             f.rho[i] = m * sum;           // the fluid's share; the model's term follows in its own kernel
             f.neighbours[i] = count - 1;  // without i itself
         });
-        const IndexList near = ctx.wallParticles;
-        parallelFor(
-            ctx.backend, "density.wall", near.count, SPH_LAMBDA(int k) {
-                const int i = near[k];
+        parallelForSelected(
+            ctx.backend, "density.wall", ctx.wallParticles, SPH_LAMBDA(int i) {
                 f.rho[i] = terms.density(i, xyz(f.xEval[i]), f.rho[i], f.xEval);
             });
     });

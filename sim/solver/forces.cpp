@@ -38,10 +38,8 @@ void computeNonPressureForces(const PassContext& ctx, const Terms& terms, const 
                 }
                 f.aOther[i] = toVec4(acc);  // the model's term follows in its own kernel
             });
-        const IndexList near = ctx.wallParticles;
-        parallelFor(
-            ctx.backend, "non_pressure.wall", near.count, SPH_LAMBDA(int k) {
-                const int i = near[k];
+        parallelForSelected(
+            ctx.backend, "non_pressure.wall", ctx.wallParticles, SPH_LAMBDA(int i) {
                 const Vec3 vi = integ.evalVelocity(xyz(f.v[i]), f.lastAcceleration(i));
                 Vec3 acc = xyz(f.aOther[i]);
                 acc += terms.viscosityAccel(i, xyz(f.xEval[i]), vi, f.rho[i]);
@@ -80,10 +78,8 @@ void computePressureForces(const PassContext& ctx, const Terms& terms, const flo
             });
             f.aPressure[i] = toVec4(acc);  // the model's term follows in its own kernel
         });
-    const IndexList near = ctx.wallParticles;
-    parallelFor(
-        ctx.backend, "pressure_force.wall", near.count, SPH_LAMBDA(int k) {
-            const int i = near[k];
+    parallelForSelected(
+        ctx.backend, "pressure_force.wall", ctx.wallParticles, SPH_LAMBDA(int i) {
             const float rhoi = dens ? dens[i] : rho0;
             Vec3 acc = xyz(f.aPressure[i]);
             acc += terms.pressureAccel(i, xyz(f.xEval[i]), f.p[i], rhoi, dens);

@@ -54,7 +54,7 @@ struct PassContext {
     // The particles whose wall terms at f.xEval may not vanish (Terms::wallFreeAtEval is false):
     // the wall kernels of the passes at xEval run over these only (every particle without an
     // index). The PCISPH predicted density, at other positions, runs over all.
-    IndexList wallParticles{nullptr, 0};
+    IndexList wallParticles;
 
     // The fluid's own neighbours within the support at f.xEval: the list where the density pass
     // stored them, the grid walk otherwise.

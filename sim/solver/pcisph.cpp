@@ -115,9 +115,8 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
                     correct(i);
                 });
             if (near.index)
-                parallelFor(
-                    ctx.backend, "pcisph.density_wall_near", near.count,
-                    SPH_LAMBDA(int k) { correct(near[k]); });
+                parallelForSelected(ctx.backend, "pcisph.density_wall_near", near,
+                                    SPH_LAMBDA(int i) { correct(i); });
             // The error comes back while the pressure forces run (the one read-back of a
             // step's solve, asynchronous: reduceAsync).
             auto pendingError = reduceAsync(

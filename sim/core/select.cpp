@@ -1,0 +1,66 @@
+// IndexSelection's buffers and, on CUDA, its device count and the count's pinned copy.
+#include "sim/core/select.h"
+
+#include <utility>
+
+#if defined(ORILLA_WITH_CUDA)
+#include <cuda_runtime.h>
+#endif
+
+namespace orilla {
+
+IndexSelection::IndexSelection(Backend backend) : m_backend(backend) {
+    m_indices.setBackend(backend);
+    m_counter.setBackend(backend);
+}
+
+IndexSelection::~IndexSelection() {
+#if defined(ORILLA_WITH_CUDA)
+    if (m_pinned) cudaFreeHost(m_pinned);  // never throws from a destructor
+#endif
+}
+
+void IndexSelection::swap(IndexSelection& o) noexcept {
+    std::swap(m_backend, o.m_backend);
+    m_indices.swap(o.m_indices);
+    m_counter.swap(o.m_counter);
+    std::swap(m_pinned, o.m_pinned);
+    std::swap(m_n, o.m_n);
+    std::swap(m_count, o.m_count);
+    std::swap(m_threads, o.m_threads);
+}
+
+IndexList IndexSelection::view() const {
+    if (m_backend == Backend::Cuda)
+        return IndexList{m_indices.data(), m_n, m_counter.data(), m_threads};
+    return IndexList{m_indices.data(), m_count, nullptr, m_count};
+}
+
+int IndexSelection::count() const {
+    if (m_backend != Backend::Cuda || !m_pinned || m_n == 0) return m_count;
+    memory::synchronize(m_backend);
+    return *m_pinned;
+}
+
+void IndexSelection::beginDeviceSelection() {
+#if defined(ORILLA_WITH_CUDA)
+    if (!m_pinned) {
+        CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&m_pinned), sizeof(int)));
+        *m_pinned = m_n;  // no count yet: a thread per index
+    }
+    if (m_counter.size() != 1) m_counter.resize(1);
+    // The last selection's count, copied back while the step ran (a value being written is
+    // either the old or the new one, and either is only a thread count), with a quarter to spare.
+    const int last = *m_pinned;
+    m_threads = std::min(m_n, std::max(1, last + last / 4 + 1024));
+    CUDA_CHECK(cudaMemsetAsync(m_counter.data(), 0, sizeof(int)));
+#endif
+}
+
+void IndexSelection::endDeviceSelection() {
+#if defined(ORILLA_WITH_CUDA)
+    CUDA_CHECK(cudaMemcpyAsync(m_pinned, m_counter.data(), sizeof(int), cudaMemcpyDeviceToHost));
+#endif
+}
+
+}  // namespace orilla
