@@ -98,7 +98,9 @@ FrameDrawer::FrameDrawer(const RenderOptions& o, const SceneDesc& scene, int wid
       m_height(height),
       m_ss(o.supersample),
       m_glDescription(m_gl.description()),
-      m_renderer(width * o.supersample, height * o.supersample) {}
+      m_renderer(width * o.supersample, height * o.supersample) {
+    m_renderer.setEnvironment(scene.render.environment);  // a bad image fails before any output
+}
 
 FrameDrawer::~FrameDrawer() = default;
 

@@ -86,6 +86,7 @@ void applySceneLook(render::FrameStyle& style, const SceneDesc& scene, const Ren
     style.waterColor = look.waterColor;
     style.absorption = look.absorption;
     style.surfaceField = look.surfaceField;
+    style.environment = look.environment;
     style.sprayBelow = look.spray;
     style.pointSprites = look.pointSprites;
 }

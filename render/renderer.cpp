@@ -238,6 +238,7 @@ Renderer::~Renderer() {
         glDeleteTextures(2, tex);
     }
     if (m_emptyVao) glDeleteVertexArrays(1, &m_emptyVao);
+    if (m_environmentTex) glDeleteTextures(1, &m_environmentTex);
     if (m_shadowFbo) glDeleteFramebuffers(1, &m_shadowFbo);
     if (m_shadowTex) glDeleteTextures(1, &m_shadowTex);
     glDeleteQueries(1, &m_query);
@@ -638,6 +639,28 @@ bool Renderer::renderShadowMap(const Camera& camera, const FrameStyle& style) {
     return true;
 }
 
+// render.environment as a texture: linear, wrapping around in azimuth, clamped at the poles.
+void Renderer::setEnvironment(const std::string& path) {
+    if (path.empty() || path == m_environmentPath) return;
+    Image image;
+    try {
+        image = readPng(path);
+    } catch (const Error& e) {
+        throw Error(std::string("render.environment: ") + e.what());
+    }
+    if (!m_environmentTex) glGenTextures(1, &m_environmentTex);
+    glBindTexture(GL_TEXTURE_2D, m_environmentTex);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, image.width, image.height, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                 image.rgba.data());
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glBindTexture(GL_TEXTURE_2D, 0);
+    m_environmentPath = path;
+}
+
 // The shadow map for a program that lights with shadowAt (shaders/common.glsl), on texture unit 3.
 void Renderer::setShadows(const ShaderProgram& p, const Camera& camera) const {
     glUniform1i(p.uniform("uShadows"), m_shadowsOn ? 1 : 0);
@@ -818,6 +841,15 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
             for (int row = 0; row < 3; ++row) toWorld[col * 3 + row] = view.at(col, row);
         glUniformMatrix3fv(c.uniform("uViewToWorld"), 1, GL_FALSE, toWorld);
         glUniform3f(c.uniform("uBackground"), style.background.x, style.background.y, style.background.z);
+    }
+    const bool environment = !style.environment.empty();
+    if (environment) setEnvironment(style.environment);
+    glUniform1i(c.uniform("uEnvironmentOn"), environment ? 1 : 0);
+    if (environment) {
+        glActiveTexture(GL_TEXTURE4);
+        glBindTexture(GL_TEXTURE_2D, m_environmentTex);
+        glActiveTexture(GL_TEXTURE0);
+        glUniform1i(c.uniform("uEnvironment"), 4);
     }
     setColormap(c);
     glUniform1f(c.uniform("uRefraction"), 0.08f);

@@ -41,6 +41,9 @@ struct FrameStyle {
     Vec3 waterColor{0.05f, 0.25f, 0.45f};
     Vec3 absorption{14.f, 5.f, 2.5f};
     float sprayBelow = 0.f;
+    // The image the water reflects (render.environment: equirectangular, z up); empty: the sky
+    // gradient over the background.
+    std::string environment;
     // Per boundary id; a boundary past the end of the list is drawn as its samples (a bare style
     // draws the method pictures' look; the scene's look comes from app::sceneLook).
     std::vector<BoundaryLook> boundaries;
@@ -104,6 +107,9 @@ public:
     // Whether this camera's impostors are point sprites: every sprite a box can hold (the nearest
     // point of the bounds, stretched at the frame's corner) fits the GL's largest point size.
     bool pointSprites(const Camera& camera, const FrameStyle& style) const;
+    // Decodes FrameStyle::environment's image now (draw() does when the path changes): throws
+    // Error naming render.environment and the file, so a command can fail before its outputs.
+    void setEnvironment(const std::string& path);
     unsigned framebuffer() const { return m_fbo; }  // the offscreen target draw() fills
     // Draws into the framebuffer; overlay callbacks may draw after it (same framebuffer bound).
     void draw(const Camera& camera, const FrameStyle& style);
@@ -165,6 +171,8 @@ private:
     };
     Target m_scene, m_fluidDepth, m_thickness, m_smoothed[2];
     unsigned m_emptyVao = 0;
+    unsigned m_environmentTex = 0;  // FrameStyle::environment, decoded when it changes
+    std::string m_environmentPath;
     Target makeTarget(unsigned colorFormat, bool depth);
     std::vector<Vec4> m_host;
     std::vector<float> m_hostDensity;

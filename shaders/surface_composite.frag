@@ -4,7 +4,8 @@
 // absorption exp(-k T) over the thickness T; Schlick's Fresnel reflection of an environment (a
 // world-space sky: the scene's background below the horizon, a gradient to the zenith above it,
 // fixed in the world as the camera moves)
-// (Schlick 1994, F0 = 0.02 for water); a specular highlight. Writes the surface's depth. With a
+// (Schlick 1994, F0 = 0.02 for water), or of render.environment's equirectangular image; a
+// specular highlight. Writes the surface's depth. With a
 // field, the water scatters the colour map of the chord-weighted mean field along the pixel's ray.
 uniform sampler2D uDepth;      // smoothed eye depth, 0 = no fluid
 uniform sampler2D uThickness;  // r: summed chord lengths [m]; g: summed chord x field in [0, 1]
@@ -17,6 +18,8 @@ uniform float uRefraction;     // screen offset per metre of thickness
 uniform vec3 uLight;           // unit, view space, towards the key light
 uniform mat3 uViewToWorld;     // the view's rotation, inverted (world z is up)
 uniform vec3 uBackground;      // the scene's background: the environment below the horizon
+uniform int uEnvironmentOn;    // 1: reflect uEnvironment instead of the gradient
+uniform sampler2D uEnvironment;  // equirectangular, world z up: u = azimuth from -x, v = 0 at the zenith
 in vec2 vUv;
 layout(location = 0) out vec4 outColor;
 
@@ -61,6 +64,11 @@ void main() {
     float up = (uViewToWorld * r).z;  // the reflected ray's elevation, world
     vec3 horizon = vec3(0.55, 0.62, 0.70), zenith = vec3(0.75, 0.85, 0.95);
     vec3 sky = up >= 0.0 ? mix(horizon, zenith, sqrt(up)) : mix(horizon, uBackground, clamp(-4.0 * up, 0.0, 1.0));
+    if (uEnvironmentOn == 1) {
+        vec3 w = normalize(uViewToWorld * r);
+        const float pi = 3.14159265;
+        sky = texture(uEnvironment, vec2(atan(w.y, w.x) / (2.0 * pi) + 0.5, acos(clamp(w.z, -1.0, 1.0)) / pi)).rgb;
+    }
     float fresnel = 0.02 + 0.98 * pow(1.0 - max(dot(n, v), 0.0), 5.0);
     vec3 l = uLight;
     float spec = pow(max(dot(n, normalize(l + v)), 0.0), 40.0);

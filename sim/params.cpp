@@ -544,6 +544,10 @@ ParamTable makeSceneTable() {
     b.number("render.spray", "Spray", ACCESS(SceneDesc, render.spray), 0, 1, "",
              "surface mode: a particle whose density is below this fraction of the rest density (a "
              "droplet, the thinnest sheets) is drawn as white spray outside the surface; 0 = none");
+    b.text("render.environment", "Environment map", ACCESS(SceneDesc, render.environment),
+           "surface mode: an equirectangular image (PNG, JPEG, ...; its top row the zenith, its left "
+           "edge the -x direction, azimuth counter-clockwise about z) that the water reflects, "
+           "relative to the scene file; empty: a sky gradient over the background");
     b.flag("render.surface_field", "Surface field", ACCESS(SceneDesc, render.surfaceField),
            "surface mode: tint the water by the colour field (output.color), with its colour bar");
     b.flag("render.point_sprites", "Point sprites", ACCESS(SceneDesc, render.pointSprites),

@@ -588,6 +588,9 @@ struct RenderDesc {
     // surface about 0.55.)
     float spray = 0.35f;
     bool surfaceField = false;  // tint the water by the colour field (with its colour bar)
+    // What the water reflects: an equirectangular image (z up; absolute after loading, resolved
+    // against the scene's folder); empty: a sky gradient over the background.
+    std::string environment;
     // Impostors as point sprites where the camera keeps away from the domain (render/renderer.h).
     bool pointSprites = true;
 };

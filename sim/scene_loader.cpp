@@ -342,15 +342,28 @@ void validate(SceneDesc& s, const std::string& src) {
 // scene file's folder, the mesh imported once (mesh::loadMesh caches it for BoundarySet) and its
 // transformed bounding box becomes the entry's box (domain bounds, column height). The box keys
 // of a box and the mesh keys of a mesh are exclusive.
-void resolveMeshes(SceneDesc& s, const Json& doc, const std::string& src) {
+// A file named in scene `src`, relative to its folder: absolute, so that params.json (written
+// elsewhere) finds it too.
+std::string resolveAgainstScene(const std::string& src, const std::string& file) {
     namespace fs = std::filesystem;
-    auto resolve = [&](const std::string& file) {
-        const fs::path p(file);
-        // Absolute, so that params.json (written elsewhere) finds it too.
-        std::error_code ec;
-        const fs::path full = p.is_absolute() ? p : fs::absolute(fs::path(src).parent_path() / p, ec);
-        return full.lexically_normal().string();
-    };
+    const fs::path p(file);
+    std::error_code ec;
+    const fs::path full = p.is_absolute() ? p : fs::absolute(fs::path(src).parent_path() / p, ec);
+    return full.lexically_normal().string();
+}
+
+// render.environment: resolved like a mesh, and it must exist (the renderer decodes it).
+void resolveEnvironment(SceneDesc& s, const std::string& src) {
+    std::string& file = s.render.environment;
+    if (file.empty()) return;
+    file = resolveAgainstScene(src, file);
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(file, ec))
+        fail(src + ": /render/environment", "no such image file '" + file + "'");
+}
+
+void resolveMeshes(SceneDesc& s, const Json& doc, const std::string& src) {
+    auto resolve = [&](const std::string& file) { return resolveAgainstScene(src, file); };
     auto exclusive = [&](const char* array, size_t i, bool isMesh,
                          std::initializer_list<const char*> boxKeys) {
         const std::string ptr = src + ": /" + array + "/" + std::to_string(i);
@@ -516,6 +529,7 @@ SceneDesc parseScene(Json doc, const std::string& source,
         s.boundaries[i].motion.keyframes = keyframes[i];
     readArray(doc, "probes", probeParamTable(), s.probes, source);
     resolveMeshes(s, doc, source);
+    resolveEnvironment(s, source);
     validate(s, source);
     return s;
 }

@@ -21,6 +21,7 @@
 #include "render/video_writer.h"
 #include "sim/core/backend.h"
 #include "sim/core/error.h"
+#include "sim/core/file_io.h"
 #include "sim/params.h"
 #include "tests/support/render_support.h"
 #include "tests/support/test_support.h"
@@ -642,6 +643,85 @@ TEST(RenderCli, SurfaceTintedByTheFieldWithItsBar) {
     };
     EXPECT_GT(barPixels(barred), 20);
     EXPECT_EQ(barPixels(plain), 0);
+}
+
+TEST(RenderCli, SurfaceReflectsTheEnvironmentMap) {
+    // render.environment: the water reflects an equirectangular image (its top row the zenith).
+    // The dam break's water faces up, so a map red above the horizon and green below makes the
+    // water redder than the same map upside down (measured on llvmpipe: mean red - green over
+    // the water pixels -53.6 against -59.1, and -57.6 with the sky gradient). Pixels without
+    // water keep the look they had; a missing or undecodable map is an error naming the key.
+    const std::string golden = test::sourcePath("tests/golden/dam_break_small");
+    const std::string dir = test::tempDir("environment_maps");
+    auto map = [&](const std::string& name, bool redAbove) {
+        Image img;
+        img.width = 64, img.height = 32;
+        img.rgba.resize(size_t(img.width) * img.height * 4);
+        for (int y = 0; y < img.height; ++y)
+            for (int x = 0; x < img.width; ++x) {
+                const bool red = (y < img.height / 2) == redAbove;
+                uint8_t* p = img.pixel(x, y);
+                p[0] = red ? 255 : 30, p[1] = red ? 30 : 200, p[2] = 30, p[3] = 255;
+            }
+        const std::string path = dir + "/" + name + ".png";
+        writePng(path, img);
+        return path;
+    };
+    auto frame = [&](const std::string& name, const std::string& args, int* rc = nullptr,
+                     std::string* log = nullptr) {
+        const std::string out = test::tempDir("environment_" + name);
+        std::string text;
+        const int code = test::runOrilla("render " + golden + "/scene.json --resume " + golden +
+                                             " --frames 1 --size 320x180 --backend cpu --quiet --surface"
+                                             " --out " + out + " " + args,
+                                         &text);
+        if (rc) {
+            *rc = code;
+            *log = text;
+            EXPECT_FALSE(fs::exists(out + "/run.json")) << "outputs of a failed render";
+            return Image{};
+        }
+        EXPECT_EQ(code, 0) << text;
+        return readPng(out + "/frames/frame_000000.png");
+    };
+    const Image plain = frame("plain", ""),
+                redAbove = frame("red_above", "--set render.environment=" + map("red_above", true)),
+                greenAbove = frame("green_above", "--set render.environment=" + map("green_above", false));
+    std::vector<std::pair<int, int>> water;  // the plain frame's blue pixels
+    long otherChanged = 0;
+    for (int y = 0; y < plain.height; ++y)
+        for (int x = 0; x < plain.width; ++x) {
+            const uint8_t *p = plain.pixel(x, y), *q = redAbove.pixel(x, y);
+            if (p[2] > p[0] + 40 && p[2] > 90)
+                water.emplace_back(x, y);
+            else
+                otherChanged += std::abs(p[0] - q[0]) > 8 || std::abs(p[1] - q[1]) > 8 || std::abs(p[2] - q[2]) > 8;
+        }
+    ASSERT_GT(water.size(), 1500u);
+    auto redness = [&](const Image& img) {
+        double sum = 0;
+        for (auto [x, y] : water) sum += int(img.pixel(x, y)[0]) - int(img.pixel(x, y)[1]);
+        return sum / double(water.size());
+    };
+    std::printf("mean red - green over %zu water pixels: red above %.1f, green above %.1f, sky %.1f; "
+                "%ld other pixels changed\n",
+                water.size(), redness(redAbove), redness(greenAbove), redness(plain), otherChanged);
+    EXPECT_GT(redness(redAbove) - redness(greenAbove), 3.0);
+    EXPECT_GT(redness(redAbove), redness(plain));
+    // The water's rim (a pixel outside the plain frame's blue test) may reflect too: a few.
+    EXPECT_LT(otherChanged, long(water.size() / 20));
+
+    int rc = 0;
+    std::string log;
+    frame("missing", "--set render.environment=" + dir + "/none.png", &rc, &log);
+    EXPECT_EQ(rc, 1) << log;
+    EXPECT_NE(log.find("render/environment"), std::string::npos) << log;
+    EXPECT_NE(log.find("none.png"), std::string::npos) << log;
+    writeFileAtomic(dir + "/broken.png", "not an image");
+    frame("broken", "--set render.environment=" + dir + "/broken.png", &rc, &log);
+    EXPECT_EQ(rc, 1) << log;
+    EXPECT_NE(log.find("render.environment"), std::string::npos) << log;
+    EXPECT_NE(log.find("broken.png"), std::string::npos) << log;
 }
 
 TEST(RenderCli, FramesAtTheFrameRateAndBadInput) {
