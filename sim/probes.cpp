@@ -13,11 +13,6 @@ namespace {
 
 enum PointKind : int { kPointPressure = 0, kPointHeight = 1, kPointWall = 2 };
 
-struct PointProbe {
-    Vec3 position;
-    int kind = kPointPressure;
-};
-
 // The pressure the probes read: the one whose gradient holds the fluid. PCISPH's pressure force
 // divides by rho0^2 (solver/forces.cpp), which is the standard form
 // -sum_j m (p~_i/rho_i^2 + p~_j/rho_j^2) grad W_ij with p~ = p (rho/rho0)^2 — the same forces, so
@@ -119,6 +114,13 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
                               : sim.scene().fluid.gravity;
     std::vector<PointProbe> points;
     std::vector<size_t> first(m_probes.size(), 0), count(m_probes.size(), 0);  // of each probe's points
+    // A height probe's points: the colour field down its vertical from the domain's top, a point
+    // each quarter spacing, all evaluated at once (one GPU thread walking them in turn took
+    // milliseconds a step); the host finds the first crossing of 0.5 from above.
+    const float step = 0.25f * spacing;
+    auto forEachHeightSample = [&](auto&& visit) {
+        for (float z = dom.max.z; z >= dom.min.z; z -= step) visit(z);
+    };
     std::vector<double> area(m_probes.size(), 0.0);
     std::vector<Surface> surfaces;
     for (size_t i = 0; i < m_probes.size(); ++i) {
@@ -127,10 +129,10 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
         if (isPoint(p)) {
             Vec3 at = p.position;
             if (flat) at.y = 0;
-            const int kind = p.type == ProbeType::Height         ? kPointHeight
-                             : p.type == ProbeType::WallPressure ? kPointWall
-                                                                 : kPointPressure;
-            points.push_back(PointProbe{at, kind});
+            if (p.type == ProbeType::Height)
+                forEachHeightSample([&](float z) { points.push_back(PointProbe{Vec3{at.x, at.y, z}, kPointHeight}); });
+            else
+                points.push_back(PointProbe{at, p.type == ProbeType::WallPressure ? kPointWall : kPointPressure});
         } else if (p.type == ProbeType::WallForce) {
             if (surfaces.empty()) surfaces = sim.hostSurfaces();
             const Vec3 n = wallNormal(p, surfaces, spacing, sim.scene().dimension);
@@ -140,11 +142,15 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
         count[i] = points.size() - first[i];
     }
     if (!points.empty()) {
-        Buffer<PointProbe> in(sim.backend(), points.size());
-        in.upload(points);
-        Buffer<float> values(sim.backend(), points.size());
-        const PointProbe* pin = in.data();
-        float* pout = values.data();
+        // Kept between samples: an allocation each step cost more than the kernel.
+        if (m_points.backend() != sim.backend() || m_points.size() != points.size()) {
+            m_points.setBackend(sim.backend());
+            m_values.setBackend(sim.backend());
+            m_values.resize(points.size());
+        }
+        m_points.upload(points);
+        const PointProbe* pin = m_points.data();
+        float* pout = m_values.data();
         parallelFor(sim.backend(), "probes.points", static_cast<int>(points.size()),
                     SPH_LAMBDA(int q) {
             auto field = [&](Vec3 x, float& colour, float& pressure) {
@@ -172,27 +178,30 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
                 pout[q] = colourW >= 0.1f ? (sumP + dot(gravity, sumRho)) / sumW : nanf("");
                 return;
             }
-            if (pr.kind == kPointPressure) {
-                field(pr.position, colour, pressure);
-                pout[q] = colour >= 0.5f ? pressure / colour : nanf("");
-                return;
-            }
-            const float step = 0.25f * spacing;
-            float above = 0.f;
-            pout[q] = nanf("");
-            for (float z = dom.max.z; z >= dom.min.z; z -= step) {
-                field(Vec3{pr.position.x, pr.position.y, z}, colour, pressure);
-                if (colour >= 0.5f) {
-                    // Linear interpolation of the 0.5 crossing between z and z + step.
-                    const float t = z + step <= dom.max.z ? (colour - 0.5f) / (colour - above) : 0.f;
-                    pout[q] = z + t * step;
-                    return;
-                }
-                above = colour;
-            }
+            field(pr.position, colour, pressure);
+            pout[q] = pr.kind == kPointHeight ? colour : colour >= 0.5f ? pressure / colour : nanf("");
         });
-        const std::vector<float> v = values.download();
+        const std::vector<float> v = m_values.download();
         for (size_t i = 0; i < m_probes.size(); ++i) {
+            if (m_probes[i].type == ProbeType::Height) {
+                // The first sample from the top inside the fluid, and the linear interpolation of
+                // the 0.5 crossing between it and the sample above.
+                size_t q = first[i];
+                float above = 0.f, height = nanf("");
+                bool found = false;
+                forEachHeightSample([&](float z) {
+                    const float colour = v[q++];
+                    if (found) return;
+                    if (colour >= 0.5f) {
+                        const float t = z + step <= dom.max.z ? (colour - 0.5f) / (colour - above) : 0.f;
+                        height = z + t * step;
+                        found = true;
+                    }
+                    above = colour;
+                });
+                out[i] = height;
+                continue;
+            }
             if (isPoint(m_probes[i])) out[i] = v[first[i]];
             if (m_probes[i].type != ProbeType::WallForce) continue;
             // The force the fluid's pressure puts on the patch: a dry point carries none.

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "sim/core/memory.h"
 #include "sim/scene.h"
 
 namespace orilla {
@@ -45,6 +46,12 @@ struct WallProfile {
     double surface = 0;               // z_s: the highest fluid particle with >= 5 neighbours + R_f
 };
 
+// A point the probes evaluate a field at (kind: probes.cpp's PointKind).
+struct PointProbe {
+    Vec3 position;
+    int kind = 0;
+};
+
 class ProbeSet {
 public:
     explicit ProbeSet(const SceneDesc& scene);
@@ -61,6 +68,8 @@ public:
 
 private:
     std::vector<ProbeDesc> m_probes, m_profiles;
+    mutable Buffer<PointProbe> m_points;  // sample()'s points and values on the backend
+    mutable Buffer<float> m_values;
 };
 
 }  // namespace orilla
