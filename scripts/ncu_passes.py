@@ -19,7 +19,9 @@ def label(n):
     rules = [('computeDensity', {1: 'density (walk)', 2: 'density (wall term)'}),
              ('computeNonPressureForces', {1: 'non-pressure (walk)', 2: 'non-pressure (wall term)'}),
              ('computePressureForces', {1: 'pressure j-term', 2: 'pressure forces (walk)', 3: 'pressure forces (wall term)'}),
-             ('solvePcisph', {1: 'pcisph init', 2: 'pcisph init', 3: 'pcisph predict', 4: 'pcisph predicted density (walk)', 5: 'pcisph predicted density (wall term)'})]
+             ('solvePcisph', {1: 'pcisph init', 2: 'pcisph init', 3: 'pcisph predict', 4: 'pcisph predicted density (walk)',
+                              5: 'pcisph correction, particles without a wall term',
+                              6: 'pcisph correction, wall particles (their term)'})]
     for key, m in rules:
         if key in n:
             if 'reduceKernel' in n: return 'pcisph error (reduce)'
@@ -27,6 +29,8 @@ def label(n):
             # one in the name is the kernel's own), some tools as "lambda(int)#N".
             g = re.findall(r'\(instance (\d+)\)', n) or re.findall(r'lambda\(int\)#(\d+)', n)
             return m.get(int(g[-1]) if g else 1, key)
+    if 'selectIndicesKernel' in n: return 'wall selection'
+    if 'PereaCorderoModel' in n or 'PereaCordero' in n and 'parallelForKernel' in n: return 'Perea-Cordero restriction'
     if 'cub::' in n or 'DeviceRadixSort' in n or 'Onesweep' in n or 'RadixSort' in n: return 'grid sort (CUB)'
     if 'NeighborGrid' in n or 'setCellRanges' in n: return 'grid ranges'
     if 'gather' in n: return 'grid gather'
