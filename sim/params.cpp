@@ -346,6 +346,10 @@ ParamTable makeSceneTable() {
              "the density pass records each particle's neighbours and the step's later passes read "
              "them instead of walking the grid (the same sums, bit for bit); auto: on while the list "
              "takes at most 2 GiB on the CPU, a quarter of the card's free memory on CUDA");
+    b.choice("search.wall_selection", "Wall selection", ACCESS(SceneDesc, search.wallSelection),
+             "the boundary model's kernels run over the particles that have a wall term only (the "
+             "same state, bit for bit); auto: on CUDA when there are more particles than the card "
+             "holds threads at once, on the CPU always");
     b.number("search.list_headroom", "List headroom", ACCESS(SceneDesc, search.listHeadroom), 1, 4, "",
              "neighbour-list slots per particle over the lattice points within the support (a "
              "particle with more neighbours walks the grid)");

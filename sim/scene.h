@@ -87,6 +87,9 @@ struct SearchParams {
     // CUDA).
     AutoOnOff neighbourList = AutoOnOff::Auto;
     float listHeadroom = 1.3f;  // slots per particle / lattice points within the support
+    // The models' wall kernels run over the particles with a wall term only (sim/core/select.h);
+    // auto: wantsWallSelection() in sim/simulation.h.
+    AutoOnOff wallSelection = AutoOnOff::Auto;
 };
 
 enum class IntegratorType : int { SymplecticEuler, ModakSotelino };

@@ -41,6 +41,11 @@ size_t neighbourListBudget(Backend backend) {
     return backend == Backend::Cuda ? cudaFreeMemoryBytes() / 4 : size_t(2) << 30;
 }
 
+bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads) {
+    if (setting != AutoOnOff::Auto) return setting == AutoOnOff::On;
+    return backend == Backend::Cpu || n > residentThreads;
+}
+
 bool wantsNeighbourList(AutoOnOff setting, int n, int capacity, size_t budget, const std::string& source) {
     if (setting == AutoOnOff::Off) return false;
     // The list indexes its slots with 32-bit ints. auto also keeps it within the budget (8 bytes
@@ -148,6 +153,8 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
     if (wantsNeighbourList(scene.search.neighbourList, n, capacity, neighbourListBudget(backend),
                            scene.sourcePath))
         m_neighborList = NeighborList(backend, n, capacity);
+    m_selectWalls = wantsWallSelection(scene.search.wallSelection, backend, n,
+                                       backend == Backend::Cuda ? cudaResidentThreads() : 0);
 
     float vmax = 0;
     for (const auto& vi : v) vmax = std::max(vmax, length(xyz(vi)));

@@ -74,6 +74,12 @@ bool wantsNeighbourList(AutoOnOff setting, int n, int capacity, size_t budget, c
 // auto's budget for the list: 2 GiB of host memory on the CPU, a quarter of the card's free memory
 // on CUDA (docs/BENCHMARKS.md: the list pays 1.2x on the GPU and 1.6x on the CPU).
 size_t neighbourListBudget(Backend backend);
+// Whether the wall kernels run over the selected wall particles (search.wall_selection). auto: on
+// the CPU always; on CUDA when the n particles exceed the threads the card holds at once
+// (residentThreads). Below that, a kernel over every particle is one wave whose time is a wall
+// particle's walk, so the selection only adds its launches (H200 and H100, docs/BENCHMARKS.md:
+// 0.89x at 100k, 1.14-1.59x at 1M and 4M).
+bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads);
 // The fluid particles of the scene's blocks: a lattice at the spacing with each block's velocity,
 // in id order (before the wall clearance is applied).
 struct FluidSeed {
@@ -141,10 +147,9 @@ public:
     int neighbourListCapacity() const { return m_neighborList.capacity(); }
     int neighbourListOverflow() const { return m_neighborList.overflowing(); }
     // The particles the last solve's wall kernels at the evaluation positions ran over (the
-    // others have no wall term there: Terms::wallFreeAtEval). Off, they run over every particle
-    // (tests compare the two bit for bit).
+    // others have no wall term there: Terms::wallFreeAtEval); 0 when they run over every
+    // particle (search.wall_selection).
     int wallParticleCount() const { return m_selectWalls ? m_wallParticles.count() : 0; }
-    void setWallSelection(bool on) { m_selectWalls = on; }
     // Bytes on the backend by holder: each fluid array ("fluid.x", ...), the neighbour list, the
     // grid's cells and sort buffers, and the boundary (samples, their grid, the model's arrays).
     // Temporaries of a step (reductions) are not in it: peak minus the sum (orilla bench).

@@ -39,6 +39,16 @@ size_t cudaFreeMemoryBytes() {
     return 0;
 }
 
+int cudaResidentThreads() {
+#if defined(ORILLA_WITH_CUDA)
+    int dev = 0;
+    cudaDeviceProp prop{};
+    if (cudaAvailable() && cudaGetDevice(&dev) == cudaSuccess && cudaGetDeviceProperties(&prop, dev) == cudaSuccess)
+        return prop.multiProcessorCount * prop.maxThreadsPerMultiProcessor;
+#endif
+    return 0;
+}
+
 Backend parseBackend(const std::string& name) {
     if (name == "cpu") return Backend::Cpu;
     if (name == "cuda") {

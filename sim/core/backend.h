@@ -12,6 +12,9 @@ enum class Backend { Cpu, Cuda };
 bool cudaAvailable();
 // The CUDA device's free memory in bytes now (0 without a device).
 size_t cudaFreeMemoryBytes();
+// Threads the CUDA device holds at once: its multiprocessors x threads per multiprocessor (0
+// without a device).
+int cudaResidentThreads();
 // Parses "cpu" | "cuda" | "auto" ("auto" picks CUDA when available); throws Error otherwise.
 Backend parseBackend(const std::string& name);
 const char* backendName(Backend b);

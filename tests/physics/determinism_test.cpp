@@ -196,9 +196,10 @@ void expectWallSelectionMatchesAll(Backend backend) {
     for (const char* method : {"akinci2012", "perea_cordero", "oger2006", "becker2009"}) {
         std::vector<std::string> o = {"fluid.spacing=0.04", std::string("boundary.method=") + method,
                                       "boundary.oger2006.planes=samples", "boundary.akinci2012.viscosity=0.05"};
-        const SceneDesc scene = test::loadPreset("dam_break", o);
-        Simulation selected(scene, backend), all(scene, backend);
-        all.setWallSelection(false);
+        std::vector<std::string> on = o, off = o;
+        on.push_back("search.wall_selection=on");
+        off.push_back("search.wall_selection=off");
+        Simulation selected(test::loadPreset("dam_break", on), backend), all(test::loadPreset("dam_break", off), backend);
         int fewest = selected.fluidCount(), most = 0;
         for (int i = 0; i < 30; ++i) {
             selected.step();
@@ -216,6 +217,15 @@ void expectWallSelectionMatchesAll(Backend backend) {
         EXPECT_EQ(0, std::memcmp(a.p.data(), b.p.data(), a.p.size() * sizeof(float))) << method;
         EXPECT_EQ(selected.density(), all.density()) << method;
     }
+}
+
+TEST(WallSelection, AutoOnTheCpuAndBeyondOneWaveOnCuda) {
+    EXPECT_TRUE(wantsWallSelection(AutoOnOff::Auto, Backend::Cpu, 1000, 0));
+    // An H100: 132 multiprocessors x 2048 threads.
+    EXPECT_FALSE(wantsWallSelection(AutoOnOff::Auto, Backend::Cuda, 108262, 132 * 2048));
+    EXPECT_TRUE(wantsWallSelection(AutoOnOff::Auto, Backend::Cuda, 1017520, 132 * 2048));
+    EXPECT_TRUE(wantsWallSelection(AutoOnOff::On, Backend::Cuda, 100, 132 * 2048));
+    EXPECT_FALSE(wantsWallSelection(AutoOnOff::Off, Backend::Cpu, 1000000, 0));
 }
 
 TEST(WallSelection, BitIdenticalToEveryParticle) { expectWallSelectionMatchesAll(Backend::Cpu); }
