@@ -191,7 +191,8 @@ int benchCommand(int argc, char** argv) {
             std::printf(
                 "#   bytes/particle by array: %s; neighbour list: %d slots, %d particles beyond them; "
                 "wall terms: %d particles (%.1f %%)\n",
-                mem.c_str(), r.listCapacity, r.listOverflow, r.wallParticles, 100.0 * r.wallParticles / r.fluid);
+                mem.c_str(), r.listCapacity, r.listOverflow, r.wallParticles,
+                100.0 * r.wallParticles / r.fluid);
             std::fflush(stdout);
             results.push_back(r);
         }

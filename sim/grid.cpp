@@ -125,7 +125,8 @@ bool setCellRanges(Backend backend, const GridGeometry& g, CellStarts start, Buf
         backend, "grid.cellOffset", rows * (nx + 1), SPH_LAMBDA(int k) {
             const int r = k / (nx + 1), x = k - r * (nx + 1);  // x = nx: the row's count
             const int first = rowStart[r], last = rowStart[r + 1];
-            offset[k] = static_cast<uint16_t>((x == nx ? last : start.search(r * nx + x, first, last)) - first);
+            offset[k] =
+                static_cast<uint16_t>((x == nx ? last : start.search(r * nx + x, first, last)) - first);
         });
     return false;
 }

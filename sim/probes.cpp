@@ -130,9 +130,12 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
             Vec3 at = p.position;
             if (flat) at.y = 0;
             if (p.type == ProbeType::Height)
-                forEachHeightSample([&](float z) { points.push_back(PointProbe{Vec3{at.x, at.y, z}, kPointHeight}); });
+                forEachHeightSample([&](float z) {
+                    points.push_back(PointProbe{Vec3{at.x, at.y, z}, kPointHeight});
+                });
             else
-                points.push_back(PointProbe{at, p.type == ProbeType::WallPressure ? kPointWall : kPointPressure});
+                points.push_back(
+                    PointProbe{at, p.type == ProbeType::WallPressure ? kPointWall : kPointPressure});
         } else if (p.type == ProbeType::WallForce) {
             if (surfaces.empty()) surfaces = sim.hostSurfaces();
             const Vec3 n = wallNormal(p, surfaces, spacing, sim.scene().dimension);

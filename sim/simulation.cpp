@@ -393,7 +393,8 @@ BodyLoad Simulation::bodyLoad(int boundary) const {
 // nvcc's extended lambdas may not live in a private member).
 template <class Terms>
 IndexList selectWallParticles(IndexSelection& selection, int n, const Terms& terms) {
-    return selection.select("wall_particles", n, SPH_LAMBDA(int i) { return !terms.wallFreeAtEval(i); });
+    return selection.select(
+        "wall_particles", n, SPH_LAMBDA(int i) { return !terms.wallFreeAtEval(i); });
 }
 
 // The solve of one attempt at the step (the passes: sim/solver/). Returns false when a rejection

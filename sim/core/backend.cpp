@@ -43,7 +43,8 @@ int cudaResidentThreads() {
 #if defined(ORILLA_WITH_CUDA)
     int dev = 0;
     cudaDeviceProp prop{};
-    if (cudaAvailable() && cudaGetDevice(&dev) == cudaSuccess && cudaGetDeviceProperties(&prop, dev) == cudaSuccess)
+    if (cudaAvailable() && cudaGetDevice(&dev) == cudaSuccess &&
+        cudaGetDeviceProperties(&prop, dev) == cudaSuccess)
         return prop.multiProcessorCount * prop.maxThreadsPerMultiProcessor;
 #endif
     return 0;

@@ -31,8 +31,7 @@ void IndexSelection::swap(IndexSelection& o) noexcept {
 }
 
 IndexList IndexSelection::view() const {
-    if (m_backend == Backend::Cuda)
-        return IndexList{m_indices.data(), m_n, m_counter.data(), m_threads};
+    if (m_backend == Backend::Cuda) return IndexList{m_indices.data(), m_n, m_counter.data(), m_threads};
     return IndexList{m_indices.data(), m_count, nullptr, m_count};
 }
 

@@ -54,7 +54,7 @@ void parallelForSelected(Backend backend, const char* name, const IndexList& lis
 #if defined(__CUDACC__)
         const int threads = list.threads > 0 ? list.threads : 1;
         forEachSelectedKernel<<<(threads + kBlockSize - 1) / kBlockSize, kBlockSize>>>(list.index,
-                                                                                    list.deviceCount, f);
+                                                                                       list.deviceCount, f);
         cudaAfterLaunch(name);
         return;
 #else
@@ -87,7 +87,7 @@ public:
 #if defined(__CUDACC__)
             beginDeviceSelection();
             selectIndicesKernel<<<(n + kBlockSize - 1) / kBlockSize, kBlockSize>>>(n, pred, m_indices.data(),
-                                                                                m_counter.data());
+                                                                                   m_counter.data());
             cudaAfterLaunch(name);
             endDeviceSelection();
             return view();
@@ -131,10 +131,10 @@ private:
 
     Backend m_backend = Backend::Cpu;
     Buffer<int> m_indices;
-    Buffer<int> m_counter;      // CUDA: the selected count
-    int* m_pinned = nullptr;    // CUDA: its asynchronous copy on the host
-    int m_n = 0, m_count = 0;   // CPU: the count
-    int m_threads = 0;          // CUDA: threads of a pass over the selection
+    Buffer<int> m_counter;     // CUDA: the selected count
+    int* m_pinned = nullptr;   // CUDA: its asynchronous copy on the host
+    int m_n = 0, m_count = 0;  // CPU: the count
+    int m_threads = 0;         // CUDA: threads of a pass over the selection
 };
 
 }  // namespace orilla

@@ -28,9 +28,8 @@ void computeDensity(const PassContext& ctx, const Terms& terms) {
             f.neighbours[i] = count - 1;  // without i itself
         });
         parallelForSelected(
-            ctx.backend, "density.wall", ctx.wallParticles, SPH_LAMBDA(int i) {
-                f.rho[i] = terms.density(i, xyz(f.xEval[i]), f.rho[i], f.xEval);
-            });
+            ctx.backend, "density.wall", ctx.wallParticles,
+            SPH_LAMBDA(int i) { f.rho[i] = terms.density(i, xyz(f.xEval[i]), f.rho[i], f.xEval); });
     });
 }
 

@@ -107,7 +107,7 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
             // The correction of the particles without a wall term at xEval (whose term at the
             // prediction is almost always none), then of the selected ones, which walk the walls,
             // in warps of their own (IndexSelection): each particle once, the same operations.
-            const PcisphCorrection<Terms> correct{terms, f,     target, carriedDensity,
+            const PcisphCorrection<Terms> correct{terms, f,      target,       carriedDensity,
                                                   first, clampP, relax * delta};
             parallelFor(
                 ctx.backend, "pcisph.density_wall", n, SPH_LAMBDA(int i) {
@@ -115,8 +115,8 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
                     correct(i);
                 });
             if (near.index)
-                parallelForSelected(ctx.backend, "pcisph.density_wall_near", near,
-                                    SPH_LAMBDA(int i) { correct(i); });
+                parallelForSelected(
+                    ctx.backend, "pcisph.density_wall_near", near, SPH_LAMBDA(int i) { correct(i); });
             // The error comes back while the pressure forces run (the one read-back of a
             // step's solve, asynchronous: reduceAsync).
             auto pendingError = reduceAsync(

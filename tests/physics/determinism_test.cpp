@@ -195,11 +195,13 @@ TEST(NeighbourList, BitIdenticalToTheWalkOnCuda) {
 void expectWallSelectionMatchesAll(Backend backend) {
     for (const char* method : {"akinci2012", "perea_cordero", "oger2006", "becker2009"}) {
         std::vector<std::string> o = {"fluid.spacing=0.04", std::string("boundary.method=") + method,
-                                      "boundary.oger2006.planes=samples", "boundary.akinci2012.viscosity=0.05"};
+                                      "boundary.oger2006.planes=samples",
+                                      "boundary.akinci2012.viscosity=0.05"};
         std::vector<std::string> on = o, off = o;
         on.push_back("search.wall_selection=on");
         off.push_back("search.wall_selection=off");
-        Simulation selected(test::loadPreset("dam_break", on), backend), all(test::loadPreset("dam_break", off), backend);
+        Simulation selected(test::loadPreset("dam_break", on), backend),
+            all(test::loadPreset("dam_break", off), backend);
         int fewest = selected.fluidCount(), most = 0;
         for (int i = 0; i < 30; ++i) {
             selected.step();

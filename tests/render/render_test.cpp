@@ -673,7 +673,8 @@ TEST(RenderCli, SurfaceReflectsTheEnvironmentMap) {
         std::string text;
         const int code = test::runOrilla("render " + golden + "/scene.json --resume " + golden +
                                              " --frames 1 --size 320x180 --backend cpu --quiet --surface"
-                                             " --out " + out + " " + args,
+                                             " --out " +
+                                             out + " " + args,
                                          &text);
         if (rc) {
             *rc = code;
@@ -695,7 +696,8 @@ TEST(RenderCli, SurfaceReflectsTheEnvironmentMap) {
             if (p[2] > p[0] + 40 && p[2] > 90)
                 water.emplace_back(x, y);
             else
-                otherChanged += std::abs(p[0] - q[0]) > 8 || std::abs(p[1] - q[1]) > 8 || std::abs(p[2] - q[2]) > 8;
+                otherChanged +=
+                    std::abs(p[0] - q[0]) > 8 || std::abs(p[1] - q[1]) > 8 || std::abs(p[2] - q[2]) > 8;
         }
     ASSERT_GT(water.size(), 1500u);
     auto redness = [&](const Image& img) {
@@ -703,9 +705,10 @@ TEST(RenderCli, SurfaceReflectsTheEnvironmentMap) {
         for (auto [x, y] : water) sum += int(img.pixel(x, y)[0]) - int(img.pixel(x, y)[1]);
         return sum / double(water.size());
     };
-    std::printf("mean red - green over %zu water pixels: red above %.1f, green above %.1f, sky %.1f; "
-                "%ld other pixels changed\n",
-                water.size(), redness(redAbove), redness(greenAbove), redness(plain), otherChanged);
+    std::printf(
+        "mean red - green over %zu water pixels: red above %.1f, green above %.1f, sky %.1f; "
+        "%ld other pixels changed\n",
+        water.size(), redness(redAbove), redness(greenAbove), redness(plain), otherChanged);
     EXPECT_GT(redness(redAbove) - redness(greenAbove), 3.0);
     EXPECT_GT(redness(redAbove), redness(plain));
     // The water's rim (a pixel outside the plain frame's blue test) may reflect too: a few.
