@@ -13,8 +13,12 @@ namespace {
 
 class Akinci2012Model : public BoundaryModel {
 public:
-    Akinci2012Model(const Akinci2012Params& params, float restDensity, float soundSpeed)
-        : m_params(params), m_restDensity(restDensity), m_soundSpeed(soundSpeed) {}
+    Akinci2012Model(const Akinci2012Params& params, float restDensity, float soundSpeed,
+                    bool samplesOnSurfaces)
+        : m_params(params),
+          m_restDensity(restDensity),
+          m_soundSpeed(soundSpeed),
+          m_samplesOnSurfaces(samplesOnSurfaces) {}
     const char* name() const override { return "akinci2012"; }
     // Samples on the surface, as in SPlisHSPlasH.
     float defaultSampleOffset(float) const override { return 0.f; }
@@ -69,7 +73,7 @@ public:
     void prepare(Backend backend, const FluidView& fluid, const GridView&,
                  const BoundaryView& wall) override {
         m_clearance.resize(fluid.n);  // allocates once (the backend is set in initialize)
-        sampleClearance(backend, wall, fluid.xEval, fluid.n, m_clearance.data());
+        sampleClearance(backend, wall, fluid.xEval, fluid.n, m_clearance.data(), m_samplesOnSurfaces);
         m_xEval = fluid.xEval;
     }
 
@@ -87,6 +91,7 @@ public:
 private:
     Akinci2012Params m_params;
     float m_restDensity, m_soundSpeed;
+    bool m_samplesOnSurfaces;  // sampleClearance's shortcut applies
     Buffer<float> m_clearance;
     const Vec4* m_xEval = nullptr;
 };
@@ -94,7 +99,7 @@ private:
 }  // namespace
 
 void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* positions, int n,
-                     float* clearance) {
+                     float* clearance, bool samplesOnSurfaces) {
     GridView grid = wall.grid;
     GridGeometry& g = grid.geometry;
     g.reach = g.reach == 0 ? 1 : g.reach + 1;  // the 8-cell block's cells take the 27-cell walk
@@ -102,10 +107,18 @@ void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* posi
     // Every sample outside the walked cells lies at least `reach` cells from the particle.
     const float certified = g.reach * g.cellSize;
     const Vec4* samples = grid.positions;  // the samples in the grid's order
+    const SurfaceList surfaces = wall.surfaces;
+    // The shortcut's margin keeps the surfaces' rounding (the samples are placed by their own
+    // transform) from ever giving a particle the certified radius that a walk would not.
+    const float beyond = certified * 1.001f + 1e-6f;
     parallelFor(
         backend, "akinci.clearance", n, SPH_LAMBDA(int i) {
             const Vec3 p = xyz(positions[i]);
             float nearest2 = certified * certified;
+            if (samplesOnSurfaces && surfaces.signedDistance(p) > beyond) {
+                clearance[i] = sqrtf(nearest2);  // what the walk finds: nothing nearer
+                return;
+            }
             grid.forEachCandidateRange(p, [&](int b, int e) {
                 for (int k = b; k < e; ++k) nearest2 = fminf(nearest2, length2(p - xyz(samples[k])));
             });
@@ -129,8 +142,12 @@ void storeSampleVolumes(Backend backend, BoundarySet& boundary, const CubicSplin
 }
 
 std::unique_ptr<BoundaryModel> makeAkinci2012(const SceneDesc& scene, const DerivedParams& derived) {
+    // Box samples lie on the box's faces moved `offset` into the solid (BoundarySet); a mesh's
+    // distance field is sampled, so it bounds nothing exactly.
+    bool samplesOnSurfaces = scene.boundary.sampleOffset.value_or(0.f) >= 0.f;
+    for (const BoundaryDesc& b : scene.boundaries) samplesOnSurfaces &= b.type == BoundaryShape::Box;
     return std::make_unique<Akinci2012Model>(scene.boundary.akinci2012, scene.fluid.restDensity,
-                                             derived.soundSpeed);
+                                             derived.soundSpeed, samplesOnSurfaces);
 }
 
 }  // namespace orilla

@@ -83,9 +83,12 @@ struct Akinci2012Terms {
 
 // clearance[i] for the fluid particles at `positions`: the distance to the nearest sample, or
 // the radius the walk certifies empty when none is nearer (the sample grid walked one cell
-// farther than the neighbour walk: 1.5 support radii with half-support cells).
+// farther than the neighbour walk: 1.5 support radii with half-support cells). With
+// samplesOnSurfaces (every boundary a box, its samples on its surfaces or behind them), a
+// particle whose distance to the surfaces exceeds that radius gets it without the walk: no sample
+// can be nearer than the surfaces.
 void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* positions, int n,
-                     float* clearance);
+                     float* clearance, bool samplesOnSurfaces = false);
 
 // V_k = 1 / sum_l W(x_k - x_l) over all samples, k included [Akinci 2012, eq. 2], stored in the
 // samples' w (BoundaryView::x[k].w).

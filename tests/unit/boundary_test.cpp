@@ -148,6 +148,28 @@ TEST(Akinci2012, ClearanceSkipsOnlyWalksThatFindNoSample) {
     EXPECT_GT(skipped, f.n);  // of 3 n evaluations: most particles are away from the walls
 }
 
+// The clearance's shortcut (every boundary a box, samples on or behind its faces): a particle
+// farther from the surfaces than the walk's certified radius gets that radius without walking.
+// The clearances equal the walked ones bit for bit, in a dam break after the wave has set off
+// (3-D and 2-D, with a moving box: the wave maker's piston), and most particles take it.
+TEST(Akinci2012, ClearanceShortcutEqualsTheWalk) {
+    for (const char* preset : {"dam_break", "martin_moyce", "wave_maker"}) {
+        const SceneDesc s = test::loadPreset(preset, {"boundary.method=akinci2012"});
+        Simulation sim(s, Backend::Cpu);
+        for (int i = 0; i < 20; ++i) sim.step();
+        const FluidView f = sim.fluidView();
+        const BoundaryView wall = sim.boundaryView();
+        std::vector<float> walked(f.n), shortcut(f.n);
+        sampleClearance(Backend::Cpu, wall, f.xEval, f.n, walked.data(), false);
+        sampleClearance(Backend::Cpu, wall, f.xEval, f.n, shortcut.data(), true);
+        EXPECT_EQ(0, std::memcmp(walked.data(), shortcut.data(), walked.size() * sizeof(float))) << preset;
+        const float certified = *std::max_element(walked.begin(), walked.end());
+        long atCertified = 0;
+        for (float c : walked) atCertified += c == certified;
+        EXPECT_GT(atCertified, f.n / 2) << preset;  // the particles the shortcut serves
+    }
+}
+
 }  // namespace
 
 // The walls as particles (plane_fit.h): on every face of a sampled box the W-weighted fit is the
