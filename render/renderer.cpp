@@ -843,9 +843,9 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
         glUniform3f(c.uniform("uBackground"), style.background.x, style.background.y, style.background.z);
     }
     const bool environment = !style.environment.empty();
-    if (environment) setEnvironment(style.environment);
     glUniform1i(c.uniform("uEnvironmentOn"), environment ? 1 : 0);
     if (environment) {
+        setEnvironment(style.environment);  // decoded once per path
         glActiveTexture(GL_TEXTURE4);
         glBindTexture(GL_TEXTURE_2D, m_environmentTex);
         glActiveTexture(GL_TEXTURE0);

@@ -1,12 +1,10 @@
 // Screen-space fluid surface, step 3: shade the smoothed depth as a water surface. Normals from
 // the reconstructed eye positions (the smaller one-sided difference, so edges do not bleed);
 // refraction of the scene behind (offset by the normal, more through thicker fluid); Beer-Lambert
-// absorption exp(-k T) over the thickness T; Schlick's Fresnel reflection of an environment (a
-// world-space sky: the scene's background below the horizon, a gradient to the zenith above it,
-// fixed in the world as the camera moves)
-// (Schlick 1994, F0 = 0.02 for water), or of render.environment's equirectangular image; a
-// specular highlight. Writes the surface's depth. With a
-// field, the water scatters the colour map of the chord-weighted mean field along the pixel's ray.
+// absorption exp(-k T) over the thickness T; Schlick's Fresnel reflection (Schlick 1994, F0 = 0.02
+// for water) of an environment fixed in the world: render.environment's equirectangular image, or
+// a sky (the scene's background below the horizon, a gradient to the zenith above it); a specular
+// highlight. Writes the surface's depth. With a field, the water scatters the colour map of the chord-weighted mean field along the pixel's ray.
 uniform sampler2D uDepth;      // smoothed eye depth, 0 = no fluid
 uniform sampler2D uThickness;  // r: summed chord lengths [m]; g: summed chord x field in [0, 1]
 uniform sampler2D uScene;      // the scene without the fluid

@@ -138,6 +138,7 @@ struct GhostFluid {
     // tank wall and an obstacle: without it, that particle had no obstacle ghosts at all).
     SPH_HOST_DEVICE WallPlanes planesNear(int i) const {
         WallPlanes w;
+        if (noPlanesNear(i)) return w;
         if (fitted) {
             const FittedPlanes& f = fitted[i];
             for (int a = 0; a < f.count; ++a) {
@@ -149,7 +150,6 @@ struct GhostFluid {
             return w;
         }
         const float far = kernel.supportRadius;
-        if (!(plane[i].w < far)) return w;
         const Vec3 xe = xyz(xEval[i]);
         for (int s = 0; s < surfaces.count; ++s) {
             const Surface& S = surfaces.items[s];
@@ -173,7 +173,8 @@ struct GhostFluid {
         }
         return w;
     }
-    // planesNear(i) is empty: particle i has no ghosts, so every ghost sum of it is 0.
+    // No plane of planesNear(i) can exist (no fitted plane, or the nearest surface beyond the
+    // support): particle i has no ghosts, so every ghost sum of it is 0 (the wall selection's test).
     SPH_HOST_DEVICE bool noPlanesNear(int i) const {
         return fitted ? fitted[i].count == 0 : !(plane[i].w < kernel.supportRadius);
     }

@@ -111,7 +111,7 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
                                                   first, clampP, relax * delta};
             parallelFor(
                 ctx.backend, "pcisph.density_wall", n, SPH_LAMBDA(int i) {
-                    if (near.index && !terms.wallFreeAtEval(i)) return;
+                    if (near.index && !correct.terms.wallFreeAtEval(i)) return;
                     correct(i);
                 });
             if (near.index)
