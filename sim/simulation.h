@@ -78,7 +78,7 @@ size_t neighbourListBudget(Backend backend);
 // the CPU always; on CUDA when the n particles exceed the threads the card holds at once
 // (residentThreads). Below that, a kernel over every particle is one wave whose time is a wall
 // particle's walk, so the selection only adds its launches (H200 and H100, docs/BENCHMARKS.md:
-// 0.89x at 100k, 1.14-1.59x at 1M and 4M).
+// 0.86-0.90x at 100k, 1.06-1.59x at 1M and 4M).
 bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads);
 // The fluid particles of the scene's blocks: a lattice at the spacing with each block's velocity,
 // in id order (before the wall clearance is applied).
