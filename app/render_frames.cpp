@@ -198,6 +198,7 @@ void RenderTimings::add(const render::FrameTimings& t, double encodeMs, double f
     m_ms["readback_ms"].push_back(t.readbackMs);
     m_ms["encode_ms"].push_back(encodeMs);
     m_ms["frame_ms"].push_back(frameMs);
+    ++m_impostors[render::impostorsName(t.impostors)];
 }
 
 void RenderTimings::setThroughput(long frames, double seconds) {
@@ -224,6 +225,9 @@ void RenderTimings::print(long frames, int width, int height, const Simulation& 
     }
     std::printf("  %-16s %.3f (%ld frames in %.2f s, the encoders drained)\n", "frames/s", framesPerSecond(),
                 m_frames, m_seconds);
+    std::printf("  %-16s", "impostors");
+    for (const auto& [kind, count] : m_impostors) std::printf(" %s in %ld frames", kind.c_str(), count);
+    std::printf("\n");
 }
 
 // [SECTION] render.json -----------------------------------------------------------------------
@@ -262,6 +266,7 @@ void RenderInfo::finish(const std::string& status, long frames, const FrameDrawe
     if (golden) i["compare"] = golden->report();
     i["median"] = timings.medians();
     i["frames_per_second"] = timings.framesPerSecond();
+    i["impostors"] = timings.impostorFrames();
     writeRenderInfo(m_out, i);
 }
 

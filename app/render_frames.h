@@ -90,9 +90,12 @@ public:
     // The medians over the frames after the first (which carries shader compilation), and minima.
     void print(long frames, int width, int height, const Simulation& sim, const FrameDrawer& drawer) const;
     bool empty() const { return m_ms.empty(); }
+    // How many frames drew the fluid's impostors each way ("splats": 300, ...).
+    Json impostorFrames() const { return Json(m_impostors); }
 
 private:
     std::map<std::string, std::vector<double>> m_ms;
+    std::map<std::string, long> m_impostors;
     long m_frames = 0;
     double m_seconds = 0;
 };

@@ -89,6 +89,7 @@ void applySceneLook(render::FrameStyle& style, const SceneDesc& scene, const Ren
     style.environment = look.environment;
     style.sprayBelow = look.spray;
     style.pointSprites = look.pointSprites;
+    style.computeSplats = look.computeSplats;
 }
 
 // Fixed over the animation (colours compare between frames), from the scene: hydrostatic scales.

@@ -5,7 +5,8 @@ find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 # Shaders are embedded in the binary (a bundle copied to a GPU node finds them without a path).
 set(ORILLA_EMBEDDED_SHADERS ${CMAKE_CURRENT_BINARY_DIR}/embedded_shaders.cpp)
 file(GLOB ORILLA_SHADER_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*.glsl
-     ${PROJECT_SOURCE_DIR}/shaders/*.vert ${PROJECT_SOURCE_DIR}/shaders/*.frag)
+     ${PROJECT_SOURCE_DIR}/shaders/*.vert ${PROJECT_SOURCE_DIR}/shaders/*.frag
+     ${PROJECT_SOURCE_DIR}/shaders/*.comp)
 add_custom_command(
   OUTPUT ${ORILLA_EMBEDDED_SHADERS}
   COMMAND ${CMAKE_COMMAND} -DSHADER_DIR=${PROJECT_SOURCE_DIR}/shaders -DOUT=${ORILLA_EMBEDDED_SHADERS}

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 
 #include "render/colormap.h"
 #include "render/gl.h"
@@ -200,6 +201,7 @@ Renderer::Renderer(int width, int height) : m_width(width), m_height(height) {
     GLfloat pointRange[2] = {1, 1};
     glGetFloatv(GL_POINT_SIZE_RANGE, pointRange);
     m_maxPointSize = pointRange[1];
+    glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &m_maxStorageBlock);
 
     glGenVertexArrays(1, &m_wallVao);
     glGenBuffers(1, &m_wallVbo);
@@ -238,6 +240,7 @@ Renderer::~Renderer() {
         glDeleteTextures(2, tex);
     }
     if (m_emptyVao) glDeleteVertexArrays(1, &m_emptyVao);
+    if (m_splatBuffers[0]) glDeleteBuffers(3, m_splatBuffers);
     if (m_environmentTex) glDeleteTextures(1, &m_environmentTex);
     if (m_shadowFbo) glDeleteFramebuffers(1, &m_shadowFbo);
     if (m_shadowTex) glDeleteTextures(1, &m_shadowTex);
@@ -307,8 +310,11 @@ void Renderer::setWallPoses(const std::vector<RigidMotion>& poses) {
     for (size_t b = 0; b < poses.size() && b < m_wallPoses.size(); ++b) m_wallPoses[b] = poseMatrix(poses[b]);
 }
 
-void Renderer::ensureFluidCapacity(int n) {
-    if (n <= m_fluidCapacity) return;
+void Renderer::ensureFluidCapacity(int count) {
+    if (count <= m_fluidCapacity) return;
+    // Whole blocks of 64, so that the densities start on a shader storage buffer offset's
+    // alignment (1024 bytes; GL guarantees at most 256): the splats bind them as their own block.
+    const int n = (count + 63) / 64 * 64;
     m_interop.reset();
     m_interopTried = false;
     // One buffer (one interop mapping): n packed particles, then their n relative densities.
@@ -417,8 +423,9 @@ void Renderer::setParticleBounds(Vec3 lo, Vec3 hi) {
 // angle off the axis, plus the rim pixel. Points are also clipped by their centre and depth: the
 // bounds must lie well beyond the near plane (20 radii and the plane), so no sphere crosses it,
 // and inside the frame, so no sphere whose centre is outside shows a part of itself.
-bool Renderer::pointSprites(const Camera& camera, const FrameStyle& style) const {
-    if (!style.pointSprites || !m_haveBounds) return false;
+float Renderer::largestSpriteSide(const Camera& camera) const {
+    constexpr float none = std::numeric_limits<float>::infinity();
+    if (!m_haveBounds) return none;
     const float r = std::max(m_fluidRadius, m_boundaryRadius);
     Vec3 lo = m_boundsLo, hi = m_boundsHi;
     if (m_boundaryCount > 0) lo = vmin(lo, m_samplesLo), hi = vmax(hi, m_samplesHi);
@@ -426,16 +433,31 @@ bool Renderer::pointSprites(const Camera& camera, const FrameStyle& style) const
     for (int c = 0; c < 8; ++c) {
         const Vec4 q = toClip * toVec4(makeVec3(c & 1 ? hi.x + r : lo.x - r, c & 2 ? hi.y + r : lo.y - r,
                                                 c & 4 ? hi.z + r : lo.z - r), 1.f);
-        if (!(q.w > 0.f && std::fabs(q.x) <= q.w && std::fabs(q.y) <= q.w)) return false;
+        if (!(q.w > 0.f && std::fabs(q.x) <= q.w && std::fabs(q.y) <= q.w)) return none;
     }
     const Vec3 nearest = vmin(vmax(camera.eye, lo), hi);
     const float D = length(camera.eye - nearest) - r;  // to the nearest sphere surface
-    if (!(D > 20.f * r + camera.zNear)) return false;
+    if (!(D > 20.f * r + camera.zNear)) return none;
     const float t = std::tan(0.5f * camera.fovY);
     const float corner2 = t * t * (1.f + camera.aspect * camera.aspect);  // tan^2 of the corner's angle
     const float focal = 0.5f * float(m_height) / t;
-    const float side = 2.f * focal * r / std::sqrt(D * D - r * r) * (1.f + corner2) + 2.f;
-    return side <= m_maxPointSize;
+    return 2.f * focal * r / std::sqrt(D * D - r * r) * (1.f + corner2) + 2.f;
+}
+
+const char* impostorsName(Impostors kind) {
+    return kind == Impostors::Splats ? "splats" : kind == Impostors::Sprites ? "sprites" : "quads";
+}
+
+// Splats need the particles and the frame within what one shader storage block may hold.
+Impostors Renderer::impostors(const Camera& camera, const FrameStyle& style) const {
+    if (!style.pointSprites) return Impostors::Quads;
+    const float side = largestSpriteSide(camera);
+    if (style.computeSplats && side <= kMaxSplatSide) {
+        const GLint64 largest = std::max(GLint64(m_fluidCapacity) * GLint64(sizeof(Vec4)),
+                                         GLint64(m_width) * m_height * 2 * GLint64(sizeof(uint32_t)));
+        if (largest <= m_maxStorageBlock) return Impostors::Splats;
+    }
+    return side <= m_maxPointSize ? Impostors::Sprites : Impostors::Quads;
 }
 
 void Renderer::bindFramebuffer() {
@@ -481,7 +503,8 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
                 style.rangeMax > style.rangeMin ? style.rangeMax : style.rangeMin + 1.f);
     glUniform1f(p.uniform("uAmbient"), 0.3f);
     glUniform1i(p.uniform("uOutput"), output);
-    const bool points = pointSprites(camera, style);
+    const Impostors kind = impostors(camera, style);
+    const bool points = kind != Impostors::Quads;
     glUniform1i(p.uniform("uPoints"), points ? 1 : 0);
     auto drawImpostors = [points](unsigned quadVao, unsigned pointVao, int count) {
         glBindVertexArray(points ? pointVao : quadVao);
@@ -494,18 +517,24 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
     setLight(p, camera, style);
     setShadows(p, camera);
     if (!boundary && m_fluidCount > 0) {
-        glUniform1f(p.uniform("uRadius"), m_fluidRadius);
-        glUniform1i(p.uniform("uUniformColor"), style.uniformFluid ? 1 : 0);
-        glUniform3f(p.uniform("uColor"), 0.25f, 0.45f, 0.85f);
-        glUniform1i(p.uniform("uSpray"), style.sprayBelow > 0.f ? spray : 0);
-        glUniform1f(p.uniform("uSprayBelow"), style.sprayBelow);
-        if (spray == 2) {  // droplets: white and smaller, shaded like the spheres
-            glUniform1f(p.uniform("uRadius"), 0.7f * m_fluidRadius);
-            glUniform1i(p.uniform("uUniformColor"), 1);
-            glUniform3f(p.uniform("uColor"), 0.92f, 0.95f, 0.97f);
+        if (spray != 2) m_timings.impostors = kind;
+        // Spray (2): the droplets, white and smaller, shaded like the spheres.
+        const float radius = spray == 2 ? 0.7f * m_fluidRadius : m_fluidRadius;
+        const bool uniformColor = spray == 2 || style.uniformFluid;
+        const Vec3 color = spray == 2 ? makeVec3(0.92f, 0.95f, 0.97f) : makeVec3(0.25f, 0.45f, 0.85f);
+        if (style.sprayBelow <= 0.f) spray = 0;
+        if (kind == Impostors::Splats) {
+            drawSplats(camera, style, output, spray, radius, uniformColor, color);
+            glUseProgram(p.id());  // for the boundary samples below
+        } else {
+            glUniform1f(p.uniform("uRadius"), radius);
+            glUniform1i(p.uniform("uUniformColor"), uniformColor ? 1 : 0);
+            glUniform3f(p.uniform("uColor"), color.x, color.y, color.z);
+            glUniform1i(p.uniform("uSpray"), spray);
+            glUniform1f(p.uniform("uSprayBelow"), style.sprayBelow);
+            glVertexAttrib4f(1, 0.f, 0.f, 0.f, 0.f);  // no normal: never culled
+            drawImpostors(m_fluidVao, m_fluidPointVao, m_fluidCount);
         }
-        glVertexAttrib4f(1, 0.f, 0.f, 0.f, 0.f);  // no normal: never culled
-        drawImpostors(m_fluidVao, m_fluidPointVao, m_fluidCount);
     }
     // The boundaries drawn as samples (the others are walls or hidden).
     GLuint mask[8];
@@ -525,6 +554,79 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
         drawImpostors(m_boundaryVao, m_boundaryPointVao, m_boundaryCount);
     }
     glBindVertexArray(0);
+}
+
+// Compute splats (docs/rendering.md, "Compute splats"): splat.comp finds per pixel the nearest
+// sphere (two passes) or sums the chords, splat_resolve.frag draws the result into the bound
+// framebuffer as impostor.frag would, depth-tested like the sprites. The GL's rasteriser is not
+// used: on an H100 only a few of the SMs run graphics shaders, while compute runs on all of them.
+void Renderer::drawSplats(const Camera& camera, const FrameStyle& style, int output, int spray,
+                          float radius, bool uniformColor, Vec3 color) {
+    const size_t pixels = size_t(m_width) * size_t(m_height);
+    if (!m_splat) {
+        m_splat = std::make_unique<ShaderProgram>("splat.comp");
+        m_splatResolve = std::make_unique<ShaderProgram>("fullscreen.vert", "splat_resolve.frag");
+        glGenBuffers(3, m_splatBuffers);
+        const size_t bytes[3] = {pixels * 4, pixels * 4, pixels * 8};
+        for (int b = 0; b < 3; ++b) {
+            glBindBuffer(GL_SHADER_STORAGE_BUFFER, m_splatBuffers[b]);
+            glBufferData(GL_SHADER_STORAGE_BUFFER, GLsizeiptr(bytes[b]), nullptr, GL_DYNAMIC_COPY);
+        }
+        if (!m_emptyVao) glGenVertexArrays(1, &m_emptyVao);
+    }
+    const Mat4 view = camera.view(), proj = camera.projection();
+    const float unit = 2.f * radius / 4096.f;  // a chord in 1/4096 of the diameter
+    const float rangeMax = style.rangeMax > style.rangeMin ? style.rangeMax : style.rangeMin + 1.f;
+    glBindBufferRange(GL_SHADER_STORAGE_BUFFER, 0, m_fluidVbo, 0, GLsizeiptr(m_fluidCapacity) * sizeof(Vec4));
+    glBindBufferRange(GL_SHADER_STORAGE_BUFFER, 1, m_fluidVbo, GLintptr(m_fluidCapacity) * sizeof(Vec4),
+                      GLsizeiptr(m_fluidCapacity) * sizeof(float));
+    for (int b = 0; b < 3; ++b) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2 + b, m_splatBuffers[b]);
+    const GLuint none = 0xffffffffu, zero = 0;
+    const bool thickness = output == 2;
+    for (int b = 0; b < 3; ++b) {
+        if (thickness != (b == 2)) continue;
+        glBindBuffer(GL_SHADER_STORAGE_BUFFER, m_splatBuffers[b]);
+        glClearBufferData(GL_SHADER_STORAGE_BUFFER, GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT,
+                          b == 2 ? &zero : &none);
+    }
+    const ShaderProgram& s = *m_splat;
+    glUseProgram(s.id());
+    glUniformMatrix4fv(s.uniform("uView"), 1, GL_FALSE, view.m.data());
+    glUniformMatrix4fv(s.uniform("uProj"), 1, GL_FALSE, proj.m.data());
+    glUniform1f(s.uniform("uRadius"), radius);
+    glUniform2f(s.uniform("uViewport"), float(m_width), float(m_height));
+    glUniform2f(s.uniform("uRange"), style.rangeMin, rangeMax);
+    glUniform1ui(s.uniform("uCount"), GLuint(m_fluidCount));
+    glUniform1i(s.uniform("uSpray"), spray);
+    glUniform1f(s.uniform("uSprayBelow"), style.sprayBelow);
+    glUniform1f(s.uniform("uThicknessUnit"), unit);
+    const GLuint groups = GLuint(std::min<int64_t>((int64_t(m_fluidCount) + 127) / 128, 65535));
+    for (int pass : thickness ? std::vector<int>{2} : std::vector<int>{0, 1}) {
+        glUniform1i(s.uniform("uPass"), pass);
+        glDispatchCompute(groups, 1, 1);
+        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    }
+    const ShaderProgram& r = *m_splatResolve;
+    glUseProgram(r.id());
+    setColormap(r);
+    glUniformMatrix4fv(r.uniform("uView"), 1, GL_FALSE, view.m.data());
+    glUniformMatrix4fv(r.uniform("uProj"), 1, GL_FALSE, proj.m.data());
+    glUniform1f(r.uniform("uRadius"), radius);
+    glUniform1f(r.uniform("uAmbient"), 0.3f);
+    glUniform2f(r.uniform("uViewport"), float(m_width), float(m_height));
+    glUniform2f(r.uniform("uRange"), style.rangeMin, rangeMax);
+    glUniform1i(r.uniform("uUniformColor"), uniformColor ? 1 : 0);
+    glUniform3f(r.uniform("uColor"), color.x, color.y, color.z);
+    glUniform1i(r.uniform("uOutput"), output);
+    glUniform1f(r.uniform("uThicknessUnit"), unit);
+    setLight(r, camera, style);
+    setShadows(r, camera);
+    GLboolean blend = GL_FALSE;
+    glGetBooleanv(GL_BLEND, &blend);
+    glDisable(GL_BLEND);  // the thickness is summed already
+    glBindVertexArray(m_emptyVao);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    if (blend) glEnable(GL_BLEND);
 }
 
 // The key light in view space: the scene's world direction turned by the view, or the headlight.

@@ -54,15 +54,28 @@ struct FrameStyle {
     // With a world light: a shadow map from it (the opaque walls the camera draws and the fluid
     // spheres cast; walls, floor and fluid receive). The headlight casts none.
     bool shadows = true;
-    // Impostors as point sprites where no particle can come near the eye (Renderer::pointSprites;
-    // render.point_sprites), else instanced quads.
+    // Impostors as point sprites where no particle can come near the eye (Renderer::impostors;
+    // render.point_sprites), else instanced quads; where the sprites are small, the fluid's as
+    // compute splats (render.compute_splats).
     bool pointSprites = true;
+    bool computeSplats = true;
 };
 
-// Wall time of the parts of the last frame [ms]. impostorMs is GPU time (timer query).
+// How the sphere impostors are drawn (docs/rendering.md, "What is drawn"): every one gives the
+// pixels of the ray-sphere intersection through the pixel centres.
+enum class Impostors {
+    Quads,    // an instanced quad a particle, the fragment's ray through the quad
+    Sprites,  // a point sprite a particle (no particle near the eye)
+    Splats,   // the fluid's rasterised by a compute shader, a thread a particle (small sprites)
+};
+
+// Wall time of the parts of the last frame [ms]. impostorMs is GPU time (timer query); impostors
+// how the fluid's were drawn.
 struct FrameTimings {
     double packMs = 0, mapMs = 0, unmapMs = 0, uploadMs = 0, impostorMs = 0, readbackMs = 0;
+    Impostors impostors = Impostors::Quads;
 };
+const char* impostorsName(Impostors kind);  // "quads", "sprites", "splats"
 
 struct ColorBarTick {
     float value;
@@ -104,9 +117,11 @@ public:
     // Where the fluid can be (the simulation's domain): what lets the impostors be point sprites.
     // Without it they are quads.
     void setParticleBounds(Vec3 lo, Vec3 hi);
-    // Whether this camera's impostors are point sprites: every sprite a box can hold (the nearest
-    // point of the bounds, stretched at the frame's corner) fits the GL's largest point size.
-    bool pointSprites(const Camera& camera, const FrameStyle& style) const;
+    // How this camera's impostors are drawn: point sprites where every sprite the bounds can hold
+    // (at their nearest point, stretched at the frame's corner) fits the GL's largest point size,
+    // the fluid's splats where it spans at most kMaxSplatSide pixels; else quads.
+    Impostors impostors(const Camera& camera, const FrameStyle& style) const;
+    static constexpr float kMaxSplatSide = 24.f;
     // Decodes FrameStyle::environment's image now (draw() does when the path changes): throws
     // Error naming render.environment and the file, so a command can fail before its outputs.
     void setEnvironment(const std::string& path);
@@ -130,6 +145,11 @@ private:
     // spray: 0 every fluid particle, 1 all but the spray (the surface's passes), 2 the spray only.
     void drawParticles(const Camera& camera, const FrameStyle& style, int output, bool boundary,
                        int spray = 0);
+    // The fluid as compute splats (splat.comp, splat_resolve.frag) into the bound framebuffer.
+    void drawSplats(const Camera& camera, const FrameStyle& style, int output, int spray, float radius,
+                    bool uniformColor, Vec3 color);
+    // The largest side of a sprite in pixels (infinite where the bounds forbid sprites).
+    float largestSpriteSide(const Camera& camera) const;
     void drawSurface(const Camera& camera, const FrameStyle& style);
     void drawWalls(const Camera& camera, const FrameStyle& style, bool glass);
     void setLight(const class ShaderProgram& p, const Camera& camera, const FrameStyle& style) const;
@@ -141,6 +161,7 @@ private:
     unsigned m_fluidVao = 0, m_fluidVbo = 0, m_boundaryVao = 0, m_boundaryVbo = 0;
     unsigned m_fluidPointVao = 0, m_boundaryPointVao = 0;  // the same buffers, one vertex a particle
     float m_maxPointSize = 1;
+    int64_t m_maxStorageBlock = 0;  // GL_MAX_SHADER_STORAGE_BLOCK_SIZE
     bool m_haveBounds = false;
     Vec3 m_boundsLo, m_boundsHi;          // setParticleBounds
     Vec3 m_samplesLo{}, m_samplesHi{};    // the boundary samples'
@@ -149,6 +170,10 @@ private:
     float m_fluidRadius = 0, m_boundaryRadius = 0;
     int m_boundaryIds = 0;  // 1 + the largest boundary id among the samples
     std::unique_ptr<class ShaderProgram> m_impostor, m_screen, m_smooth, m_composite, m_wall;
+    // Compute splats (created on first use): the programs and the per-pixel buffers (nearest
+    // depth, winner, thickness's two sums).
+    std::unique_ptr<class ShaderProgram> m_splat, m_splatResolve;
+    unsigned m_splatBuffers[3] = {0, 0, 0};
     // Walls: one vertex and index buffer for all boundaries, a range and a pose per boundary.
     struct Wall {
         int firstIndex = 0, count = 0;

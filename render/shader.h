@@ -17,8 +17,10 @@ std::string_view shaderSource(const std::string& name);  // throws Error when no
 
 class ShaderProgram {
 public:
-    // "#version 430 core" + common.glsl + the stage's file, for each stage.
+    // "#version 430 core" + common.glsl + the stage's file (its `#include "NAME"` lines expanded),
+    // for each stage: a vertex and a fragment shader, or one compute shader.
     ShaderProgram(const std::string& vertexFile, const std::string& fragmentFile);
+    explicit ShaderProgram(const std::string& computeFile);
     ~ShaderProgram();
     ShaderProgram(const ShaderProgram&) = delete;
     ShaderProgram& operator=(const ShaderProgram&) = delete;

@@ -1,7 +1,6 @@
-// Sphere impostors: each instance is one particle (xyz, colour scalar) drawn as a 4-vertex strip.
-// The quad faces the eye and sits at the sphere's nearest distance D - r, sized to the tangent
-// cone there, (D - r) r / sqrt(D^2 - r^2): it covers the silhouette exactly under perspective and
-// every point of the sphere lies behind it (which the fragment shader's depth_greater relies on).
+// Sphere impostors: each instance is one particle (xyz, colour scalar) drawn as a 4-vertex strip,
+// the quad facing the eye at the sphere's nearest distance (sphere.glsl, tangentQuad): every point
+// of the sphere lies behind it, which the fragment shader's depth_greater relies on.
 // Point sprites (uPoints = 1, GL_POINTS, one vertex a particle: a few-pixel particle costs a
 // vertex, not an instance of four): the sprite is the pixel bounding square of that quad, at the
 // depth of the sphere's plane nearest to the eye (z = c.z + r, in front of all of it), and the
@@ -22,6 +21,8 @@ uniform int uSpray;           // 0 every particle; fluid below uSprayBelow (rho 
 uniform float uSprayBelow;    // 1 dropped (the surface's passes), 2 the only ones drawn
 uniform int uPoints;          // 1: a point sprite (above)
 uniform vec2 uViewport;       // pixels
+
+#include "sphere.glsl"
 
 out vec3 vViewPos;
 flat out vec3 vCentre;
@@ -46,28 +47,19 @@ void main() {
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);  // outside the clip volume: dropped
         return;
     }
-    vec3 w = c / d;
-    vec3 helper = abs(w.y) < 0.99 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0);
-    vec3 u = normalize(cross(helper, w));
-    vec3 v = cross(w, u);
-    float near = d - uRadius;
-    float halfSize = near * uRadius / sqrt(d * d - uRadius * uRadius);
+    vec3 w, u, v;
+    float near, halfSize;
+    tangentQuad(c, uRadius, w, u, v, near, halfSize);
     vViewPos = w * near + (u * corner.x + v * corner.y) * halfSize;
     vCentre = c;
     if (uPoints == 1) {
-        vec2 lo = vec2(1e30), hi = vec2(-1e30);
-        for (int k = 0; k < 4; ++k) {
-            vec2 q = vec2(float(k & 1), float(k >> 1)) * 2.0 - 1.0;
-            vec4 p = uProj * vec4(w * near + (u * q.x + v * q.y) * halfSize, 1.0);
-            vec2 px = (p.xy / p.w * 0.5 + 0.5) * uViewport;
-            lo = min(lo, px);
-            hi = max(hi, px);
-        }
+        vec2 lo, hi;
+        spriteSquare(c, uRadius, uProj, uViewport, lo, hi);
         vec4 front = uProj * vec4(0.0, 0.0, c.z + uRadius, 1.0);
         gl_Position = vec4((lo + hi) / uViewport - 1.0, front.z / front.w, 1.0);
         gl_PointSize = max(hi.x - lo.x, hi.y - lo.y) + 1.0;  // + 1: pixel centres on the rim
     }
-    vField = clamp((aParticle.w - uRange.x) / (uRange.y - uRange.x), 0.0, 1.0);
+    vField = mappedField(aParticle.w, uRange);
     vColor = uUniformColor == 1 ? uColor : colormap(vField);
     if (uPoints == 0) gl_Position = uProj * vec4(vViewPos, 1.0);
 }

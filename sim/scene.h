@@ -596,6 +596,8 @@ struct RenderDesc {
     std::string environment;
     // Impostors as point sprites where the camera keeps away from the domain (render/renderer.h).
     bool pointSprites = true;
+    // Where those sprites are small, the fluid's rasterised by a compute shader (render/renderer.h).
+    bool computeSplats = true;
 };
 
 // A boundary's style with `auto` resolved: its own, else the scene's, else triangles.

@@ -140,6 +140,7 @@ TEST(Render, ImpostorRadiusAndDepthMatchTheProjection) {
 TEST(Render, PointSpritesCoverTheSilhouetteAndItsDepth) {
     ImpostorScene scene;
     auto& [contextMade, renderer, desc, cam, style] = scene;
+    style.computeSplats = false;  // the GL's sprites (ComputeSplatsGiveTheSpritesPixels: the splats)
     constexpr int W = ImpostorScene::W, H = ImpostorScene::H;
     const float r = 0.08f;
     const Vec3 f = (cam.target - cam.eye) / length(cam.target - cam.eye);
@@ -162,7 +163,7 @@ TEST(Render, PointSpritesCoverTheSilhouetteAndItsDepth) {
         one.add(c);
         renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, r);
         renderer.setParticleBounds(c - makeVec3(0.5f, 0.5f, 0.5f) * r, c + makeVec3(0.5f, 0.5f, 0.5f) * r);
-        ASSERT_TRUE(renderer.pointSprites(cam, style));
+        ASSERT_EQ(renderer.impostors(cam, style), Impostors::Sprites);
         const std::array<std::vector<float>, 2> depth = quadsThenSprites();
         int expected = 0, mismatched[2] = {0, 0};
         float maxErr[2] = {0, 0};
@@ -194,7 +195,7 @@ TEST(Render, PointSpritesCoverTheSilhouetteAndItsDepth) {
         for (const Vec3& c : centres) many.add(c);
         renderer.setFluid(Backend::Cpu, many.view(), ColorField::Velocity, 1000.f, 0.03f);
         renderer.setParticleBounds(makeVec3(-0.2f, -0.2f, -0.2f), makeVec3(0.2f, 0.2f, 0.2f));
-        ASSERT_TRUE(renderer.pointSprites(cam, style));
+        ASSERT_EQ(renderer.impostors(cam, style), Impostors::Sprites);
         const std::array<std::vector<float>, 2> depth = quadsThenSprites();
         int expected = 0, mismatched[2] = {0, 0};
         for (int y = 0; y < H; ++y)
@@ -219,13 +220,80 @@ TEST(Render, PointSpritesCoverTheSilhouetteAndItsDepth) {
     }
     // Bounds beyond the frame's edge (a sphere there may be cut by it), quads.
     renderer.setParticleBounds(corner, corner + side * 2.f);
-    EXPECT_FALSE(renderer.pointSprites(cam, style));
+    EXPECT_EQ(renderer.impostors(cam, style), Impostors::Quads);
     // Near the eye (the bounds 10 radii from it), quads.
     renderer.setParticleBounds(cam.eye + f * 0.3f, cam.eye + f * 0.33f);  // 10 radii of 0.03
-    EXPECT_FALSE(renderer.pointSprites(cam, style));
+    EXPECT_EQ(renderer.impostors(cam, style), Impostors::Quads);
     style.pointSprites = false;
     renderer.setParticleBounds(cam.target, cam.target);
-    EXPECT_FALSE(renderer.pointSprites(cam, style)) << "render.point_sprites = false";
+    EXPECT_EQ(renderer.impostors(cam, style), Impostors::Quads) << "render.point_sprites = false";
+}
+
+// Compute splats (render.compute_splats): the same pixels as the point sprites, in every output
+// the fluid has — its shaded spheres and their depth, and the surface mode's depth, thickness and
+// spray — for overlapping spheres coloured by a field, some of them spray, one at the frame's
+// corner; and the sprites where a sprite could be larger than the splats take.
+TEST(Render, ComputeSplatsGiveTheSpritesPixels) {
+    ImpostorScene scene;
+    auto& [contextMade, renderer, desc, cam, style] = scene;
+    const float r = 0.03f;
+    const Vec3 f = (cam.target - cam.eye) / length(cam.target - cam.eye);
+    const Vec3 side = cross(f, cam.up) / length(cross(f, cam.up)), up = cross(side, f);
+    const float t = std::tan(0.5f * cam.fovY);
+    OneParticle many;
+    for (int i = 0; i < 6; ++i)
+        for (int j = 0; j < 6; ++j)
+            for (int k = 0; k < 6; ++k) {
+                many.add(makeVec3(i - 2.5f, j - 2.5f, k - 2.5f) * (1.5f * r));
+                many.v.back() = toVec4(makeVec3(0.1f * float((i * 7 + j * 3 + k) % 11), 0.f, 0.f));
+                if ((i + 2 * j + 3 * k) % 9 == 0) many.rho.back() = 200.f;  // spray below 0.35 rho0
+            }
+    many.add(cam.eye + (f + side * (0.6f * t * cam.aspect) + up * (0.6f * t)) * 2.f);
+    renderer.setFluid(Backend::Cpu, many.view(), ColorField::Velocity, 1000.f, r);
+    Vec3 lo = xyz(many.x[0]), hi = lo;
+    for (const Vec4& x : many.x) lo = vmin(lo, xyz(x)), hi = vmax(hi, xyz(x));
+    renderer.setParticleBounds(lo, hi);
+    style.rangeMax = 1.f;
+    style.sprayBelow = 0.35f;
+    ASSERT_EQ(renderer.impostors(cam, style), Impostors::Splats);
+    for (const bool surface : {false, true}) {
+        style.surface = surface;
+        std::array<Image, 2> color;
+        std::array<std::vector<float>, 2> depth;
+        for (int splats = 0; splats < 2; ++splats) {
+            style.computeSplats = splats == 1;
+            ASSERT_EQ(renderer.impostors(cam, style), splats ? Impostors::Splats : Impostors::Sprites);
+            renderer.draw(cam, style);
+            color[splats] = renderer.readColor();
+            depth[splats] = renderer.readDepth();
+        }
+        int covered = 0, coverageDiffers = 0, maxChannel = 0;
+        float maxDepth = 0;
+        for (size_t i = 0; i < depth[0].size(); ++i) {
+            const bool a = depth[0][i] < 1.f, b = depth[1][i] < 1.f;
+            covered += a;
+            coverageDiffers += a != b;
+            if (a && b) maxDepth = std::max(maxDepth, std::fabs(depth[0][i] - depth[1][i]));
+        }
+        for (size_t i = 0; i < color[0].rgba.size(); ++i)
+            maxChannel = std::max(maxChannel, std::abs(int(color[0].rgba[i]) - int(color[1].rgba[i])));
+        std::printf("%s: %d pixels drawn; splats against sprites: coverage differs at %d, depth by %.1e, "
+                    "colour channels by %d\n", surface ? "surface" : "spheres", covered, coverageDiffers,
+                    maxDepth, maxChannel);
+        EXPECT_GT(covered, 1500);
+        EXPECT_LE(coverageDiffers, 2);  // a pixel centre on a rim, rounded otherwise in another stage
+        EXPECT_LT(maxDepth, 1e-6f);
+        // The spheres: the same shading code; the surface: the thickness summed in fixed point
+        // (the sprites add half floats).
+        EXPECT_LE(maxChannel, surface ? 3 : 1);
+    }
+    style.surface = false;
+    // A sprite that may span more than kMaxSplatSide pixels (about 31 here): the sprites.
+    OneParticle one;
+    one.add(cam.target);
+    renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, 0.08f);
+    renderer.setParticleBounds(cam.target, cam.target);
+    EXPECT_EQ(renderer.impostors(cam, style), Impostors::Sprites);
 }
 
 TEST(Render, ColorBarShowsTheMapAndLabelsItsValues) {
