@@ -199,6 +199,7 @@ void RenderTimings::add(const render::FrameTimings& t, double encodeMs, double f
     m_ms["encode_ms"].push_back(encodeMs);
     m_ms["frame_ms"].push_back(frameMs);
     ++m_impostors[render::impostorsName(t.impostors)];
+    for (const auto& [pass, ms] : t.passMs) m_ms["gpu_" + pass + "_ms"].push_back(ms);
 }
 
 void RenderTimings::setThroughput(long frames, double seconds) {
@@ -220,12 +221,12 @@ void RenderTimings::print(long frames, int width, int height, const Simulation& 
     for (const auto& [name, v] : m_ms) {
         // The first frame carries shader compilation and first-touch costs.
         std::vector<double> warm(v.begin() + (v.size() > 1 ? 1 : 0), v.end());
-        std::printf("  %-16s median %9.4f  min %9.4f\n", name.c_str(), median(warm),
+        std::printf("  %-20s median %9.4f  min %9.4f\n", name.c_str(), median(warm),
                     *std::min_element(warm.begin(), warm.end()));
     }
-    std::printf("  %-16s %.3f (%ld frames in %.2f s, the encoders drained)\n", "frames/s", framesPerSecond(),
+    std::printf("  %-20s %.3f (%ld frames in %.2f s, the encoders drained)\n", "frames/s", framesPerSecond(),
                 m_frames, m_seconds);
-    std::printf("  %-16s", "impostors");
+    std::printf("  %-20s", "impostors");
     for (const auto& [kind, count] : m_impostors) std::printf(" %s in %ld frames", kind.c_str(), count);
     std::printf("\n");
 }

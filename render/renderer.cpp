@@ -229,6 +229,7 @@ Renderer::Renderer(int width, int height) : m_width(width), m_height(height) {
                           reinterpret_cast<void*>(2 * sizeof(float)));
     glBindVertexArray(0);
     glGenQueries(1, &m_query);
+    glGenQueries(kPassMarks, m_passQueries);
     glCheck("Renderer set-up");
 }
 
@@ -245,6 +246,7 @@ Renderer::~Renderer() {
     if (m_shadowFbo) glDeleteFramebuffers(1, &m_shadowFbo);
     if (m_shadowTex) glDeleteTextures(1, &m_shadowTex);
     glDeleteQueries(1, &m_query);
+    glDeleteQueries(kPassMarks, m_passQueries);
     const GLuint buffers[] = {m_fluidVbo, m_boundaryVbo, m_screenVbo, m_wallVbo, m_wallEbo};
     glDeleteBuffers(5, buffers);
     const GLuint arrays[] = {m_fluidVao, m_boundaryVao, m_screenVao, m_wallVao, m_fluidPointVao, m_boundaryPointVao};
@@ -831,10 +833,36 @@ void Renderer::drawWalls(const Camera& camera, const FrameStyle& style, bool gla
     glBindVertexArray(0);
 }
 
+void Renderer::markPass(const char* name) {
+    if (m_passMarks == kPassMarks) return;
+    glQueryCounter(m_passQueries[m_passMarks], GL_TIMESTAMP);
+    m_passNames[m_passMarks++] = name;
+}
+
+// Waits for the frame's last pass (the read-back would).
+void Renderer::readPassTimes() {
+    m_timings.passMs.clear();
+    GLuint64 previous = 0;
+    for (int k = 0; k < m_passMarks; ++k) {
+        GLuint64 ns = 0;
+        glGetQueryObjectui64v(m_passQueries[k], GL_QUERY_RESULT, &ns);
+        if (k > 0) m_timings.passMs.emplace_back(m_passNames[k], double(ns - previous) * 1e-6);
+        previous = ns;
+    }
+    m_passMarks = 0;
+    GLuint64 ns = 0;
+    glGetQueryObjectui64v(m_query, GL_QUERY_RESULT, &ns);
+    m_timings.impostorMs = ns * 1e-6;
+}
+
 void Renderer::draw(const Camera& camera, const FrameStyle& style) {
-    renderShadowMap(camera, style);
+    m_passMarks = 0;
+    markPass("start");
+    if (renderShadowMap(camera, style)) markPass("shadow");
     if (style.surface) {
         drawSurface(camera, style);
+        readPassTimes();
+        glCheck("Renderer::drawSurface");
         return;
     }
     bindFramebuffer();
@@ -849,13 +877,14 @@ void Renderer::draw(const Camera& camera, const FrameStyle& style) {
     glBeginQuery(GL_TIME_ELAPSED, m_query);
     drawParticles(camera, style, 0, false);
     glEndQuery(GL_TIME_ELAPSED);
+    markPass("fluid");
     drawParticles(camera, style, 0, true);
     drawWalls(camera, style, false);
     drawWalls(camera, style, true);  // after everything opaque
+    markPass("boundaries");
     drawScreen(camera, style);
-    GLuint64 ns = 0;
-    glGetQueryObjectui64v(m_query, GL_QUERY_RESULT, &ns);
-    m_timings.impostorMs = ns * 1e-6;
+    markPass("overlay");
+    readPassTimes();
     glCheck("Renderer::draw");
 }
 
@@ -885,6 +914,7 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     glDisable(GL_BLEND);
     drawParticles(camera, style, 0, true);
     drawWalls(camera, style, false);  // the tank the surface refracts
+    markPass("scene");
     // 2. Fluid eye depth (nearest sphere surface per pixel), 0 where there is none.
     glBindFramebuffer(GL_FRAMEBUFFER, m_fluidDepth.fbo);
     glClearColor(0.f, 0.f, 0.f, 0.f);
@@ -892,6 +922,7 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     glBeginQuery(GL_TIME_ELAPSED, m_query);
     drawParticles(camera, style, 1, false, 1);  // spray is drawn as droplets in 6.
     glEndQuery(GL_TIME_ELAPSED);
+    markPass("fluid_depth");
     // 3. Thickness: chord lengths summed over all spheres (and the chord-weighted field).
     glBindFramebuffer(GL_FRAMEBUFFER, m_thickness.fbo);
     glClear(GL_COLOR_BUFFER_BIT);
@@ -900,6 +931,7 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     glBlendFunc(GL_ONE, GL_ONE);
     drawParticles(camera, style, 2, false, 1);
     glDisable(GL_BLEND);
+    markPass("thickness");
     // 4. Bilateral smoothing, three times horizontal + vertical; the kernel spans about three particle
     //    radii on screen at the camera's target distance.
     const float focal = 0.5f * m_height / std::tan(0.5f * camera.fovY);
@@ -920,6 +952,7 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
         glDrawArrays(GL_TRIANGLES, 0, 3);
         source = dst.color;
     }
+    markPass("smoothing");
     // 5. The scene into the output, then the surface over it (depth-tested against the walls).
     glBindFramebuffer(GL_READ_FRAMEBUFFER, m_scene.fbo);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, m_fbo);
@@ -966,14 +999,13 @@ void Renderer::drawSurface(const Camera& camera, const FrameStyle& style) {
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glActiveTexture(GL_TEXTURE0);
     glBindVertexArray(0);
+    markPass("composite");
     // 6. Spray: the isolated particles as white droplets, depth-tested against the surface.
     if (style.sprayBelow > 0.f) drawParticles(camera, style, 0, false, 2);
     drawWalls(camera, style, true);  // glass over the surface, depth-tested against it
+    markPass("spray_glass");
     drawScreen(camera, style);
-    GLuint64 ns = 0;
-    glGetQueryObjectui64v(m_query, GL_QUERY_RESULT, &ns);
-    m_timings.impostorMs = ns * 1e-6;
-    glCheck("Renderer::drawSurface");
+    markPass("overlay");
 }
 
 void Renderer::drawScreen(const Camera&, const FrameStyle& style) {

@@ -71,9 +71,12 @@ enum class Impostors {
 
 // Wall time of the parts of the last frame [ms]. impostorMs is GPU time (timer query); impostors
 // how the fluid's were drawn.
+// passMs: the GPU time of each of the frame's passes (timestamp queries, in order: "shadow",
+// "fluid", ...; docs/rendering.md, "Timings").
 struct FrameTimings {
     double packMs = 0, mapMs = 0, unmapMs = 0, uploadMs = 0, impostorMs = 0, readbackMs = 0;
     Impostors impostors = Impostors::Quads;
+    std::vector<std::pair<std::string, double>> passMs;
 };
 const char* impostorsName(Impostors kind);  // "quads", "sprites", "splats"
 
@@ -151,6 +154,9 @@ private:
     // The largest side of a sprite in pixels (infinite where the bounds forbid sprites).
     float largestSpriteSide(const Camera& camera) const;
     void drawSurface(const Camera& camera, const FrameStyle& style);
+    // A GPU timestamp after the pass just issued (name), and the frame's pass times from them.
+    void markPass(const char* name);
+    void readPassTimes();
     void drawWalls(const Camera& camera, const FrameStyle& style, bool glass);
     void setLight(const class ShaderProgram& p, const Camera& camera, const FrameStyle& style) const;
     bool renderShadowMap(const Camera& camera, const FrameStyle& style);
@@ -166,6 +172,10 @@ private:
     Vec3 m_boundsLo, m_boundsHi;          // setParticleBounds
     Vec3 m_samplesLo{}, m_samplesHi{};    // the boundary samples'
     unsigned m_screenVao = 0, m_screenVbo = 0, m_query = 0;
+    static constexpr int kPassMarks = 12;
+    unsigned m_passQueries[kPassMarks] = {};
+    const char* m_passNames[kPassMarks] = {};
+    int m_passMarks = 0;
     int m_fluidCount = 0, m_fluidCapacity = 0, m_boundaryCount = 0;
     float m_fluidRadius = 0, m_boundaryRadius = 0;
     int m_boundaryIds = 0;  // 1 + the largest boundary id among the samples
