@@ -6,7 +6,7 @@
 
 namespace orilla {
 
-NeighborList::NeighborList(Backend backend, int n, int capacity)
+NeighborList::NeighborList(Backend backend, int n, int capacity, bool storeGradients)
     : m_backend(backend), m_n(n), m_capacity(capacity) {
     m_count.setBackend(backend);
     m_index.setBackend(backend);
@@ -14,7 +14,7 @@ NeighborList::NeighborList(Backend backend, int n, int capacity)
     m_count.zero();
     m_index.resize(static_cast<size_t>(n) * capacity);
     m_gradFactor.setBackend(backend);
-    m_gradFactor.resize(static_cast<size_t>(n) * capacity);
+    if (storeGradients) m_gradFactor.resize(static_cast<size_t>(n) * capacity);
 }
 
 int NeighborList::overflowing() const {

@@ -25,7 +25,8 @@ struct NeighborListView {
     int* index = nullptr;  // null: no list, every pass walks
     // Per slot, the pair's kernel-gradient factor dW/dr / r (<= 0: the kernel falls with r), so
     // that grad W = rij * factor costs no square root, branch or division in the passes that
-    // read it; kCoincident where r <= 1e-12, whose gradient is zero (CubicSpline::gradW).
+    // read it; kCoincident where r <= 1e-12, whose gradient is zero (CubicSpline::gradW). Null
+    // (search.list_gradients = off): the passes compute the same float from the distance.
     float* gradFactor = nullptr;
     int capacity = 0;
     int rowStride = 0, slotStride = 0;  // slot k of particle i: index[i * rowStride + k * slotStride]
@@ -37,7 +38,7 @@ struct NeighborListView {
         if (!index || k >= capacity) return;
         const int slot = i * rowStride + k * slotStride;
         index[slot] = j;
-        gradFactor[slot] = r <= 1e-12f ? kCoincident : kernel.dWdr(r) / r;  // as in gradW
+        if (gradFactor) gradFactor[slot] = r <= 1e-12f ? kCoincident : kernel.dWdr(r) / r;  // as in gradW
     }
     SPH_HOST_DEVICE void finish(int i, int n) const {
         if (index) count[i] = n;
@@ -74,13 +75,16 @@ struct FluidNeighbors {
             });
         const int n = list.count[i];
         const int* row = list.index + i * list.rowStride;
-        const float* factors = list.gradFactor + i * list.rowStride;
+        const float* factors = list.gradFactor ? list.gradFactor + i * list.rowStride : nullptr;
         for (int k = 0; k < n; ++k) {
             const int j = row[k * list.slotStride];
             const Vec4 q = grid.positions[j];
             const Vec3 rij{xi.x - q.x, xi.y - q.y, xi.z - q.z};
-            // r2 < r_s^2: the list holds only those.
-            f(j, rij, dot(rij, rij), PairGradient{kernel, rij, 0.f, factors[k * list.slotStride], true});
+            const float r2 = dot(rij, rij);  // < r_s^2: the list holds only those
+            if (factors)
+                f(j, rij, r2, PairGradient{kernel, rij, 0.f, factors[k * list.slotStride], true});
+            else
+                f(j, rij, r2, PairGradient{kernel, rij, r2, 0.f, false});  // as the walk computes it
         }
     }
     // The same without the gradient: f(j, rij, r2).
@@ -94,13 +98,16 @@ struct FluidNeighbors {
 class NeighborList {
 public:
     NeighborList() = default;
-    NeighborList(Backend backend, int n, int capacity);
+    NeighborList(Backend backend, int n, int capacity, bool storeGradients);
     NeighborListView view() {
         if (m_capacity == 0) return {};
         const bool slotMajor = m_backend == Backend::Cuda;
-        return NeighborListView{
-            m_count.data(),     m_index.data(), m_gradFactor.data(), m_capacity, slotMajor ? 1 : m_capacity,
-            slotMajor ? m_n : 1};
+        return NeighborListView{m_count.data(),
+                                m_index.data(),
+                                m_gradFactor.size() ? m_gradFactor.data() : nullptr,
+                                m_capacity,
+                                slotMajor ? 1 : m_capacity,
+                                slotMajor ? m_n : 1};
     }
     int capacity() const { return m_capacity; }
     size_t bytes() const {

@@ -353,6 +353,10 @@ ParamTable makeSceneTable() {
     b.number("search.list_headroom", "List headroom", ACCESS(SceneDesc, search.listHeadroom), 1, 4, "",
              "neighbour-list slots per particle over the lattice points within the support (a "
              "particle with more neighbours walks the grid)");
+    b.choice("search.list_gradients", "List gradients", ACCESS(SceneDesc, search.listGradients),
+             "the neighbour list also stores each pair's kernel-gradient factor (4 B a slot); off: "
+             "the passes compute it from the pair's distance (the same float, bit for bit); auto: on "
+             "on the CPU, off on CUDA, whose list walks are bound by memory bandwidth");
 
     b.group = "Integrator";
     b.choice("integrator.type", "Integrator", ACCESS(SceneDesc, integrator.type), "time integrator");

@@ -87,6 +87,10 @@ struct SearchParams {
     // CUDA).
     AutoOnOff neighbourList = AutoOnOff::Auto;
     float listHeadroom = 1.3f;  // slots per particle / lattice points within the support
+    // The list also stores each pair's kernel-gradient factor (4 B a slot) for the passes that
+    // read it; off: they compute it from the pair's distance, the same float. auto: on on the
+    // CPU, off on CUDA (sim/neighbor_list.h, storesGradients()).
+    AutoOnOff listGradients = AutoOnOff::Auto;
     // The models' wall kernels run over the particles with a wall term only (sim/core/select.h);
     // auto: wantsWallSelection() in sim/simulation.h.
     AutoOnOff wallSelection = AutoOnOff::Auto;

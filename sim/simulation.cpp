@@ -41,6 +41,10 @@ size_t neighbourListBudget(Backend backend) {
     return backend == Backend::Cuda ? cudaFreeMemoryBytes() / 4 : size_t(2) << 30;
 }
 
+bool storesListGradients(AutoOnOff setting, Backend backend) {
+    return setting == AutoOnOff::On || (setting == AutoOnOff::Auto && backend == Backend::Cpu);
+}
+
 bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads) {
     if (setting != AutoOnOff::Auto) return setting == AutoOnOff::On;
     return backend == Backend::Cpu || n > residentThreads;
@@ -152,7 +156,7 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
                                               scene.search.listHeadroom);
     if (wantsNeighbourList(scene.search.neighbourList, n, capacity, neighbourListBudget(backend),
                            scene.sourcePath))
-        m_neighborList = NeighborList(backend, n, capacity);
+        m_neighborList = NeighborList(backend, n, capacity, storesListGradients(scene.search.listGradients, backend));
     m_selectWalls = wantsWallSelection(scene.search.wallSelection, backend, n,
                                        backend == Backend::Cuda ? cudaResidentThreads() : 0);
 

@@ -80,6 +80,10 @@ size_t neighbourListBudget(Backend backend);
 // particle's walk, so the selection only adds its launches (H200 and H100, docs/BENCHMARKS.md:
 // 0.86-0.90x at 100k, 1.06-1.59x at 1M and 4M).
 bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads);
+// Whether the neighbour list stores the gradient factors (search.list_gradients): auto does on
+// the CPU, where a pass is bound by its arithmetic, and not on CUDA, where the passes that read
+// the list are bound by memory bandwidth (docs/BENCHMARKS.md) and the factors are half its bytes.
+bool storesListGradients(AutoOnOff setting, Backend backend);
 // The fluid particles of the scene's blocks: a lattice at the spacing with each block's velocity,
 // in id order (before the wall clearance is applied).
 struct FluidSeed {

@@ -158,6 +158,16 @@ TEST(NeighbourList, BitIdenticalToTheWalkWithOverflowXsphAndPereaCordero) {
                           30, true);
 }
 
+// Without the stored gradient factors (CUDA's default) the passes compute them: the same state.
+TEST(NeighbourList, BitIdenticalToTheWalkWithoutStoredGradients) {
+    expectListMatchesWalk({"search.list_gradients=off", "search.list_headroom=1", "boundary.method=perea_cordero"},
+                          30, true);
+    EXPECT_TRUE(storesListGradients(AutoOnOff::Auto, Backend::Cpu));
+    EXPECT_FALSE(storesListGradients(AutoOnOff::Auto, Backend::Cuda));
+    EXPECT_TRUE(storesListGradients(AutoOnOff::On, Backend::Cuda));
+    EXPECT_FALSE(storesListGradients(AutoOnOff::Off, Backend::Cpu));
+}
+
 TEST(NeighbourList, AutoWithinTheBackendsBudget) {
     const size_t cpu = neighbourListBudget(Backend::Cpu), gib = size_t(1) << 30;
     EXPECT_EQ(cpu, 2 * gib);
@@ -184,8 +194,9 @@ TEST(NeighbourList, AutoWithinTheBackendsBudget) {
 
 TEST(NeighbourList, BitIdenticalToTheWalkOnCuda) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
-    expectListMatchesWalk({"search.list_headroom=1", "boundary.method=perea_cordero"}, 30, true,
-                          Backend::Cuda);
+    for (const char* gradients : {"search.list_gradients=auto", "search.list_gradients=on"})
+        expectListMatchesWalk({gradients, "search.list_headroom=1", "boundary.method=perea_cordero"}, 30, true,
+                              Backend::Cuda);
 }
 
 // The wall kernels at the evaluation positions run over the particles that have a wall term there
