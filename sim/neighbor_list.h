@@ -75,16 +75,25 @@ struct FluidNeighbors {
             });
         const int n = list.count[i];
         const int* row = list.index + i * list.rowStride;
-        const float* factors = list.gradFactor ? list.gradFactor + i * list.rowStride : nullptr;
+        // Two loops, not a test per pair: a branch in the loop cost the H200 0.3 ms of the 1M
+        // step's 1.3 ms of pressure passes (docs/BENCHMARKS.md).
+        if (list.gradFactor) {
+            const float* factors = list.gradFactor + i * list.rowStride;
+            for (int k = 0; k < n; ++k) {
+                const int j = row[k * list.slotStride];
+                const Vec4 q = grid.positions[j];
+                const Vec3 rij{xi.x - q.x, xi.y - q.y, xi.z - q.z};
+                // r2 < r_s^2: the list holds only those.
+                f(j, rij, dot(rij, rij), PairGradient{kernel, rij, 0.f, factors[k * list.slotStride], true});
+            }
+            return;
+        }
         for (int k = 0; k < n; ++k) {
             const int j = row[k * list.slotStride];
             const Vec4 q = grid.positions[j];
             const Vec3 rij{xi.x - q.x, xi.y - q.y, xi.z - q.z};
-            const float r2 = dot(rij, rij);  // < r_s^2: the list holds only those
-            if (factors)
-                f(j, rij, r2, PairGradient{kernel, rij, 0.f, factors[k * list.slotStride], true});
-            else
-                f(j, rij, r2, PairGradient{kernel, rij, r2, 0.f, false});  // as the walk computes it
+            const float r2 = dot(rij, rij);
+            f(j, rij, r2, PairGradient{kernel, rij, r2, 0.f, false});  // as the walk computes it
         }
     }
     // The same without the gradient: f(j, rij, r2).

@@ -41,9 +41,7 @@ size_t neighbourListBudget(Backend backend) {
     return backend == Backend::Cuda ? cudaFreeMemoryBytes() / 4 : size_t(2) << 30;
 }
 
-bool storesListGradients(AutoOnOff setting, Backend backend) {
-    return setting == AutoOnOff::On || (setting == AutoOnOff::Auto && backend == Backend::Cpu);
-}
+bool storesListGradients(AutoOnOff setting, Backend) { return setting != AutoOnOff::Off; }
 
 bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads) {
     if (setting != AutoOnOff::Auto) return setting == AutoOnOff::On;

@@ -81,8 +81,8 @@ size_t neighbourListBudget(Backend backend);
 // 0.86-0.90x at 100k, 1.06-1.59x at 1M and 4M).
 bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads);
 // Whether the neighbour list stores the gradient factors (search.list_gradients): auto does on
-// the CPU, where a pass is bound by its arithmetic, and not on CUDA, where the passes that read
-// the list are bound by memory bandwidth (docs/BENCHMARKS.md) and the factors are half its bytes.
+// both backends. Without them the list takes half the bytes and CUDA's list walks read half as
+// much, but on the H200 the step was slower (docs/BENCHMARKS.md): off is a memory setting.
 bool storesListGradients(AutoOnOff setting, Backend backend);
 // The fluid particles of the scene's blocks: a lattice at the spacing with each block's velocity,
 // in id order (before the wall clearance is applied).

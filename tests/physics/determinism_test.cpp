@@ -163,7 +163,7 @@ TEST(NeighbourList, BitIdenticalToTheWalkWithoutStoredGradients) {
     expectListMatchesWalk({"search.list_gradients=off", "search.list_headroom=1", "boundary.method=perea_cordero"},
                           30, true);
     EXPECT_TRUE(storesListGradients(AutoOnOff::Auto, Backend::Cpu));
-    EXPECT_FALSE(storesListGradients(AutoOnOff::Auto, Backend::Cuda));
+    EXPECT_TRUE(storesListGradients(AutoOnOff::Auto, Backend::Cuda));
     EXPECT_TRUE(storesListGradients(AutoOnOff::On, Backend::Cuda));
     EXPECT_FALSE(storesListGradients(AutoOnOff::Off, Backend::Cpu));
 }
