@@ -355,8 +355,8 @@ ParamTable makeSceneTable() {
              "particle with more neighbours walks the grid)");
     b.choice("search.list_gradients", "List gradients", ACCESS(SceneDesc, search.listGradients),
              "the neighbour list also stores each pair's kernel-gradient factor (4 B a slot); off: "
-             "the passes compute it from the pair's distance (the same float, bit for bit); auto: on "
-             "on the CPU, off on CUDA, whose list walks are bound by memory bandwidth");
+             "the passes compute it from the pair's distance (the same float, bit for bit) and the "
+             "list takes half the memory; auto: on");
 
     b.group = "Integrator";
     b.choice("integrator.type", "Integrator", ACCESS(SceneDesc, integrator.type), "time integrator");

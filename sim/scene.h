@@ -88,8 +88,8 @@ struct SearchParams {
     AutoOnOff neighbourList = AutoOnOff::Auto;
     float listHeadroom = 1.3f;  // slots per particle / lattice points within the support
     // The list also stores each pair's kernel-gradient factor (4 B a slot) for the passes that
-    // read it; off: they compute it from the pair's distance, the same float. auto: on on the
-    // CPU, off on CUDA (sim/neighbor_list.h, storesGradients()).
+    // read it; off: they compute it from the pair's distance, the same float, and the list takes
+    // half the memory. auto: on (storesListGradients() in sim/simulation.h).
     AutoOnOff listGradients = AutoOnOff::Auto;
     // The models' wall kernels run over the particles with a wall term only (sim/core/select.h);
     // auto: wantsWallSelection() in sim/simulation.h.
