@@ -242,6 +242,7 @@ Renderer::~Renderer() {
     }
     if (m_emptyVao) glDeleteVertexArrays(1, &m_emptyVao);
     if (m_splatBuffers[0]) glDeleteBuffers(3, m_splatBuffers);
+    if (m_shadowSplatBuffer) glDeleteBuffers(1, &m_shadowSplatBuffer);
     if (m_environmentTex) glDeleteTextures(1, &m_environmentTex);
     if (m_shadowFbo) glDeleteFramebuffers(1, &m_shadowFbo);
     if (m_shadowTex) glDeleteTextures(1, &m_shadowTex);
@@ -631,6 +632,40 @@ void Renderer::drawSplats(const Camera& camera, const FrameStyle& style, int out
     if (blend) glEnable(GL_BLEND);
 }
 
+// The shadow map's fluid casters as compute splats (shadow_splat.comp): per texel the nearest
+// depth, then a full-screen pass over the bound shadow framebuffer writes it, depth-tested
+// against the walls.
+void Renderer::drawShadowSplats(const Mat4& lightView, const Mat4& lightProj) {
+    if (!m_shadowSplat) {
+        m_shadowSplat = std::make_unique<ShaderProgram>("shadow_splat.comp");
+        m_shadowSplatResolve = std::make_unique<ShaderProgram>("fullscreen.vert", "shadow_splat_resolve.frag");
+        glGenBuffers(1, &m_shadowSplatBuffer);
+        glBindBuffer(GL_SHADER_STORAGE_BUFFER, m_shadowSplatBuffer);
+        glBufferData(GL_SHADER_STORAGE_BUFFER, GLsizeiptr(kShadowMapSize) * kShadowMapSize * sizeof(uint32_t),
+                     nullptr, GL_DYNAMIC_COPY);
+        if (!m_emptyVao) glGenVertexArrays(1, &m_emptyVao);
+    }
+    const GLuint none = 0xffffffffu;
+    glBindBuffer(GL_SHADER_STORAGE_BUFFER, m_shadowSplatBuffer);
+    glClearBufferData(GL_SHADER_STORAGE_BUFFER, GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &none);
+    glBindBufferRange(GL_SHADER_STORAGE_BUFFER, 0, m_fluidVbo, 0, GLsizeiptr(m_fluidCapacity) * sizeof(Vec4));
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, m_shadowSplatBuffer);
+    const ShaderProgram& s = *m_shadowSplat;
+    glUseProgram(s.id());
+    glUniformMatrix4fv(s.uniform("uLightView"), 1, GL_FALSE, lightView.m.data());
+    glUniformMatrix4fv(s.uniform("uLightProj"), 1, GL_FALSE, lightProj.m.data());
+    glUniform1f(s.uniform("uRadius"), m_fluidRadius);
+    glUniform1i(s.uniform("uSize"), kShadowMapSize);
+    glUniform1ui(s.uniform("uCount"), GLuint(m_fluidCount));
+    glDispatchCompute(GLuint(std::min<int64_t>((int64_t(m_fluidCount) + 127) / 128, 65535)), 1, 1);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    const ShaderProgram& r = *m_shadowSplatResolve;
+    glUseProgram(r.id());
+    glUniform1i(r.uniform("uSize"), kShadowMapSize);
+    glBindVertexArray(m_emptyVao);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+}
+
 // The key light in view space: the scene's world direction turned by the view, or the headlight.
 void Renderer::setLight(const ShaderProgram& p, const Camera& camera, const FrameStyle& style) const {
     Vec3 l = makeVec3(-0.4f, 0.6f, 1.f);
@@ -728,7 +763,13 @@ bool Renderer::renderShadowMap(const Camera& camera, const FrameStyle& style) {
         glDrawElements(GL_TRIANGLES, wall.count, GL_UNSIGNED_INT,
                        reinterpret_cast<void*>(size_t(wall.firstIndex) * sizeof(uint32_t)));
     }
-    if (m_fluidCount > 0) {
+    // The fluid casters: compute splats where a caster spans at most kMaxSplatSide texels (as
+    // the camera's splats, the same texels as the quads), else a quad each.
+    const float casterSide = 2.f * m_fluidRadius * std::max(p.at(0, 0), p.at(1, 1)) * 0.5f * kShadowMapSize + 2.f;
+    if (m_fluidCount > 0 && style.computeSplats && casterSide <= kMaxSplatSide &&
+        GLint64(m_fluidCapacity) * GLint64(sizeof(Vec4)) <= m_maxStorageBlock) {
+        drawShadowSplats(v, p);
+    } else if (m_fluidCount > 0) {
         const ShaderProgram& f = *m_shadowSphere;
         glUseProgram(f.id());
         glUniformMatrix4fv(f.uniform("uLightView"), 1, GL_FALSE, v.m.data());

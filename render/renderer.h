@@ -151,6 +151,7 @@ private:
     // The fluid as compute splats (splat.comp, splat_resolve.frag) into the bound framebuffer.
     void drawSplats(const Camera& camera, const FrameStyle& style, int output, int spray, float radius,
                     bool uniformColor, Vec3 color);
+    void drawShadowSplats(const Mat4& lightView, const Mat4& lightProj);
     // The largest side of a sprite in pixels (infinite where the bounds forbid sprites).
     float largestSpriteSide(const Camera& camera) const;
     void drawSurface(const Camera& camera, const FrameStyle& style);
@@ -196,7 +197,8 @@ private:
     bool m_shadowsOn = false;
     Mat4 m_lightView, m_lightProj;
     float m_shadowOffset = 0;
-    std::unique_ptr<class ShaderProgram> m_shadowSphere, m_shadowWall;
+    std::unique_ptr<class ShaderProgram> m_shadowSphere, m_shadowWall, m_shadowSplat, m_shadowSplatResolve;
+    unsigned m_shadowSplatBuffer = 0;  // per texel the casters' nearest depth (shadow_splat.comp)
     std::vector<Mat4> m_wallPoses;
     unsigned m_wallVao = 0, m_wallVbo = 0, m_wallEbo = 0;
     // Screen-space surface targets (created on first use): scene without fluid, fluid eye depth,

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -654,6 +655,60 @@ TEST(Render, KeyLightShadowsFallWhereTheLightIsBlocked) {
     EXPECT_GT(expectedDark, 500);
     EXPECT_LT(wrong, 0.2 * expectedDark);  // measured 0.10 (the filter's blur beyond 1 cm, the post's foot)
     EXPECT_EQ(darkWithout, 0);
+}
+
+// The shadow map's fluid casters as compute splats (render.compute_splats, where a caster spans
+// at most kMaxSplatSide texels) cast the shadows of the quads: a slab of small spheres over the
+// floor, drawn with and without the splats, gives the same frame, and the shadow is there.
+TEST(Render, ShadowSplatsCastTheQuadsShadows) {
+    context();
+    constexpr int W = 320, H = 240;
+    Renderer renderer(W, H);
+    const Camera cam = orbitCamera(float(W) / H, makeVec3(0.f, 0.f, 0.f), 2.5f, -70.f, 60.f);
+    SceneDesc scene;
+    BoundaryDesc tank;
+    tank.box = Box{makeVec3(-1.f, -1.f, 0.f), makeVec3(1.f, 1.f, 1.f)};
+    tank.faces = {"-z"};
+    scene.boundaries = {tank};
+    renderer.setWalls({boundaryTriangles(scene, 0)});
+    const float r = 0.01f;
+    Particles slab;
+    for (int i = 0; i < 24; ++i)
+        for (int j = 0; j < 24; ++j)
+            for (int k = 0; k < 3; ++k) slab.add(makeVec3(-0.3f + 0.015f * i, -0.3f + 0.015f * j, 0.4f + 0.015f * k));
+    renderer.setFluid(Backend::Cpu, slab.view(), ColorField::Velocity, 1000.f, r);
+    renderer.setParticleBounds(makeVec3(-0.3f, -0.3f, 0.4f), makeVec3(0.05f, 0.05f, 0.45f));
+    Vec3 light = makeVec3(0.5f, 0.3f, 1.f);
+    FrameStyle style;
+    style.colorBar = false;
+    style.lightDirection = light / length(light);
+    style.boundaries = {BoundaryLook{BoundaryDraw::Triangles}};
+    std::array<Image, 2> frame;
+    for (int splats = 0; splats < 2; ++splats) {
+        style.computeSplats = splats == 1;
+        renderer.draw(cam, style);
+        frame[splats] = renderer.readColor();
+    }
+    style.shadows = false;
+    renderer.draw(cam, style);
+    const Image unshadowed = renderer.readColor();
+    long differs = 0, shadowed = 0;
+    int maxChannel = 0;
+    for (size_t p = 0; p < frame[0].rgba.size(); p += 4) {
+        int m = 0, s = 0;
+        for (int c = 0; c < 3; ++c) {
+            m = std::max(m, std::abs(int(frame[0].rgba[p + c]) - int(frame[1].rgba[p + c])));
+            s = std::max(s, std::abs(int(frame[0].rgba[p + c]) - int(unshadowed.rgba[p + c])));
+        }
+        differs += m > 0;
+        maxChannel = std::max(maxChannel, m);
+        shadowed += s > 8;
+    }
+    std::printf("%ld pixels shadowed; splats against quads: %ld pixels differ, by at most %d\n", shadowed, differs,
+                maxChannel);
+    EXPECT_GT(shadowed, 2000);
+    EXPECT_LE(differs, 20);  // a texel on a caster's rim, rounded otherwise in another stage
+    EXPECT_LE(maxChannel, 40);
 }
 
 // Samples are drawn per boundary: only those of the boundaries whose style is samples (a bare
