@@ -562,9 +562,9 @@ ParamTable makeSceneTable() {
            "draw the particles as point sprites (one vertex each) where the camera keeps away from the "
            "domain; false: instanced quads (the same pixels)");
     b.flag("render.compute_splats", "Compute splats", ACCESS(SceneDesc, render.computeSplats),
-           "where the fluid's point sprites are small (at most 24 pixels a side), rasterise them in a "
-           "compute shader instead of the GL's rasteriser (the same pixels; faster on GPUs with few "
-           "graphics units, such as the H100)");
+           "where the fluid's point sprites (and the shadow map's casters) are small, at most 24 "
+           "pixels a side, rasterise them in a compute shader instead of the GL's rasteriser (the "
+           "same pixels; faster on GPUs with few graphics units, such as the H100)");
 
     b.group = "Output";
     b.apply = ParamApply::Hidden;
