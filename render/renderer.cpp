@@ -563,8 +563,8 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
 // sphere (two passes) or sums the chords, splat_resolve.frag draws the result into the bound
 // framebuffer as impostor.frag would, depth-tested like the sprites. The GL's rasteriser is not
 // used: on an H100 only a few of the SMs run graphics shaders, while compute runs on all of them.
-void Renderer::drawSplats(const Camera& camera, const FrameStyle& style, int output, int spray,
-                          float radius, bool uniformColor, Vec3 color) {
+void Renderer::drawSplats(const Camera& camera, const FrameStyle& style, int output, int spray, float radius,
+                          bool uniformColor, Vec3 color) {
     const size_t pixels = size_t(m_width) * size_t(m_height);
     if (!m_splat) {
         m_splat = std::make_unique<ShaderProgram>("splat.comp");
@@ -638,7 +638,8 @@ void Renderer::drawSplats(const Camera& camera, const FrameStyle& style, int out
 void Renderer::drawShadowSplats(const Mat4& lightView, const Mat4& lightProj) {
     if (!m_shadowSplat) {
         m_shadowSplat = std::make_unique<ShaderProgram>("shadow_splat.comp");
-        m_shadowSplatResolve = std::make_unique<ShaderProgram>("fullscreen.vert", "shadow_splat_resolve.frag");
+        m_shadowSplatResolve =
+            std::make_unique<ShaderProgram>("fullscreen.vert", "shadow_splat_resolve.frag");
         glGenBuffers(1, &m_shadowSplatBuffer);
         glBindBuffer(GL_SHADER_STORAGE_BUFFER, m_shadowSplatBuffer);
         glBufferData(GL_SHADER_STORAGE_BUFFER, GLsizeiptr(kShadowMapSize) * kShadowMapSize * sizeof(uint32_t),
@@ -765,7 +766,8 @@ bool Renderer::renderShadowMap(const Camera& camera, const FrameStyle& style) {
     }
     // The fluid casters: compute splats where a caster spans at most kMaxSplatSide texels (as
     // the camera's splats, the same texels as the quads), else a quad each.
-    const float casterSide = 2.f * m_fluidRadius * std::max(p.at(0, 0), p.at(1, 1)) * 0.5f * kShadowMapSize + 2.f;
+    const float casterSide =
+        2.f * m_fluidRadius * std::max(p.at(0, 0), p.at(1, 1)) * 0.5f * kShadowMapSize + 2.f;
     if (m_fluidCount > 0 && style.computeSplats && casterSide <= kMaxSplatSide &&
         GLint64(m_fluidCapacity) * GLint64(sizeof(Vec4)) <= m_maxStorageBlock) {
         drawShadowSplats(v, p);

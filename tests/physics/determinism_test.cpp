@@ -160,8 +160,8 @@ TEST(NeighbourList, BitIdenticalToTheWalkWithOverflowXsphAndPereaCordero) {
 
 // Without the stored gradient factors (CUDA's default) the passes compute them: the same state.
 TEST(NeighbourList, BitIdenticalToTheWalkWithoutStoredGradients) {
-    expectListMatchesWalk({"search.list_gradients=off", "search.list_headroom=1", "boundary.method=perea_cordero"},
-                          30, true);
+    expectListMatchesWalk(
+        {"search.list_gradients=off", "search.list_headroom=1", "boundary.method=perea_cordero"}, 30, true);
     EXPECT_TRUE(storesListGradients(AutoOnOff::Auto, Backend::Cpu));
     EXPECT_TRUE(storesListGradients(AutoOnOff::Auto, Backend::Cuda));
     EXPECT_TRUE(storesListGradients(AutoOnOff::On, Backend::Cuda));
@@ -195,8 +195,8 @@ TEST(NeighbourList, AutoWithinTheBackendsBudget) {
 TEST(NeighbourList, BitIdenticalToTheWalkOnCuda) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
     for (const char* gradients : {"search.list_gradients=auto", "search.list_gradients=on"})
-        expectListMatchesWalk({gradients, "search.list_headroom=1", "boundary.method=perea_cordero"}, 30, true,
-                              Backend::Cuda);
+        expectListMatchesWalk({gradients, "search.list_headroom=1", "boundary.method=perea_cordero"}, 30,
+                              true, Backend::Cuda);
 }
 
 // The wall kernels at the evaluation positions run over the particles that have a wall term there

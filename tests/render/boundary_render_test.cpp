@@ -675,7 +675,8 @@ TEST(Render, ShadowSplatsCastTheQuadsShadows) {
     Particles slab;
     for (int i = 0; i < 24; ++i)
         for (int j = 0; j < 24; ++j)
-            for (int k = 0; k < 3; ++k) slab.add(makeVec3(-0.3f + 0.015f * i, -0.3f + 0.015f * j, 0.4f + 0.015f * k));
+            for (int k = 0; k < 3; ++k)
+                slab.add(makeVec3(-0.3f + 0.015f * i, -0.3f + 0.015f * j, 0.4f + 0.015f * k));
     renderer.setFluid(Backend::Cpu, slab.view(), ColorField::Velocity, 1000.f, r);
     renderer.setParticleBounds(makeVec3(-0.3f, -0.3f, 0.4f), makeVec3(0.05f, 0.05f, 0.45f));
     Vec3 light = makeVec3(0.5f, 0.3f, 1.f);
@@ -704,8 +705,8 @@ TEST(Render, ShadowSplatsCastTheQuadsShadows) {
         maxChannel = std::max(maxChannel, m);
         shadowed += s > 8;
     }
-    std::printf("%ld pixels shadowed; splats against quads: %ld pixels differ, by at most %d\n", shadowed, differs,
-                maxChannel);
+    std::printf("%ld pixels shadowed; splats against quads: %ld pixels differ, by at most %d\n", shadowed,
+                differs, maxChannel);
     EXPECT_GT(shadowed, 2000);
     EXPECT_LE(differs, 20);  // a texel on a caster's rim, rounded otherwise in another stage
     EXPECT_LE(maxChannel, 40);

@@ -277,9 +277,10 @@ TEST(Render, ComputeSplatsGiveTheSpritesPixels) {
         }
         for (size_t i = 0; i < color[0].rgba.size(); ++i)
             maxChannel = std::max(maxChannel, std::abs(int(color[0].rgba[i]) - int(color[1].rgba[i])));
-        std::printf("%s: %d pixels drawn; splats against sprites: coverage differs at %d, depth by %.1e, "
-                    "colour channels by %d\n", surface ? "surface" : "spheres", covered, coverageDiffers,
-                    maxDepth, maxChannel);
+        std::printf(
+            "%s: %d pixels drawn; splats against sprites: coverage differs at %d, depth by %.1e, "
+            "colour channels by %d\n",
+            surface ? "surface" : "spheres", covered, coverageDiffers, maxDepth, maxChannel);
         EXPECT_GT(covered, 1500);
         EXPECT_LE(coverageDiffers, 2);  // a pixel centre on a rim, rounded otherwise in another stage
         EXPECT_LT(maxDepth, 1e-6f);
