@@ -455,11 +455,9 @@ const char* impostorsName(Impostors kind) {
 Impostors Renderer::impostors(const Camera& camera, const FrameStyle& style) const {
     if (!style.pointSprites) return Impostors::Quads;
     const float side = largestSpriteSide(camera);
-    if (style.computeSplats && side <= kMaxSplatSide) {
-        const GLint64 largest = std::max(GLint64(m_fluidCapacity) * GLint64(sizeof(Vec4)),
-                                         GLint64(m_width) * m_height * 2 * GLint64(sizeof(uint32_t)));
-        if (largest <= m_maxStorageBlock) return Impostors::Splats;
-    }
+    if (style.computeSplats && side <= kMaxSplatSide && fluidFitsStorageBlock() &&
+        GLint64(m_width) * m_height * 2 * GLint64(sizeof(uint32_t)) <= m_maxStorageBlock)  // the thickness's
+        return Impostors::Splats;
     return side <= m_maxPointSize ? Impostors::Sprites : Impostors::Quads;
 }
 
@@ -491,21 +489,55 @@ Renderer::Target Renderer::makeTarget(unsigned colorFormat, bool depth) {
     return t;
 }
 
+// The colour scalar at 0 and 1 of the map (an empty range widened to 1).
+struct ColorRange {
+    float lo, hi;
+};
+static ColorRange colorRange(const FrameStyle& style) {
+    return {style.rangeMin, style.rangeMax > style.rangeMin ? style.rangeMax : style.rangeMin + 1.f};
+}
+
+// What both sphere shaders (impostor.vert/.frag and splat_resolve.frag) read from the frame:
+// camera, frame size, colour map and range, light, shadows, and which output they write.
+void Renderer::setSphereUniforms(const ShaderProgram& p, const Camera& camera, const FrameStyle& style,
+                                 int output) const {
+    const Mat4 view = camera.view(), proj = camera.projection();
+    const ColorRange range = colorRange(style);
+    setColormap(p);
+    glUniformMatrix4fv(p.uniform("uView"), 1, GL_FALSE, view.m.data());
+    glUniformMatrix4fv(p.uniform("uProj"), 1, GL_FALSE, proj.m.data());
+    glUniform2f(p.uniform("uRange"), range.lo, range.hi);
+    glUniform2f(p.uniform("uViewport"), float(m_width), float(m_height));
+    glUniform1f(p.uniform("uAmbient"), 0.3f);
+    glUniform1i(p.uniform("uOutput"), output);
+    setLight(p, camera, style);
+    setShadows(p, camera);
+}
+
+// The fluid's packed particles as shader storage block 0, their densities as block 1.
+void Renderer::bindFluidStorage() const {
+    glBindBufferRange(GL_SHADER_STORAGE_BUFFER, 0, m_fluidVbo, 0, GLsizeiptr(m_fluidCapacity) * sizeof(Vec4));
+    glBindBufferRange(GL_SHADER_STORAGE_BUFFER, 1, m_fluidVbo, GLintptr(m_fluidCapacity) * sizeof(Vec4),
+                      GLsizeiptr(m_fluidCapacity) * sizeof(float));
+}
+// The bound compute program over the fluid: groups of 128 threads, at most 65535 of them (the
+// shaders loop over the rest), its writes visible to what follows.
+void Renderer::dispatchOverFluid() const {
+    glDispatchCompute(GLuint(std::min<int64_t>((int64_t(m_fluidCount) + 127) / 128, 65535)), 1, 1);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+}
+bool Renderer::fluidFitsStorageBlock() const {
+    return GLint64(m_fluidCapacity) * GLint64(sizeof(Vec4)) <= m_maxStorageBlock;
+}
+
 // output: 0 shaded colour, 1 eye depth, 2 thickness (impostor.frag's uOutput); spray: which fluid
 // particles (impostor.vert's uSpray).
 void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int output, bool boundary,
                              int spray) {
-    const Mat4 view = camera.view(), proj = camera.projection();
     const ShaderProgram& p = *m_impostor;
     glUseProgram(p.id());
-    setColormap(p);
-    glUniformMatrix4fv(p.uniform("uView"), 1, GL_FALSE, view.m.data());
-    glUniformMatrix4fv(p.uniform("uProj"), 1, GL_FALSE, proj.m.data());
+    setSphereUniforms(p, camera, style, output);
     glUniform3f(p.uniform("uEye"), camera.eye.x, camera.eye.y, camera.eye.z);
-    glUniform2f(p.uniform("uRange"), style.rangeMin,
-                style.rangeMax > style.rangeMin ? style.rangeMax : style.rangeMin + 1.f);
-    glUniform1f(p.uniform("uAmbient"), 0.3f);
-    glUniform1i(p.uniform("uOutput"), output);
     const Impostors kind = impostors(camera, style);
     const bool points = kind != Impostors::Quads;
     glUniform1i(p.uniform("uPoints"), points ? 1 : 0);
@@ -516,9 +548,6 @@ void Renderer::drawParticles(const Camera& camera, const FrameStyle& style, int 
         else
             glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, count);
     };
-    glUniform2f(p.uniform("uViewport"), float(m_width), float(m_height));
-    setLight(p, camera, style);
-    setShadows(p, camera);
     if (!boundary && m_fluidCount > 0) {
         if (spray != 2) m_timings.impostors = kind;
         // Spray (2): the droplets, white and smaller, shaded like the spheres.
@@ -579,10 +608,8 @@ void Renderer::drawSplats(const Camera& camera, const FrameStyle& style, int out
     }
     const Mat4 view = camera.view(), proj = camera.projection();
     const float unit = 2.f * radius / 4096.f;  // a chord in 1/4096 of the diameter
-    const float rangeMax = style.rangeMax > style.rangeMin ? style.rangeMax : style.rangeMin + 1.f;
-    glBindBufferRange(GL_SHADER_STORAGE_BUFFER, 0, m_fluidVbo, 0, GLsizeiptr(m_fluidCapacity) * sizeof(Vec4));
-    glBindBufferRange(GL_SHADER_STORAGE_BUFFER, 1, m_fluidVbo, GLintptr(m_fluidCapacity) * sizeof(Vec4),
-                      GLsizeiptr(m_fluidCapacity) * sizeof(float));
+    const ColorRange range = colorRange(style);
+    bindFluidStorage();
     for (int b = 0; b < 3; ++b) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2 + b, m_splatBuffers[b]);
     const GLuint none = 0xffffffffu, zero = 0;
     const bool thickness = output == 2;
@@ -598,32 +625,23 @@ void Renderer::drawSplats(const Camera& camera, const FrameStyle& style, int out
     glUniformMatrix4fv(s.uniform("uProj"), 1, GL_FALSE, proj.m.data());
     glUniform1f(s.uniform("uRadius"), radius);
     glUniform2f(s.uniform("uViewport"), float(m_width), float(m_height));
-    glUniform2f(s.uniform("uRange"), style.rangeMin, rangeMax);
+    glUniform2f(s.uniform("uRange"), range.lo, range.hi);
     glUniform1ui(s.uniform("uCount"), GLuint(m_fluidCount));
     glUniform1i(s.uniform("uSpray"), spray);
     glUniform1f(s.uniform("uSprayBelow"), style.sprayBelow);
     glUniform1f(s.uniform("uThicknessUnit"), unit);
-    const GLuint groups = GLuint(std::min<int64_t>((int64_t(m_fluidCount) + 127) / 128, 65535));
-    for (int pass : thickness ? std::vector<int>{2} : std::vector<int>{0, 1}) {
+    // Thickness: pass 2 alone; else the nearest depth (0), then the winner at it (1).
+    for (int pass = thickness ? 2 : 0; pass <= (thickness ? 2 : 1); ++pass) {
         glUniform1i(s.uniform("uPass"), pass);
-        glDispatchCompute(groups, 1, 1);
-        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+        dispatchOverFluid();
     }
     const ShaderProgram& r = *m_splatResolve;
     glUseProgram(r.id());
-    setColormap(r);
-    glUniformMatrix4fv(r.uniform("uView"), 1, GL_FALSE, view.m.data());
-    glUniformMatrix4fv(r.uniform("uProj"), 1, GL_FALSE, proj.m.data());
+    setSphereUniforms(r, camera, style, output);
     glUniform1f(r.uniform("uRadius"), radius);
-    glUniform1f(r.uniform("uAmbient"), 0.3f);
-    glUniform2f(r.uniform("uViewport"), float(m_width), float(m_height));
-    glUniform2f(r.uniform("uRange"), style.rangeMin, rangeMax);
     glUniform1i(r.uniform("uUniformColor"), uniformColor ? 1 : 0);
     glUniform3f(r.uniform("uColor"), color.x, color.y, color.z);
-    glUniform1i(r.uniform("uOutput"), output);
     glUniform1f(r.uniform("uThicknessUnit"), unit);
-    setLight(r, camera, style);
-    setShadows(r, camera);
     GLboolean blend = GL_FALSE;
     glGetBooleanv(GL_BLEND, &blend);
     glDisable(GL_BLEND);  // the thickness is summed already
@@ -649,7 +667,7 @@ void Renderer::drawShadowSplats(const Mat4& lightView, const Mat4& lightProj) {
     const GLuint none = 0xffffffffu;
     glBindBuffer(GL_SHADER_STORAGE_BUFFER, m_shadowSplatBuffer);
     glClearBufferData(GL_SHADER_STORAGE_BUFFER, GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &none);
-    glBindBufferRange(GL_SHADER_STORAGE_BUFFER, 0, m_fluidVbo, 0, GLsizeiptr(m_fluidCapacity) * sizeof(Vec4));
+    bindFluidStorage();
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, m_shadowSplatBuffer);
     const ShaderProgram& s = *m_shadowSplat;
     glUseProgram(s.id());
@@ -658,8 +676,7 @@ void Renderer::drawShadowSplats(const Mat4& lightView, const Mat4& lightProj) {
     glUniform1f(s.uniform("uRadius"), m_fluidRadius);
     glUniform1i(s.uniform("uSize"), kShadowMapSize);
     glUniform1ui(s.uniform("uCount"), GLuint(m_fluidCount));
-    glDispatchCompute(GLuint(std::min<int64_t>((int64_t(m_fluidCount) + 127) / 128, 65535)), 1, 1);
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    dispatchOverFluid();
     const ShaderProgram& r = *m_shadowSplatResolve;
     glUseProgram(r.id());
     glUniform1i(r.uniform("uSize"), kShadowMapSize);
@@ -768,8 +785,7 @@ bool Renderer::renderShadowMap(const Camera& camera, const FrameStyle& style) {
     // the camera's splats, the same texels as the quads), else a quad each.
     const float casterSide =
         2.f * m_fluidRadius * std::max(p.at(0, 0), p.at(1, 1)) * 0.5f * kShadowMapSize + 2.f;
-    if (m_fluidCount > 0 && style.computeSplats && casterSide <= kMaxSplatSide &&
-        GLint64(m_fluidCapacity) * GLint64(sizeof(Vec4)) <= m_maxStorageBlock) {
+    if (m_fluidCount > 0 && style.computeSplats && casterSide <= kMaxSplatSide && fluidFitsStorageBlock()) {
         drawShadowSplats(v, p);
     } else if (m_fluidCount > 0) {
         const ShaderProgram& f = *m_shadowSphere;

@@ -152,6 +152,11 @@ private:
     void drawSplats(const Camera& camera, const FrameStyle& style, int output, int spray, float radius,
                     bool uniformColor, Vec3 color);
     void drawShadowSplats(const Mat4& lightView, const Mat4& lightProj);
+    void setSphereUniforms(const class ShaderProgram& p, const Camera& camera, const FrameStyle& style,
+                           int output) const;
+    void bindFluidStorage() const;
+    void dispatchOverFluid() const;
+    bool fluidFitsStorageBlock() const;  // the packed particles within one storage block
     // The largest side of a sprite in pixels (infinite where the bounds forbid sprites).
     float largestSpriteSide(const Camera& camera) const;
     void drawSurface(const Camera& camera, const FrameStyle& style);
