@@ -41,7 +41,7 @@ size_t neighbourListBudget(Backend backend) {
     return backend == Backend::Cuda ? cudaFreeMemoryBytes() / 4 : size_t(2) << 30;
 }
 
-bool storesListGradients(AutoOnOff setting, Backend) { return setting != AutoOnOff::Off; }
+bool storesListGradients(AutoOnOff setting) { return setting != AutoOnOff::Off; }
 
 bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads) {
     if (setting != AutoOnOff::Auto) return setting == AutoOnOff::On;
@@ -155,7 +155,7 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
     if (wantsNeighbourList(scene.search.neighbourList, n, capacity, neighbourListBudget(backend),
                            scene.sourcePath))
         m_neighborList =
-            NeighborList(backend, n, capacity, storesListGradients(scene.search.listGradients, backend));
+            NeighborList(backend, n, capacity, storesListGradients(scene.search.listGradients));
     m_selectWalls = wantsWallSelection(scene.search.wallSelection, backend, n,
                                        backend == Backend::Cuda ? cudaResidentThreads() : 0);
 

@@ -81,9 +81,10 @@ size_t neighbourListBudget(Backend backend);
 // 0.86-0.90x at 100k, 1.06-1.59x at 1M and 4M).
 bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads);
 // Whether the neighbour list stores the gradient factors (search.list_gradients): auto does on
-// both backends. Without them the list takes half the bytes and CUDA's list walks read half as
-// much, but on the H200 the step was slower (docs/BENCHMARKS.md): off is a memory setting.
-bool storesListGradients(AutoOnOff setting, Backend backend);
+// both backends. Without them the list takes half the bytes, but the step was slower where
+// measured (the 2-core CPU, 15 %; an H200, 2.51 against 2.31 ms for Akinci at 1M, with a
+// per-pair test since removed: docs/BENCHMARKS.md): off is a memory setting.
+bool storesListGradients(AutoOnOff setting);
 // The fluid particles of the scene's blocks: a lattice at the spacing with each block's velocity,
 // in id order (before the wall clearance is applied).
 struct FluidSeed {

@@ -158,14 +158,14 @@ TEST(NeighbourList, BitIdenticalToTheWalkWithOverflowXsphAndPereaCordero) {
                           30, true);
 }
 
-// Without the stored gradient factors (CUDA's default) the passes compute them: the same state.
+// Without the stored gradient factors (search.list_gradients=off) the passes compute them: the
+// same state.
 TEST(NeighbourList, BitIdenticalToTheWalkWithoutStoredGradients) {
     expectListMatchesWalk(
         {"search.list_gradients=off", "search.list_headroom=1", "boundary.method=perea_cordero"}, 30, true);
-    EXPECT_TRUE(storesListGradients(AutoOnOff::Auto, Backend::Cpu));
-    EXPECT_TRUE(storesListGradients(AutoOnOff::Auto, Backend::Cuda));
-    EXPECT_TRUE(storesListGradients(AutoOnOff::On, Backend::Cuda));
-    EXPECT_FALSE(storesListGradients(AutoOnOff::Off, Backend::Cpu));
+    EXPECT_TRUE(storesListGradients(AutoOnOff::Auto));  // on both backends
+    EXPECT_TRUE(storesListGradients(AutoOnOff::On));
+    EXPECT_FALSE(storesListGradients(AutoOnOff::Off));
 }
 
 TEST(NeighbourList, AutoWithinTheBackendsBudget) {
@@ -194,7 +194,7 @@ TEST(NeighbourList, AutoWithinTheBackendsBudget) {
 
 TEST(NeighbourList, BitIdenticalToTheWalkOnCuda) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
-    for (const char* gradients : {"search.list_gradients=auto", "search.list_gradients=on"})
+    for (const char* gradients : {"search.list_gradients=on", "search.list_gradients=off"})
         expectListMatchesWalk({gradients, "search.list_headroom=1", "boundary.method=perea_cordero"}, 30,
                               true, Backend::Cuda);
 }
