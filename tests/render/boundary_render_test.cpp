@@ -582,6 +582,31 @@ bool raySphere(Vec3 o, Vec3 d, Vec3 c, float r) {
     return disc >= 0 && -b + std::sqrt(disc) > 0;
 }
 
+// The shadow tests' frame: the 2 m tank's walls (the faces given, the other boundaries after it)
+// drawn as triangles under a world key light, seen from above at an angle.
+struct LitTank {
+    static constexpr int W = 320, H = 240;
+    bool contextMade = (context(), true);  // first: the renderer needs the GL context
+    Renderer renderer{W, H};
+    Camera cam = orbitCamera(float(W) / H, makeVec3(0.f, 0.f, 0.f), 2.5f, -70.f, 60.f);
+    Vec3 light = makeVec3(0.5f, 0.3f, 1.f) / length(makeVec3(0.5f, 0.3f, 1.f));
+    FrameStyle style;
+    LitTank(std::vector<std::string> faces, std::vector<BoundaryDesc> others = {}) {
+        SceneDesc scene;
+        BoundaryDesc tank;
+        tank.box = Box{makeVec3(-1.f, -1.f, 0.f), makeVec3(1.f, 1.f, 1.f)};
+        tank.faces = std::move(faces);
+        scene.boundaries = {tank};
+        scene.boundaries.insert(scene.boundaries.end(), others.begin(), others.end());
+        std::vector<BoundaryTriangles> walls;
+        for (size_t b = 0; b < scene.boundaries.size(); ++b) walls.push_back(boundaryTriangles(scene, int(b)));
+        renderer.setWalls(walls);
+        style.colorBar = false;
+        style.lightDirection = light;
+        style.boundaries.assign(scene.boundaries.size(), BoundaryLook{BoundaryDraw::Triangles});
+    }
+};
+
 }  // namespace
 
 // A world key light casts shadows: a floor under a fluid sphere and a post (an obstacle box) is
@@ -589,29 +614,17 @@ bool raySphere(Vec3 o, Vec3 d, Vec3 c, float r) {
 // elsewhere; the tank's lid, which the camera does not draw (its fluid side faces away), casts
 // none. Without shadows the floor is lit everywhere.
 TEST(Render, KeyLightShadowsFallWhereTheLightIsBlocked) {
-    context();
-    constexpr int W = 320, H = 240;
-    Renderer renderer(W, H);
-    const Camera cam = orbitCamera(float(W) / H, makeVec3(0.f, 0.f, 0.f), 2.5f, -70.f, 60.f);
-    SceneDesc scene;
-    BoundaryDesc tank, post;
-    tank.box = Box{makeVec3(-1.f, -1.f, 0.f), makeVec3(1.f, 1.f, 1.f)};
-    tank.faces = {"-z", "+z"};
+    BoundaryDesc post;
     post.box = Box{makeVec3(0.3f, 0.2f, 0.f), makeVec3(0.4f, 0.3f, 0.4f)};
     post.orientation = Orientation::Outside;
-    scene.boundaries = {tank, post};
-    renderer.setWalls({boundaryTriangles(scene, 0), boundaryTriangles(scene, 1)});
+    LitTank frame({"-z", "+z"}, {post});
+    auto& [contextMade, renderer, cam, light, style] = frame;
+    constexpr int W = LitTank::W, H = LitTank::H;
     const Vec3 centre = makeVec3(-0.3f, -0.2f, 0.3f);
     const float r = 0.1f;
     Particles one;
     one.add(centre);
     renderer.setFluid(Backend::Cpu, one.view(), ColorField::Velocity, 1000.f, r);
-    Vec3 light = makeVec3(0.5f, 0.3f, 1.f);
-    light = light / length(light);
-    FrameStyle style;
-    style.colorBar = false;
-    style.lightDirection = light;
-    style.boundaries = {BoundaryLook{BoundaryDraw::Triangles}, BoundaryLook{BoundaryDraw::Triangles}};
     renderer.draw(cam, style);
     const Image shadowed = renderer.readColor();
     style.shadows = false;
@@ -661,16 +674,8 @@ TEST(Render, KeyLightShadowsFallWhereTheLightIsBlocked) {
 // at most kMaxSplatSide texels) cast the shadows of the quads: a slab of small spheres over the
 // floor, drawn with and without the splats, gives the same frame, and the shadow is there.
 TEST(Render, ShadowSplatsCastTheQuadsShadows) {
-    context();
-    constexpr int W = 320, H = 240;
-    Renderer renderer(W, H);
-    const Camera cam = orbitCamera(float(W) / H, makeVec3(0.f, 0.f, 0.f), 2.5f, -70.f, 60.f);
-    SceneDesc scene;
-    BoundaryDesc tank;
-    tank.box = Box{makeVec3(-1.f, -1.f, 0.f), makeVec3(1.f, 1.f, 1.f)};
-    tank.faces = {"-z"};
-    scene.boundaries = {tank};
-    renderer.setWalls({boundaryTriangles(scene, 0)});
+    LitTank scene({"-z"});
+    auto& [contextMade, renderer, cam, light, style] = scene;
     const float r = 0.01f;
     Particles slab;
     for (int i = 0; i < 24; ++i)
@@ -679,11 +684,6 @@ TEST(Render, ShadowSplatsCastTheQuadsShadows) {
                 slab.add(makeVec3(-0.3f + 0.015f * i, -0.3f + 0.015f * j, 0.4f + 0.015f * k));
     renderer.setFluid(Backend::Cpu, slab.view(), ColorField::Velocity, 1000.f, r);
     renderer.setParticleBounds(makeVec3(-0.3f, -0.3f, 0.4f), makeVec3(0.05f, 0.05f, 0.45f));
-    Vec3 light = makeVec3(0.5f, 0.3f, 1.f);
-    FrameStyle style;
-    style.colorBar = false;
-    style.lightDirection = light / length(light);
-    style.boundaries = {BoundaryLook{BoundaryDraw::Triangles}};
     std::array<Image, 2> frame;
     for (int splats = 0; splats < 2; ++splats) {
         style.computeSplats = splats == 1;
