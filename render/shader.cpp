@@ -27,7 +27,7 @@ std::string stageText(const std::string& file) {
         const std::string_view l = source.substr(begin, end - begin);
         ++line;
         constexpr std::string_view directive = "#include \"";
-        if (l.substr(0, directive.size()) == directive && l.size() > directive.size() && l.back() == '"') {
+        if (l.starts_with(directive) && l.size() > directive.size() && l.back() == '"') {
             const std::string name(l.substr(directive.size(), l.size() - directive.size() - 1));
             text += std::string(shaderSource(name)) + "\n#line " + std::to_string(line + 1) + "\n";
         } else {
