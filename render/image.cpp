@@ -45,7 +45,7 @@ Image readPng(const std::string& path) {
     return img;
 }
 
-Image downsample(const Image& image, int factor) {
+Image downsample(Image image, int factor) {
     if (factor <= 1) return image;
     Image out;
     out.width = image.width / factor;

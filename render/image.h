@@ -20,7 +20,7 @@ void writePng(const std::string& path, const Image& image);  // throws Error
 Image readPng(const std::string& path);                       // throws Error naming the file
 
 // Box filter by an integer factor (supersampling: render at factor x the size, then this).
-Image downsample(const Image& image, int factor);
+Image downsample(Image image, int factor);  // factor 1: the image itself, moved
 
 struct Tolerance {
     int channel = 24;          // a pixel differs when a channel differs by more than this (0..255)

@@ -252,6 +252,7 @@ Renderer::~Renderer() {
     glDeleteBuffers(5, buffers);
     const GLuint arrays[] = {m_fluidVao, m_boundaryVao, m_screenVao, m_wallVao, m_fluidPointVao, m_boundaryPointVao};
     glDeleteVertexArrays(6, arrays);
+    if (m_packBuffer) glDeleteBuffers(1, &m_packBuffer);
     glDeleteFramebuffers(1, &m_fbo);
     const GLuint textures[] = {m_color, m_depth};
     glDeleteTextures(2, textures);
@@ -1122,19 +1123,41 @@ void Renderer::drawScreen(const Camera&, const FrameStyle& style) {
 Image Renderer::readColor() {
     const double t = nowMs();
     glBindFramebuffer(GL_FRAMEBUFFER, m_fbo);
+    // Frames are opaque whatever blending did to the alpha channel (the ImGui backend's included):
+    // alpha set to 1 by a clear of that channel alone, on the GPU, not by a loop over the pixels.
+    GLboolean scissor = glIsEnabled(GL_SCISSOR_TEST);
+    glDisable(GL_SCISSOR_TEST);
+    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
+    glClearColor(0.f, 0.f, 0.f, 1.f);
+    glClear(GL_COLOR_BUFFER_BIT);
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    if (scissor) glEnable(GL_SCISSOR_TEST);
+    // Read into a pixel-pack buffer and copy the rows once, flipped, from its mapping: a read into
+    // client memory costs the driver a staging copy, and the flip a second one (at 1080p these
+    // copies were most of the 8-12 ms readback on an H200; docs/BENCHMARKS.md).
+    const size_t row = size_t(m_width) * 4, bytes = row * m_height;
+    if (!m_packBuffer) {
+        glGenBuffers(1, &m_packBuffer);
+        glBindBuffer(GL_PIXEL_PACK_BUFFER, m_packBuffer);
+        glBufferData(GL_PIXEL_PACK_BUFFER, GLsizeiptr(bytes), nullptr, GL_STREAM_READ);
+    }
+    glBindBuffer(GL_PIXEL_PACK_BUFFER, m_packBuffer);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(0, 0, m_width, m_height, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
+    glCheck("glReadPixels");
+    const auto* raw = static_cast<const uint8_t*>(glMapBufferRange(GL_PIXEL_PACK_BUFFER, 0, GLsizeiptr(bytes), GL_MAP_READ_BIT));
+    if (!raw) {
+        glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+        throw Error("OpenGL: the frame's pixel-pack buffer could not be mapped");
+    }
     Image img;
     img.width = m_width;
     img.height = m_height;
-    std::vector<uint8_t> raw(size_t(m_width) * m_height * 4);
-    glReadPixels(0, 0, m_width, m_height, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
-    glCheck("glReadPixels");
-    img.rgba.resize(raw.size());
-    const size_t row = size_t(m_width) * 4;
+    img.rgba.resize(bytes);
     for (int y = 0; y < m_height; ++y)  // GL rows run bottom-up
-        std::memcpy(&img.rgba[y * row], &raw[(m_height - 1 - y) * row], row);
-    // Frames are opaque whatever blending did to the alpha channel (the ImGui backend's included).
-    for (size_t i = 3; i < img.rgba.size(); i += 4) img.rgba[i] = 255;
+        std::memcpy(&img.rgba[y * row], raw + (m_height - 1 - y) * row, row);
+    glUnmapBuffer(GL_PIXEL_PACK_BUFFER);
+    glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);  // later reads (readDepth, textures) into client memory
     m_timings.readbackMs = nowMs() - t;
     return img;
 }

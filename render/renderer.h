@@ -170,6 +170,7 @@ private:
 
     int m_width, m_height;
     unsigned m_fbo = 0, m_color = 0, m_depth = 0;
+    unsigned m_packBuffer = 0;  // readColor's pixel-pack buffer (the driver's DMA target)
     unsigned m_fluidVao = 0, m_fluidVbo = 0, m_boundaryVao = 0, m_boundaryVbo = 0;
     unsigned m_fluidPointVao = 0, m_boundaryPointVao = 0;  // the same buffers, one vertex a particle
     float m_maxPointSize = 1;

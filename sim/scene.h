@@ -89,8 +89,12 @@ struct SearchParams {
     float listHeadroom = 1.3f;  // slots per particle / lattice points within the support
     // The list also stores each pair's kernel-gradient factor (4 B a slot) for the passes that
     // read it; off: they compute it from the pair's distance, the same float, and the list takes
-    // half the memory. auto: on (storesListGradients() in sim/simulation.h).
+    // half the memory. auto: storesListGradients() in sim/simulation.h.
     AutoOnOff listGradients = AutoOnOff::Auto;
+    // PCISPH's predicted density sums over the list's pairs instead of walking the grid, as
+    // SPlisHSPlasH's PCISPH does (not bit for bit the walk's: a pair that enters the support
+    // within the step is dropped; docs/method.md, "Neighbour lists").
+    bool listPredictedDensity = true;
     // The models' wall kernels run over the particles with a wall term only (sim/core/select.h);
     // auto: wantsWallSelection() in sim/simulation.h.
     AutoOnOff wallSelection = AutoOnOff::Auto;

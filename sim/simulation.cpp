@@ -41,7 +41,10 @@ size_t neighbourListBudget(Backend backend) {
     return backend == Backend::Cuda ? cudaFreeMemoryBytes() / 4 : size_t(2) << 30;
 }
 
-bool storesListGradients(AutoOnOff setting) { return setting != AutoOnOff::Off; }
+bool storesListGradients(AutoOnOff setting, Backend backend, int capacity) {
+    if (setting != AutoOnOff::Auto) return setting == AutoOnOff::On;
+    return backend == Backend::Cpu || capacity <= kStoredGradientSlots;
+}
 
 bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads) {
     if (setting != AutoOnOff::Auto) return setting == AutoOnOff::On;
@@ -155,7 +158,7 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
     if (wantsNeighbourList(scene.search.neighbourList, n, capacity, neighbourListBudget(backend),
                            scene.sourcePath))
         m_neighborList =
-            NeighborList(backend, n, capacity, storesListGradients(scene.search.listGradients));
+            NeighborList(backend, n, capacity, storesListGradients(scene.search.listGradients, backend, capacity));
     m_selectWalls = wantsWallSelection(scene.search.wallSelection, backend, n,
                                        backend == Backend::Cuda ? cudaResidentThreads() : 0);
 
@@ -423,7 +426,8 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
             : solvePcisph(ctx, terms,
                           PcisphParams{m_derived.pcisphDeltaFactor / (ctx.integ.pressureGain() * dt * dt),
                                        sp.eta, sp.relaxation, sp.minIterations, sp.maxIterations,
-                                       1.f - m_dtScale, sp.clampNegativePressure},
+                                       1.f - m_dtScale, sp.clampNegativePressure,
+                                       m_scene.search.listPredictedDensity},
                           wall);
     m_stats.iterations = solved.iterations;
     m_stats.converged = solved.converged;

@@ -80,11 +80,13 @@ size_t neighbourListBudget(Backend backend);
 // particle's walk, so the selection only adds its launches (H200 and H100, docs/BENCHMARKS.md:
 // 0.86-0.90x at 100k, 1.06-1.59x at 1M and 4M).
 bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads);
-// Whether the neighbour list stores the gradient factors (search.list_gradients): auto does on
-// both backends. Without them the list takes half the bytes, but the step was slower where
-// measured (the 2-core CPU, 15 %; an H200, 2.51 against 2.31 ms for Akinci at 1M, with a
-// per-pair test since removed: docs/BENCHMARKS.md): off is a memory setting.
-bool storesListGradients(AutoOnOff setting);
+// Whether the neighbour list stores the gradient factors (search.list_gradients) of a list with
+// `capacity` slots a particle. auto: on the CPU always (the step 15-16 % faster at 36 and 75
+// slots on the 2-core CPU); on CUDA while the list has at most kStoredGradientSlots slots (an
+// H200 at 1M: 4.5 % faster at 36 slots, support 2; 2.4-3.1 % slower at 75, support 2.4, where
+// the factors double a 604 B list; docs/BENCHMARKS.md).
+constexpr int kStoredGradientSlots = 48;
+bool storesListGradients(AutoOnOff setting, Backend backend, int capacity);
 // The fluid particles of the scene's blocks: a lattice at the spacing with each block's velocity,
 // in id order (before the wall clearance is applied).
 struct FluidSeed {

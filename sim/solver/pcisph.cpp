@@ -68,6 +68,7 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
     const float* carriedDensity = wall.carriedDensity;
     const PcisphTarget target{rho0, params.keep, f.rho};
     const IndexList near = ctx.wallParticles;
+    const NeighborListView list = params.listNeighbours ? ctx.list : NeighborListView{};
     PressureSolveResult out;
     ctx.timed("pressure", [&] {
         if (wallSeed) {
@@ -95,6 +96,19 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
                 ctx.backend, "pcisph.density", n, SPH_LAMBDA(int i) {
                     const Vec3 xp = xyz(f.xPred[i]);
                     float sum = 0;
+                    if (list.stored(i)) {
+                        // The pairs within the support at xEval, distances at the prediction: the
+                        // pairs that enter the support within the step are not summed (docs/method.md,
+                        // "Neighbour lists").
+                        const int count = list.count[i];
+                        const int* row = list.index + i * list.rowStride;
+                        for (int s = 0; s < count; ++s) {
+                            const float r2 = length2(xp - xyz(f.xPred[row[s * list.slotStride]]));
+                            if (r2 < k.supportRadius2) sum += k.W(sqrtf(r2));
+                        }
+                        f.rhoPred[i] = m * sum;
+                        return;
+                    }
                     // Candidates from the evaluation-state grid, distances at the prediction.
                     grid.forEachCandidateRange(xyz(f.xEval[i]), [&](int b, int e) {
                         for (int j = b; j < e; ++j) {

@@ -13,6 +13,9 @@ struct PcisphParams {
     int minIterations = 3, maxIterations = 100;
     float keep = 0;  // 1 - the step rejection's scale: the compression a shortened step keeps
     bool clampNegative = true;
+    // search.list_predicted_density: the predicted density sums over the neighbour list's pairs
+    // (within the support at the evaluation positions), distances at the prediction.
+    bool listNeighbours = false;
 };
 
 // f.p and f.aPressure such that the predicted density error meets eta (f.xPred, f.rhoPred: the

@@ -125,6 +125,8 @@ TEST(Determinism, ResumedRunContinuesBitIdentically) {
 void expectListMatchesWalk(std::vector<std::string> overrides, int steps, bool expectOverflow,
                            Backend backend = Backend::Cpu) {
     overrides.push_back("fluid.spacing=0.04");
+    // The predicted density's own sum differs from the walk's with the list (the next test).
+    overrides.push_back("search.list_predicted_density=false");
     auto with = [&](const std::string& list) {
         std::vector<std::string> o = overrides;
         o.push_back("search.neighbour_list=" + list);
@@ -163,9 +165,49 @@ TEST(NeighbourList, BitIdenticalToTheWalkWithOverflowXsphAndPereaCordero) {
 TEST(NeighbourList, BitIdenticalToTheWalkWithoutStoredGradients) {
     expectListMatchesWalk(
         {"search.list_gradients=off", "search.list_headroom=1", "boundary.method=perea_cordero"}, 30, true);
-    EXPECT_TRUE(storesListGradients(AutoOnOff::Auto));  // on both backends
-    EXPECT_TRUE(storesListGradients(AutoOnOff::On));
-    EXPECT_FALSE(storesListGradients(AutoOnOff::Off));
+    // auto: on the CPU always, on CUDA up to kStoredGradientSlots slots (36 at support 2, 75 at 2.4).
+    for (int slots : {36, 75}) {
+        EXPECT_TRUE(storesListGradients(AutoOnOff::Auto, Backend::Cpu, slots));
+        EXPECT_TRUE(storesListGradients(AutoOnOff::On, Backend::Cuda, slots));
+        EXPECT_FALSE(storesListGradients(AutoOnOff::Off, Backend::Cpu, slots));
+    }
+    EXPECT_TRUE(storesListGradients(AutoOnOff::Auto, Backend::Cuda, 36));
+    EXPECT_FALSE(storesListGradients(AutoOnOff::Auto, Backend::Cuda, 75));
+}
+
+// search.list_predicted_density: PCISPH's predicted density over the list's pairs, distances at
+// the prediction. It drops only the pairs that enter the support within the step, whose kernel is
+// near its edge (W ~ (1 - q)^3): one step from a state of the running dam break (the wave moving
+// along the floor) differs from the walk's, but by far less than the solve's tolerance.
+TEST(NeighbourList, PredictedDensityFromTheListDropsOnlyTheEnteringPairs) {
+    const std::vector<std::string> base = {"fluid.spacing=0.04", "search.neighbour_list=on",
+                                           "search.list_headroom=1", "search.list_predicted_density=false"};
+    std::vector<std::string> listed = base;
+    listed.push_back("search.list_predicted_density=true");
+    const SceneDesc walkScene = test::loadPreset("dam_break", base);
+    Simulation running(walkScene, Backend::Cpu);
+    for (int i = 0; i < 60; ++i) running.step();
+    const SimState start = running.state();
+    Simulation walk(walkScene, Backend::Cpu), list(test::loadPreset("dam_break", listed), Backend::Cpu);
+    walk.setState(start);
+    list.setState(start);
+    walk.step();
+    list.step();
+    EXPECT_GT(list.neighbourListOverflow(), 0) << "the walk fallback was not exercised";
+    const SimState a = walk.state(), b = list.state();
+    ASSERT_EQ(a.x.size(), b.x.size());
+    const float spacing = walkScene.fluid.spacing;
+    float maxDx = 0, maxDp = 0, maxP = 0;
+    for (size_t i = 0; i < a.x.size(); ++i) {
+        maxDx = std::max(maxDx, length(xyz(a.x[i]) - xyz(b.x[i])));
+        maxDp = std::max(maxDp, std::abs(a.p[i] - b.p[i]));
+        maxP = std::max(maxP, a.p[i]);
+    }
+    std::printf("list predicted density, one step: max |dx| = %.3g spacing, max |dp| = %.3g of max p\n",
+                maxDx / spacing, maxDp / maxP);
+    EXPECT_GT(maxDp, 0.f) << "no pair entered the support: the switch is not exercised";
+    EXPECT_LT(maxDx, 5e-5f * spacing);  // 10x the 5.4e-6 measured
+    EXPECT_LT(maxDp, 2.5e-3f * maxP);  // 10x the 2.6e-4 measured
 }
 
 TEST(NeighbourList, AutoWithinTheBackendsBudget) {
