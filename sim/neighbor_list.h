@@ -4,8 +4,10 @@
 // candidates per neighbour. The density pass, which walks anyway, records each particle's
 // neighbours within the support in the walk's order; the other passes at the same positions and
 // radius read them instead of walking. The same j in the same order, the same rij and r2 computed
-// the same way: every sum is bit-identical with and without the list (tests/physics/determinism_test.cpp,
-// NeighbourList.*).
+// the same way: every sum at the evaluation positions is bit-identical with and without the list
+// (tests/physics/determinism_test.cpp, NeighbourList.*). PCISPH's predicted density also sums over
+// the list (search.list_predicted_density, sim/solver/pcisph.cpp), at the predicted positions:
+// there the pairs that enter the support within the step are dropped, as in SPlisHSPlasH.
 //
 // Each particle has `capacity` slots; one with more neighbours (count > capacity) keeps walking,
 // so the list is never wrong, only slower where the fluid is compressed beyond the capacity.

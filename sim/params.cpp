@@ -358,11 +358,13 @@ ParamTable makeSceneTable() {
              "the passes compute it from the pair's distance (the same float, bit for bit) and the "
              "list takes half the memory; auto: on the CPU, and on CUDA while the list has at most 48 "
              "slots a particle (support 2 spacings: 36; 2.4: 75)");
-    b.flag("search.list_predicted_density", "List predicted density",
-           ACCESS(SceneDesc, search.listPredictedDensity),
-           "PCISPH: the predicted density sums over the neighbour list's pairs (those within the "
-           "support at the step's evaluation positions) instead of walking the grid; a pair that "
-           "enters the support within the step is dropped, so the state differs from the walk's");
+    b.choice("search.list_predicted_density", "List predicted density",
+             ACCESS(SceneDesc, search.listPredictedDensity),
+             "PCISPH: the predicted density sums over the neighbour list's pairs (those within the "
+             "support at the step's evaluation positions) instead of walking the grid, as "
+             "SPlisHSPlasH does; a pair that enters the support within the step is dropped; auto: "
+             "in the steps whose fastest particle moves at most half a smoothing length (every "
+             "step of a CFL-limited run at time.cfl <= 0.5)");
 
     b.group = "Integrator";
     b.choice("integrator.type", "Integrator", ACCESS(SceneDesc, integrator.type), "time integrator");

@@ -93,8 +93,9 @@ struct SearchParams {
     AutoOnOff listGradients = AutoOnOff::Auto;
     // PCISPH's predicted density sums over the list's pairs instead of walking the grid, as
     // SPlisHSPlasH's PCISPH does (not bit for bit the walk's: a pair that enters the support
-    // within the step is dropped; docs/method.md, "Neighbour lists").
-    bool listPredictedDensity = true;
+    // within the step is dropped; docs/method.md, "Neighbour lists"). auto:
+    // usesListPredictedDensity() in sim/simulation.h.
+    AutoOnOff listPredictedDensity = AutoOnOff::Auto;
     // The models' wall kernels run over the particles with a wall term only (sim/core/select.h);
     // auto: wantsWallSelection() in sim/simulation.h.
     AutoOnOff wallSelection = AutoOnOff::Auto;

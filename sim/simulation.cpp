@@ -46,6 +46,11 @@ bool storesListGradients(AutoOnOff setting, Backend backend, int capacity) {
     return backend == Backend::Cpu || capacity <= kStoredGradientSlots;
 }
 
+bool usesListPredictedDensity(AutoOnOff setting, float motion, float smoothingLength) {
+    if (setting != AutoOnOff::Auto) return setting == AutoOnOff::On;
+    return motion <= kListPredictedMotion * smoothingLength;
+}
+
 bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads) {
     if (setting != AutoOnOff::Auto) return setting == AutoOnOff::On;
     return backend == Backend::Cpu || n > residentThreads;
@@ -427,7 +432,8 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
                           PcisphParams{m_derived.pcisphDeltaFactor / (ctx.integ.pressureGain() * dt * dt),
                                        sp.eta, sp.relaxation, sp.minIterations, sp.maxIterations,
                                        1.f - m_dtScale, sp.clampNegativePressure,
-                                       m_scene.search.listPredictedDensity},
+                                       usesListPredictedDensity(m_scene.search.listPredictedDensity,
+                                                                m_speedMax * dt, m_derived.smoothingLength)},
                           wall);
     m_stats.iterations = solved.iterations;
     m_stats.converged = solved.converged;

@@ -126,7 +126,7 @@ void expectListMatchesWalk(std::vector<std::string> overrides, int steps, bool e
                            Backend backend = Backend::Cpu) {
     overrides.push_back("fluid.spacing=0.04");
     // The predicted density's own sum differs from the walk's with the list (the next test).
-    overrides.push_back("search.list_predicted_density=false");
+    overrides.push_back("search.list_predicted_density=off");
     auto with = [&](const std::string& list) {
         std::vector<std::string> o = overrides;
         o.push_back("search.neighbour_list=" + list);
@@ -181,9 +181,9 @@ TEST(NeighbourList, BitIdenticalToTheWalkWithoutStoredGradients) {
 // along the floor) differs from the walk's, but by far less than the solve's tolerance.
 TEST(NeighbourList, PredictedDensityFromTheListDropsOnlyTheEnteringPairs) {
     const std::vector<std::string> base = {"fluid.spacing=0.04", "search.neighbour_list=on",
-                                           "search.list_headroom=1", "search.list_predicted_density=false"};
+                                           "search.list_headroom=1", "search.list_predicted_density=off"};
     std::vector<std::string> listed = base;
-    listed.push_back("search.list_predicted_density=true");
+    listed.push_back("search.list_predicted_density=on");
     const SceneDesc walkScene = test::loadPreset("dam_break", base);
     Simulation running(walkScene, Backend::Cpu);
     for (int i = 0; i < 60; ++i) running.step();
@@ -208,6 +208,12 @@ TEST(NeighbourList, PredictedDensityFromTheListDropsOnlyTheEnteringPairs) {
     EXPECT_GT(maxDp, 0.f) << "no pair entered the support: the switch is not exercised";
     EXPECT_LT(maxDx, 5e-5f * spacing);  // 10x the 5.4e-6 measured
     EXPECT_LT(maxDp, 2.5e-3f * maxP);  // 10x the 2.6e-4 measured
+    // auto: the list while the fastest particle moves at most half a smoothing length in the step.
+    const float h = 0.01f;
+    EXPECT_TRUE(usesListPredictedDensity(AutoOnOff::Auto, 0.4f * h, h));  // a CFL step at time.cfl 0.4
+    EXPECT_FALSE(usesListPredictedDensity(AutoOnOff::Auto, 0.6f * h, h));
+    EXPECT_TRUE(usesListPredictedDensity(AutoOnOff::On, 9.f * h, h));
+    EXPECT_FALSE(usesListPredictedDensity(AutoOnOff::Off, 0.f, h));
 }
 
 TEST(NeighbourList, AutoWithinTheBackendsBudget) {

@@ -328,8 +328,9 @@ TEST(PereaCorderoDamBreak, NoPenetrationAtThePapersStepAndAtTheCflStep) {
 
 TEST(PereaCorderoDamBreak, LiteralReadingsDivergeAndAreCaughtCleanly) {
     // `replace` and the paper-literal reading on the paper's set-up (2-D, dt = 0.025 s) diverge
-    // (measured: step 14 and step 23): the run stops with exit code 3, a message naming the step
-    // and the cause, and the last good snapshot kept; nothing half-written.
+    // (measured: step 10 and step 61; 14 and 23 with the predicted density walking in every step,
+    // search.list_predicted_density = off): the run stops with exit code 3, a message naming the
+    // step and the cause, and the last good snapshot kept; nothing half-written.
     for (const char* reading : {"boundary.perea_cordero.pressure_restriction=replace",
                                 "boundary.reading=paper_literal"}) {
         const std::string out = test::tempDir("pc_diverge");
