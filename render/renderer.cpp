@@ -1145,7 +1145,8 @@ Image Renderer::readColor() {
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glReadPixels(0, 0, m_width, m_height, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
     glCheck("glReadPixels");
-    const auto* raw = static_cast<const uint8_t*>(glMapBufferRange(GL_PIXEL_PACK_BUFFER, 0, GLsizeiptr(bytes), GL_MAP_READ_BIT));
+    const auto* raw = static_cast<const uint8_t*>(
+        glMapBufferRange(GL_PIXEL_PACK_BUFFER, 0, GLsizeiptr(bytes), GL_MAP_READ_BIT));
     if (!raw) {
         glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
         throw Error("OpenGL: the frame's pixel-pack buffer could not be mapped");

@@ -162,8 +162,8 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
                                               scene.search.listHeadroom);
     if (wantsNeighbourList(scene.search.neighbourList, n, capacity, neighbourListBudget(backend),
                            scene.sourcePath))
-        m_neighborList =
-            NeighborList(backend, n, capacity, storesListGradients(scene.search.listGradients, backend, capacity));
+        m_neighborList = NeighborList(backend, n, capacity,
+                                      storesListGradients(scene.search.listGradients, backend, capacity));
     m_selectWalls = wantsWallSelection(scene.search.wallSelection, backend, n,
                                        backend == Backend::Cuda ? cudaResidentThreads() : 0);
 

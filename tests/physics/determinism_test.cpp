@@ -207,7 +207,7 @@ TEST(NeighbourList, PredictedDensityFromTheListDropsOnlyTheEnteringPairs) {
                 maxDx / spacing, maxDp / maxP);
     EXPECT_GT(maxDp, 0.f) << "no pair entered the support: the switch is not exercised";
     EXPECT_LT(maxDx, 5e-5f * spacing);  // 10x the 5.4e-6 measured
-    EXPECT_LT(maxDp, 2.5e-3f * maxP);  // 10x the 2.6e-4 measured
+    EXPECT_LT(maxDp, 2.5e-3f * maxP);   // 10x the 2.6e-4 measured
     // auto: the list while the fastest particle moves at most half a smoothing length in the step.
     const float h = 0.01f;
     EXPECT_TRUE(usesListPredictedDensity(AutoOnOff::Auto, 0.4f * h, h));  // a CFL step at time.cfl 0.4
