@@ -316,6 +316,11 @@ TEST(Render, ClosedTankShowsItsFluidAndGlassShowsItThroughTheWall) {
     EXPECT_GT(tinted, 0.9 * fluid) << "the glass near walls lie over the fluid";
     EXPECT_GT(stillBlue, 0.9 * fluid) << "the fluid shows through the glass";
     EXPECT_LT(maxTint, 160);
+    // Frames are opaque: the blended glass leaves alpha below 1 in the framebuffer, and the read-back
+    // sets it (a clear of the alpha channel alone).
+    long translucent = 0;
+    for (size_t i = 3; i < glass.rgba.size(); i += 4) translucent += glass.rgba[i] != 255;
+    EXPECT_EQ(translucent, 0);
 }
 
 namespace {
