@@ -89,8 +89,9 @@ constexpr int kStoredGradientSlots = 48;
 bool storesListGradients(AutoOnOff setting, Backend backend, int capacity);
 // Whether a step's PCISPH predicted density sums over the neighbour list
 // (search.list_predicted_density), `motion` being how far the fastest particle of the step's start
-// moves within it (v_max dt). The list drops the pairs that enter the support within the step;
-// their relative motion is at most 2 v_max dt, so at motion <= kListPredictedMotion h they enter
+// moves within it at its speed (v_max dt; the step's accelerations add dt^2 a, which the rule
+// leaves out). The list drops the pairs that enter the support within the step; their relative
+// motion is then at most 2 v_max dt, so at motion <= kListPredictedMotion h they enter
 // by at most one smoothing length, half the support, where the cubic spline is at most a quarter
 // of W(0) and falls as (1 - q)^3. auto: within that bound, which every step of a CFL-limited run
 // (time.cfl 0.4: v_max dt <= 0.4 h) keeps; the paper's set-up (fixed dt = 0.025 s) leaves it after
