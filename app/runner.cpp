@@ -318,6 +318,7 @@ void Runner::progress(bool force) {
 bool Runner::advance() {
     if (finished()) return false;
     m_sim->step();
+    m_listPredictedSteps += m_sim->stats().listPredictedDensity;
     writeMetricsRow(m_sim->stats());
     sampleProbes();
     // Before the snapshot: a resume from it finds every frame due by then written.
@@ -340,6 +341,8 @@ void Runner::writeStatus(const std::string& status, const std::string& message) 
     run["steps"] = m_sim->stepIndex();
     run["time"] = m_sim->time();
     run["wall_seconds"] = m_progress.elapsed();
+    // What search.list_predicted_density = auto chose, over the steps this command took.
+    run["predicted_density_list_steps"] = m_listPredictedSteps;
     if (m_opt.profile)
         for (const auto& [pass, ms] : passMsPerStep()) run["pass_ms"][pass] = ms;
     writeFileAtomic((fs::path(m_out) / "run.json").string(), run.dump(2) + "\n");

@@ -76,6 +76,7 @@ private:
     double m_targetTime = 0;
     double m_nextProbe = 0, m_nextSnapshot = 0;
     long m_startStep = 0;
+    long m_listPredictedSteps = 0;  // this run's steps whose predicted density read the list
     ProgressLine m_progress;
 };
 

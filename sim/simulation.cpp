@@ -425,18 +425,20 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
 
     const SolverParams& sp = m_scene.solver;
     const WallInputs wall = wallInputs(ctx.f);
+    const bool listPredicted = sp.type == SolverType::Pcisph && ctx.list.index &&
+                               usesListPredictedDensity(m_scene.search.listPredictedDensity,
+                                                        m_speedMax * dt, m_derived.smoothingLength);
     const PressureSolveResult solved =
         sp.type == SolverType::Wcsph
             ? solveWcsph(ctx, terms, WcsphParams{sp.gamma, c0, sp.clampNegativePressure}, wall)
             : solvePcisph(ctx, terms,
                           PcisphParams{m_derived.pcisphDeltaFactor / (ctx.integ.pressureGain() * dt * dt),
                                        sp.eta, sp.relaxation, sp.minIterations, sp.maxIterations,
-                                       1.f - m_dtScale, sp.clampNegativePressure,
-                                       usesListPredictedDensity(m_scene.search.listPredictedDensity,
-                                                                m_speedMax * dt, m_derived.smoothingLength)},
+                                       1.f - m_dtScale, sp.clampNegativePressure, listPredicted},
                           wall);
     m_stats.iterations = solved.iterations;
     m_stats.converged = solved.converged;
+    m_stats.listPredictedDensity = listPredicted;
 
     // The damped settling phase, if any.
     const float damp = m_time < m_scene.damping.until

@@ -40,6 +40,9 @@ struct StepStats {
     long overlapping = 0;    // fluid particles with phi < R_f (closer than their radius)
     double firstLayerGap = 0;  // mean phi / R_f of the first layer: 0 <= phi < min phi + R_f
     int rejected = 0;          // attempts of this step rejected (and redone at half the step)
+    // PCISPH's predicted density summed over the neighbour list in this step's accepted attempt
+    // (search.list_predicted_density; false: it walked the grid)
+    bool listPredictedDensity = false;
     std::string rejectReason;  // why the last rejected attempt failed
     std::vector<double> modelMetrics;
 };

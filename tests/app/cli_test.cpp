@@ -43,6 +43,26 @@ TEST(Cli, RunWritesEveryOutput) {
     EXPECT_EQ(test::runOrilla("run " + out + "/params.json --steps 2 --quiet --out " + again, &log), 0) << log;
 }
 
+// run.json counts the steps whose PCISPH predicted density read the neighbour list
+// (search.list_predicted_density = auto): every step of a CFL-limited dam break; on the paper's
+// fixed-dt set-up only the first ones (7 of its 120), before its particles move more than half a
+// smoothing length a step; none with the setting off.
+TEST(Cli, RunJsonCountsThePredictedDensitysListSteps) {
+    auto listSteps = [](const std::string& name, const std::string& args) {
+        const std::string out = test::tempDir(name);
+        std::string log;
+        EXPECT_EQ(test::runOrilla("run " + args + " --quiet --out " + out, &log), 0) << log;
+        return Json::parse(test::readText(out + "/run.json"))["predicted_density_list_steps"].get<long>();
+    };
+    const std::string dam = test::presetPath("dam_break") + " --set fluid.spacing=0.04 --steps 10";
+    EXPECT_EQ(listSteps("cli_list_dam", dam), 10);
+    EXPECT_EQ(listSteps("cli_list_dam_off", dam + " --set search.list_predicted_density=off"), 0);
+    const long paper = listSteps("cli_list_paper", test::presetPath("paper") +
+                                                       " --set dimension=2 --set boundary.method=perea_cordero --steps 20");
+    EXPECT_GT(paper, 0);
+    EXPECT_LT(paper, 20);
+}
+
 TEST(Cli, ProfileSaysWhereTheStepsTimeGoes) {
     // --profile: run.json's pass_ms holds the step's passes in ms per step; the pressure solve,
     // the density and the neighbour search are among them, and together they take no more than
