@@ -1125,7 +1125,7 @@ Image Renderer::readColor() {
     glBindFramebuffer(GL_FRAMEBUFFER, m_fbo);
     // Frames are opaque whatever blending did to the alpha channel (the ImGui backend's included):
     // alpha set to 1 by a clear of that channel alone, on the GPU, not by a loop over the pixels.
-    GLboolean scissor = glIsEnabled(GL_SCISSOR_TEST);
+    const GLboolean scissor = glIsEnabled(GL_SCISSOR_TEST);
     glDisable(GL_SCISSOR_TEST);
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
     glClearColor(0.f, 0.f, 0.f, 1.f);
@@ -1133,8 +1133,8 @@ Image Renderer::readColor() {
     glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     if (scissor) glEnable(GL_SCISSOR_TEST);
     // Read into a pixel-pack buffer and copy the rows once, flipped, from its mapping: a read into
-    // client memory costs the driver a staging copy, and the flip a second one (at 1080p these
-    // copies were most of the 8-12 ms readback on an H200; docs/BENCHMARKS.md).
+    // client memory costs the driver a staging copy, and the flip a second one (at 1080p on an H100
+    // the read-back went from 7.0-7.7 to 4.8-5.0 ms; docs/BENCHMARKS.md).
     const size_t row = size_t(m_width) * 4, bytes = row * m_height;
     if (!m_packBuffer) {
         glGenBuffers(1, &m_packBuffer);

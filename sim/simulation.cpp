@@ -426,8 +426,8 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
     const SolverParams& sp = m_scene.solver;
     const WallInputs wall = wallInputs(ctx.f);
     const bool listPredicted = sp.type == SolverType::Pcisph && ctx.list.index &&
-                               usesListPredictedDensity(m_scene.search.listPredictedDensity,
-                                                        m_speedMax * dt, m_derived.smoothingLength);
+                               usesListPredictedDensity(m_scene.search.listPredictedDensity, m_speedMax * dt,
+                                                        m_derived.smoothingLength);
     const PressureSolveResult solved =
         sp.type == SolverType::Wcsph
             ? solveWcsph(ctx, terms, WcsphParams{sp.gamma, c0, sp.clampNegativePressure}, wall)

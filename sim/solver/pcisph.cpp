@@ -96,26 +96,21 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
                 ctx.backend, "pcisph.density", n, SPH_LAMBDA(int i) {
                     const Vec3 xp = xyz(f.xPred[i]);
                     float sum = 0;
+                    auto add = [&](int j) {  // distances at the prediction
+                        const float r2 = length2(xp - xyz(f.xPred[j]));
+                        if (r2 < k.supportRadius2) sum += k.W(sqrtf(r2));
+                    };
                     if (list.stored(i)) {
-                        // The pairs within the support at xEval, distances at the prediction: the
-                        // pairs that enter the support within the step are not summed (docs/method.md,
-                        // "Neighbour lists").
-                        const int count = list.count[i];
+                        // The pairs within the support at xEval: the pairs that enter the support
+                        // within the step are not summed (docs/method.md, "Neighbour lists").
                         const int* row = list.index + i * list.rowStride;
-                        for (int s = 0; s < count; ++s) {
-                            const float r2 = length2(xp - xyz(f.xPred[row[s * list.slotStride]]));
-                            if (r2 < k.supportRadius2) sum += k.W(sqrtf(r2));
-                        }
-                        f.rhoPred[i] = m * sum;
-                        return;
+                        for (int s = 0; s < list.count[i]; ++s) add(row[s * list.slotStride]);
+                    } else {
+                        // Candidates from the evaluation-state grid.
+                        grid.forEachCandidateRange(xyz(f.xEval[i]), [&](int b, int e) {
+                            for (int j = b; j < e; ++j) add(j);
+                        });
                     }
-                    // Candidates from the evaluation-state grid, distances at the prediction.
-                    grid.forEachCandidateRange(xyz(f.xEval[i]), [&](int b, int e) {
-                        for (int j = b; j < e; ++j) {
-                            const float r2 = length2(xp - xyz(f.xPred[j]));
-                            if (r2 < k.supportRadius2) sum += k.W(sqrtf(r2));
-                        }
-                    });
                     f.rhoPred[i] = m * sum;  // the fluid's share (the model's term in its own kernel)
                 });
             // The correction of the particles without a wall term at xEval (whose term at the

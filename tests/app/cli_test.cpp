@@ -57,8 +57,9 @@ TEST(Cli, RunJsonCountsThePredictedDensitysListSteps) {
     const std::string dam = test::presetPath("dam_break") + " --set fluid.spacing=0.04 --steps 10";
     EXPECT_EQ(listSteps("cli_list_dam", dam), 10);
     EXPECT_EQ(listSteps("cli_list_dam_off", dam + " --set search.list_predicted_density=off"), 0);
-    const long paper = listSteps("cli_list_paper", test::presetPath("paper") +
-                                                       " --set dimension=2 --set boundary.method=perea_cordero --steps 20");
+    const long paper =
+        listSteps("cli_list_paper", test::presetPath("paper") +
+                                        " --set dimension=2 --set boundary.method=perea_cordero --steps 20");
     EXPECT_GT(paper, 0);
     EXPECT_LT(paper, 20);
 }
