@@ -14,6 +14,7 @@
 
 #if defined(__CUDACC__)
 #include <cub/device/device_radix_sort.cuh>
+#include <cub/device/device_scan.cuh>
 #endif
 
 namespace orilla {
@@ -42,95 +43,118 @@ GridGeometry GridGeometry::make(Vec3 lo, Vec3 hi, float supportRadius, int dimen
     return g;
 }
 
+namespace {
+size_t rowWordCount(const GridGeometry& g) {
+    return static_cast<size_t>(g.ny) * g.nz * GridView::wordsPerRow(g.nx);
+}
+}  // namespace
+
 NeighborGrid::NeighborGrid(Backend backend, const GridGeometry& geometry)
     : m_backend(backend), m_geometry(geometry) {
-    for (Buffer<int>* b : {&m_rowStart, &m_cellStart, &m_keys, &m_order, &m_sortedKeys, &m_iota})
+    m_rowWords.setBackend(backend);
+    for (Buffer<int>* b : {&m_cellStart, &m_keys, &m_order, &m_sortedKeys, &m_iota, &m_rowFirst})
         b->setBackend(backend);
-    m_cellOffset.setBackend(backend);
     m_sortTemp.setBackend(backend);
-    // Empty cells until the first build.
-    m_rowStart.resize(static_cast<size_t>(geometry.ny) * geometry.nz + 1);
-    m_cellOffset.resize(static_cast<size_t>(geometry.ny) * geometry.nz * (geometry.nx + 1));
-    m_rowStart.zero();
-    m_cellOffset.zero();
+    // Empty cells until the first build: no bit set, and the one start (n = 0).
+    m_rowWords.resize(rowWordCount(geometry));
+    m_rowWords.zero();
+    m_cellStart.resize(1);
+    m_cellStart.zero();
 }
 
 namespace {
-// The first sorted index whose key is >= cell c: from a host prefix (the CPU's counting sort), or
-// a binary search of the sorted keys (CUDA), parallel over the cells however many are empty.
-struct CellStarts {
-    const int* prefix = nullptr;
-    const int* sorted = nullptr;
-    int n = 0;
-    SPH_HOST_DEVICE int operator()(int c) const { return prefix ? prefix[c] : search(c, 0, n); }
-    // The same within [lo, hi), a range known to hold it (a row's particles: most rows of a
-    // tank are empty, so most cells search nothing; one search of all n keys per cell cost the
-    // 1M step 0.2 ms on an H200).
-    SPH_HOST_DEVICE int search(int c, int lo, int hi) const {
-        while (lo < hi) {
-            const int mid = (lo + hi) >> 1;
-            if (sorted[mid] < c)
-                lo = mid + 1;
-            else
-                hi = mid;
+// The occupied cells' ranges (GridView) from the host prefix of the CPU's counting sort: each
+// row's occupied cells counted, numbered in row order, then its words and starts filled. Sequential
+// passes over the prefix, on the thread pool by rows (the same at any thread count).
+void setCellRangesCpu(const GridGeometry& g, const int* prefix, uint64_t* words, int* starts) {
+    const int rows = g.ny * g.nz, nx = g.nx, perRow = GridView::wordsPerRow(nx);
+    std::vector<int> first(static_cast<size_t>(rows) + 1, 0);
+    ThreadPool& pool = ThreadPool::global();
+    auto count = [&](int64_t r) {
+        const int* cell = prefix + static_cast<size_t>(r) * nx;  // cell[nx]: the next row's start
+        int k = 0;
+        for (int x = 0; x < nx; ++x) k += cell[x + 1] > cell[x] ? 1 : 0;
+        first[r + 1] = k;
+    };
+    pool.forEach(rows, 64, count);
+    for (int r = 0; r < rows; ++r) first[r + 1] += first[r];
+    auto fill = [&](int64_t r) {
+        const int* cell = prefix + static_cast<size_t>(r) * nx;
+        int k = first[r];
+        for (int w = 0; w < perRow; ++w) {
+            const uint64_t before = static_cast<uint64_t>(k) << 32;
+            uint32_t bits = 0;
+            for (int x = w * 32, end = std::min(nx, w * 32 + 32); x < end; ++x)
+                if (cell[x + 1] > cell[x]) {
+                    bits |= 1u << (x & 31);
+                    starts[k++] = cell[x];
+                }
+            words[static_cast<size_t>(r) * perRow + w] = before | bits;
         }
-        return lo;
-    }
-};
-
-// The compact ranges from the cells' 32-bit starts, or the 32-bit prefix itself when a row holds
-// more particles than a 16-bit offset reaches (a free function: nvcc's extended lambdas may not
-// live in a private member). Returns whether the prefix was kept.
-bool setCellRanges(Backend backend, const GridGeometry& g, CellStarts start, Buffer<int>& rowStarts,
-                   Buffer<uint16_t>& offsets, Buffer<int>& cellStarts) {
-    const int cells = g.cellCount(), rows = g.ny * g.nz, nx = g.nx;
-    // A row beyond the offsets is possible only with more particles than they reach.
-    const bool wide = start.n > GridView::kMaxRowParticles &&
-                      reduce(
-                          backend, "grid.row_max", rows, 0,
-                          SPH_LAMBDA(int r) { return start((r + 1) * nx) - start(r * nx); },
-                          SPH_LAMBDA(int a, int b) { return a > b ? a : b; }) > GridView::kMaxRowParticles;
-    cellStarts.resize(wide ? static_cast<size_t>(cells) + 1 : 0);
-    rowStarts.resize(wide ? 0 : static_cast<size_t>(rows) + 1);
-    offsets.resize(wide ? 0 : static_cast<size_t>(rows) * (nx + 1));
-    int* cellStart = cellStarts.data();
-    int* rowStart = rowStarts.data();
-    uint16_t* offset = offsets.data();
-    if (backend == Backend::Cpu) {
-        // Sequential passes over the host prefix, as fast as copying it (a pass per cell with a
-        // division each cost the 100k step 1 ms).
-        const int* prefix = start.prefix;
-        if (wide) {
-            std::copy(prefix, prefix + cells + 1, cellStart);
-            return true;
-        }
-        auto row = [&](int64_t r) {
-            const int* cell = prefix + static_cast<size_t>(r) * nx;  // cell[nx]: the next row's start
-            rowStart[r] = cell[0];
-            for (int x = 0; x <= nx; ++x)
-                offset[static_cast<size_t>(r) * (nx + 1) + x] = static_cast<uint16_t>(cell[x] - cell[0]);
-        };
-        ThreadPool::global().forEach(rows, 64, row);
-        rowStart[rows] = prefix[cells];
-        return false;
-    }
-    if (wide) {
-        parallelFor(
-            backend, "grid.cellStart", cells + 1, SPH_LAMBDA(int c) { cellStart[c] = start(c); });
-        return true;
-    }
-    parallelFor(
-        backend, "grid.rowStart", rows + 1, SPH_LAMBDA(int r) { rowStart[r] = start(r * nx); });
-    parallelFor(
-        backend, "grid.cellOffset", rows * (nx + 1), SPH_LAMBDA(int k) {
-            const int r = k / (nx + 1), x = k - r * (nx + 1);  // x = nx: the row's count
-            const int first = rowStart[r], last = rowStart[r + 1];
-            offset[k] =
-                static_cast<uint16_t>((x == nx ? last : start.search(r * nx + x, first, last)) - first);
-        });
-    return false;
+    };
+    pool.forEach(rows, 64, fill);
+    starts[first[rows]] = prefix[static_cast<size_t>(rows) * nx];
 }
+
+#if defined(__CUDACC__)
+// The same from CUB's sorted keys: the first particle of each occupied cell sets its bit, the
+// rows' counts are scanned into their first occupied cell, the words take the count before them,
+// and each first particle writes its cell's start. Parallel over particles and rows, never over
+// the cells (the binary search per cell that this replaces cost the 1M step up to 0.2 ms).
+// `temp`: scratch for the scan (tempBytes of it; a larger need grows `own`).
+void setCellRangesCuda(const GridGeometry& g, const int* sorted, int n, uint64_t* words, int* starts,
+                       int* first, void* temp, size_t tempBytes, Buffer<unsigned char>& own) {
+    const int rows = g.ny * g.nz, nx = g.nx, perRow = GridView::wordsPerRow(nx);
+    memory::zero(Backend::Cuda, words, static_cast<size_t>(rows) * perRow * sizeof(uint64_t));
+    parallelFor(
+        Backend::Cuda, "grid.occupancy", n, SPH_LAMBDA(int i) {
+            const int c = sorted[i];
+            if (i > 0 && sorted[i - 1] == c) return;
+            const int r = c / nx, x = c - r * nx;
+            atomicOr(reinterpret_cast<unsigned long long*>(words + static_cast<size_t>(r) * perRow + (x >> 5)),
+                     1ull << (x & 31));
+        });
+    parallelFor(
+        Backend::Cuda, "grid.row_counts", rows + 1, SPH_LAMBDA(int r) {
+            int k = 0;
+            if (r < rows)
+                for (int w = 0; w < perRow; ++w)
+                    k += popcount32(static_cast<uint32_t>(words[static_cast<size_t>(r) * perRow + w]));
+            first[r] = k;
+        });
+    size_t scanBytes = 0;
+    CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, scanBytes, first, first, rows + 1));
+    if (scanBytes > tempBytes || !temp) {
+        if (own.size() < scanBytes) own.resize(scanBytes);
+        temp = own.data();
+    }
+    CUDA_CHECK(cub::DeviceScan::ExclusiveSum(temp, scanBytes, first, first, rows + 1));  // in place
+    parallelFor(
+        Backend::Cuda, "grid.row_words", rows, SPH_LAMBDA(int r) {
+            int k = first[r];
+            for (int w = 0; w < perRow; ++w) {
+                uint64_t& word = words[static_cast<size_t>(r) * perRow + w];
+                const uint32_t bits = static_cast<uint32_t>(word);
+                word = static_cast<uint64_t>(k) << 32 | bits;
+                k += popcount32(bits);
+            }
+        });
+    parallelFor(
+        Backend::Cuda, "grid.cell_starts", n + 1, SPH_LAMBDA(int i) {
+            if (i == n) {
+                starts[first[rows]] = n;  // after the last occupied cell
+                return;
+            }
+            const int c = sorted[i];
+            if (i > 0 && sorted[i - 1] == c) return;
+            const int r = c / nx, x = c - r * nx;
+            const uint64_t word = words[static_cast<size_t>(r) * perRow + (x >> 5)];
+            starts[static_cast<int>(word >> 32) + popcount32(static_cast<uint32_t>(word) & ((1u << (x & 31)) - 1u))] = i;
+        });
+}
+#endif
 }  // namespace
+
 
 // The CPU's stable counting sort, on the thread pool: the particles scattered by bucket (a run of
 // cells) from per-chunk histograms, then each bucket counting-sorted by cell on its own. A stable
@@ -194,28 +218,46 @@ void countingSortCpu(const int* keys, int n, int cells, int* order, int* prefix,
 }
 }  // namespace
 
+
 std::vector<int> NeighborGrid::hostCellStart() const {
-    if (m_wide) return m_cellStart.download();
-    const std::vector<int> rows = m_rowStart.download();
-    const std::vector<uint16_t> offset = m_cellOffset.download();
+    const std::vector<uint64_t> words = m_rowWords.download();
+    const std::vector<int> starts = m_cellStart.download();
+    const GridView view{m_geometry, words.data(), starts.data(), nullptr};
     const int cells = m_geometry.cellCount(), nx = m_geometry.nx;
     std::vector<int> out(static_cast<size_t>(cells) + 1);
-    for (int c = 0; c < cells; ++c) out[c] = rows[c / nx] + offset[c / nx * (nx + 1) + c % nx];
-    out[cells] = rows.back();
+    for (int c = 0; c < cells; ++c) out[c] = view.startOf(c / nx, c % nx);
+    out[cells] = view.startOf(m_geometry.ny * m_geometry.nz - 1, nx);
     return out;
+}
+
+int NeighborGrid::occupiedCells() const {
+    // The last word counts the cells before it and holds the last cells' bits.
+    uint64_t last = 0;
+    memory::copyToHost(m_backend, &last, m_rowWords.data() + m_rowWords.size() - 1, sizeof(last));
+    return static_cast<int>(last >> 32) + popcount32(static_cast<uint32_t>(last));
 }
 
 void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
     const int cells = m_geometry.cellCount();
+    m_cellStart.resize(static_cast<size_t>(n) + 1);  // room for every particle in a cell of its own
     if (n == 0) {
-        // Every cell empty: a zero prefix on the host; on CUDA the binary search of no keys (a
-        // host pointer must not reach a kernel).
-        const bool host = m_backend == Backend::Cpu;
-        const std::vector<int> none(host ? static_cast<size_t>(cells) + 1 : 0, 0);
-        m_wide = setCellRanges(m_backend, m_geometry, CellStarts{host ? none.data() : nullptr, nullptr, 0},
-                               m_rowStart, m_cellOffset, m_cellStart);
+        // Every cell empty: a zero prefix on the host; on CUDA no keys (a host pointer must not
+        // reach a kernel).
+        if (m_backend == Backend::Cpu) {
+            const std::vector<int> none(static_cast<size_t>(cells) + 1, 0);
+            setCellRangesCpu(m_geometry, none.data(), m_rowWords.data(), m_cellStart.data());
+            return;
+        }
+#if defined(__CUDACC__)
+        m_rowFirst.resize(static_cast<size_t>(m_geometry.ny) * m_geometry.nz + 1);
+        setCellRangesCuda(m_geometry, nullptr, 0, m_rowWords.data(), m_cellStart.data(), m_rowFirst.data(),
+                          scratch.temp, scratch.tempBytes, m_sortTemp);
+#else
+        throwNoCuda("grid.sort");
+#endif
         return;
     }
+
     // The keys and the permutation (and on CUDA the sorted keys and the identity): n ints each,
     // in the lent scratch or in the grid's own buffers.
     int* lent = scratch.ints;
@@ -235,11 +277,10 @@ void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
         });
 
     if (m_backend == Backend::Cpu) {
-        // The cells' starts: host memory for this build only, as the ranges keep their compact form.
+        // The cells' starts: host memory for this build only, as the ranges keep the occupied cells.
         const std::unique_ptr<int[]> prefix(new int[static_cast<size_t>(cells) + 1]);
         countingSortCpu(keys, n, cells, order, prefix.get(), ints(m_sortedKeys, 2));
-        m_wide = setCellRanges(m_backend, m_geometry, CellStarts{prefix.get(), nullptr, n}, m_rowStart,
-                               m_cellOffset, m_cellStart);
+        setCellRangesCpu(m_geometry, prefix.get(), m_rowWords.data(), m_cellStart.data());
         return;
     }
 #if defined(__CUDACC__)
@@ -257,15 +298,25 @@ void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
         temp = m_sortTemp.data();
     }
     CUDA_CHECK(cub::DeviceRadixSort::SortPairs(temp, tempBytes, keys, sortedKeys, iota, order, n, 0, endBit));
-    m_wide = setCellRanges(m_backend, m_geometry, CellStarts{nullptr, sortedKeys, n}, m_rowStart,
-                           m_cellOffset, m_cellStart);
+    // The rows' first occupied cells go where the keys were (free after the sort), if they fit.
+    const int rows = m_geometry.ny * m_geometry.nz;
+    if (rows + 1 > n) m_rowFirst.resize(static_cast<size_t>(rows) + 1);
+    setCellRangesCuda(m_geometry, sortedKeys, n, m_rowWords.data(), m_cellStart.data(),
+                      rows + 1 > n ? m_rowFirst.data() : keys, temp, tempBytes, m_sortTemp);
 #else
     throwNoCuda("grid.sort");
 #endif
 }
 
 void NeighborGrid::releaseSortBuffers() {
-    for (Buffer<int>* b : {&m_keys, &m_order, &m_sortedKeys, &m_iota}) b->resize(0);
+    for (Buffer<int>* b : {&m_keys, &m_order, &m_sortedKeys, &m_iota, &m_rowFirst}) b->resize(0);
+    // The starts of the occupied cells only (the build sized them for a cell per particle).
+    const size_t used = static_cast<size_t>(occupiedCells()) + 1;
+    if (used < m_cellStart.size()) {
+        Buffer<int> exact(m_backend, used);
+        memory::copyWithin(m_backend, exact.data(), m_cellStart.data(), used * sizeof(int));
+        m_cellStart = std::move(exact);
+    }
     m_sortTemp.resize(0);
     m_orderPtr = nullptr;
 }

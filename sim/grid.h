@@ -58,34 +58,54 @@ struct GridGeometry {
 };
 
 // What a kernel needs to walk the cells: geometry, the cells' particle ranges and the sorted
-// positions. The ranges are compact: the first particle of every x-row (rowStart, 4 bytes a row)
-// and each cell's offset from it (cellOffset, 2 bytes a cell, and the row's count after its last
-// cell, so that a row's range takes one start and two offsets) — half the bytes of a 32-bit prefix
-// over every cell, most of which a tank leaves empty (docs/BENCHMARKS.md, "Memory"). A build in
-// which some row holds more than 65535 particles (escaped particles clamp into the border rows)
-// keeps the 32-bit prefix instead (cellStart, null otherwise).
+// positions. The ranges keep only the occupied cells (most cells of a tank are empty: 5.9
+// half-support cells a particle in the 1M dam break): per x-row, words of 32 cells, each with the
+// cells' occupancy bits (low half) and the number of occupied cells before the word (high half);
+// and the first particle of every occupied cell, in cell order, then n. A cell's first particle is
+// then the start of the first occupied cell at or after it: one word, a popcount and one start.
+// About 1 byte per 4 cells plus 4 per occupied cell, against 2 a cell for 16-bit offsets per row
+// (docs/method.md, "Neighbour search").
 struct GridView {
     GridGeometry geometry;
-    const int* rowStart = nullptr;         // ny nz + 1 entries (the last: n)
-    const uint16_t* cellOffset = nullptr;  // nx + 1 a row: its cells' starts, then its count
-    const int* cellStart = nullptr;        // cellCount() + 1 entries, only when a row overflows
+    const uint64_t* rowWords = nullptr;  // wordsPerRow(nx) a row: occupancy | occupied before << 32
+    const int* cellStart = nullptr;      // the occupied cells' first particles, then n
     const Vec4* positions = nullptr;
 
-    static constexpr int kMaxRowParticles = 65535;
+    // The words of a row: bit x & 31 of word x >> 5 is cell x, and x = nx (the row's end) has a word.
+    SPH_HOST_DEVICE static int wordsPerRow(int nx) { return (nx >> 5) + 1; }
+
+    // Bits 0..s-1 (s < 32).
+    SPH_HOST_DEVICE static uint32_t lowBits(int s) { return (1u << s) - 1u; }
+
+    // The particles before cell x of x-row r in the sorted order (x = nx: the row's end).
+    SPH_HOST_DEVICE int startOf(int r, int x) const {
+        const uint64_t word = rowWords[r * wordsPerRow(geometry.nx) + (x >> 5)];
+        return cellStart[static_cast<int>(word >> 32) + popcount32(static_cast<uint32_t>(word) & lowBits(x & 31))];
+    }
 
     // [begin, end): the particles of cells a..b of x-row r (the cells of a row are adjacent in
-    // the sorted order): the row's start and two of its offsets.
+    // the sorted order). Within one word (a walk's few cells, mostly) an empty range returns from
+    // its bits alone, without a count or a start: most rows a wall term walks hold no sample.
     SPH_HOST_DEVICE void rowRange(int r, int a, int b, int& begin, int& end) const {
-        if (cellStart) {
-            const int row = r * geometry.nx;
-            begin = cellStart[row + a];
-            end = cellStart[row + b + 1];
+        const uint64_t* row = rowWords + r * wordsPerRow(geometry.nx);
+        const int wa = a >> 5, we = (b + 1) >> 5;
+        const uint64_t wordA = row[wa];
+        const uint32_t belowA = static_cast<uint32_t>(wordA) & lowBits(a & 31);
+        if (wa == we) {
+            const uint32_t inRange = static_cast<uint32_t>(wordA) & lowBits((b + 1) & 31) & ~belowA;
+            if (!inRange) {
+                begin = end = 0;
+                return;
+            }
+            const int k = static_cast<int>(wordA >> 32) + popcount32(belowA);
+            begin = cellStart[k];
+            end = cellStart[k + popcount32(inRange)];
             return;
         }
-        const int first = rowStart[r];
-        const uint16_t* offset = cellOffset + r * (geometry.nx + 1);
-        begin = first + offset[a];
-        end = first + offset[b + 1];
+        const uint64_t wordE = row[we];
+        begin = cellStart[static_cast<int>(wordA >> 32) + popcount32(belowA)];
+        end = cellStart[static_cast<int>(wordE >> 32) +
+                        popcount32(static_cast<uint32_t>(wordE) & lowBits((b + 1) & 31))];
     }
 
     // Distance from v to cell c along one axis (border cells are unbounded: they hold the
@@ -201,34 +221,37 @@ public:
     void releaseSortBuffers();
 
     const int* order() const { return m_orderPtr; }
-    // The first particle of every cell (cellCount() + 1 entries), on the host, from either form.
+    // The first particle of every cell (cellCount() + 1 entries), on the host.
     std::vector<int> hostCellStart() const;
-    // The last build kept the 32-bit prefix (a row held more than 65535 particles).
-    bool wide() const { return m_wide; }
+    // Occupied cells of the last build.
+    int occupiedCells() const;
     const GridGeometry& geometry() const { return m_geometry; }
     GridView view(const Vec4* sortedPositions) const {
-        if (m_wide) return GridView{m_geometry, nullptr, nullptr, m_cellStart.data(), sortedPositions};
-        return GridView{m_geometry, m_rowStart.data(), m_cellOffset.data(), nullptr, sortedPositions};
+        return GridView{m_geometry, m_rowWords.data(), m_cellStart.data(), sortedPositions};
     }
     Backend backend() const { return m_backend; }
     // Bytes held: the cell ranges, and the sort's keys, permutation and scratch.
     size_t cellBytes() const {
-        return (m_rowStart.size() + m_cellStart.size()) * sizeof(int) +
-               m_cellOffset.size() * sizeof(uint16_t);
+        return m_rowWords.size() * sizeof(uint64_t) + m_cellStart.size() * sizeof(int);
     }
     size_t sortBytes() const {
-        return (m_keys.size() + m_order.size() + m_sortedKeys.size() + m_iota.size()) * sizeof(int) +
+        return (m_keys.size() + m_order.size() + m_sortedKeys.size() + m_iota.size() + m_rowFirst.size()) *
+                   sizeof(int) +
                m_sortTemp.size();
     }
 
 private:
     Backend m_backend = Backend::Cpu;
     GridGeometry m_geometry;
-    Buffer<int> m_rowStart, m_cellStart, m_keys, m_order, m_sortedKeys, m_iota;
-    Buffer<uint16_t> m_cellOffset;
+    Buffer<uint64_t> m_rowWords;  // GridView::rowWords
+    // GridView::cellStart: the CPU sizes it to the occupied cells + 1, CUDA to n + 1 (the count
+    // stays on the device)
+    Buffer<int> m_cellStart;
+    Buffer<int> m_keys, m_order, m_sortedKeys, m_iota;
+    // CUDA: each row's first occupied cell, then the count, where the keys' n ints are too few
+    Buffer<int> m_rowFirst;
     Buffer<unsigned char> m_sortTemp;
     const int* m_orderPtr = nullptr;  // m_order, or the lent scratch's
-    bool m_wide = false;
 };
 
 // dst[i] = src[order[i]] for i < n.

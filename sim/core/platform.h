@@ -2,6 +2,9 @@
 // when nvcc compiles the file and leave it a plain inline host function otherwise.
 #pragma once
 
+#include <bit>
+#include <cstdint>
+
 #if defined(__CUDACC__)
 #define SPH_HOST_DEVICE __host__ __device__
 #define SPH_LAMBDA [=] __host__ __device__
@@ -17,3 +20,18 @@
 #endif
 
 #define SPH_INLINE SPH_HOST_DEVICE inline
+
+// Set bits of v: the hardware's population count where there is one (CUDA, a -march build with
+// POPCNT), else the bit-parallel sum inline — the portable x86-64 build would call libgcc's
+// __popcountdi2 for std::popcount, a call in the grid walk's every row.
+SPH_INLINE int popcount32(uint32_t v) {
+#if SPH_IS_GPU_CODE
+    return __popc(v);
+#elif defined(__POPCNT__) || !(defined(__x86_64__) || defined(__i386__))
+    return std::popcount(v);
+#else
+    v = v - ((v >> 1) & 0x55555555u);
+    v = (v & 0x33333333u) + ((v >> 2) & 0x33333333u);
+    return static_cast<int>((((v + (v >> 4)) & 0x0f0f0f0fu) * 0x01010101u) >> 24);
+#endif
+}

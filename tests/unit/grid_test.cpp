@@ -171,6 +171,13 @@ static void expectLentScratchSortsAlike(Backend backend) {
     };
     EXPECT_EQ(down(own.order(), n), down(lent.order(), n));
     EXPECT_EQ(own.hostCellStart(), lent.hostCellStart());
+    // The backends' ranges are the same (CUDA builds them from the sorted keys, the CPU from its
+    // counting sort's prefix).
+    NeighborGrid cpu(Backend::Cpu, g);
+    cpu.build(host.data(), n);
+    EXPECT_EQ(std::vector<int>(cpu.order(), cpu.order() + n), down(own.order(), n));
+    EXPECT_EQ(cpu.hostCellStart(), own.hostCellStart());
+    EXPECT_EQ(cpu.occupiedCells(), own.occupiedCells());
 }
 
 TEST(NeighborGrid, LentScratchSortsAsTheOwnBuffers) { expectLentScratchSortsAlike(Backend::Cpu); }
@@ -180,11 +187,13 @@ TEST(NeighborGrid, LentScratchSortsAsTheOwnBuffersOnCuda) {
     expectLentScratchSortsAlike(Backend::Cuda);
 }
 
-// The cell ranges are 16-bit offsets within a row; a row holding more than 65535 particles (a
-// pile of escaped particles clamped into a border row) keeps the 32-bit prefix for that build.
-// Both forms must find every neighbour: the queries of the sparse points and of some in the pile
-// against brute force, with 60,000 piled (compact) and 70,000 (wide).
-TEST(NeighborGrid, RowsBeyondSixteenBitOffsetsKeepTheFullPrefix) {
+// The cell ranges keep only the occupied cells: a row's words of occupancy bits and the starts of
+// its occupied cells. A crowded row (a pile of escaped particles clamped into a border row, more
+// than a 16-bit offset within the row would reach) and a sparse domain must both find every
+// neighbour: the queries of the sparse points and of some in the pile against brute force, with
+// 60,000 and 70,000 piled. The bytes are the words and one start per occupied cell (after the
+// trim of a static set).
+TEST(NeighborGrid, OccupiedCellsFindCrowdedAndSparseRowsWhole) {
     const Vec3 lo{0.f, 0.f, 0.f}, hi{1.f, 1.f, 1.f};
     const float radius = 0.1f;
     for (const int pile : {60000, 70000}) {
@@ -194,18 +203,25 @@ TEST(NeighborGrid, RowsBeyondSixteenBitOffsetsKeepTheFullPrefix) {
         const GridGeometry g = GridGeometry::make(lo, hi, radius, 3, GridGeometry::CellSize::HalfSupport);
         NeighborGrid grid(Backend::Cpu, g);
         grid.build(p.data(), static_cast<int>(p.size()));
-        EXPECT_EQ(grid.wide(), pile > GridView::kMaxRowParticles) << pile;
-        EXPECT_EQ(grid.cellBytes(),
-                  grid.wide() ? (g.cellCount() + 1) * sizeof(int)
-                              : (g.ny * g.nz + 1) * sizeof(int) + size_t(g.ny) * g.nz * (g.nx + 1) * 2);
+        const std::vector<int> order(grid.order(), grid.order() + p.size());
+        const std::vector<int> starts = grid.hostCellStart();
+        int occupied = 0;
+        for (int c = 0; c < g.cellCount(); ++c) occupied += starts[c + 1] > starts[c] ? 1 : 0;
+        EXPECT_EQ(grid.occupiedCells(), occupied);
+        EXPECT_LT(occupied, 1500 + 1) << "the pile fills one cell";
+        const size_t words = size_t(g.ny) * g.nz * GridView::wordsPerRow(g.nx) * sizeof(uint64_t);
+        EXPECT_EQ(grid.cellBytes(), words + (p.size() + 1) * sizeof(int)) << "a start per particle";
+        grid.releaseSortBuffers();
+        EXPECT_EQ(grid.cellBytes(), words + (occupied + 1) * sizeof(int)) << "trimmed to the occupied";
+        EXPECT_EQ(grid.hostCellStart(), starts);
         std::vector<Vec4> sorted(p.size());
-        for (size_t i = 0; i < p.size(); ++i) sorted[i] = p[grid.order()[i]];
+        for (size_t i = 0; i < p.size(); ++i) sorted[i] = p[order[i]];
         const GridView view = grid.view(sorted.data());
         long checked = 0;
         for (size_t q = pile - 50; q < p.size(); ++q) {
             std::set<int> walked, brute;
             view.forEachNeighbor(xyz(p[q]), radius * radius,
-                                 [&](int j, Vec3, float) { walked.insert(grid.order()[j]); });
+                                 [&](int j, Vec3, float) { walked.insert(order[j]); });
             for (size_t j = 0; j < p.size(); ++j) {
                 const Vec3 d = xyz(p[q]) - xyz(p[j]);
                 if (dot(d, d) < radius * radius) brute.insert(int(j));
@@ -229,7 +245,7 @@ static void expectEmptyBuildHasEmptyCells(Backend backend) {
     const std::vector<int> starts = grid.hostCellStart();
     ASSERT_EQ(starts.size(), size_t(g.cellCount()) + 1);
     EXPECT_TRUE(std::all_of(starts.begin(), starts.end(), [](int s) { return s == 0; }));
-    EXPECT_FALSE(grid.wide());
+    EXPECT_EQ(grid.occupiedCells(), 0);
 }
 
 TEST(NeighborGrid, EmptyBuildHasEmptyCells) { expectEmptyBuildHasEmptyCells(Backend::Cpu); }
