@@ -111,8 +111,10 @@ void setCellRangesCuda(const GridGeometry& g, const int* sorted, int n, uint64_t
             const int c = sorted[i];
             if (i > 0 && sorted[i - 1] == c) return;
             const int r = c / nx, x = c - r * nx;
+#if SPH_IS_GPU_CODE  // the lambda is also compiled for the host, which never runs it
             atomicOr(reinterpret_cast<unsigned long long*>(words + static_cast<size_t>(r) * perRow + (x >> 5)),
                      1ull << (x & 31));
+#endif
         });
     parallelFor(
         Backend::Cuda, "grid.row_counts", rows + 1, SPH_LAMBDA(int r) {
