@@ -111,9 +111,14 @@ void setCellRangesCuda(const GridGeometry& g, const int* sorted, int n, uint64_t
             const int c = sorted[i];
             if (i > 0 && sorted[i - 1] == c) return;
             const int r = c / nx, x = c - r * nx;
-#if SPH_IS_GPU_CODE  // the lambda is also compiled for the host, which never runs it
-            atomicOr(reinterpret_cast<unsigned long long*>(words + static_cast<size_t>(r) * perRow + (x >> 5)),
-                     1ull << (x & 31));
+            auto* word = reinterpret_cast<unsigned long long*>(words + static_cast<size_t>(r) * perRow + (x >> 5));
+            const unsigned long long bit = 1ull << (x & 31);
+            // The host pass compiles the lambda too (and never runs it). Its captures must be the
+            // device pass's, or the launch finds no kernel ("invalid device function").
+#if SPH_IS_GPU_CODE
+            atomicOr(word, bit);
+#else
+            *word |= bit;
 #endif
         });
     parallelFor(
