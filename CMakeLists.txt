@@ -22,12 +22,6 @@ option(ORILLA_CUDA_FMAD "Let nvcc contract multiply-adds into FMA instructions" 
 # use. Results stay bit-identical either way: contraction is off (-ffp-contract=off below), so
 # wider vectors perform the same float operations.
 set(ORILLA_MARCH "" CACHE STRING "Host -march for a local build (empty: portable)")
-# The grid's ranges count the occupied cells below a walked cell in every row of a neighbour walk
-# (GridView::rowRange). The bare x86-64 baseline has no POPCNT instruction: without it the count
-# takes a dozen instructions and the CPU step is 9 % slower (docs/BENCHMARKS.md, "Memory"). Every
-# x86-64 CPU since 2008 (Intel Nehalem, AMD K10) has it, and `orilla` says so at start-up where
-# one does not. OFF keeps the bare baseline. Integer only: the float results do not change.
-option(ORILLA_POPCNT "Host code may use the x86-64 POPCNT instruction" ON)
 set(ORILLA_WITH_CUDA "AUTO" CACHE STRING "Build the CUDA backend: AUTO (when nvcc is found), ON, OFF")
 set_property(CACHE ORILLA_WITH_CUDA PROPERTY STRINGS AUTO ON OFF)
 
@@ -87,10 +81,6 @@ target_compile_options(orilla_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-ffp-c
 if(ORILLA_MARCH)
   target_compile_options(orilla_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-march=${ORILLA_MARCH}>
                          $<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-march=${ORILLA_MARCH}>)
-endif()
-if(ORILLA_POPCNT AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-  target_compile_options(orilla_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-mpopcnt>
-                         $<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-mpopcnt>)
 endif()
 target_include_directories(orilla_options INTERFACE ${PROJECT_SOURCE_DIR})
 if(ORILLA_CUDA_ENABLED)

@@ -151,16 +151,6 @@ int runMain(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-#if defined(__POPCNT__)
-    // Built with ORILLA_POPCNT (CMakeLists.txt): a CPU without the instruction would stop at the
-    // first neighbour walk on an illegal instruction.
-    if (!__builtin_cpu_supports("popcnt")) {
-        std::fprintf(stderr,
-                     "orilla: this build uses the POPCNT instruction, which this CPU lacks; rebuild "
-                     "with cmake -DORILLA_POPCNT=OFF\n");
-        return 1;
-    }
-#endif
     if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
         printUsage(argc < 2 ? stderr : stdout);
         return argc < 2 ? 2 : 0;

@@ -51,22 +51,108 @@ size_t rowWordCount(const GridGeometry& g) {
 
 NeighborGrid::NeighborGrid(Backend backend, const GridGeometry& geometry)
     : m_backend(backend), m_geometry(geometry) {
-    m_rowWords.setBackend(backend);
-    for (Buffer<int>* b : {&m_cellStart, &m_keys, &m_order, &m_sortedKeys, &m_iota, &m_rowFirst})
+    for (Buffer<int>* b : {&m_rowStart, &m_cellStart, &m_occupiedStart, &m_keys, &m_order, &m_sortedKeys,
+                           &m_iota, &m_rowFirst})
         b->setBackend(backend);
+    m_cellOffset.setBackend(backend);
+    m_rowWords.setBackend(backend);
     m_sortTemp.setBackend(backend);
-    // Empty cells until the first build: no bit set, and the one start (n = 0).
-    m_rowWords.resize(rowWordCount(geometry));
-    m_rowWords.zero();
-    m_cellStart.resize(1);
-    m_cellStart.zero();
+    // Empty cells until the first build.
+    if (geometry.occupiedRanges) {
+        m_rowWords.resize(rowWordCount(geometry));  // no bit set, and the one start (n = 0)
+        m_rowWords.zero();
+        m_occupiedStart.resize(1);
+        m_occupiedStart.zero();
+    } else {
+        m_rowStart.resize(static_cast<size_t>(geometry.ny) * geometry.nz + 1);
+        m_cellOffset.resize(static_cast<size_t>(geometry.ny) * geometry.nz * (geometry.nx + 1));
+        m_rowStart.zero();
+        m_cellOffset.zero();
+    }
 }
 
 namespace {
-// The occupied cells' ranges (GridView) from the host prefix of the CPU's counting sort: each
+// The first sorted index whose key is >= cell c: from a host prefix (the CPU's counting sort), or
+// a binary search of the sorted keys (CUDA), parallel over the cells however many are empty.
+struct CellStarts {
+    const int* prefix = nullptr;
+    const int* sorted = nullptr;
+    int n = 0;
+    SPH_HOST_DEVICE int operator()(int c) const { return prefix ? prefix[c] : search(c, 0, n); }
+    // The same within [lo, hi), a range known to hold it (a row's particles: most rows of a
+    // tank are empty, so most cells search nothing; one search of all n keys per cell cost the
+    // 1M step 0.2 ms on an H200).
+    SPH_HOST_DEVICE int search(int c, int lo, int hi) const {
+        while (lo < hi) {
+            const int mid = (lo + hi) >> 1;
+            if (sorted[mid] < c)
+                lo = mid + 1;
+            else
+                hi = mid;
+        }
+        return lo;
+    }
+};
+
+// The compact ranges from the cells' 32-bit starts, or the 32-bit prefix itself when a row holds
+// more particles than a 16-bit offset reaches (a free function: nvcc's extended lambdas may not
+// live in a private member). Returns whether the prefix was kept.
+bool setCellRanges(Backend backend, const GridGeometry& g, CellStarts start, Buffer<int>& rowStarts,
+                   Buffer<uint16_t>& offsets, Buffer<int>& cellStarts) {
+    const int cells = g.cellCount(), rows = g.ny * g.nz, nx = g.nx;
+    // A row beyond the offsets is possible only with more particles than they reach.
+    const bool wide = start.n > GridView::kMaxRowParticles &&
+                      reduce(
+                          backend, "grid.row_max", rows, 0,
+                          SPH_LAMBDA(int r) { return start((r + 1) * nx) - start(r * nx); },
+                          SPH_LAMBDA(int a, int b) { return a > b ? a : b; }) > GridView::kMaxRowParticles;
+    cellStarts.resize(wide ? static_cast<size_t>(cells) + 1 : 0);
+    rowStarts.resize(wide ? 0 : static_cast<size_t>(rows) + 1);
+    offsets.resize(wide ? 0 : static_cast<size_t>(rows) * (nx + 1));
+    int* cellStart = cellStarts.data();
+    int* rowStart = rowStarts.data();
+    uint16_t* offset = offsets.data();
+    if (backend == Backend::Cpu) {
+        // Sequential passes over the host prefix, as fast as copying it (a pass per cell with a
+        // division each cost the 100k step 1 ms).
+        const int* prefix = start.prefix;
+        if (wide) {
+            std::copy(prefix, prefix + cells + 1, cellStart);
+            return true;
+        }
+        auto row = [&](int64_t r) {
+            const int* cell = prefix + static_cast<size_t>(r) * nx;  // cell[nx]: the next row's start
+            rowStart[r] = cell[0];
+            for (int x = 0; x <= nx; ++x)
+                offset[static_cast<size_t>(r) * (nx + 1) + x] = static_cast<uint16_t>(cell[x] - cell[0]);
+        };
+        ThreadPool::global().forEach(rows, 64, row);
+        rowStart[rows] = prefix[cells];
+        return false;
+    }
+    if (wide) {
+        parallelFor(
+            backend, "grid.cellStart", cells + 1, SPH_LAMBDA(int c) { cellStart[c] = start(c); });
+        return true;
+    }
+    parallelFor(
+        backend, "grid.rowStart", rows + 1, SPH_LAMBDA(int r) { rowStart[r] = start(r * nx); });
+    parallelFor(
+        backend, "grid.cellOffset", rows * (nx + 1), SPH_LAMBDA(int k) {
+            const int r = k / (nx + 1), x = k - r * (nx + 1);  // x = nx: the row's count
+            const int first = rowStart[r], last = rowStart[r + 1];
+            offset[k] =
+                static_cast<uint16_t>((x == nx ? last : start.search(r * nx + x, first, last)) - first);
+        });
+    return false;
+}
+}  // namespace
+
+namespace {
+// The occupied form (GridView) from the host prefix of the CPU's counting sort: each
 // row's occupied cells counted, numbered in row order, then its words and starts filled. Sequential
 // passes over the prefix, on the thread pool by rows (the same at any thread count).
-void setCellRangesCpu(const GridGeometry& g, const int* prefix, uint64_t* words, int* starts) {
+void setOccupiedRangesCpu(const GridGeometry& g, const int* prefix, uint64_t* words, int* starts) {
     const int rows = g.ny * g.nz, nx = g.nx, perRow = GridView::wordsPerRow(nx);
     std::vector<int> first(static_cast<size_t>(rows) + 1, 0);
     ThreadPool& pool = ThreadPool::global();
@@ -100,9 +186,9 @@ void setCellRangesCpu(const GridGeometry& g, const int* prefix, uint64_t* words,
 // The same from CUB's sorted keys: the first particle of each occupied cell sets its bit, the
 // rows' counts are scanned into their first occupied cell, the words take the count before them,
 // and each first particle writes its cell's start. Parallel over particles and rows, never over
-// the cells (the binary search per cell that this replaces cost the 1M step up to 0.2 ms).
+// the cells (the offsets' build searches the sorted keys for every cell).
 // `temp`: scratch for the scan (tempBytes of it; a larger need grows `own`).
-void setCellRangesCuda(const GridGeometry& g, const int* sorted, int n, uint64_t* words, int* starts,
+void setOccupiedRangesCuda(const GridGeometry& g, const int* sorted, int n, uint64_t* words, int* starts,
                        int* first, void* temp, size_t tempBytes, Buffer<unsigned char>& own) {
     const int rows = g.ny * g.nz, nx = g.nx, perRow = GridView::wordsPerRow(nx);
     memory::zero(Backend::Cuda, words, static_cast<size_t>(rows) * perRow * sizeof(uint64_t));
@@ -162,11 +248,6 @@ void setCellRangesCuda(const GridGeometry& g, const int* sorted, int n, uint64_t
 #endif
 }  // namespace
 
-
-// The CPU's stable counting sort, on the thread pool: the particles scattered by bucket (a run of
-// cells) from per-chunk histograms, then each bucket counting-sorted by cell on its own. A stable
-// sort's result is unique, so order and prefix are those of the one-thread counting sort, bit for
-// bit, at any thread count. byBucket: n ints of scratch.
 namespace {
 void countingSortCpu(const int* keys, int n, int cells, int* order, int* prefix, int* byBucket) {
     int shift = 0;
@@ -225,19 +306,33 @@ void countingSortCpu(const int* keys, int n, int cells, int* order, int* prefix,
 }
 }  // namespace
 
-
 std::vector<int> NeighborGrid::hostCellStart() const {
-    const std::vector<uint64_t> words = m_rowWords.download();
-    const std::vector<int> starts = m_cellStart.download();
-    const GridView view{m_geometry, words.data(), starts.data(), nullptr};
     const int cells = m_geometry.cellCount(), nx = m_geometry.nx;
     std::vector<int> out(static_cast<size_t>(cells) + 1);
+    if (m_wide && !m_geometry.occupiedRanges) return m_cellStart.download();
+    const std::vector<uint64_t> words = m_rowWords.download();
+    const std::vector<int> occupied = m_occupiedStart.download(), rows = m_rowStart.download();
+    const std::vector<uint16_t> offsets = m_cellOffset.download();
+    GridView view{m_geometry};
+    if (m_geometry.occupiedRanges) {
+        view.rowWords = words.data();
+        view.occupiedStart = occupied.data();
+    } else {
+        view.rowStart = rows.data();
+        view.cellOffset = offsets.data();
+    }
     for (int c = 0; c < cells; ++c) out[c] = view.startOf(c / nx, c % nx);
     out[cells] = view.startOf(m_geometry.ny * m_geometry.nz - 1, nx);
     return out;
 }
 
 int NeighborGrid::occupiedCells() const {
+    if (!m_geometry.occupiedRanges) {
+        const std::vector<int> starts = hostCellStart();
+        int k = 0;
+        for (size_t c = 0; c + 1 < starts.size(); ++c) k += starts[c + 1] > starts[c] ? 1 : 0;
+        return k;
+    }
     // The last word counts the cells before it and holds the last cells' bits.
     uint64_t last = 0;
     memory::copyToHost(m_backend, &last, m_rowWords.data() + m_rowWords.size() - 1, sizeof(last));
@@ -246,25 +341,29 @@ int NeighborGrid::occupiedCells() const {
 
 void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
     const int cells = m_geometry.cellCount();
-    m_cellStart.resize(static_cast<size_t>(n) + 1);  // room for every particle in a cell of its own
+    const bool occupied = m_geometry.occupiedRanges;
+    if (occupied) m_occupiedStart.resize(static_cast<size_t>(n) + 1);  // room for a cell per particle
     if (n == 0) {
         // Every cell empty: a zero prefix on the host; on CUDA no keys (a host pointer must not
         // reach a kernel).
-        if (m_backend == Backend::Cpu) {
-            const std::vector<int> none(static_cast<size_t>(cells) + 1, 0);
-            setCellRangesCpu(m_geometry, none.data(), m_rowWords.data(), m_cellStart.data());
-            return;
-        }
+        const bool host = m_backend == Backend::Cpu;
+        const std::vector<int> none(host ? static_cast<size_t>(cells) + 1 : 0, 0);
+        if (!occupied) {
+            m_wide = setCellRanges(m_backend, m_geometry, CellStarts{host ? none.data() : nullptr, nullptr, 0},
+                                   m_rowStart, m_cellOffset, m_cellStart);
+        } else if (host) {
+            setOccupiedRangesCpu(m_geometry, none.data(), m_rowWords.data(), m_occupiedStart.data());
+        } else {
 #if defined(__CUDACC__)
-        m_rowFirst.resize(static_cast<size_t>(m_geometry.ny) * m_geometry.nz + 1);
-        setCellRangesCuda(m_geometry, nullptr, 0, m_rowWords.data(), m_cellStart.data(), m_rowFirst.data(),
-                          scratch.temp, scratch.tempBytes, m_sortTemp);
+            m_rowFirst.resize(static_cast<size_t>(m_geometry.ny) * m_geometry.nz + 1);
+            setOccupiedRangesCuda(m_geometry, nullptr, 0, m_rowWords.data(), m_occupiedStart.data(),
+                                  m_rowFirst.data(), scratch.temp, scratch.tempBytes, m_sortTemp);
 #else
-        throwNoCuda("grid.sort");
+            throwNoCuda("grid.sort");
 #endif
+        }
         return;
     }
-
     // The keys and the permutation (and on CUDA the sorted keys and the identity): n ints each,
     // in the lent scratch or in the grid's own buffers.
     int* lent = scratch.ints;
@@ -284,10 +383,14 @@ void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
         });
 
     if (m_backend == Backend::Cpu) {
-        // The cells' starts: host memory for this build only, as the ranges keep the occupied cells.
+        // The cells' starts: host memory for this build only, as the ranges keep a compact form.
         const std::unique_ptr<int[]> prefix(new int[static_cast<size_t>(cells) + 1]);
         countingSortCpu(keys, n, cells, order, prefix.get(), ints(m_sortedKeys, 2));
-        setCellRangesCpu(m_geometry, prefix.get(), m_rowWords.data(), m_cellStart.data());
+        if (occupied)
+            setOccupiedRangesCpu(m_geometry, prefix.get(), m_rowWords.data(), m_occupiedStart.data());
+        else
+            m_wide = setCellRanges(m_backend, m_geometry, CellStarts{prefix.get(), nullptr, n}, m_rowStart,
+                                   m_cellOffset, m_cellStart);
         return;
     }
 #if defined(__CUDACC__)
@@ -305,11 +408,16 @@ void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
         temp = m_sortTemp.data();
     }
     CUDA_CHECK(cub::DeviceRadixSort::SortPairs(temp, tempBytes, keys, sortedKeys, iota, order, n, 0, endBit));
+    if (!occupied) {
+        m_wide = setCellRanges(m_backend, m_geometry, CellStarts{nullptr, sortedKeys, n}, m_rowStart,
+                               m_cellOffset, m_cellStart);
+        return;
+    }
     // The rows' first occupied cells go where the keys were (free after the sort), if they fit.
     const int rows = m_geometry.ny * m_geometry.nz;
     if (rows + 1 > n) m_rowFirst.resize(static_cast<size_t>(rows) + 1);
-    setCellRangesCuda(m_geometry, sortedKeys, n, m_rowWords.data(), m_cellStart.data(),
-                      rows + 1 > n ? m_rowFirst.data() : keys, temp, tempBytes, m_sortTemp);
+    setOccupiedRangesCuda(m_geometry, sortedKeys, n, m_rowWords.data(), m_occupiedStart.data(),
+                          rows + 1 > n ? m_rowFirst.data() : keys, temp, tempBytes, m_sortTemp);
 #else
     throwNoCuda("grid.sort");
 #endif
@@ -317,15 +425,16 @@ void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
 
 void NeighborGrid::releaseSortBuffers() {
     for (Buffer<int>* b : {&m_keys, &m_order, &m_sortedKeys, &m_iota, &m_rowFirst}) b->resize(0);
-    // The starts of the occupied cells only (the build sized them for a cell per particle).
-    const size_t used = static_cast<size_t>(occupiedCells()) + 1;
-    if (used < m_cellStart.size()) {
-        Buffer<int> exact(m_backend, used);
-        memory::copyWithin(m_backend, exact.data(), m_cellStart.data(), used * sizeof(int));
-        m_cellStart = std::move(exact);
-    }
     m_sortTemp.resize(0);
     m_orderPtr = nullptr;
+    if (!m_geometry.occupiedRanges) return;
+    // The starts of the occupied cells only (the build sized them for a cell per particle).
+    const size_t used = static_cast<size_t>(occupiedCells()) + 1;
+    if (used < m_occupiedStart.size()) {
+        Buffer<int> exact(m_backend, used);
+        memory::copyWithin(m_backend, exact.data(), m_occupiedStart.data(), used * sizeof(int));
+        m_occupiedStart = std::move(exact);
+    }
 }
 
 template <class T>

@@ -22,8 +22,8 @@
 #define SPH_INLINE SPH_HOST_DEVICE inline
 
 // Set bits of v: the hardware's population count where there is one (CUDA, a -march build with
-// POPCNT), else the bit-parallel sum inline — the portable x86-64 build would call libgcc's
-// __popcountdi2 for std::popcount, a call in the grid walk's every row.
+// POPCNT), else the bit-parallel sum inline: the portable x86-64 baseline has no POPCNT, and
+// std::popcount would call libgcc's __popcountdi2 in every row the grid walk visits.
 SPH_INLINE int popcount32(uint32_t v) {
 #if SPH_IS_GPU_CODE
     return __popc(v);

@@ -22,9 +22,10 @@ using PairSet = std::set<std::pair<uint32_t, uint32_t>>;
 
 // Neighbour pairs (by original index) found by the grid walk (pruned or plain 27-cell walk).
 PairSet walkPairs(const std::vector<Vec4>& points, float radius, Vec3 lo, Vec3 hi, int dim,
-                  bool pruned, GridGeometry::CellSize cells) {
+                  bool pruned, GridGeometry::CellSize cells, bool occupied = false) {
     GridGeometry g = GridGeometry::make(lo, hi, radius, dim, cells);
     g.prune = pruned;
+    g.occupiedRanges = occupied;
     NeighborGrid grid(Backend::Cpu, g);
     grid.build(points.data(), static_cast<int>(points.size()));
     std::vector<Vec4> sorted(points.size());
@@ -39,8 +40,9 @@ PairSet walkPairs(const std::vector<Vec4>& points, float radius, Vec3 lo, Vec3 h
     return out;
 }
 
-// Every walk — plain and pruned, cells of the support and of half the support — must find the
-// same pairs (and the caller checks them against brute force).
+// Every walk — plain and pruned, cells of the support, of half and of twice the support, with the
+// cells' ranges as offsets and as occupied cells — must find the same pairs (and the caller checks
+// them against brute force).
 PairSet gridPairs(const std::vector<Vec4>& points, float radius, Vec3 lo, Vec3 hi, int dim) {
     using C = GridGeometry::CellSize;
     const PairSet plain = walkPairs(points, radius, lo, hi, dim, false, C::Support);
@@ -49,6 +51,9 @@ PairSet gridPairs(const std::vector<Vec4>& points, float radius, Vec3 lo, Vec3 h
     EXPECT_EQ(plain, walkPairs(points, radius, lo, hi, dim, true, C::HalfSupport)) << "pruned 125";
     EXPECT_EQ(plain, walkPairs(points, radius, lo, hi, dim, false, C::DoubleSupport)) << "8-cell block";
     EXPECT_EQ(plain, walkPairs(points, radius, lo, hi, dim, true, C::DoubleSupport)) << "pruned block";
+    EXPECT_EQ(plain, walkPairs(points, radius, lo, hi, dim, false, C::Support, true)) << "occupied 27-cell";
+    EXPECT_EQ(plain, walkPairs(points, radius, lo, hi, dim, true, C::HalfSupport, true)) << "occupied pruned 125";
+    EXPECT_EQ(plain, walkPairs(points, radius, lo, hi, dim, false, C::DoubleSupport, true)) << "occupied block";
     return plain;
 }
 
@@ -117,10 +122,11 @@ TEST(NeighborGrid, PointsOutsideTheDomainStayExact) {
     EXPECT_EQ(gridPairs(p, 0.2f, lo, hi, 3), brutePairs(p, 0.2f));
 }
 
-static void expectStableSortAndConsistentCellStart(int n, float support) {
+static void expectStableSortAndConsistentCellStart(int n, float support, bool occupied) {
     const Vec3 lo{0.f, 0.f, 0.f}, hi{1.f, 1.f, 1.f};
     const auto p = randomPoints(n, lo, hi, 3, 5);
-    const GridGeometry g = GridGeometry::make(lo, hi, support, 3);
+    GridGeometry g = GridGeometry::make(lo, hi, support, 3);
+    g.occupiedRanges = occupied;
     NeighborGrid grid(Backend::Cpu, g);
     grid.build(p.data(), static_cast<int>(p.size()));
     const int* order = grid.order();
@@ -142,21 +148,26 @@ static void expectStableSortAndConsistentCellStart(int n, float support) {
     EXPECT_TRUE(std::all_of(seen.begin(), seen.end(), [](int s) { return s == 1; }));
 }
 
-TEST(NeighborGrid, StableSortAndConsistentCellStart) { expectStableSortAndConsistentCellStart(5000, 0.1f); }
+TEST(NeighborGrid, StableSortAndConsistentCellStart) {
+    for (const bool occupied : {false, true}) expectStableSortAndConsistentCellStart(5000, 0.1f, occupied);
+}
 
 // The CPU sort's chunks (16384 particles) and buckets (runs of cells, at most 4096 of them): 60000
 // particles in 54^3 cells: 4 chunks, 2461 buckets of 64 cells.
-TEST(NeighborGrid, StableSortAcrossChunksAndBuckets) { expectStableSortAndConsistentCellStart(60000, 0.02f); }
+TEST(NeighborGrid, StableSortAcrossChunksAndBuckets) {
+    for (const bool occupied : {false, true}) expectStableSortAndConsistentCellStart(60000, 0.02f, occupied);
+}
 
 // The fluid lends the sort its solve arrays (SortScratch): the same permutation and cellStart
 // as with the grid's own buffers, on every backend, and the grid then holds no sort buffers.
-static void expectLentScratchSortsAlike(Backend backend) {
+static void expectLentScratchSortsAlike(Backend backend, bool occupied) {
     const Vec3 lo{0.f, 0.f, 0.f}, hi{1.f, 1.f, 1.f};
     const auto host = randomPoints(5000, lo, hi, 3, 6);
     const int n = static_cast<int>(host.size());
     Buffer<Vec4> p(backend, host.size());
     p.upload(host);
-    const GridGeometry g = GridGeometry::make(lo, hi, 0.1f, 3, GridGeometry::CellSize::HalfSupport);
+    GridGeometry g = GridGeometry::make(lo, hi, 0.1f, 3, GridGeometry::CellSize::HalfSupport);
+    g.occupiedRanges = occupied;
     NeighborGrid own(backend, g), lent(backend, g);
     own.build(p.data(), n);
     Buffer<Vec4> ints(backend, host.size()), temp(backend, host.size());  // aPressure, aOther
@@ -180,14 +191,53 @@ static void expectLentScratchSortsAlike(Backend backend) {
     EXPECT_EQ(cpu.occupiedCells(), own.occupiedCells());
 }
 
-TEST(NeighborGrid, LentScratchSortsAsTheOwnBuffers) { expectLentScratchSortsAlike(Backend::Cpu); }
+TEST(NeighborGrid, LentScratchSortsAsTheOwnBuffers) {
+    for (const bool occupied : {false, true}) expectLentScratchSortsAlike(Backend::Cpu, occupied);
+}
 
 TEST(NeighborGrid, LentScratchSortsAsTheOwnBuffersOnCuda) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
-    expectLentScratchSortsAlike(Backend::Cuda);
+    for (const bool occupied : {false, true}) expectLentScratchSortsAlike(Backend::Cuda, occupied);
 }
 
-// The cell ranges keep only the occupied cells: a row's words of occupancy bits and the starts of
+// The cell ranges are 16-bit offsets within a row; a row holding more than 65535 particles (a
+// pile of escaped particles clamped into a border row) keeps the 32-bit prefix for that build.
+// Both forms must find every neighbour: the queries of the sparse points and of some in the pile
+// against brute force, with 60,000 piled (compact) and 70,000 (wide).
+TEST(NeighborGrid, RowsBeyondSixteenBitOffsetsKeepTheFullPrefix) {
+    const Vec3 lo{0.f, 0.f, 0.f}, hi{1.f, 1.f, 1.f};
+    const float radius = 0.1f;
+    for (const int pile : {60000, 70000}) {
+        auto p = randomPoints(pile, Vec3{-0.35f, 0.41f, 0.41f}, Vec3{-0.3f, 0.44f, 0.44f}, 3, 8);
+        const auto sparse = randomPoints(1500, lo, hi, 3, 9);
+        p.insert(p.end(), sparse.begin(), sparse.end());
+        const GridGeometry g = GridGeometry::make(lo, hi, radius, 3, GridGeometry::CellSize::HalfSupport);
+        NeighborGrid grid(Backend::Cpu, g);
+        grid.build(p.data(), static_cast<int>(p.size()));
+        EXPECT_EQ(grid.wide(), pile > GridView::kMaxRowParticles) << pile;
+        EXPECT_EQ(grid.cellBytes(),
+                  grid.wide() ? (g.cellCount() + 1) * sizeof(int)
+                              : (g.ny * g.nz + 1) * sizeof(int) + size_t(g.ny) * g.nz * (g.nx + 1) * 2);
+        std::vector<Vec4> sorted(p.size());
+        for (size_t i = 0; i < p.size(); ++i) sorted[i] = p[grid.order()[i]];
+        const GridView view = grid.view(sorted.data());
+        long checked = 0;
+        for (size_t q = pile - 50; q < p.size(); ++q) {
+            std::set<int> walked, brute;
+            view.forEachNeighbor(xyz(p[q]), radius * radius,
+                                 [&](int j, Vec3, float) { walked.insert(grid.order()[j]); });
+            for (size_t j = 0; j < p.size(); ++j) {
+                const Vec3 d = xyz(p[q]) - xyz(p[j]);
+                if (dot(d, d) < radius * radius) brute.insert(int(j));
+            }
+            ASSERT_EQ(walked, brute) << "point " << q << " with " << pile << " piled";
+            checked += long(brute.size());
+        }
+        EXPECT_GT(checked, 50L * 60000) << "the piled queries see the pile";
+    }
+}
+
+// The occupied form of the ranges keeps only the occupied cells: a row's words of occupancy bits and the starts of
 // its occupied cells. A crowded row (a pile of escaped particles clamped into a border row, more
 // than a 16-bit offset within the row would reach) and a sparse domain must both find every
 // neighbour: the queries of the sparse points and of some in the pile against brute force, with
@@ -200,7 +250,8 @@ TEST(NeighborGrid, OccupiedCellsFindCrowdedAndSparseRowsWhole) {
         auto p = randomPoints(pile, Vec3{-0.35f, 0.41f, 0.41f}, Vec3{-0.3f, 0.44f, 0.44f}, 3, 8);
         const auto sparse = randomPoints(1500, lo, hi, 3, 9);
         p.insert(p.end(), sparse.begin(), sparse.end());
-        const GridGeometry g = GridGeometry::make(lo, hi, radius, 3, GridGeometry::CellSize::HalfSupport);
+        GridGeometry g = GridGeometry::make(lo, hi, radius, 3, GridGeometry::CellSize::HalfSupport);
+        g.occupiedRanges = true;
         NeighborGrid grid(Backend::Cpu, g);
         grid.build(p.data(), static_cast<int>(p.size()));
         const std::vector<int> order(grid.order(), grid.order() + p.size());
@@ -235,9 +286,9 @@ TEST(NeighborGrid, OccupiedCellsFindCrowdedAndSparseRowsWhole) {
 
 // A grid of no particles (a scene without boundary samples builds one): every cell empty, on
 // every backend — on CUDA without a host array reaching a kernel.
-static void expectEmptyBuildHasEmptyCells(Backend backend) {
-    const GridGeometry g =
-        GridGeometry::make({0, 0, 0}, {1, 1, 1}, 0.1f, 3, GridGeometry::CellSize::HalfSupport);
+static void expectEmptyBuildHasEmptyCells(Backend backend, bool occupied) {
+    GridGeometry g = GridGeometry::make({0, 0, 0}, {1, 1, 1}, 0.1f, 3, GridGeometry::CellSize::HalfSupport);
+    g.occupiedRanges = occupied;
     NeighborGrid grid(backend, g);
     Buffer<Vec4> none(backend, 0);
     grid.build(none.data(), 0);
@@ -246,13 +297,16 @@ static void expectEmptyBuildHasEmptyCells(Backend backend) {
     ASSERT_EQ(starts.size(), size_t(g.cellCount()) + 1);
     EXPECT_TRUE(std::all_of(starts.begin(), starts.end(), [](int s) { return s == 0; }));
     EXPECT_EQ(grid.occupiedCells(), 0);
+    EXPECT_FALSE(grid.wide());
 }
 
-TEST(NeighborGrid, EmptyBuildHasEmptyCells) { expectEmptyBuildHasEmptyCells(Backend::Cpu); }
+TEST(NeighborGrid, EmptyBuildHasEmptyCells) {
+    for (const bool occupied : {false, true}) expectEmptyBuildHasEmptyCells(Backend::Cpu, occupied);
+}
 
 TEST(NeighborGrid, EmptyBuildHasEmptyCellsOnCuda) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
-    expectEmptyBuildHasEmptyCells(Backend::Cuda);
+    for (const bool occupied : {false, true}) expectEmptyBuildHasEmptyCells(Backend::Cuda, occupied);
 }
 
 TEST(NeighborGrid, PrunedWalkVisitsFewerCandidates) {
