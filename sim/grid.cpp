@@ -14,7 +14,6 @@
 
 #if defined(__CUDACC__)
 #include <cub/device/device_radix_sort.cuh>
-#include <cub/device/device_scan.cuh>
 #endif
 
 namespace orilla {
@@ -43,32 +42,17 @@ GridGeometry GridGeometry::make(Vec3 lo, Vec3 hi, float supportRadius, int dimen
     return g;
 }
 
-namespace {
-size_t rowWordCount(const GridGeometry& g) {
-    return static_cast<size_t>(g.ny) * g.nz * GridView::wordsPerRow(g.nx);
-}
-}  // namespace
-
 NeighborGrid::NeighborGrid(Backend backend, const GridGeometry& geometry)
     : m_backend(backend), m_geometry(geometry) {
-    for (Buffer<int>* b : {&m_rowStart, &m_cellStart, &m_occupiedStart, &m_keys, &m_order, &m_sortedKeys,
-                           &m_iota, &m_rowFirst})
+    for (Buffer<int>* b : {&m_rowStart, &m_cellStart, &m_keys, &m_order, &m_sortedKeys, &m_iota})
         b->setBackend(backend);
     m_cellOffset.setBackend(backend);
-    m_rowWords.setBackend(backend);
     m_sortTemp.setBackend(backend);
     // Empty cells until the first build.
-    if (geometry.occupiedRanges) {
-        m_rowWords.resize(rowWordCount(geometry));  // no bit set, and the one start (n = 0)
-        m_rowWords.zero();
-        m_occupiedStart.resize(1);
-        m_occupiedStart.zero();
-    } else {
-        m_rowStart.resize(static_cast<size_t>(geometry.ny) * geometry.nz + 1);
-        m_cellOffset.resize(static_cast<size_t>(geometry.ny) * geometry.nz * (geometry.nx + 1));
-        m_rowStart.zero();
-        m_cellOffset.zero();
-    }
+    m_rowStart.resize(static_cast<size_t>(geometry.ny) * geometry.nz + 1);
+    m_cellOffset.resize(static_cast<size_t>(geometry.ny) * geometry.nz * (geometry.nx + 1));
+    m_rowStart.zero();
+    m_cellOffset.zero();
 }
 
 namespace {
@@ -148,106 +132,10 @@ bool setCellRanges(Backend backend, const GridGeometry& g, CellStarts start, Buf
 }
 }  // namespace
 
-namespace {
-// The occupied form (GridView) from the host prefix of the CPU's counting sort: each
-// row's occupied cells counted, numbered in row order, then its words and starts filled. Sequential
-// passes over the prefix, on the thread pool by rows (the same at any thread count).
-void setOccupiedRangesCpu(const GridGeometry& g, const int* prefix, uint64_t* words, int* starts) {
-    const int rows = g.ny * g.nz, nx = g.nx, perRow = GridView::wordsPerRow(nx);
-    std::vector<int> first(static_cast<size_t>(rows) + 1, 0);
-    ThreadPool& pool = ThreadPool::global();
-    auto count = [&](int64_t r) {
-        const int* cell = prefix + static_cast<size_t>(r) * nx;  // cell[nx]: the next row's start
-        int k = 0;
-        for (int x = 0; x < nx; ++x) k += cell[x + 1] > cell[x] ? 1 : 0;
-        first[r + 1] = k;
-    };
-    pool.forEach(rows, 64, count);
-    for (int r = 0; r < rows; ++r) first[r + 1] += first[r];
-    auto fill = [&](int64_t r) {
-        const int* cell = prefix + static_cast<size_t>(r) * nx;
-        int k = first[r];
-        for (int w = 0; w < perRow; ++w) {
-            const uint64_t before = static_cast<uint64_t>(k) << 32;
-            uint32_t bits = 0;
-            for (int x = w * 32, end = std::min(nx, w * 32 + 32); x < end; ++x)
-                if (cell[x + 1] > cell[x]) {
-                    bits |= 1u << (x & 31);
-                    starts[k++] = cell[x];
-                }
-            words[static_cast<size_t>(r) * perRow + w] = before | bits;
-        }
-    };
-    pool.forEach(rows, 64, fill);
-    starts[first[rows]] = prefix[static_cast<size_t>(rows) * nx];
-}
-
-#if defined(__CUDACC__)
-// The same from CUB's sorted keys: the first particle of each occupied cell sets its bit, the
-// rows' counts are scanned into their first occupied cell, the words take the count before them,
-// and each first particle writes its cell's start. Parallel over particles and rows, never over
-// the cells (the offsets' build searches the sorted keys for every cell).
-// `temp`: scratch for the scan (tempBytes of it; a larger need grows `own`).
-void setOccupiedRangesCuda(const GridGeometry& g, const int* sorted, int n, uint64_t* words, int* starts,
-                       int* first, void* temp, size_t tempBytes, Buffer<unsigned char>& own) {
-    const int rows = g.ny * g.nz, nx = g.nx, perRow = GridView::wordsPerRow(nx);
-    memory::zero(Backend::Cuda, words, static_cast<size_t>(rows) * perRow * sizeof(uint64_t));
-    parallelFor(
-        Backend::Cuda, "grid.occupancy", n, SPH_LAMBDA(int i) {
-            const int c = sorted[i];
-            if (i > 0 && sorted[i - 1] == c) return;
-            const int r = c / nx, x = c - r * nx;
-            auto* word = reinterpret_cast<unsigned long long*>(words + static_cast<size_t>(r) * perRow + (x >> 5));
-            const unsigned long long bit = 1ull << (x & 31);
-            // The host pass compiles the lambda too (and never runs it). Its captures must be the
-            // device pass's, or the launch finds no kernel ("invalid device function").
-#if SPH_IS_GPU_CODE
-            atomicOr(word, bit);
-#else
-            *word |= bit;
-#endif
-        });
-    parallelFor(
-        Backend::Cuda, "grid.row_counts", rows + 1, SPH_LAMBDA(int r) {
-            int k = 0;
-            if (r < rows)
-                for (int w = 0; w < perRow; ++w)
-                    k += popcount32(static_cast<uint32_t>(words[static_cast<size_t>(r) * perRow + w]));
-            first[r] = k;
-        });
-    size_t scanBytes = 0;
-    CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, scanBytes, first, first, rows + 1));
-    if (scanBytes > tempBytes || !temp) {
-        if (own.size() < scanBytes) own.resize(scanBytes);
-        temp = own.data();
-    }
-    CUDA_CHECK(cub::DeviceScan::ExclusiveSum(temp, scanBytes, first, first, rows + 1));  // in place
-    parallelFor(
-        Backend::Cuda, "grid.row_words", rows, SPH_LAMBDA(int r) {
-            int k = first[r];
-            for (int w = 0; w < perRow; ++w) {
-                uint64_t& word = words[static_cast<size_t>(r) * perRow + w];
-                const uint32_t bits = static_cast<uint32_t>(word);
-                word = static_cast<uint64_t>(k) << 32 | bits;
-                k += popcount32(bits);
-            }
-        });
-    parallelFor(
-        Backend::Cuda, "grid.cell_starts", n + 1, SPH_LAMBDA(int i) {
-            if (i == n) {
-                starts[first[rows]] = n;  // after the last occupied cell
-                return;
-            }
-            const int c = sorted[i];
-            if (i > 0 && sorted[i - 1] == c) return;
-            const int r = c / nx, x = c - r * nx;
-            const uint64_t word = words[static_cast<size_t>(r) * perRow + (x >> 5)];
-            starts[static_cast<int>(word >> 32) + popcount32(static_cast<uint32_t>(word) & ((1u << (x & 31)) - 1u))] = i;
-        });
-}
-#endif
-}  // namespace
-
+// The CPU's stable counting sort, on the thread pool: the particles scattered by bucket (a run of
+// cells) from per-chunk histograms, then each bucket counting-sorted by cell on its own. A stable
+// sort's result is unique, so order and prefix are those of the one-thread counting sort, bit for
+// bit, at any thread count. byBucket: n ints of scratch.
 namespace {
 void countingSortCpu(const int* keys, int n, int cells, int* order, int* prefix, int* byBucket) {
     int shift = 0;
@@ -307,61 +195,25 @@ void countingSortCpu(const int* keys, int n, int cells, int* order, int* prefix,
 }  // namespace
 
 std::vector<int> NeighborGrid::hostCellStart() const {
+    if (m_wide) return m_cellStart.download();
+    const std::vector<int> rows = m_rowStart.download();
+    const std::vector<uint16_t> offset = m_cellOffset.download();
     const int cells = m_geometry.cellCount(), nx = m_geometry.nx;
     std::vector<int> out(static_cast<size_t>(cells) + 1);
-    if (m_wide && !m_geometry.occupiedRanges) return m_cellStart.download();
-    const std::vector<uint64_t> words = m_rowWords.download();
-    const std::vector<int> occupied = m_occupiedStart.download(), rows = m_rowStart.download();
-    const std::vector<uint16_t> offsets = m_cellOffset.download();
-    GridView view{m_geometry};
-    if (m_geometry.occupiedRanges) {
-        view.rowWords = words.data();
-        view.occupiedStart = occupied.data();
-    } else {
-        view.rowStart = rows.data();
-        view.cellOffset = offsets.data();
-    }
-    for (int c = 0; c < cells; ++c) out[c] = view.startOf(c / nx, c % nx);
-    out[cells] = view.startOf(m_geometry.ny * m_geometry.nz - 1, nx);
+    for (int c = 0; c < cells; ++c) out[c] = rows[c / nx] + offset[c / nx * (nx + 1) + c % nx];
+    out[cells] = rows.back();
     return out;
-}
-
-int NeighborGrid::occupiedCells() const {
-    if (!m_geometry.occupiedRanges) {
-        const std::vector<int> starts = hostCellStart();
-        int k = 0;
-        for (size_t c = 0; c + 1 < starts.size(); ++c) k += starts[c + 1] > starts[c] ? 1 : 0;
-        return k;
-    }
-    // The last word counts the cells before it and holds the last cells' bits.
-    uint64_t last = 0;
-    memory::copyToHost(m_backend, &last, m_rowWords.data() + m_rowWords.size() - 1, sizeof(last));
-    return static_cast<int>(last >> 32) + popcount32(static_cast<uint32_t>(last));
 }
 
 void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
     const int cells = m_geometry.cellCount();
-    const bool occupied = m_geometry.occupiedRanges;
-    if (occupied) m_occupiedStart.resize(static_cast<size_t>(n) + 1);  // room for a cell per particle
     if (n == 0) {
-        // Every cell empty: a zero prefix on the host; on CUDA no keys (a host pointer must not
-        // reach a kernel).
+        // Every cell empty: a zero prefix on the host; on CUDA the binary search of no keys (a
+        // host pointer must not reach a kernel).
         const bool host = m_backend == Backend::Cpu;
         const std::vector<int> none(host ? static_cast<size_t>(cells) + 1 : 0, 0);
-        if (!occupied) {
-            m_wide = setCellRanges(m_backend, m_geometry, CellStarts{host ? none.data() : nullptr, nullptr, 0},
-                                   m_rowStart, m_cellOffset, m_cellStart);
-        } else if (host) {
-            setOccupiedRangesCpu(m_geometry, none.data(), m_rowWords.data(), m_occupiedStart.data());
-        } else {
-#if defined(__CUDACC__)
-            m_rowFirst.resize(static_cast<size_t>(m_geometry.ny) * m_geometry.nz + 1);
-            setOccupiedRangesCuda(m_geometry, nullptr, 0, m_rowWords.data(), m_occupiedStart.data(),
-                                  m_rowFirst.data(), scratch.temp, scratch.tempBytes, m_sortTemp);
-#else
-            throwNoCuda("grid.sort");
-#endif
-        }
+        m_wide = setCellRanges(m_backend, m_geometry, CellStarts{host ? none.data() : nullptr, nullptr, 0},
+                               m_rowStart, m_cellOffset, m_cellStart);
         return;
     }
     // The keys and the permutation (and on CUDA the sorted keys and the identity): n ints each,
@@ -383,14 +235,11 @@ void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
         });
 
     if (m_backend == Backend::Cpu) {
-        // The cells' starts: host memory for this build only, as the ranges keep a compact form.
+        // The cells' starts: host memory for this build only, as the ranges keep their compact form.
         const std::unique_ptr<int[]> prefix(new int[static_cast<size_t>(cells) + 1]);
         countingSortCpu(keys, n, cells, order, prefix.get(), ints(m_sortedKeys, 2));
-        if (occupied)
-            setOccupiedRangesCpu(m_geometry, prefix.get(), m_rowWords.data(), m_occupiedStart.data());
-        else
-            m_wide = setCellRanges(m_backend, m_geometry, CellStarts{prefix.get(), nullptr, n}, m_rowStart,
-                                   m_cellOffset, m_cellStart);
+        m_wide = setCellRanges(m_backend, m_geometry, CellStarts{prefix.get(), nullptr, n}, m_rowStart,
+                               m_cellOffset, m_cellStart);
         return;
     }
 #if defined(__CUDACC__)
@@ -408,33 +257,17 @@ void NeighborGrid::build(const Vec4* positions, int n, SortScratch scratch) {
         temp = m_sortTemp.data();
     }
     CUDA_CHECK(cub::DeviceRadixSort::SortPairs(temp, tempBytes, keys, sortedKeys, iota, order, n, 0, endBit));
-    if (!occupied) {
-        m_wide = setCellRanges(m_backend, m_geometry, CellStarts{nullptr, sortedKeys, n}, m_rowStart,
-                               m_cellOffset, m_cellStart);
-        return;
-    }
-    // The rows' first occupied cells go where the keys were (free after the sort), if they fit.
-    const int rows = m_geometry.ny * m_geometry.nz;
-    if (rows + 1 > n) m_rowFirst.resize(static_cast<size_t>(rows) + 1);
-    setOccupiedRangesCuda(m_geometry, sortedKeys, n, m_rowWords.data(), m_occupiedStart.data(),
-                          rows + 1 > n ? m_rowFirst.data() : keys, temp, tempBytes, m_sortTemp);
+    m_wide = setCellRanges(m_backend, m_geometry, CellStarts{nullptr, sortedKeys, n}, m_rowStart,
+                           m_cellOffset, m_cellStart);
 #else
     throwNoCuda("grid.sort");
 #endif
 }
 
 void NeighborGrid::releaseSortBuffers() {
-    for (Buffer<int>* b : {&m_keys, &m_order, &m_sortedKeys, &m_iota, &m_rowFirst}) b->resize(0);
+    for (Buffer<int>* b : {&m_keys, &m_order, &m_sortedKeys, &m_iota}) b->resize(0);
     m_sortTemp.resize(0);
     m_orderPtr = nullptr;
-    if (!m_geometry.occupiedRanges) return;
-    // The starts of the occupied cells only (the build sized them for a cell per particle).
-    const size_t used = static_cast<size_t>(occupiedCells()) + 1;
-    if (used < m_occupiedStart.size()) {
-        Buffer<int> exact(m_backend, used);
-        memory::copyWithin(m_backend, exact.data(), m_occupiedStart.data(), used * sizeof(int));
-        m_occupiedStart = std::move(exact);
-    }
 }
 
 template <class T>

@@ -22,7 +22,6 @@ struct GridGeometry {
     int nx = 1, ny = 1, nz = 1;
     int reach = 1;       // cells walked on each side (0: the 8-cell block); cell = support / reach
     bool prune = false;  // forEachNeighbor skips the cells beyond the radius (pruned walk)
-    bool occupiedRanges = false;  // the cells' ranges keep the occupied cells only (GridView)
 
     // The three cell sizes of [PC17]'s readings (Perea & Cordero, "An Improved Parallel Technique
     // for Neighbour Search on CUDA", CEIG 2017; docs/method.md, "Neighbour search"):
@@ -59,50 +58,24 @@ struct GridGeometry {
 };
 
 // What a kernel needs to walk the cells: geometry, the cells' particle ranges and the sorted
-// positions. The ranges come in two forms (search.cell_ranges; docs/method.md, "Neighbour search"):
-// - offsets (the default): the first particle of every x-row (rowStart, 4 bytes a row) and each
-//   cell's 16-bit offset from it (cellOffset, 2 bytes a cell, and the row's count after its last
-//   cell), so that a row's range takes one start and two offsets. A build in which some row holds
-//   more than 65535 particles (escaped particles clamp into the border rows) keeps the 32-bit
-//   prefix instead (cellStart, null otherwise).
-// - occupied: only the occupied cells, which in a tank are few (5.9 half-support cells a particle
-//   in the 1M dam break): per x-row, words of 32 cells with the cells' occupancy bits (low half)
-//   and the number of occupied cells before the word (high half), and the first particle of every
-//   occupied cell in cell order, then n. About 1 byte per 4 cells and 4 per occupied cell against
-//   2 a cell, for a popcount and a dependent load in every walked row (a few per cent slower
-//   walks: docs/BENCHMARKS.md, "Memory").
-// Both give the same ranges, so the walk and the state are the same bit for bit.
+// positions. The ranges are compact: the first particle of every x-row (rowStart, 4 bytes a row)
+// and each cell's offset from it (cellOffset, 2 bytes a cell, and the row's count after its last
+// cell, so that a row's range takes one start and two offsets) — half the bytes of a 32-bit prefix
+// over every cell, most of which a tank leaves empty (docs/BENCHMARKS.md, "Memory"). A build in
+// which some row holds more than 65535 particles (escaped particles clamp into the border rows)
+// keeps the 32-bit prefix instead (cellStart, null otherwise).
 struct GridView {
     GridGeometry geometry;
-    const int* rowStart = nullptr;         // offsets: ny nz + 1 entries (the last: n)
-    const uint16_t* cellOffset = nullptr;  // offsets: nx + 1 a row: its cells' starts, then its count
-    const int* cellStart = nullptr;        // offsets: cellCount() + 1 entries, only when a row overflows
-    const uint64_t* rowWords = nullptr;    // occupied: wordsPerRow(nx) a row, bits | count before << 32
-    const int* occupiedStart = nullptr;    // occupied: the occupied cells' first particles, then n
+    const int* rowStart = nullptr;         // ny nz + 1 entries (the last: n)
+    const uint16_t* cellOffset = nullptr;  // nx + 1 a row: its cells' starts, then its count
+    const int* cellStart = nullptr;        // cellCount() + 1 entries, only when a row overflows
     const Vec4* positions = nullptr;
 
     static constexpr int kMaxRowParticles = 65535;
 
-    // Occupied form: the words of a row (bit x & 31 of word x >> 5 is cell x; x = nx, the row's
-    // end, has a word) and bits 0..s-1 of one (s < 32).
-    SPH_HOST_DEVICE static int wordsPerRow(int nx) { return (nx >> 5) + 1; }
-    SPH_HOST_DEVICE static uint32_t lowBits(int s) { return (1u << s) - 1u; }
-
-    // The particles before cell x of x-row r in the sorted order (x = nx: the row's end).
-    SPH_HOST_DEVICE int startOf(int r, int x) const {
-        if (rowWords) {
-            const uint64_t word = rowWords[r * wordsPerRow(geometry.nx) + (x >> 5)];
-            return occupiedStart[static_cast<int>(word >> 32) +
-                                 popcount32(static_cast<uint32_t>(word) & lowBits(x & 31))];
-        }
-        if (cellStart) return cellStart[r * geometry.nx + x];
-        return rowStart[r] + cellOffset[r * (geometry.nx + 1) + x];
-    }
-
     // [begin, end): the particles of cells a..b of x-row r (the cells of a row are adjacent in
-    // the sorted order).
+    // the sorted order): the row's start and two of its offsets.
     SPH_HOST_DEVICE void rowRange(int r, int a, int b, int& begin, int& end) const {
-        if (rowWords) return occupiedRowRange(r, a, b, begin, end);
         if (cellStart) {
             const int row = r * geometry.nx;
             begin = cellStart[row + a];
@@ -113,30 +86,6 @@ struct GridView {
         const uint16_t* offset = cellOffset + r * (geometry.nx + 1);
         begin = first + offset[a];
         end = first + offset[b + 1];
-    }
-    // The occupied form's: within one word (a walk's few cells, mostly) an empty range returns
-    // from its bits alone, without a count or a start (most rows a wall term walks hold no
-    // sample).
-    SPH_HOST_DEVICE void occupiedRowRange(int r, int a, int b, int& begin, int& end) const {
-        const uint64_t* row = rowWords + r * wordsPerRow(geometry.nx);
-        const int wa = a >> 5, we = (b + 1) >> 5;
-        const uint64_t wordA = row[wa];
-        const uint32_t belowA = static_cast<uint32_t>(wordA) & lowBits(a & 31);
-        if (wa == we) {
-            const uint32_t inRange = static_cast<uint32_t>(wordA) & lowBits((b + 1) & 31) & ~belowA;
-            if (!inRange) {
-                begin = end = 0;
-                return;
-            }
-            const int k = static_cast<int>(wordA >> 32) + popcount32(belowA);
-            begin = occupiedStart[k];
-            end = occupiedStart[k + popcount32(inRange)];
-            return;
-        }
-        const uint64_t wordE = row[we];
-        begin = occupiedStart[static_cast<int>(wordA >> 32) + popcount32(belowA)];
-        end = occupiedStart[static_cast<int>(wordE >> 32) +
-                            popcount32(static_cast<uint32_t>(wordE) & lowBits((b + 1) & 31))];
     }
 
     // Distance from v to cell c along one axis (border cells are unbounded: they hold the
@@ -254,50 +203,29 @@ public:
     const int* order() const { return m_orderPtr; }
     // The first particle of every cell (cellCount() + 1 entries), on the host, from either form.
     std::vector<int> hostCellStart() const;
-    // Occupied cells of the last build.
-    int occupiedCells() const;
-    // Offsets form: the last build kept the 32-bit prefix (a row held more than 65535 particles).
+    // The last build kept the 32-bit prefix (a row held more than 65535 particles).
     bool wide() const { return m_wide; }
     const GridGeometry& geometry() const { return m_geometry; }
     GridView view(const Vec4* sortedPositions) const {
-        GridView v{m_geometry};
-        v.positions = sortedPositions;
-        if (m_geometry.occupiedRanges) {
-            v.rowWords = m_rowWords.data();
-            v.occupiedStart = m_occupiedStart.data();
-        } else if (m_wide) {
-            v.cellStart = m_cellStart.data();
-        } else {
-            v.rowStart = m_rowStart.data();
-            v.cellOffset = m_cellOffset.data();
-        }
-        return v;
+        if (m_wide) return GridView{m_geometry, nullptr, nullptr, m_cellStart.data(), sortedPositions};
+        return GridView{m_geometry, m_rowStart.data(), m_cellOffset.data(), nullptr, sortedPositions};
     }
     Backend backend() const { return m_backend; }
     // Bytes held: the cell ranges, and the sort's keys, permutation and scratch.
     size_t cellBytes() const {
-        return (m_rowStart.size() + m_cellStart.size() + m_occupiedStart.size()) * sizeof(int) +
-               m_cellOffset.size() * sizeof(uint16_t) + m_rowWords.size() * sizeof(uint64_t);
+        return (m_rowStart.size() + m_cellStart.size()) * sizeof(int) +
+               m_cellOffset.size() * sizeof(uint16_t);
     }
     size_t sortBytes() const {
-        return (m_keys.size() + m_order.size() + m_sortedKeys.size() + m_iota.size() + m_rowFirst.size()) *
-                   sizeof(int) +
+        return (m_keys.size() + m_order.size() + m_sortedKeys.size() + m_iota.size()) * sizeof(int) +
                m_sortTemp.size();
     }
 
 private:
     Backend m_backend = Backend::Cpu;
     GridGeometry m_geometry;
-    Buffer<int> m_rowStart, m_cellStart;  // GridView's offsets form
+    Buffer<int> m_rowStart, m_cellStart, m_keys, m_order, m_sortedKeys, m_iota;
     Buffer<uint16_t> m_cellOffset;
-    Buffer<uint64_t> m_rowWords;  // GridView's occupied form
-    // The occupied cells' starts, sized for a cell per particle (n + 1: on CUDA the count stays on
-    // the device); a static set trims them to its occupied cells (releaseSortBuffers).
-    Buffer<int> m_occupiedStart;
-    Buffer<int> m_keys, m_order, m_sortedKeys, m_iota;
-    // CUDA, occupied form: each row's first occupied cell, then the count, where the keys' n ints
-    // are too few
-    Buffer<int> m_rowFirst;
     Buffer<unsigned char> m_sortTemp;
     const int* m_orderPtr = nullptr;  // m_order, or the lent scratch's
     bool m_wide = false;

@@ -342,11 +342,6 @@ ParamTable makeSceneTable() {
              "twice it (8-cell block); auto: half (the fastest on the CPU and the H100)");
     b.flag("search.prune", "Pruned walk", ACCESS(SceneDesc, search.prune),
            "skip the grid cells beyond the support radius (pruned walk)");
-    b.choice("search.cell_ranges", "Cell ranges", ACCESS(SceneDesc, search.cellRanges),
-             "how the grids keep their cells' particle ranges: 16-bit offsets for every cell "
-             "(offsets, the faster walk) or the occupied cells only (occupied: 14 -> 6 B a fluid "
-             "particle for the fluid's grid and 14 -> 4 for the boundary's at 100k, for walks a few "
-             "per cent slower); the same state, bit for bit");
     b.choice("search.neighbour_list", "Neighbour list", ACCESS(SceneDesc, search.neighbourList),
              "the density pass records each particle's neighbours and the step's later passes read "
              "them instead of walking the grid (the same sums, bit for bit); auto: on while the list "

@@ -78,22 +78,10 @@ struct EnumNames<SearchCellSize> {
                                                         {DoubleSupport, "double_support"}};
 };
 
-// How the grid keeps its cells' particle ranges (GridView, sim/grid.h): 16-bit offsets for every
-// cell of each x-row (the faster walk), or the occupied cells only (a fraction of the bytes for a
-// tank's mostly empty cells, for slower walks: docs/BENCHMARKS.md, "Memory"). The same ranges,
-// so the same state bit for bit.
-enum class CellRanges : int { Offsets, Occupied };
-template <>
-struct EnumNames<CellRanges> {
-    using enum CellRanges;
-    static constexpr EnumName<CellRanges> list[] = {{Offsets, "offsets"}, {Occupied, "occupied"}};
-};
-
 // Neighbour search (sim/grid.h). Defaults: the fastest on the 2-core CPU (docs/BENCHMARKS.md).
 struct SearchParams {
     SearchCellSize cellSize = SearchCellSize::Auto;
     bool prune = false;       // skip the cells beyond the support ([PC17]'s pruned walk)
-    CellRanges cellRanges = CellRanges::Offsets;  // the fluid's and the boundary's grids
     // The density pass records the neighbours for the step's later passes (sim/neighbor_list.h);
     // auto: on while it fits neighbourListBudget() (2 GiB on the CPU, a quarter of the card's free memory on
     // CUDA).

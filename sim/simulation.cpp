@@ -118,7 +118,6 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
     GridGeometry geometry = GridGeometry::make(dom.min, dom.max, m_derived.supportRadius,
                                                scene.dimension, cellSizeOf(scene.search));
     geometry.prune = scene.search.prune;
-    geometry.occupiedRanges = scene.search.cellRanges == CellRanges::Occupied;
     m_grid = NeighborGrid(backend, geometry);
     const size_t before = memory::currentBytes(backend);
     m_boundary.build(scene, backend, geometry, m_derived.boundarySpacing,

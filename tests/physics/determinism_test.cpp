@@ -363,49 +363,6 @@ TEST(FluidLayout, WithoutTheAccelerationTheStateAndTheResumeAreTheSame) {
     }
 }
 
-// search.cell_ranges = occupied keeps only the occupied cells' ranges (GridView): the same ranges,
-// so the same state bit for bit, with the fluid's grid and a moving boundary's rebuilt every step
-// (the rotating paddle) and a static one trimmed after its one sort; and fewer bytes in both grids
-// where most cells are empty.
-static void expectOccupiedRangesMatchOffsets(Backend backend) {
-    for (const std::string preset : {"dam_break", "rotating_paddle"}) {
-        for (const char* method : {"akinci2012", "perea_cordero"}) {
-            std::vector<std::string> base = {std::string("boundary.method=") + method};
-            if (preset == "dam_break") base.push_back("fluid.spacing=0.04");  // the paddle: 2-D, 1284 particles
-            std::vector<std::string> lean = base;
-            lean.push_back("search.cell_ranges=occupied");
-            Simulation offsets(test::loadPreset(preset, base), backend);
-            Simulation occupied(test::loadPreset(preset, lean), backend);
-            for (int i = 0; i < 20; ++i) {
-                offsets.step();
-                occupied.step();
-            }
-            const SimState a = offsets.state(), b = occupied.state();
-            ASSERT_EQ(a.x.size(), b.x.size());
-            EXPECT_EQ(0, std::memcmp(a.x.data(), b.x.data(), a.x.size() * sizeof(Vec4))) << preset << method;
-            EXPECT_EQ(0, std::memcmp(a.v.data(), b.v.data(), a.v.size() * sizeof(Vec4))) << preset << method;
-            EXPECT_EQ(0, std::memcmp(a.p.data(), b.p.data(), a.p.size() * sizeof(float))) << preset << method;
-            auto bytes = [](const Simulation& s, const std::string& name) {
-                for (const auto& [n, b] : s.memoryBreakdown())
-                    if (n == name) return b;
-                return size_t(0);
-            };
-            // The dam break's domain is mostly empty cells; the paddle's 2-D tank is mostly full,
-            // where a start per particle takes more than 2 bytes a cell.
-            if (preset == "dam_break")
-                EXPECT_LT(bytes(occupied, "grid.cells"), bytes(offsets, "grid.cells")) << method;
-            EXPECT_LT(bytes(occupied, "boundary"), bytes(offsets, "boundary")) << preset << method;
-        }
-    }
-}
-
-TEST(FluidLayout, OccupiedCellRangesGiveTheSameState) { expectOccupiedRangesMatchOffsets(Backend::Cpu); }
-
-TEST(FluidLayout, OccupiedCellRangesGiveTheSameStateOnCuda) {
-    if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
-    expectOccupiedRangesMatchOffsets(Backend::Cuda);
-}
-
 TEST(StateIo, SnapshotRoundTripAndContinuation) {
     const SceneDesc scene = test::loadPreset("dam_break", {"fluid.spacing=0.05"});
     Simulation a(scene, Backend::Cpu);

@@ -22,10 +22,9 @@ using PairSet = std::set<std::pair<uint32_t, uint32_t>>;
 
 // Neighbour pairs (by original index) found by the grid walk (pruned or plain 27-cell walk).
 PairSet walkPairs(const std::vector<Vec4>& points, float radius, Vec3 lo, Vec3 hi, int dim,
-                  bool pruned, GridGeometry::CellSize cells, bool occupied = false) {
+                  bool pruned, GridGeometry::CellSize cells) {
     GridGeometry g = GridGeometry::make(lo, hi, radius, dim, cells);
     g.prune = pruned;
-    g.occupiedRanges = occupied;
     NeighborGrid grid(Backend::Cpu, g);
     grid.build(points.data(), static_cast<int>(points.size()));
     std::vector<Vec4> sorted(points.size());
@@ -40,9 +39,8 @@ PairSet walkPairs(const std::vector<Vec4>& points, float radius, Vec3 lo, Vec3 h
     return out;
 }
 
-// Every walk — plain and pruned, cells of the support, of half and of twice the support, with the
-// cells' ranges as offsets and as occupied cells — must find the same pairs (and the caller checks
-// them against brute force).
+// Every walk — plain and pruned, cells of the support and of half the support — must find the
+// same pairs (and the caller checks them against brute force).
 PairSet gridPairs(const std::vector<Vec4>& points, float radius, Vec3 lo, Vec3 hi, int dim) {
     using C = GridGeometry::CellSize;
     const PairSet plain = walkPairs(points, radius, lo, hi, dim, false, C::Support);
@@ -51,9 +49,6 @@ PairSet gridPairs(const std::vector<Vec4>& points, float radius, Vec3 lo, Vec3 h
     EXPECT_EQ(plain, walkPairs(points, radius, lo, hi, dim, true, C::HalfSupport)) << "pruned 125";
     EXPECT_EQ(plain, walkPairs(points, radius, lo, hi, dim, false, C::DoubleSupport)) << "8-cell block";
     EXPECT_EQ(plain, walkPairs(points, radius, lo, hi, dim, true, C::DoubleSupport)) << "pruned block";
-    EXPECT_EQ(plain, walkPairs(points, radius, lo, hi, dim, false, C::Support, true)) << "occupied 27-cell";
-    EXPECT_EQ(plain, walkPairs(points, radius, lo, hi, dim, true, C::HalfSupport, true)) << "occupied pruned 125";
-    EXPECT_EQ(plain, walkPairs(points, radius, lo, hi, dim, false, C::DoubleSupport, true)) << "occupied block";
     return plain;
 }
 
@@ -122,11 +117,10 @@ TEST(NeighborGrid, PointsOutsideTheDomainStayExact) {
     EXPECT_EQ(gridPairs(p, 0.2f, lo, hi, 3), brutePairs(p, 0.2f));
 }
 
-static void expectStableSortAndConsistentCellStart(int n, float support, bool occupied) {
+static void expectStableSortAndConsistentCellStart(int n, float support) {
     const Vec3 lo{0.f, 0.f, 0.f}, hi{1.f, 1.f, 1.f};
     const auto p = randomPoints(n, lo, hi, 3, 5);
-    GridGeometry g = GridGeometry::make(lo, hi, support, 3);
-    g.occupiedRanges = occupied;
+    const GridGeometry g = GridGeometry::make(lo, hi, support, 3);
     NeighborGrid grid(Backend::Cpu, g);
     grid.build(p.data(), static_cast<int>(p.size()));
     const int* order = grid.order();
@@ -148,26 +142,21 @@ static void expectStableSortAndConsistentCellStart(int n, float support, bool oc
     EXPECT_TRUE(std::all_of(seen.begin(), seen.end(), [](int s) { return s == 1; }));
 }
 
-TEST(NeighborGrid, StableSortAndConsistentCellStart) {
-    for (const bool occupied : {false, true}) expectStableSortAndConsistentCellStart(5000, 0.1f, occupied);
-}
+TEST(NeighborGrid, StableSortAndConsistentCellStart) { expectStableSortAndConsistentCellStart(5000, 0.1f); }
 
 // The CPU sort's chunks (16384 particles) and buckets (runs of cells, at most 4096 of them): 60000
 // particles in 54^3 cells: 4 chunks, 2461 buckets of 64 cells.
-TEST(NeighborGrid, StableSortAcrossChunksAndBuckets) {
-    for (const bool occupied : {false, true}) expectStableSortAndConsistentCellStart(60000, 0.02f, occupied);
-}
+TEST(NeighborGrid, StableSortAcrossChunksAndBuckets) { expectStableSortAndConsistentCellStart(60000, 0.02f); }
 
 // The fluid lends the sort its solve arrays (SortScratch): the same permutation and cellStart
 // as with the grid's own buffers, on every backend, and the grid then holds no sort buffers.
-static void expectLentScratchSortsAlike(Backend backend, bool occupied) {
+static void expectLentScratchSortsAlike(Backend backend) {
     const Vec3 lo{0.f, 0.f, 0.f}, hi{1.f, 1.f, 1.f};
     const auto host = randomPoints(5000, lo, hi, 3, 6);
     const int n = static_cast<int>(host.size());
     Buffer<Vec4> p(backend, host.size());
     p.upload(host);
-    GridGeometry g = GridGeometry::make(lo, hi, 0.1f, 3, GridGeometry::CellSize::HalfSupport);
-    g.occupiedRanges = occupied;
+    const GridGeometry g = GridGeometry::make(lo, hi, 0.1f, 3, GridGeometry::CellSize::HalfSupport);
     NeighborGrid own(backend, g), lent(backend, g);
     own.build(p.data(), n);
     Buffer<Vec4> ints(backend, host.size()), temp(backend, host.size());  // aPressure, aOther
@@ -182,22 +171,13 @@ static void expectLentScratchSortsAlike(Backend backend, bool occupied) {
     };
     EXPECT_EQ(down(own.order(), n), down(lent.order(), n));
     EXPECT_EQ(own.hostCellStart(), lent.hostCellStart());
-    // The backends' ranges are the same (CUDA builds them from the sorted keys, the CPU from its
-    // counting sort's prefix).
-    NeighborGrid cpu(Backend::Cpu, g);
-    cpu.build(host.data(), n);
-    EXPECT_EQ(std::vector<int>(cpu.order(), cpu.order() + n), down(own.order(), n));
-    EXPECT_EQ(cpu.hostCellStart(), own.hostCellStart());
-    EXPECT_EQ(cpu.occupiedCells(), own.occupiedCells());
 }
 
-TEST(NeighborGrid, LentScratchSortsAsTheOwnBuffers) {
-    for (const bool occupied : {false, true}) expectLentScratchSortsAlike(Backend::Cpu, occupied);
-}
+TEST(NeighborGrid, LentScratchSortsAsTheOwnBuffers) { expectLentScratchSortsAlike(Backend::Cpu); }
 
 TEST(NeighborGrid, LentScratchSortsAsTheOwnBuffersOnCuda) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
-    for (const bool occupied : {false, true}) expectLentScratchSortsAlike(Backend::Cuda, occupied);
+    expectLentScratchSortsAlike(Backend::Cuda);
 }
 
 // The cell ranges are 16-bit offsets within a row; a row holding more than 65535 particles (a
@@ -237,58 +217,11 @@ TEST(NeighborGrid, RowsBeyondSixteenBitOffsetsKeepTheFullPrefix) {
     }
 }
 
-// The occupied form of the ranges keeps only the occupied cells: a row's words of occupancy bits and the starts of
-// its occupied cells. A crowded row (a pile of escaped particles clamped into a border row, more
-// than a 16-bit offset within the row would reach) and a sparse domain must both find every
-// neighbour: the queries of the sparse points and of some in the pile against brute force, with
-// 60,000 and 70,000 piled. The bytes are the words and one start per occupied cell (after the
-// trim of a static set).
-TEST(NeighborGrid, OccupiedCellsFindCrowdedAndSparseRowsWhole) {
-    const Vec3 lo{0.f, 0.f, 0.f}, hi{1.f, 1.f, 1.f};
-    const float radius = 0.1f;
-    for (const int pile : {60000, 70000}) {
-        auto p = randomPoints(pile, Vec3{-0.35f, 0.41f, 0.41f}, Vec3{-0.3f, 0.44f, 0.44f}, 3, 8);
-        const auto sparse = randomPoints(1500, lo, hi, 3, 9);
-        p.insert(p.end(), sparse.begin(), sparse.end());
-        GridGeometry g = GridGeometry::make(lo, hi, radius, 3, GridGeometry::CellSize::HalfSupport);
-        g.occupiedRanges = true;
-        NeighborGrid grid(Backend::Cpu, g);
-        grid.build(p.data(), static_cast<int>(p.size()));
-        const std::vector<int> order(grid.order(), grid.order() + p.size());
-        const std::vector<int> starts = grid.hostCellStart();
-        int occupied = 0;
-        for (int c = 0; c < g.cellCount(); ++c) occupied += starts[c + 1] > starts[c] ? 1 : 0;
-        EXPECT_EQ(grid.occupiedCells(), occupied);
-        EXPECT_LT(occupied, 1500 + 1) << "the pile fills one cell";
-        const size_t words = size_t(g.ny) * g.nz * GridView::wordsPerRow(g.nx) * sizeof(uint64_t);
-        EXPECT_EQ(grid.cellBytes(), words + (p.size() + 1) * sizeof(int)) << "a start per particle";
-        grid.releaseSortBuffers();
-        EXPECT_EQ(grid.cellBytes(), words + (occupied + 1) * sizeof(int)) << "trimmed to the occupied";
-        EXPECT_EQ(grid.hostCellStart(), starts);
-        std::vector<Vec4> sorted(p.size());
-        for (size_t i = 0; i < p.size(); ++i) sorted[i] = p[order[i]];
-        const GridView view = grid.view(sorted.data());
-        long checked = 0;
-        for (size_t q = pile - 50; q < p.size(); ++q) {
-            std::set<int> walked, brute;
-            view.forEachNeighbor(xyz(p[q]), radius * radius,
-                                 [&](int j, Vec3, float) { walked.insert(order[j]); });
-            for (size_t j = 0; j < p.size(); ++j) {
-                const Vec3 d = xyz(p[q]) - xyz(p[j]);
-                if (dot(d, d) < radius * radius) brute.insert(int(j));
-            }
-            ASSERT_EQ(walked, brute) << "point " << q << " with " << pile << " piled";
-            checked += long(brute.size());
-        }
-        EXPECT_GT(checked, 50L * 60000) << "the piled queries see the pile";
-    }
-}
-
 // A grid of no particles (a scene without boundary samples builds one): every cell empty, on
 // every backend — on CUDA without a host array reaching a kernel.
-static void expectEmptyBuildHasEmptyCells(Backend backend, bool occupied) {
-    GridGeometry g = GridGeometry::make({0, 0, 0}, {1, 1, 1}, 0.1f, 3, GridGeometry::CellSize::HalfSupport);
-    g.occupiedRanges = occupied;
+static void expectEmptyBuildHasEmptyCells(Backend backend) {
+    const GridGeometry g =
+        GridGeometry::make({0, 0, 0}, {1, 1, 1}, 0.1f, 3, GridGeometry::CellSize::HalfSupport);
     NeighborGrid grid(backend, g);
     Buffer<Vec4> none(backend, 0);
     grid.build(none.data(), 0);
@@ -296,17 +229,14 @@ static void expectEmptyBuildHasEmptyCells(Backend backend, bool occupied) {
     const std::vector<int> starts = grid.hostCellStart();
     ASSERT_EQ(starts.size(), size_t(g.cellCount()) + 1);
     EXPECT_TRUE(std::all_of(starts.begin(), starts.end(), [](int s) { return s == 0; }));
-    EXPECT_EQ(grid.occupiedCells(), 0);
     EXPECT_FALSE(grid.wide());
 }
 
-TEST(NeighborGrid, EmptyBuildHasEmptyCells) {
-    for (const bool occupied : {false, true}) expectEmptyBuildHasEmptyCells(Backend::Cpu, occupied);
-}
+TEST(NeighborGrid, EmptyBuildHasEmptyCells) { expectEmptyBuildHasEmptyCells(Backend::Cpu); }
 
 TEST(NeighborGrid, EmptyBuildHasEmptyCellsOnCuda) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
-    for (const bool occupied : {false, true}) expectEmptyBuildHasEmptyCells(Backend::Cuda, occupied);
+    expectEmptyBuildHasEmptyCells(Backend::Cuda);
 }
 
 TEST(NeighborGrid, PrunedWalkVisitsFewerCandidates) {
