@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "sim/core/parallel.h"
+#include "sim/core/select.h"
 
 namespace orilla {
 
@@ -26,6 +27,7 @@ public:
     void initialize(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) override {
         storeSampleVolumes(backend, boundary, kernel);
         m_clearance.setBackend(backend);
+        m_nearSurfaces = IndexSelection(backend);
     }
     // V_k over the samples of all boundaries where they are now [Akinci 2012, eq. 2]: with the
     // volumes of the start, a floor under a piston kept the small volumes of the samples the
@@ -73,7 +75,8 @@ public:
     void prepare(Backend backend, const FluidView& fluid, const GridView&,
                  const BoundaryView& wall) override {
         m_clearance.resize(fluid.n);  // allocates once (the backend is set in initialize)
-        sampleClearance(backend, wall, fluid.xEval, fluid.n, m_clearance.data(), m_samplesOnSurfaces);
+        sampleClearance(backend, wall, fluid.xEval, fluid.n, m_clearance.data(), m_samplesOnSurfaces,
+                        &m_nearSurfaces);
         m_xEval = fluid.xEval;
     }
 
@@ -93,13 +96,14 @@ private:
     float m_restDensity, m_soundSpeed;
     bool m_samplesOnSurfaces;  // sampleClearance's shortcut applies
     Buffer<float> m_clearance;
+    IndexSelection m_nearSurfaces;  // sampleClearance's walkers
     const Vec4* m_xEval = nullptr;
 };
 
 }  // namespace
 
 void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* positions, int n,
-                     float* clearance, bool samplesOnSurfaces) {
+                     float* clearance, bool samplesOnSurfaces, IndexSelection* nearSurfaces) {
     GridView grid = wall.grid;
     GridGeometry& g = grid.geometry;
     g.reach = g.reach == 0 ? 1 : g.reach + 1;  // the 8-cell block's cells take the 27-cell walk
@@ -108,22 +112,31 @@ void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* posi
     const float certified = g.reach * g.cellSize;
     const Vec4* samples = grid.positions;  // the samples in the grid's order
     const SurfaceList surfaces = wall.surfaces;
+    auto walk = SPH_LAMBDA(int i) {
+        const Vec3 p = xyz(positions[i]);
+        float nearest2 = certified * certified;
+        grid.forEachCandidateRange(p, [&](int b, int e) {
+            for (int k = b; k < e; ++k) nearest2 = fminf(nearest2, length2(p - xyz(samples[k])));
+        });
+        clearance[i] = sqrtf(nearest2);
+    };
+    if (!samplesOnSurfaces) return parallelFor(backend, "akinci.clearance", n, walk);
     // The shortcut's margin keeps the surfaces' rounding (the samples are placed by their own
     // transform) from ever giving a particle the certified radius that a walk would not.
     const float beyond = certified * 1.001f + 1e-6f;
+    const float none = sqrtf(certified * certified);  // what the walk finds with nothing nearer
+    // The surfaces' distance in a pass of its own, and the walk over the particles it leaves:
+    // the two in one kernel held 71 registers (the surfaces' code), 26 % occupancy on an H200,
+    // for the few particles near the walls that walk (docs/BENCHMARKS.md).
     parallelFor(
-        backend, "akinci.clearance", n, SPH_LAMBDA(int i) {
-            const Vec3 p = xyz(positions[i]);
-            float nearest2 = certified * certified;
-            if (samplesOnSurfaces && surfaces.signedDistance(p) > beyond) {
-                clearance[i] = sqrtf(nearest2);  // what the walk finds: nothing nearer
-                return;
-            }
-            grid.forEachCandidateRange(p, [&](int b, int e) {
-                for (int k = b; k < e; ++k) nearest2 = fminf(nearest2, length2(p - xyz(samples[k])));
-            });
-            clearance[i] = sqrtf(nearest2);
+        backend, "akinci.clearance_surfaces", n, SPH_LAMBDA(int i) {
+            clearance[i] = surfaces.signedDistance(xyz(positions[i])) > beyond ? none : -1.f;
         });
+    IndexSelection local(nearSurfaces ? Backend::Cpu : backend);
+    IndexSelection& near = nearSurfaces ? *nearSurfaces : local;
+    const IndexList walkers =
+        near.select("akinci.clearance_near", n, SPH_LAMBDA(int i) { return clearance[i] < 0.f; });
+    parallelForSelected(backend, "akinci.clearance", walkers, walk);
 }
 
 void storeSampleVolumes(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) {

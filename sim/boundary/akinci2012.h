@@ -9,6 +9,8 @@
 
 namespace orilla {
 
+class IndexSelection;
+
 struct Akinci2012Terms {
     BoundaryView wall;
     CubicSpline kernel;
@@ -87,8 +89,11 @@ struct Akinci2012Terms {
 // samplesOnSurfaces (every boundary a box, its samples on its surfaces or behind them), a
 // particle whose distance to the surfaces exceeds that radius gets it without the walk: no sample
 // can be nearer than the surfaces.
+// `nearSurfaces` keeps the selection of the particles that walk between calls (null: one for
+// this call).
 void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* positions, int n,
-                     float* clearance, bool samplesOnSurfaces = false);
+                     float* clearance, bool samplesOnSurfaces = false,
+                     IndexSelection* nearSurfaces = nullptr);
 
 // V_k = 1 / sum_l W(x_k - x_l) over all samples, k included [Akinci 2012, eq. 2], stored in the
 // samples' w (BoundaryView::x[k].w).
