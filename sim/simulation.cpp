@@ -166,6 +166,7 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
                                       storesListGradients(scene.search.listGradients, backend, capacity));
     m_selectWalls = wantsWallSelection(scene.search.wallSelection, backend, n,
                                        backend == Backend::Cuda ? cudaResidentThreads() : 0);
+    m_model->setWallSelection(m_selectWalls);
 
     float vmax = 0;
     for (const auto& vi : v) vmax = std::max(vmax, length(xyz(vi)));

@@ -76,7 +76,7 @@ public:
                  const BoundaryView& wall) override {
         m_clearance.resize(fluid.n);  // allocates once (the backend is set in initialize)
         sampleClearance(backend, wall, fluid.xEval, fluid.n, m_clearance.data(), m_samplesOnSurfaces,
-                        &m_nearSurfaces);
+                        m_selectWalls ? &m_nearSurfaces : nullptr);
         m_xEval = fluid.xEval;
     }
 
@@ -102,6 +102,18 @@ private:
 
 }  // namespace
 
+namespace {
+// The distance from p to the nearest sample within `certified` (the walked cells), or certified.
+SPH_INLINE float walkedClearance(const GridView& grid, Vec3 p, float certified) {
+    float nearest2 = certified * certified;
+    const Vec4* samples = grid.positions;  // the samples in the grid's order
+    grid.forEachCandidateRange(p, [&](int b, int e) {
+        for (int k = b; k < e; ++k) nearest2 = fminf(nearest2, length2(p - xyz(samples[k])));
+    });
+    return sqrtf(nearest2);
+}
+}  // namespace
+
 void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* positions, int n,
                      float* clearance, bool samplesOnSurfaces, IndexSelection* nearSurfaces) {
     GridView grid = wall.grid;
@@ -110,33 +122,34 @@ void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* posi
     g.prune = false;
     // Every sample outside the walked cells lies at least `reach` cells from the particle.
     const float certified = g.reach * g.cellSize;
-    const Vec4* samples = grid.positions;  // the samples in the grid's order
+    const float none = sqrtf(certified * certified);  // what the walk finds with nothing nearer
     const SurfaceList surfaces = wall.surfaces;
-    auto walk = SPH_LAMBDA(int i) {
-        const Vec3 p = xyz(positions[i]);
-        float nearest2 = certified * certified;
-        grid.forEachCandidateRange(p, [&](int b, int e) {
-            for (int k = b; k < e; ++k) nearest2 = fminf(nearest2, length2(p - xyz(samples[k])));
-        });
-        clearance[i] = sqrtf(nearest2);
-    };
-    if (!samplesOnSurfaces) return parallelFor(backend, "akinci.clearance", n, walk);
     // The shortcut's margin keeps the surfaces' rounding (the samples are placed by their own
     // transform) from ever giving a particle the certified radius that a walk would not.
     const float beyond = certified * 1.001f + 1e-6f;
-    const float none = sqrtf(certified * certified);  // what the walk finds with nothing nearer
-    // The surfaces' distance in a pass of its own, and the walk over the particles it leaves:
-    // the two in one kernel held 71 registers (the surfaces' code), 26 % occupancy on an H200,
-    // for the few particles near the walls that walk (docs/BENCHMARKS.md).
+    if (!nearSurfaces) {
+        parallelFor(
+            backend, "akinci.clearance", n, SPH_LAMBDA(int i) {
+                const Vec3 p = xyz(positions[i]);
+                const bool far = samplesOnSurfaces && surfaces.signedDistance(p) > beyond;
+                clearance[i] = far ? none : walkedClearance(grid, p, certified);
+            });
+        return;
+    }
+    // With a selection: the surfaces' distance in a pass of its own, then the walk over the
+    // particles it leaves. In one kernel the two held 71 registers (the surfaces' code) at 26 %
+    // occupancy on an H200 for the few particles near the walls that walk: 0.17 -> 0.10 ms of
+    // the 1M step (docs/BENCHMARKS.md). The same values: a min over the same samples.
     parallelFor(
         backend, "akinci.clearance_surfaces", n, SPH_LAMBDA(int i) {
-            clearance[i] = surfaces.signedDistance(xyz(positions[i])) > beyond ? none : -1.f;
+            const bool far = samplesOnSurfaces && surfaces.signedDistance(xyz(positions[i])) > beyond;
+            clearance[i] = far ? none : -1.f;
         });
-    IndexSelection local(nearSurfaces ? Backend::Cpu : backend);
-    IndexSelection& near = nearSurfaces ? *nearSurfaces : local;
-    const IndexList walkers =
-        near.select("akinci.clearance_near", n, SPH_LAMBDA(int i) { return clearance[i] < 0.f; });
-    parallelForSelected(backend, "akinci.clearance", walkers, walk);
+    const IndexList walkers = nearSurfaces->select("akinci.clearance_near", n,
+                                                   SPH_LAMBDA(int i) { return clearance[i] < 0.f; });
+    parallelForSelected(
+        backend, "akinci.clearance", walkers,
+        SPH_LAMBDA(int i) { clearance[i] = walkedClearance(grid, xyz(positions[i]), certified); });
 }
 
 void storeSampleVolumes(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) {

@@ -89,8 +89,8 @@ struct Akinci2012Terms {
 // samplesOnSurfaces (every boundary a box, its samples on its surfaces or behind them), a
 // particle whose distance to the surfaces exceeds that radius gets it without the walk: no sample
 // can be nearer than the surfaces.
-// `nearSurfaces` keeps the selection of the particles that walk between calls (null: one for
-// this call).
+// With `nearSurfaces` (the step's wall selection on) the surfaces' test is a pass of its own and
+// the walk runs over the particles it leaves, selected into it; null: one pass over all.
 void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* positions, int n,
                      float* clearance, bool samplesOnSurfaces = false,
                      IndexSelection* nearSurfaces = nullptr);

@@ -103,6 +103,9 @@ public:
     // After the sort, before the solve: per-particle data the kernel terms read (arrays in the
     // sorted order of the evaluation state).
     virtual void prepare(Backend, const FluidView&, const GridView& /*fluidGrid*/, const BoundaryView&) {}
+    // The step's wall kernels run over the particles with a wall term only (search.wall_selection,
+    // wantsWallSelection in sim/simulation.h): a model's own passes may select likewise.
+    void setWallSelection(bool on) { m_selectWalls = on; }
     // The kernel terms the solvers inline into their passes (after prepare).
     virtual BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const = 0;
     // Post-solve restriction of (v*, r*): restricts() says whether the model writes v', r'.
@@ -112,6 +115,9 @@ public:
     virtual WallCoupling coupling() const { return {}; }
     virtual std::vector<std::string> metricNames() const { return {}; }
     virtual std::vector<double> metrics() const { return {}; }
+
+protected:
+    bool m_selectWalls = false;
 };
 
 // The model named by scene.boundary.method, with the scene's derived values (c0, R_f, the

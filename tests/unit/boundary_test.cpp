@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "sim/boundary/akinci2012.h"
+#include "sim/core/select.h"
 #include "sim/boundary/boundary_set.h"
 #include "sim/boundary/ghost_fluid.h"
 #include "sim/boundary/plane_fit.h"
@@ -151,7 +152,8 @@ TEST(Akinci2012, ClearanceSkipsOnlyWalksThatFindNoSample) {
 // The clearance's shortcut (every boundary a box, samples on or behind its faces): a particle
 // farther from the surfaces than the walk's certified radius gets that radius without walking.
 // The clearances equal the walked ones bit for bit, in a dam break after the wave has set off
-// (3-D and 2-D, with a moving box: the wave maker's piston), and most particles take it.
+// (3-D and 2-D, with a moving box: the wave maker's piston), and most particles take it; so do
+// those of the selection's two passes.
 TEST(Akinci2012, ClearanceShortcutEqualsTheWalk) {
     for (const char* preset : {"dam_break", "martin_moyce", "wave_maker"}) {
         const SceneDesc s = test::loadPreset(preset, {"boundary.method=akinci2012"});
@@ -163,6 +165,16 @@ TEST(Akinci2012, ClearanceShortcutEqualsTheWalk) {
         sampleClearance(Backend::Cpu, wall, f.xEval, f.n, walked.data(), false);
         sampleClearance(Backend::Cpu, wall, f.xEval, f.n, shortcut.data(), true);
         EXPECT_EQ(0, std::memcmp(walked.data(), shortcut.data(), walked.size() * sizeof(float))) << preset;
+        // With a selection (the step's wall selection on): the surfaces' test, then the walk over
+        // the selected particles, with and without the shortcut.
+        for (const bool onSurfaces : {true, false}) {
+            IndexSelection near(Backend::Cpu);
+            std::vector<float> split(f.n, 0.f);
+            sampleClearance(Backend::Cpu, wall, f.xEval, f.n, split.data(), onSurfaces, &near);
+            EXPECT_EQ(0, std::memcmp(walked.data(), split.data(), walked.size() * sizeof(float)))
+                << preset << (onSurfaces ? ", selected near the surfaces" : ", all selected");
+            EXPECT_EQ(near.count() < f.n, onSurfaces) << preset;
+        }
         const float certified = *std::max_element(walked.begin(), walked.end());
         long atCertified = 0;
         for (float c : walked) atCertified += c == certified;
