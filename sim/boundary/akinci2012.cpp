@@ -145,8 +145,8 @@ void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* posi
             const bool far = samplesOnSurfaces && surfaces.signedDistance(xyz(positions[i])) > beyond;
             clearance[i] = far ? none : -1.f;
         });
-    const IndexList walkers = nearSurfaces->select("akinci.clearance_near", n,
-                                                   SPH_LAMBDA(int i) { return clearance[i] < 0.f; });
+    const IndexList walkers = nearSurfaces->select(
+        "akinci.clearance_near", n, SPH_LAMBDA(int i) { return clearance[i] < 0.f; });
     parallelForSelected(
         backend, "akinci.clearance", walkers,
         SPH_LAMBDA(int i) { clearance[i] = walkedClearance(grid, xyz(positions[i]), certified); });

@@ -11,11 +11,11 @@
 #include <vector>
 
 #include "sim/boundary/akinci2012.h"
-#include "sim/core/select.h"
 #include "sim/boundary/boundary_set.h"
 #include "sim/boundary/ghost_fluid.h"
 #include "sim/boundary/plane_fit.h"
 #include "sim/boundary/surface.h"
+#include "sim/core/select.h"
 #include "sim/scene_loader.h"
 #include "sim/simulation.h"
 #include "tests/support/test_support.h"
