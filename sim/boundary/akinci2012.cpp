@@ -100,9 +100,6 @@ private:
     const Vec4* m_xEval = nullptr;
 };
 
-}  // namespace
-
-namespace {
 // The distance from p to the nearest sample within `certified` (the walked cells), or certified.
 SPH_INLINE float walkedClearance(const GridView& grid, Vec3 p, float certified) {
     float nearest2 = certified * certified;
