@@ -9,6 +9,12 @@ std::unique_ptr<BoundaryModel> makePereaCordero(const SceneDesc& scene, const De
 std::unique_ptr<BoundaryModel> makeOger2006(const SceneDesc& scene, const DerivedParams& derived);
 std::unique_ptr<BoundaryModel> makeBecker2009(const SceneDesc& scene, const DerivedParams& derived);
 
+bool wallsAreContainerBoxes(const SceneDesc& scene) {
+    for (const BoundaryDesc& b : scene.boundaries)
+        if (b.type != BoundaryShape::Box || b.orientation != Orientation::Inside) return false;
+    return true;
+}
+
 std::unique_ptr<BoundaryModel> makeBoundaryModel(const SceneDesc& scene, const DerivedParams& derived) {
     switch (scene.boundary.method) {
         case BoundaryMethod::Akinci2012: return makeAkinci2012(scene, derived);

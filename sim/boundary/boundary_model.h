@@ -45,13 +45,16 @@
 namespace orilla {
 
 // The kernel terms of every model; the solvers are instantiated once per alternative.
-using BoundaryTerms =
-    std::variant<Akinci2012Terms, PereaCorderoTerms, Oger2006Terms, Becker2009Terms>;
+// The ghost models have a second alternative for walls that are container boxes only
+// (ghost_fluid.h, WallShapes): the same sums from GPU kernels of half the registers.
+using BoundaryTerms = std::variant<Akinci2012Terms, PereaCorderoTerms, PereaCorderoBoxTerms,
+                                   Oger2006Terms, Oger2006BoxTerms, Becker2009Terms>;
 
 // X(T) for every alternative of BoundaryTerms: the explicit instantiations of the solver passes
 // (sim/solver/*.cpp) are written once with it.
 #define ORILLA_FOR_EACH_BOUNDARY_TERMS(X) \
-    X(Akinci2012Terms) X(PereaCorderoTerms) X(Oger2006Terms) X(Becker2009Terms)
+    X(Akinci2012Terms) X(PereaCorderoTerms) X(PereaCorderoBoxTerms) X(Oger2006Terms)             \
+    X(Oger2006BoxTerms) X(Becker2009Terms)
 #define ORILLA_COUNT_TERMS_(T) +1
 static_assert(0 ORILLA_FOR_EACH_BOUNDARY_TERMS(ORILLA_COUNT_TERMS_) == std::variant_size_v<BoundaryTerms>,
               "ORILLA_FOR_EACH_BOUNDARY_TERMS lists every alternative of BoundaryTerms");
@@ -119,6 +122,10 @@ public:
 protected:
     bool m_selectWalls = false;
 };
+
+// Every wall of the scene is a container box (no obstacle box, no mesh): the ghost models then
+// take their ContainerBoxes terms (ghost_fluid.h, WallShapes).
+bool wallsAreContainerBoxes(const SceneDesc& scene);
 
 // The model named by scene.boundary.method, with the scene's derived values (c0, R_f, the
 // integrator's position gain; all but the sample offset and the fill clearance, which depend on

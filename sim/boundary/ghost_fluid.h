@@ -107,7 +107,17 @@ SPH_HOST_DEVICE inline bool imageOf(const WallPlanes& w, Vec3 y, int mask, int s
     return !(skew && w.leftToAnotherPlane(g, mask, skew));
 }
 
-struct GhostFluid {
+// Which walls the ghost fluid may meet, fixed when the kernels are compiled. ContainerBoxes: the
+// scene's walls are container boxes only and the planes exact (no obstacle or mesh, no fitted
+// planes), so the walk leaves out the obstacles' tangent planes and the test that an obstacle's
+// image lies in solid. The sums are the same (those branches are never taken there); on the GPU
+// the walk's kernels need about half the registers (the solid test inlines a mesh's exact
+// distance into the loop over candidates: 91-105 registers against 47-58, `ptxas -v`).
+enum class WallShapes { Any, ContainerBoxes };
+
+template <WallShapes kShapes>
+struct GhostFluidOf {
+    static constexpr bool kAnyShapes = kShapes == WallShapes::Any;
     SurfaceList surfaces;
     GridView grid;                  // the fluid's, on xEval
     const Vec4* xEval = nullptr;
@@ -125,11 +135,11 @@ struct GhostFluid {
     // (plane_fit.h) instead of the exact geometry's; null: the exact planes.
     const FittedPlanes* fitted = nullptr;
 
-    static GhostFluid make(const SurfaceList& surfaces, const GridView& grid, const FluidView& f,
-                           const Vec4* plane, const int* obstacle, float restDensity, Vec3 gravity,
-                           const CubicSpline& kernel, bool flat) {
-        return GhostFluid{surfaces, grid, f.xEval, plane, obstacle, f.p, f.mass, restDensity,
-                          gravity, kernel, flat};
+    static GhostFluidOf make(const SurfaceList& surfaces, const GridView& grid, const FluidView& f,
+                             const Vec4* plane, const int* obstacle, float restDensity, Vec3 gravity,
+                             const CubicSpline& kernel, bool flat) {
+        return GhostFluidOf{surfaces, grid, f.xEval, plane, obstacle, f.p, f.mass, restDensity,
+                            gravity, kernel, flat};
     }
 
     // The planes of the walls within the support of particle i at its evaluation point: the
@@ -139,7 +149,7 @@ struct GhostFluid {
     SPH_HOST_DEVICE WallPlanes planesNear(int i) const {
         WallPlanes w;
         if (noPlanesNear(i)) return w;
-        if (fitted) {
+        if (kAnyShapes && fitted) {
             const FittedPlanes& f = fitted[i];
             for (int a = 0; a < f.count; ++a) {
                 const Surface& S = surfaces.items[f.boundary[a]];  // one surface per boundary
@@ -158,6 +168,7 @@ struct GhostFluid {
                     if (phi < far) w.add(n, xe, phi, S.velocityAt(xe - n * phi));
                 });
         }
+        if constexpr (!kAnyShapes) return w;  // obstacle[i] is -1 everywhere in container boxes
         const int o = obstacle[i];
         if (o != -1 && w.count < 3) {
             const int s = o >= 0 ? o : -o - 2;
@@ -176,7 +187,7 @@ struct GhostFluid {
     // No plane of planesNear(i) can exist (no fitted plane, or the nearest surface beyond the
     // support): particle i has no ghosts, so every ghost sum of it is 0 (the wall selection's test).
     SPH_HOST_DEVICE bool noPlanesNear(int i) const {
-        return fitted ? fitted[i].count == 0 : !(plane[i].w < kernel.supportRadius);
+        return kAnyShapes && fitted ? fitted[i].count == 0 : !(plane[i].w < kernel.supportRadius);
     }
     // visit(ghost position, j, r2, planes, mask) for every ghost of fluid particle j within the
     // support of x (particle i's position at `at`: xEval or the PCISPH prediction; candidates
@@ -193,7 +204,7 @@ struct GhostFluid {
             // near a convex edge the plane extends past the face, and an image there would lie
             // where real fluid is (counted twice: 15 % compression at the top edge of a step,
             // docs/method.md, "The ghost fluid"). A container face's images always lie outside.
-            const bool solidOnly = (mask & w.obstacles) != 0;
+            const bool solidOnly = kAnyShapes && (mask & w.obstacles) != 0;
             grid.forEachCandidateRange(w.reflect(xe, mask), [&](int b, int e) {
                 for (int j = b; j < e; ++j) {
                     Vec3 g;
@@ -228,5 +239,7 @@ struct GhostFluid {
         return a;
     }
 };
+
+using GhostFluid = GhostFluidOf<WallShapes::Any>;
 
 }  // namespace orilla

@@ -10,8 +10,11 @@
 
 namespace orilla {
 
-struct Oger2006Terms {
-    GhostFluid ghosts;
+// kShapes: the walls the ghosts may meet (ghost_fluid.h); Oger2006BoxTerms where they are
+// container boxes with exact planes.
+template <WallShapes kShapes>
+struct Oger2006TermsOf {
+    GhostFluidOf<kShapes> ghosts;
     const Vec4* v = nullptr;    // the fluid's velocities (the ghosts' velocities mirror them)
     const float* rho = nullptr; // the fluid's densities at the evaluation state
     bool noSlip = false;        // slip: u_G = 2 U_w - u_j; free slip: the normal part reflected
@@ -48,5 +51,8 @@ struct Oger2006Terms {
         return a;
     }
 };
+
+using Oger2006Terms = Oger2006TermsOf<WallShapes::Any>;
+using Oger2006BoxTerms = Oger2006TermsOf<WallShapes::ContainerBoxes>;
 
 }  // namespace orilla

@@ -100,7 +100,12 @@ public:
     void prepare(Backend backend, const FluidView& f, const GridView& fluidGrid,
                  const BoundaryView& wall) override;
     BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const override {
-        PereaCorderoTerms t;
+        if (wallsAreContainerBoxes(m_scene)) return termsOf<PereaCorderoBoxTerms>(wall, kernel);
+        return termsOf<PereaCorderoTerms>(wall, kernel);
+    }
+    template <class Terms>
+    Terms termsOf(const BoundaryView& wall, const CubicSpline& kernel) const {
+        Terms t;
         t.mode = m_config.wallDensity;
         t.force = m_config.wallForce;
         t.table = m_fractionTable;
@@ -115,9 +120,9 @@ public:
         t.plane = m_plane.data();
         t.wall = wall;
         t.kernel = kernel;
-        t.ghosts = GhostFluid::make(wall.surfaces, m_fluidGrid, m_fluid, m_plane.data(),
-                                    m_nearest.data(), m_scene.fluid.restDensity, gravityOf(m_scene),
-                                    kernel, m_scene.dimension == 2);
+        t.ghosts = decltype(t.ghosts)::make(wall.surfaces, m_fluidGrid, m_fluid, m_plane.data(),
+                                            m_nearest.data(), m_scene.fluid.restDensity,
+                                            gravityOf(m_scene), kernel, m_scene.dimension == 2);
         return t;
     }
     bool needsGeometry() const {

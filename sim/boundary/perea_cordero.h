@@ -29,7 +29,10 @@ namespace orilla {
 // share (WallDensity, scene.h); the PCISPH prediction keeps particles at contact (solverContact),
 // as the restriction will: without it the prediction lets a first-layer particle sink into the
 // wall under its own pressure and its predicted density falls, so the solver never loads it.
-struct PereaCorderoTerms {
+// kShapes: the walls the ghosts may meet (ghost_fluid.h); PereaCorderoBoxTerms where they are
+// container boxes.
+template <WallShapes kShapes>
+struct PereaCorderoTermsOf {
     WallDensity mode = WallDensity::None;
     WallForce force = WallForce::None;
     WallFraction table;             // calibrated_fraction: the lattice correction
@@ -44,7 +47,7 @@ struct PereaCorderoTerms {
     const Vec4* hydrostatic = nullptr;  // per particle at xEval: the wall regions' gravity term
     BoundaryView wall;              // sample_volume: samples with V_k in x.w
     CubicSpline kernel;
-    GhostFluid ghosts;              // wall_density / wall_force ghost (ghost_fluid.h)
+    GhostFluidOf<kShapes> ghosts;   // wall_density / wall_force ghost (ghost_fluid.h)
 
     SPH_HOST_DEVICE float gammaAt(int i, Vec3 x) const {
         return linearisedFraction(fraction[i], xyz(xEval[i]), x, 0.f);
@@ -112,6 +115,9 @@ struct PereaCorderoTerms {
     }
     SPH_HOST_DEVICE Vec3 viscosityAccel(int, Vec3, Vec3, float) const { return Vec3{}; }
 };
+
+using PereaCorderoTerms = PereaCorderoTermsOf<WallShapes::Any>;
+using PereaCorderoBoxTerms = PereaCorderoTermsOf<WallShapes::ContainerBoxes>;
 
 // Per-particle outcome bits (FluidView::wallFlags; counted into the metrics).
 enum WallFlag : uint32_t {
