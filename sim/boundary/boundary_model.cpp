@@ -15,6 +15,12 @@ bool wallsAreContainerBoxes(const SceneDesc& scene) {
     return true;
 }
 
+bool wallsAreBoxes(const SceneDesc& scene) {
+    for (const BoundaryDesc& b : scene.boundaries)
+        if (b.type != BoundaryShape::Box) return false;
+    return true;
+}
+
 std::unique_ptr<BoundaryModel> makeBoundaryModel(const SceneDesc& scene, const DerivedParams& derived) {
     switch (scene.boundary.method) {
         case BoundaryMethod::Akinci2012: return makeAkinci2012(scene, derived);

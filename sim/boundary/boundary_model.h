@@ -126,6 +126,10 @@ protected:
 // Every wall of the scene is a container box (no obstacle box, no mesh): the ghost models then
 // take their ContainerBoxes terms (ghost_fluid.h, WallShapes).
 bool wallsAreContainerBoxes(const SceneDesc& scene);
+// Every wall is a box, container or obstacle: the surfaces' signed distances are exact (a mesh's
+// is a bound away from its surface), so a point at phi from the nearest surface has no point of
+// a wall nearer than phi.
+bool wallsAreBoxes(const SceneDesc& scene);
 
 // The model named by scene.boundary.method, with the scene's derived values (c0, R_f, the
 // integrator's position gain; all but the sample offset and the fill clearance, which depend on

@@ -85,6 +85,7 @@ public:
         // A particle at contact lies lambda from a sample centre, the centres `offset` behind
         // the surface.
         m_contact = m_config.lambda - boundary.offset();
+        m_sampleOffset = boundary.offset();
         if (m_config.wallDensity == WallDensity::SampleVolume)
             storeSampleVolumes(backend, boundary, kernel);
         std::vector<WallCondition> conds;
@@ -165,6 +166,8 @@ private:
             k.plane = m_plane.data();
             k.contactLayer = m_contact + m_config.contactBand;
         }
+        k.boxWalls = wallsAreBoxes(m_scene);
+        k.samplesInFront = ContourKernel::samplesInFrontOf(m_sampleOffset);
         return k;
     }
 
@@ -174,6 +177,7 @@ private:
     CubicSpline m_kernel;
     WallFraction m_fractionTable;
     float m_contact = 0;
+    float m_sampleOffset = 0;  // how far the samples lie behind the surface (negative: in front)
     // Per particle at the evaluation state (prepare): (grad gamma, gamma) and (grad phi, phi).
     Buffer<Vec4> m_fraction, m_plane;
     Buffer<Vec4> m_hydrostatic;  // hydrostatic wall force: the wall regions' gravity term at xEval
@@ -256,11 +260,16 @@ void PereaCorderoModel::restrictMotion(StepContext& ctx) {
         const Vec3 xs = xyz(f.x[i]), vs = xyz(f.v[i]);
         uint32_t flags = 0;
 
+        // Far from the walls (no sample within the support of r^n, none within reach of the
+        // step's segment): the walks below would find nothing, so they are skipped. The
+        // restriction leaves such a particle as it is (v' = v*, r' = r*) either way.
+        const bool farFromSamples = K.farFromSamples(x0, length(xs - x0));
+
         // The boundary whose frame the particle is restricted in: that of its nearest sample
         // (static walls all share the rest frame: one walk less).
         int bid = -1;
         float nearest2 = kHuge;
-        if (c.movingWalls)
+        if (c.movingWalls && !farFromSamples)
             K.wall.grid.forEachNeighbor(x0, h2, [&](int k, Vec3, float r2) {
                 if (r2 < nearest2) nearest2 = r2, bid = K.wall.boundaryId[k];
             });
@@ -271,11 +280,12 @@ void PereaCorderoModel::restrictMotion(StepContext& ctx) {
 
         // eq. 1 and the interaction test (Algorithm 2, lines 2-5).
         bool interacting = false;
-        K.wall.grid.forEachNeighbor(x0, h2, [&](int k, Vec3 rik, float r2) {
-            if (!c.movingWalls && r2 < nearest2) nearest2 = r2, bid = K.wall.boundaryId[k];
-            const float dlen = sqrtf(r2);
-            if (!interacting && dlen > 0.f) interacting = K.interacts(w, wlen, -rik, dlen);
-        });
+        if (!farFromSamples)
+            K.wall.grid.forEachNeighbor(x0, h2, [&](int k, Vec3 rik, float r2) {
+                if (!c.movingWalls && r2 < nearest2) nearest2 = r2, bid = K.wall.boundaryId[k];
+                const float dlen = sqrtf(r2);
+                if (!interacting && dlen > 0.f) interacting = K.interacts(w, wlen, -rik, dlen);
+            });
         const WallCondition cond = K.conditions[bid >= 0 ? bid : 0];
         const float beta = c.betaOverride >= 0.f ? c.betaOverride : cond.beta;
         const float epsV = 1e-6f * W.supportRadius / dt;
@@ -379,7 +389,7 @@ void PereaCorderoModel::restrictMotion(StepContext& ctx) {
         // The particle stops at the entry point p_e of the first lambda-sphere, its velocity is
         // restricted with the mean normal at p_e, and it moves on for the rest of the step; the
         // rest is tested again (a corner), up to three segments.
-        if (c.collisionPass) {
+        if (c.collisionPass && !farFromSamples) {
             Vec3 a = x0;
             float remaining = 1.f;  // fraction of the step left
             for (int segment = 0; segment < 3; ++segment) {  // the third hit stops the particle

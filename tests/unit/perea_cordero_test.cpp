@@ -284,3 +284,44 @@ TEST(PereaCordero, ReadingPresets) {
             << e.what();
     }
 }
+
+// The restriction skips its sample walks for a particle far from box walls
+// (ContourKernel::farFromSamples): wherever it says so, no sample lies within the support, nor
+// within the hit radius of the step's segment — checked against every sample, in a tank with an
+// open top and a floating box, with the samples behind the surface (the default) and in front of
+// it (a negative sample offset). And the skip is not empty: most of the fluid region is far.
+TEST(PereaCordero, FarFromSamplesHasNoSampleWithinReach) {
+    for (float offset : {0.f, -0.5f}) {
+        std::vector<std::string> o = {"boundary.method=perea_cordero"};
+        if (offset != 0.f) o.push_back("boundary.sample_offset=" + std::to_string(offset));
+        const SceneDesc scene = test::loadPreset("floating_box", o);
+        Simulation sim(scene, Backend::Cpu);
+        sim.step();
+        const BoundaryView wall = sim.boundaryView();
+        ContourKernel K;
+        K.kernel = sim.kernel();
+        K.wall = wall;
+        K.boxWalls = true;
+        K.samplesInFront = ContourKernel::samplesInFrontOf(offset * sim.derived().particleRadius);
+        K.cfg.hitRadius = sim.derived().particleRadius;
+        const float h = K.kernel.supportRadius;
+        int far = 0, inside = 0;
+        for (float x = -0.05f; x < 0.65f; x += 0.0037f)
+            for (float z = -0.05f; z < 0.5f; z += 0.0041f) {
+                const Vec3 x0{x, 0.f, z};
+                float nearest = 1e9f;
+                for (int k = 0; k < wall.n; ++k) nearest = std::fmin(nearest, length(xyz(wall.x[k]) - x0));
+                const bool inTank = x > 0.f && x < 0.6f && z > 0.f && !(x > 0.25f && x < 0.35f && z > 0.17f && z < 0.27f);
+                inside += inTank;
+                for (float reach : {0.f, 0.3f * h, 1.5f * h}) {
+                    if (!K.farFromSamples(x0, reach)) continue;
+                    far += inTank && reach == 0.f;
+                    ASSERT_GE(nearest, h) << "offset " << offset << " at " << x << ", " << z;
+                    ASSERT_GE(nearest, reach + K.cfg.hitRadius) << "offset " << offset << " at " << x << ", " << z;
+                }
+            }
+        EXPECT_GT(far, inside / 2) << "offset " << offset;
+        K.boxWalls = false;  // a mesh's distance is no bound: never far
+        EXPECT_FALSE(K.farFromSamples(Vec3{0.1f, 0.f, 0.1f}, 0.f));
+    }
+}
