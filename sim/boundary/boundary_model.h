@@ -47,14 +47,16 @@ namespace orilla {
 // The kernel terms of every model; the solvers are instantiated once per alternative.
 // The ghost models have a second alternative for walls that are container boxes only
 // (ghost_fluid.h, WallShapes): the same sums from GPU kernels of half the registers.
-using BoundaryTerms = std::variant<Akinci2012Terms, PereaCorderoTerms, PereaCorderoBoxTerms,
-                                   Oger2006Terms, Oger2006BoxTerms, Becker2009Terms>;
+using BoundaryTerms = std::variant<Akinci2012Terms, PereaCorderoTerms, PereaCorderoBoxTerms, Oger2006Terms,
+                                   Oger2006BoxTerms, Becker2009Terms>;
 
 // X(T) for every alternative of BoundaryTerms: the explicit instantiations of the solver passes
 // (sim/solver/*.cpp) are written once with it.
-#define ORILLA_FOR_EACH_BOUNDARY_TERMS(X) \
-    X(Akinci2012Terms) X(PereaCorderoTerms) X(PereaCorderoBoxTerms) X(Oger2006Terms)             \
+// clang-format off
+#define ORILLA_FOR_EACH_BOUNDARY_TERMS(X)                                                          \
+    X(Akinci2012Terms) X(PereaCorderoTerms) X(PereaCorderoBoxTerms) X(Oger2006Terms)              \
     X(Oger2006BoxTerms) X(Becker2009Terms)
+// clang-format on
 #define ORILLA_COUNT_TERMS_(T) +1
 static_assert(0 ORILLA_FOR_EACH_BOUNDARY_TERMS(ORILLA_COUNT_TERMS_) == std::variant_size_v<BoundaryTerms>,
               "ORILLA_FOR_EACH_BOUNDARY_TERMS lists every alternative of BoundaryTerms");

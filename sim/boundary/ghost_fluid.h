@@ -138,8 +138,8 @@ struct GhostFluidOf {
     static GhostFluidOf make(const SurfaceList& surfaces, const GridView& grid, const FluidView& f,
                              const Vec4* plane, const int* obstacle, float restDensity, Vec3 gravity,
                              const CubicSpline& kernel, bool flat) {
-        return GhostFluidOf{surfaces, grid, f.xEval, plane, obstacle, f.p, f.mass, restDensity,
-                            gravity, kernel, flat};
+        return GhostFluidOf{surfaces, grid,        f.xEval, plane,  obstacle, f.p,
+                            f.mass,   restDensity, gravity, kernel, flat};
     }
 
     // The planes of the walls within the support of particle i at its evaluation point: the

@@ -50,15 +50,16 @@ public:
         });
     }
     BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const override {
-        if (!fittedPlanes() && wallsAreContainerBoxes(m_scene)) return termsOf<Oger2006BoxTerms>(wall, kernel);
+        if (!fittedPlanes() && wallsAreContainerBoxes(m_scene))
+            return termsOf<Oger2006BoxTerms>(wall, kernel);
         return termsOf<Oger2006Terms>(wall, kernel);
     }
     template <class Terms>
     Terms termsOf(const BoundaryView& wall, const CubicSpline& kernel) const {
         const Oger2006Params& p = m_scene.boundary.oger2006;
         Terms t;
-        t.ghosts = decltype(t.ghosts)::make(wall.surfaces, m_grid, m_fluid, m_plane.data(),
-                                            m_nearest.data(), m_scene.fluid.restDensity,
+        t.ghosts = decltype(t.ghosts)::make(wall.surfaces, m_grid, m_fluid, m_plane.data(), m_nearest.data(),
+                                            m_scene.fluid.restDensity,
                                             p.hydrostatic ? gravityOf(m_scene) : Vec3{}, kernel, flat());
         if (fittedPlanes()) t.ghosts.fitted = m_fitted.data();
         t.v = m_fluid.v;

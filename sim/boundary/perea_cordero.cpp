@@ -122,8 +122,8 @@ public:
         t.wall = wall;
         t.kernel = kernel;
         t.ghosts = decltype(t.ghosts)::make(wall.surfaces, m_fluidGrid, m_fluid, m_plane.data(),
-                                            m_nearest.data(), m_scene.fluid.restDensity,
-                                            gravityOf(m_scene), kernel, m_scene.dimension == 2);
+                                            m_nearest.data(), m_scene.fluid.restDensity, gravityOf(m_scene),
+                                            kernel, m_scene.dimension == 2);
         return t;
     }
     bool needsGeometry() const {

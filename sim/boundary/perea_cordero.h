@@ -47,7 +47,7 @@ struct PereaCorderoTermsOf {
     const Vec4* hydrostatic = nullptr;  // per particle at xEval: the wall regions' gravity term
     BoundaryView wall;              // sample_volume: samples with V_k in x.w
     CubicSpline kernel;
-    GhostFluidOf<kShapes> ghosts;   // wall_density / wall_force ghost (ghost_fluid.h)
+    GhostFluidOf<kShapes> ghosts;  // wall_density / wall_force ghost (ghost_fluid.h)
 
     SPH_HOST_DEVICE float gammaAt(int i, Vec3 x) const {
         return linearisedFraction(fraction[i], xyz(xEval[i]), x, 0.f);

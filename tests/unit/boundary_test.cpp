@@ -321,14 +321,13 @@ TEST(PlaneFit, GhostsOfTheFittedPlanesAreTheExactOnes) {
     EXPECT_GT(near, 100);
 }
 
-
 // The ghost fluid compiled for container boxes (WallShapes::ContainerBoxes: no obstacle planes,
 // no solid test, no fitted planes) sums what the general one sums, bit for bit, particle by
 // particle, in the 3-D dam break's tank once the wave has reached the far wall and the corners;
 // and the models take that form only where every wall is a container box.
 TEST(GhostFluid, ContainerBoxesFormSumsAsTheGeneralOne) {
-    const SceneDesc scene =
-        test::loadPreset("dam_break", {"boundary.method=perea_cordero", "fluid.spacing=0.03", "time.duration=0.6"});
+    const SceneDesc scene = test::loadPreset(
+        "dam_break", {"boundary.method=perea_cordero", "fluid.spacing=0.03", "time.duration=0.6"});
     ASSERT_TRUE(wallsAreContainerBoxes(scene));
     EXPECT_FALSE(wallsAreContainerBoxes(test::loadPreset("mesh_obstacles")));
     Simulation sim(scene, Backend::Cpu);
@@ -343,9 +342,11 @@ TEST(GhostFluid, ContainerBoxesFormSumsAsTheGeneralOne) {
         std::vector<Vec4> plane(f.n);
         std::vector<int> obstacle(f.n);
         for (int i = 0; i < f.n; ++i)
-            plane[i] = wall.surfaces.nearestPlaneAndObstacle(xyz(f.xEval[i]), 1e-3f * far, false, far, &obstacle[i]);
-        const auto general = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, plane.data(), obstacle.data(),
-                                              scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
+            plane[i] =
+                wall.surfaces.nearestPlaneAndObstacle(xyz(f.xEval[i]), 1e-3f * far, false, far, &obstacle[i]);
+        const auto general =
+            GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, plane.data(), obstacle.data(),
+                             scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
         const auto boxes = GhostFluidOf<WallShapes::ContainerBoxes>::make(
             wall.surfaces, sim.fluidGrid(), f, plane.data(), obstacle.data(), scene.fluid.restDensity,
             Vec3{0, 0, -9.81f}, k, false);
@@ -355,7 +356,8 @@ TEST(GhostFluid, ContainerBoxesFormSumsAsTheGeneralOne) {
             ASSERT_EQ(a, b) << "step " << step << ", particle " << i;
             const Vec3 pa = general.pressureAccel(i, x, f.p[i], f.rho[i], f.rho);
             const Vec3 pb = boxes.pressureAccel(i, x, f.p[i], f.rho[i], f.rho);
-            ASSERT_TRUE(pa.x == pb.x && pa.y == pb.y && pa.z == pb.z) << "step " << step << ", particle " << i;
+            ASSERT_TRUE(pa.x == pb.x && pa.y == pb.y && pa.z == pb.z)
+                << "step " << step << ", particle " << i;
             if (a > 0.f) ++withGhosts;
             if (general.planesNear(i).count >= 2) ++inCorners;
         }

@@ -311,13 +311,15 @@ TEST(PereaCordero, FarFromSamplesHasNoSampleWithinReach) {
                 const Vec3 x0{x, 0.f, z};
                 float nearest = 1e9f;
                 for (int k = 0; k < wall.n; ++k) nearest = std::fmin(nearest, length(xyz(wall.x[k]) - x0));
-                const bool inTank = x > 0.f && x < 0.6f && z > 0.f && !(x > 0.25f && x < 0.35f && z > 0.17f && z < 0.27f);
+                const bool inTank =
+                    x > 0.f && x < 0.6f && z > 0.f && !(x > 0.25f && x < 0.35f && z > 0.17f && z < 0.27f);
                 inside += inTank;
                 for (float reach : {0.f, 0.3f * h, 1.5f * h}) {
                     if (!K.farFromSamples(x0, reach)) continue;
                     far += inTank && reach == 0.f;
                     ASSERT_GE(nearest, h) << "offset " << offset << " at " << x << ", " << z;
-                    ASSERT_GE(nearest, reach + K.cfg.hitRadius) << "offset " << offset << " at " << x << ", " << z;
+                    ASSERT_GE(nearest, reach + K.cfg.hitRadius)
+                        << "offset " << offset << " at " << x << ", " << z;
                 }
             }
         EXPECT_GT(far, inside / 2) << "offset " << offset;
