@@ -112,7 +112,7 @@ SPH_HOST_DEVICE inline bool imageOf(const WallPlanes& w, Vec3 y, int mask, int s
 // planes), so the walk leaves out the obstacles' tangent planes and the test that an obstacle's
 // image lies in solid. The sums are the same (those branches are never taken there); on the GPU
 // the walk's kernels need about half the registers (the solid test inlines a mesh's exact
-// distance into the loop over candidates: 91-105 registers against 47-58, `ptxas -v`).
+// distance into the loop over candidates: 85-105 registers against 47-64, `ptxas -v`).
 enum class WallShapes { Any, ContainerBoxes };
 
 template <WallShapes kShapes>
