@@ -6,7 +6,7 @@ the page is taken once the frame has updated.
 usage: serve_chromium.py ORILLA SCENE OUT_DIR   (exit 0: passed; 1: failed, with the reason)
 Standard library only: a minimal WebSocket client speaks the DevTools protocol.
 """
-import base64, json, os, socket, struct, subprocess, sys, tempfile, time, urllib.request
+import base64, json, math, os, socket, struct, subprocess, sys, tempfile, time, urllib.request
 
 
 def fail(why):
@@ -145,11 +145,15 @@ def main():
         if not status["playing"]:
             fail("the session does not play at the start")
         x0, y0, x1, y1 = status["widgets"]["Pause"]
-        # Frame pixels to the page's CSS pixels, through the image's box.
-        box = page.evaluate("JSON.stringify((() => { const r = document.getElementById('frame')"
-                            ".getBoundingClientRect(); const i = document.getElementById('frame');"
-                            " return [r.left, r.top, r.width / i.naturalWidth, r.height / i.naturalHeight]; })())")
-        left, top, sx, sy = json.loads(box)
+        # Frame pixels to the page's CSS pixels, through the image's box. While the image swaps
+        # to the next frame its natural size can read 0 (the scale null in JSON): read it again.
+        def frame_box():
+            box = json.loads(page.evaluate(
+                "JSON.stringify((() => { const r = document.getElementById('frame')"
+                ".getBoundingClientRect(); const i = document.getElementById('frame');"
+                " return [r.left, r.top, r.width / i.naturalWidth, r.height / i.naturalHeight]; })())"))
+            return box if all(isinstance(v, (int, float)) and math.isfinite(v) for v in box) else None
+        left, top, sx, sy = wait_for("the frame's box", frame_box)
         cx, cy = left + 0.5 * (x0 + x1) * sx, top + 0.5 * (y0 + y1) * sy
         page.call("Input.dispatchMouseEvent", type="mouseMoved", x=cx, y=cy)
         page.call("Input.dispatchMouseEvent", type="mousePressed", x=cx, y=cy, button="left", clickCount=1)
