@@ -260,10 +260,11 @@ void PereaCorderoModel::restrictMotion(StepContext& ctx) {
         const Vec3 xs = xyz(f.x[i]), vs = xyz(f.v[i]);
         uint32_t flags = 0;
 
-        // Far from the walls (no sample within the support of r^n, none within reach of the
-        // step's segment): the walks below would find nothing, so they are skipped. The
-        // restriction leaves such a particle as it is (v' = v*, r' = r*) either way.
-        const bool farFromSamples = K.farFromSamples(x0, length(xs - x0));
+        // No sample within the support of r^n (box walls: their distance bounds the samples'):
+        // the sample walks below would find nothing, so they are skipped; the results are the
+        // same. Algorithm 3's pass below is skipped on its own bound.
+        const float clearance = K.sampleClearance(x0);
+        const bool farFromSamples = clearance >= W.supportRadius;
 
         // The boundary whose frame the particle is restricted in: that of its nearest sample
         // (static walls all share the rest frame: one walk less).
@@ -389,7 +390,9 @@ void PereaCorderoModel::restrictMotion(StepContext& ctx) {
         // The particle stops at the entry point p_e of the first lambda-sphere, its velocity is
         // restricted with the mean normal at p_e, and it moves on for the rest of the step; the
         // rest is tested again (a corner), up to three segments.
-        if (c.collisionPass && !farFromSamples) {
+        // Skipped where no sample lies within the hit radius of [r^n, r'] (the first segment;
+        // a later one follows a hit only): r' may differ from r* (the contact layer above).
+        if (c.collisionPass && !(clearance >= length(r1 - x0) + c.hitRadius)) {
             Vec3 a = x0;
             float remaining = 1.f;  // fraction of the step left
             for (int segment = 0; segment < 3; ++segment) {  // the third hit stops the particle

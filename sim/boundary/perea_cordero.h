@@ -182,22 +182,21 @@ struct ContourKernel {
     // surface, and the layer's extent in phi (contact distance + band).
     const Vec4* plane = nullptr;
     float contactLayer = 0;
-    // Every wall is a box (exact signed distances, wallsAreBoxes): a sample lies at least
-    // phi - samplesInFront from a point phi from the nearest surface. false: no such bound
-    // (meshes), every particle walks the samples.
+    // Every wall is a box (wallsAreBoxes): the surfaces' signed distance at a point bounds its
+    // distance to every sample from below (an obstacle's is exact, a container's is that of
+    // its faces' planes), less samplesInFront. false: no such bound (meshes).
     bool boxWalls = false;
     float samplesInFront = 0;
     // Samples `offset` behind a box's faces (negative: in front): in front, an edge's or a
     // corner's sample lies up to sqrt(3) times that from the box.
     static float samplesInFrontOf(float offset) { return offset < 0.f ? -1.7321f * offset : 0.f; }
 
-    // No sample within the support of x0, nor within the hit radius of a segment of length
-    // `reach` from x0 (Algorithm 3); 1e-3 h of margin for the rounding of the distances.
-    SPH_HOST_DEVICE bool farFromSamples(Vec3 x0, float reach) const {
-        if (!boxWalls) return false;
-        const float h = kernel.supportRadius;
-        const float clearance = wall.surfaces.signedDistance(x0) - samplesInFront - 1e-3f * h;
-        return clearance >= h && clearance >= reach + cfg.hitRadius;
+    // No sample lies nearer x0 than this (-kHuge: no bound known). The margin covers the
+    // rounding of the distances: 1e-3 h, and 1e-5 of the coordinates' size far from the origin.
+    SPH_HOST_DEVICE float sampleClearance(Vec3 x0) const {
+        if (!boxWalls) return -kHuge;
+        const float margin = 1e-3f * kernel.supportRadius + 1e-5f * (fabsf(x0.x) + fabsf(x0.y) + fabsf(x0.z));
+        return wall.surfaces.signedDistance(x0) - samplesInFront - margin;
     }
 
     // Contact within the step (eq. 1 with the proximity test of method.md): sample k at d from the

@@ -285,45 +285,50 @@ TEST(PereaCordero, ReadingPresets) {
     }
 }
 
-// The restriction skips its sample walks for a particle far from box walls
-// (ContourKernel::farFromSamples): wherever it says so, no sample lies within the support, nor
-// within the hit radius of the step's segment — checked against every sample, in a tank with an
-// open top and a floating box, with the samples behind the surface (the default) and in front of
-// it (a negative sample offset). And the skip is not empty: most of the fluid region is far.
-TEST(PereaCordero, FarFromSamplesHasNoSampleWithinReach) {
-    for (float offset : {0.f, -0.5f}) {
-        std::vector<std::string> o = {"boundary.method=perea_cordero"};
-        if (offset != 0.f) o.push_back("boundary.sample_offset=" + std::to_string(offset));
-        const SceneDesc scene = test::loadPreset("floating_box", o);
-        Simulation sim(scene, Backend::Cpu);
-        sim.step();
-        const BoundaryView wall = sim.boundaryView();
-        ContourKernel K;
-        K.kernel = sim.kernel();
-        K.wall = wall;
-        K.boxWalls = true;
-        K.samplesInFront = ContourKernel::samplesInFrontOf(offset * sim.derived().particleRadius);
-        K.cfg.hitRadius = sim.derived().particleRadius;
-        const float h = K.kernel.supportRadius;
-        int far = 0, inside = 0;
-        for (float x = -0.05f; x < 0.65f; x += 0.0037f)
-            for (float z = -0.05f; z < 0.5f; z += 0.0041f) {
-                const Vec3 x0{x, 0.f, z};
-                float nearest = 1e9f;
-                for (int k = 0; k < wall.n; ++k) nearest = std::fmin(nearest, length(xyz(wall.x[k]) - x0));
-                const bool inTank =
-                    x > 0.f && x < 0.6f && z > 0.f && !(x > 0.25f && x < 0.35f && z > 0.17f && z < 0.27f);
-                inside += inTank;
-                for (float reach : {0.f, 0.3f * h, 1.5f * h}) {
-                    if (!K.farFromSamples(x0, reach)) continue;
-                    far += inTank && reach == 0.f;
-                    ASSERT_GE(nearest, h) << "offset " << offset << " at " << x << ", " << z;
-                    ASSERT_GE(nearest, reach + K.cfg.hitRadius)
-                        << "offset " << offset << " at " << x << ", " << z;
-                }
-            }
-        EXPECT_GT(far, inside / 2) << "offset " << offset;
-        K.boxWalls = false;  // a mesh's distance is no bound: never far
-        EXPECT_FALSE(K.farFromSamples(Vec3{0.1f, 0.f, 0.1f}, 0.f));
-    }
+// The restriction skips its sample walks where the box walls' distance leaves no sample within
+// reach (ContourKernel::sampleClearance): checked against every sample, on a lattice of points
+// through a tank with an open top and a floating box and through the turning paddle's tank, with
+// the samples behind the surface (the default) and in front of it (a negative sample offset). The
+// bound is not empty: most of the fluid region lies a support away from every sample.
+TEST(PereaCordero, SampleClearanceBoundsTheDistanceToEverySample) {
+    for (const char* preset : {"floating_box", "rotating_paddle"})
+        for (float offset : {0.f, -0.5f}) {
+            std::vector<std::string> o = {"boundary.method=perea_cordero"};
+            if (offset != 0.f) o.push_back("boundary.sample_offset=" + std::to_string(offset));
+            const SceneDesc scene = test::loadPreset(preset, o);
+            Simulation sim(scene, Backend::Cpu);
+            for (int step = 0; step < 10; ++step) sim.step();  // the paddle turned, the box moved
+            const BoundaryView wall = sim.boundaryView();
+            ContourKernel K;
+            K.kernel = sim.kernel();
+            K.wall = wall;
+            K.boxWalls = true;
+            K.samplesInFront = ContourKernel::samplesInFrontOf(offset * sim.derived().particleRadius);
+            const float h = K.kernel.supportRadius;
+            Vec3 lo{kHuge, kHuge, kHuge}, hi{-kHuge, -kHuge, -kHuge};
+            for (const BoundaryDesc& b : scene.boundaries) lo = vmin(lo, b.box.min), hi = vmax(hi, b.box.max);
+            const Vec3 pad{0.05f, scene.dimension == 3 ? 0.05f : 0.f, 0.05f};
+            lo = lo - pad, hi = hi + pad;
+            const int nx = 150, ny = scene.dimension == 3 ? 12 : 1, nz = 120;
+            int beyondSupport = 0, checked = 0;
+            for (int a = 0; a < nx; ++a)
+                for (int b = 0; b < ny; ++b)
+                    for (int c = 0; c < nz; ++c) {
+                        const Vec3 x0{lo.x + (hi.x - lo.x) * (a + 0.37f) / nx,
+                                      ny == 1 ? 0.f : lo.y + (hi.y - lo.y) * (b + 0.41f) / ny,
+                                      lo.z + (hi.z - lo.z) * (c + 0.29f) / nz};
+                        const float clearance = K.sampleClearance(x0);
+                        if (!(clearance > 0.f)) continue;
+                        float nearest = kHuge;
+                        for (int k = 0; k < wall.n; ++k)
+                            nearest = std::fmin(nearest, length(xyz(wall.x[k]) - x0));
+                        ++checked;
+                        beyondSupport += clearance >= h;
+                        ASSERT_GE(nearest, clearance) << preset << ", offset " << offset << " at " << x0.x
+                                                      << ", " << x0.y << ", " << x0.z;
+                    }
+            EXPECT_GT(beyondSupport, checked / 2) << preset << ", offset " << offset;
+            K.boxWalls = false;  // a mesh's distance is no bound
+            EXPECT_LT(K.sampleClearance(Vec3{0.1f, 0.f, 0.1f}), 0.f);
+        }
 }
