@@ -167,8 +167,7 @@ void storeSampleVolumes(Backend backend, BoundarySet& boundary, const CubicSplin
 std::unique_ptr<BoundaryModel> makeAkinci2012(const SceneDesc& scene, const DerivedParams& derived) {
     // Box samples lie on the box's faces moved `offset` into the solid (BoundarySet); a mesh's
     // distance field is sampled, so it bounds nothing exactly.
-    bool samplesOnSurfaces = scene.boundary.sampleOffset.value_or(0.f) >= 0.f;
-    for (const BoundaryDesc& b : scene.boundaries) samplesOnSurfaces &= b.type == BoundaryShape::Box;
+    const bool samplesOnSurfaces = scene.boundary.sampleOffset.value_or(0.f) >= 0.f && wallsAreBoxes(scene);
     return std::make_unique<Akinci2012Model>(scene.boundary.akinci2012, scene.fluid.restDensity,
                                              derived.soundSpeed, samplesOnSurfaces);
 }
