@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "sim/core/lanes.h"
 #include "sim/core/memory.h"
 #include "sim/core/vec.h"
 
@@ -156,13 +157,14 @@ struct GridView {
     }
 
     // Calls f(j, rij = p - x_j, r2) for every j with r2 < radius2. `at` is the array the distances
-    // are taken to (the sorted positions, or a predicted copy in the same order).
+    // are taken to (the sorted positions, or a predicted copy in the same order). With several
+    // lanes (lanes.h) each visits its share of the candidates.
     template <class F>
-    SPH_HOST_DEVICE void forEachNeighbor(Vec3 p, float radius2, const Vec4* at, F&& f) const {
+    SPH_HOST_DEVICE void forEachNeighbor(Vec3 p, float radius2, const Vec4* at, F&& f, Lanes lanes = {}) const {
         forEachCandidateRange(
             p,
             [&](int begin, int end) {
-                for (int j = begin; j < end; ++j) {
+                for (int j = lanes.first(begin); j < end; j += lanes.count) {
                     const Vec4 q = at[j];
                     const Vec3 rij{p.x - q.x, p.y - q.y, p.z - q.z};
                     const float r2 = dot(rij, rij);
@@ -172,8 +174,8 @@ struct GridView {
             geometry.prune ? radius2 : -1.f);
     }
     template <class F>
-    SPH_HOST_DEVICE void forEachNeighbor(Vec3 p, float radius2, F&& f) const {
-        forEachNeighbor(p, radius2, positions, f);
+    SPH_HOST_DEVICE void forEachNeighbor(Vec3 p, float radius2, F&& f, Lanes lanes = {}) const {
+        forEachNeighbor(p, radius2, positions, f, lanes);
     }
 };
 

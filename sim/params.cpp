@@ -350,6 +350,10 @@ ParamTable makeSceneTable() {
              "the boundary model's kernels run over the particles that have a wall term only (the "
              "same state, bit for bit); auto: on CUDA when there are more particles than the card "
              "holds threads at once, on the CPU always");
+    b.integer("search.wall_lanes", "Wall lanes", ACCESS(SceneDesc, search.wallLanes), 1, 32,
+              "CUDA: threads per particle of the boundary models' wall kernels, each taking a share "
+              "of the particle's walk over the ghosts or the boundary samples (a power of two; the "
+              "sums' order changes with it, within the CPU parity tolerance); the CPU takes one");
     b.number("search.list_headroom", "List headroom", ACCESS(SceneDesc, search.listHeadroom), 1, 4, "",
              "neighbour-list slots per particle over the lattice points within the support (a "
              "particle with more neighbours walks the grid)");

@@ -99,6 +99,9 @@ struct SearchParams {
     // The models' wall kernels run over the particles with a wall term only (sim/core/select.h);
     // auto: wantsWallSelection() in sim/simulation.h.
     AutoOnOff wallSelection = AutoOnOff::Auto;
+    // CUDA: threads per particle of the models' wall kernels, sharing each walk (sim/core/lanes.h;
+    // a power of two up to 32). The CPU takes one: its sums do not depend on it.
+    int wallLanes = 4;
 };
 
 enum class IntegratorType : int { SymplecticEuler, ModakSotelino };

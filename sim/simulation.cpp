@@ -483,7 +483,8 @@ PassContext Simulation::passContext(float dt) {
                        makeIntegrator(m_scene, dt),
                        m_scene.fluid.restDensity,
                        &m_timer,
-                       IndexList{nullptr, m_fluid.size()}};
+                       IndexList{nullptr, m_fluid.size()},
+                       m_backend == Backend::Cuda ? m_scene.search.wallLanes : 1};
 }
 
 // How the model's wall fields of the last step enter this step's solve (WallCoupling).

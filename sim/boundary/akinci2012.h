@@ -5,6 +5,7 @@
 #pragma once
 
 #include "sim/boundary/boundary_set.h"
+#include "sim/core/lanes.h"
 #include "sim/kernel.h"
 
 namespace orilla {
@@ -36,15 +37,17 @@ struct Akinci2012Terms {
     // At its evaluation position particle i has no sample within the support: density adds
     // exactly 0 and both accelerations are 0 (the passes at xEval then skip it: IndexSelection).
     SPH_HOST_DEVICE bool wallFreeAtEval(int i) const { return farFromSamples(i, xyz(xEval[i])); }
+    // The wall terms are sample walks that lanes can share (lanes.h, search.wall_lanes).
+    bool sharesWallWalks() const { return true; }
 
     // rho_i = sum_j m_j W_ij + sum_k rho0 V_k W_ik   [Akinci 2012, eq. 4]
-    SPH_HOST_DEVICE float density(int i, Vec3 xi, float fluidSum, const Vec4*) const {
+    SPH_HOST_DEVICE float density(int i, Vec3 xi, float fluidSum, const Vec4*, Lanes lanes = {}) const {
         float sum = 0;
         if (!farFromSamples(i, xi))
-            wall.grid.forEachNeighbor(xi, kernel.supportRadius2, [&](int k, Vec3, float r2) {
-                sum += wall.x[k].w * kernel.W(sqrtf(r2));
-            });
-        return fluidSum + restDensity * sum;
+            wall.grid.forEachNeighbor(
+                xi, kernel.supportRadius2,
+                [&](int k, Vec3, float r2) { sum += wall.x[k].w * kernel.W(sqrtf(r2)); }, lanes);
+        return fluidSum + restDensity * lanes.sum(sum);
     }
 
     // The walls' own pressure terms keep the PCISPH prediction in front of them.
@@ -54,32 +57,36 @@ struct Akinci2012Terms {
     // -sum_k rho0 V_k (p_i/rho_i^2 + p_k/rho_k^2) grad W_ik with p_k = p_i, rho_k = rho_i, i.e.
     // factor 2 (default, `mirrored`); `single` keeps one p_i/rho_i^2 as Akinci et al. 2012 print it.
     // docs/method.md gives the measured difference (floor-zone pressure 36 % high with `single`).
-    SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3 xi, float pi, float rhoi, const float*) const {
+    SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3 xi, float pi, float rhoi, const float*,
+                                       Lanes lanes = {}) const {
         Vec3 a;
         if (farFromSamples(i, xi)) return a;
         const float f = -pressureFactor * restDensity * pi / (rhoi * rhoi);
-        wall.grid.forEachNeighbor(xi, kernel.supportRadius2, [&](int k, Vec3 rik, float r2) {
-            a += kernel.gradW(rik, sqrtf(r2)) * (f * wall.x[k].w);
-        });
-        return a;
+        wall.grid.forEachNeighbor(
+            xi, kernel.supportRadius2,
+            [&](int k, Vec3 rik, float r2) { a += kernel.gradW(rik, sqrtf(r2)) * (f * wall.x[k].w); }, lanes);
+        return lanes.sum(a);
     }
 
     // Boundary friction: Pi_ik = -nu min(v_ik . x_ik, 0) / (|x_ik|^2 + 0.01 h^2),
     // nu = sigma h c_s / (2 rho_i), a_i = -rho0 V_k Pi_ik grad W_ik   [Akinci 2012, eq. 11-12]
-    SPH_HOST_DEVICE Vec3 viscosityAccel(int i, Vec3 xi, Vec3 vi, float rhoi) const {
+    SPH_HOST_DEVICE Vec3 viscosityAccel(int i, Vec3 xi, Vec3 vi, float rhoi, Lanes lanes = {}) const {
         Vec3 a;
         if (friction <= 0.f || farFromSamples(i, xi)) return a;
         const float h = kernel.smoothingLength;
         const float nu = friction * h * soundSpeed / (2.f * rhoi);
-        wall.grid.forEachNeighbor(xi, kernel.supportRadius2, [&](int k, Vec3 rik, float r2) {
-            // The wall's velocity at the sample: v + omega x r of its boundary (rigid_motion.h).
-            const Vec3 vik = vi - wall.surfaces.items[wall.boundaryId[k]].velocityAt(xyz(wall.x[k]));
-            const float vx = dot(vik, rik);
-            if (vx >= 0.f) return;
-            const float pi = -nu * vx / (r2 + 0.01f * h * h);
-            a -= kernel.gradW(rik, sqrtf(r2)) * (restDensity * wall.x[k].w * pi);
-        });
-        return a;
+        wall.grid.forEachNeighbor(
+            xi, kernel.supportRadius2,
+            [&](int k, Vec3 rik, float r2) {
+                // The wall's velocity at the sample: v + omega x r of its boundary (rigid_motion.h).
+                const Vec3 vik = vi - wall.surfaces.items[wall.boundaryId[k]].velocityAt(xyz(wall.x[k]));
+                const float vx = dot(vik, rik);
+                if (vx >= 0.f) return;
+                const float pi = -nu * vx / (r2 + 0.01f * h * h);
+                a -= kernel.gradW(rik, sqrtf(r2)) * (restDensity * wall.x[k].w * pi);
+            },
+            lanes);
+        return lanes.sum(a);
     }
 };
 

@@ -34,11 +34,14 @@ struct Becker2009Terms {
     SPH_HOST_DEVICE bool nearWall(int i) const { return plane[i].w < farFromWalls; }
     // No term at xEval: the density is the fluid's sum and no wall force (see Akinci2012Terms).
     SPH_HOST_DEVICE bool wallFreeAtEval(int i) const { return !nearWall(i); }
+    // One thread per particle in the wall kernels (lanes.h): its one walk, the Shepard sum, is
+    // left whole.
+    bool sharesWallWalks() const { return false; }
     // gamma at x, floored so that a particle deep in a 3-D corner (gamma ~ 1/8) stays bounded.
     SPH_HOST_DEVICE float gammaAt(int i, Vec3 x) const {
         return linearisedFraction(fraction[i], xyz(xEval[i]), x, 0.1f);
     }
-    SPH_HOST_DEVICE float density(int i, Vec3 x, float fluidSum, const Vec4* at) const {
+    SPH_HOST_DEVICE float density(int i, Vec3 x, float fluidSum, const Vec4* at, Lanes = {}) const {
         if (!nearWall(i)) return fluidSum;
         if (mode == BeckerDensity::KernelFraction) return fluidSum / gammaAt(i, x);
         // Becker et al. 2009, eq. 2 (as a public implementation uses it): the Shepard-normalised
@@ -58,8 +61,8 @@ struct Becker2009Terms {
     }
     // The walls add no force: "Becker neglects some dynamic forces, such as viscosity, at the
     // wall" (the Perea-Cordero paper, §2); the direct forcing after the step is the whole wall.
-    SPH_HOST_DEVICE Vec3 pressureAccel(int, Vec3, float, float, const float*) const { return Vec3{}; }
-    SPH_HOST_DEVICE Vec3 viscosityAccel(int, Vec3, Vec3, float) const { return Vec3{}; }
+    SPH_HOST_DEVICE Vec3 pressureAccel(int, Vec3, float, float, const float*, Lanes = {}) const { return Vec3{}; }
+    SPH_HOST_DEVICE Vec3 viscosityAccel(int, Vec3, Vec3, float, Lanes = {}) const { return Vec3{}; }
 };
 
 // One plane of the direct forcing: its unit normal into the fluid, the signed distance of the

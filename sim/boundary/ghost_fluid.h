@@ -7,6 +7,7 @@
 
 #include "sim/boundary/plane_fit.h"
 #include "sim/boundary/surface.h"
+#include "sim/core/lanes.h"
 #include "sim/fluid.h"
 #include "sim/grid.h"
 #include "sim/kernel.h"
@@ -192,9 +193,10 @@ struct GhostFluidOf {
     // visit(ghost position, j, r2, planes, mask) for every ghost of fluid particle j within the
     // support of x (particle i's position at `at`: xEval or the PCISPH prediction; candidates
     // from the evaluation-state grid around the image of i's evaluation point). j = i is
-    // included: the self-mirror is a first-layer particle's main wall term.
+    // included: the self-mirror is a first-layer particle's main wall term. With several lanes
+    // (lanes.h) each visits its share of the candidates; the caller sums over the lanes.
     template <class Visit>
-    SPH_HOST_DEVICE void forEachGhost(int i, Vec3 x, const Vec4* at, Visit&& visit) const {
+    SPH_HOST_DEVICE void forEachGhost(int i, Vec3 x, const Vec4* at, Visit&& visit, Lanes lanes = {}) const {
         const WallPlanes w = planesNear(i);
         const Vec3 xe = xyz(xEval[i]);
         const int skew = w.skewPlanes();  // 0 in a box: every image is kept, as before
@@ -206,7 +208,7 @@ struct GhostFluidOf {
             // docs/method.md, "The ghost fluid"). A container face's images always lie outside.
             const bool solidOnly = kAnyShapes && (mask & w.obstacles) != 0;
             grid.forEachCandidateRange(w.reflect(xe, mask), [&](int b, int e) {
-                for (int j = b; j < e; ++j) {
+                for (int j = lanes.first(b); j < e; j += lanes.count) {
                     Vec3 g;
                     if (!imageOf(w, xyz(at[j]), mask, skew, g)) continue;
                     const float r2 = length2(x - g);
@@ -218,25 +220,29 @@ struct GhostFluidOf {
         }
     }
     // The ghosts' share of the density sum: sum_G m W_iG.
-    SPH_HOST_DEVICE float density(int i, Vec3 x, const Vec4* at) const {
+    SPH_HOST_DEVICE float density(int i, Vec3 x, const Vec4* at, Lanes lanes = {}) const {
         float sum = 0;
-        forEachGhost(i, x, at, [&](Vec3, int, float r2, const WallPlanes&, int) {
-            sum += kernel.W(sqrtf(r2));
-        });
-        return mass * sum;
+        forEachGhost(
+            i, x, at, [&](Vec3, int, float r2, const WallPlanes&, int) { sum += kernel.W(sqrtf(r2)); },
+            lanes);
+        return mass * lanes.sum(sum);
     }
     // The symmetric pressure term over the ghosts: a ghost of j carries rho_j (rho0 where the
     // solver divides by rho0, PCISPH) and the hydrostatic continuation of p_j to its position,
     // p_G = p_j + rho0 g.(x_G - x_j).
-    SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3 x, float pi, float rhoi, const float* dens) const {
+    SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3 x, float pi, float rhoi, const float* dens,
+                                       Lanes lanes = {}) const {
         Vec3 a;
         const float fi = pi / (rhoi * rhoi);
-        forEachGhost(i, x, xEval, [&](Vec3 g, int j, float r2, const WallPlanes&, int) {
-            const float rhoj = dens ? dens[j] : restDensity;
-            const float pg = p[j] + restDensity * dot(gravity, g - xyz(xEval[j]));
-            a -= kernel.gradW(x - g, sqrtf(r2)) * (mass * (fi + pg / (rhoj * rhoj)));
-        });
-        return a;
+        forEachGhost(
+            i, x, xEval,
+            [&](Vec3 g, int j, float r2, const WallPlanes&, int) {
+                const float rhoj = dens ? dens[j] : restDensity;
+                const float pg = p[j] + restDensity * dot(gravity, g - xyz(xEval[j]));
+                a -= kernel.gradW(x - g, sqrtf(r2)) * (mass * (fi + pg / (rhoj * rhoj)));
+            },
+            lanes);
+        return lanes.sum(a);
     }
 };
 

@@ -23,32 +23,38 @@ struct Oger2006TermsOf {
 
     // No wall plane within the support: no ghosts, so no term at all (see Akinci2012Terms).
     SPH_HOST_DEVICE bool wallFreeAtEval(int i) const { return ghosts.noPlanesNear(i); }
+    // The wall terms are ghost walks that lanes can share (lanes.h, search.wall_lanes).
+    bool sharesWallWalks() const { return true; }
 
     // rho_i = sum_j m W_ij + sum_G m W_iG
-    SPH_HOST_DEVICE float density(int i, Vec3 xi, float fluidSum, const Vec4* at) const {
-        return fluidSum + ghosts.density(i, xi, at);
+    SPH_HOST_DEVICE float density(int i, Vec3 xi, float fluidSum, const Vec4* at, Lanes lanes = {}) const {
+        return fluidSum + ghosts.density(i, xi, at, lanes);
     }
     SPH_HOST_DEVICE Vec3 predictedPosition(int, Vec3 xp) const { return xp; }
     // -sum_G m (p_i/rho_i^2 + p_G/rho_G^2) grad W_iG, p_G = p_j + rho0 g.(x_G - x_j)
-    SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3 xi, float pi, float rhoi, const float* dens) const {
-        return ghosts.pressureAccel(i, xi, pi, rhoi, dens);
+    SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3 xi, float pi, float rhoi, const float* dens,
+                                       Lanes lanes = {}) const {
+        return ghosts.pressureAccel(i, xi, pi, rhoi, dens, lanes);
     }
     // Monaghan's artificial viscosity [Monaghan 1992, eq. 4.1] over the ghost pairs, the same
     // term the fluid pairs get (simulation.cpp, non_pressure), with the ghost's mirrored velocity.
-    SPH_HOST_DEVICE Vec3 viscosityAccel(int i, Vec3 xi, Vec3 vi, float rhoi) const {
+    SPH_HOST_DEVICE Vec3 viscosityAccel(int i, Vec3 xi, Vec3 vi, float rhoi, Lanes lanes = {}) const {
         Vec3 a;
         if (alpha <= 0.f) return a;
         const float h = ghosts.kernel.smoothingLength, eps = 0.01f * h * h;
-        ghosts.forEachGhost(i, xi, ghosts.xEval, [&](Vec3 g, int j, float r2, const WallPlanes& w, int mask) {
-            const Vec3 rig = xi - g;
-            const Vec3 vig = vi - w.reflectVelocity(xyz(v[j]), mask, noSlip);
-            const float vr = dot(vig, rig);
-            if (vr >= 0.f) return;
-            const float mu = h * vr / (r2 + eps);
-            const float pig = -alpha * soundSpeed * mu / (0.5f * (rhoi + rho[j]));
-            a -= ghosts.kernel.gradW(rig, sqrtf(r2)) * (ghosts.mass * pig);
-        });
-        return a;
+        ghosts.forEachGhost(
+            i, xi, ghosts.xEval,
+            [&](Vec3 g, int j, float r2, const WallPlanes& w, int mask) {
+                const Vec3 rig = xi - g;
+                const Vec3 vig = vi - w.reflectVelocity(xyz(v[j]), mask, noSlip);
+                const float vr = dot(vig, rig);
+                if (vr >= 0.f) return;
+                const float mu = h * vr / (r2 + eps);
+                const float pig = -alpha * soundSpeed * mu / (0.5f * (rhoi + rho[j]));
+                a -= ghosts.kernel.gradW(rig, sqrtf(r2)) * (ghosts.mass * pig);
+            },
+            lanes);
+        return lanes.sum(a);
     }
 };
 

@@ -60,9 +60,12 @@ struct PereaCorderoTermsOf {
         if (!ghostDensity || !ghostForce) return false;
         return (mode == WallDensity::None && force == WallForce::None) || ghosts.noPlanesNear(i);
     }
-    SPH_HOST_DEVICE float density(int i, Vec3 x, float fluidSum, const Vec4* at) const {
+    // The ghost walks can be shared by lanes (lanes.h, search.wall_lanes); the fractions' terms
+    // have no walk to share (sample_volume's is left whole).
+    bool sharesWallWalks() const { return mode == WallDensity::Ghost || force == WallForce::Ghost; }
+    SPH_HOST_DEVICE float density(int i, Vec3 x, float fluidSum, const Vec4* at, Lanes lanes = {}) const {
         switch (mode) {
-            case WallDensity::Ghost: return fluidSum + ghosts.density(i, x, at);
+            case WallDensity::Ghost: return fluidSum + ghosts.density(i, x, at, lanes);
             case WallDensity::KernelFraction: return fluidSum + restDensity * (1.f - gammaAt(i, x));
             case WallDensity::CalibratedFraction: {
                 const float phi = plane[i].w;
@@ -97,9 +100,10 @@ struct PereaCorderoTermsOf {
     // With a ramp the force fades in over forceRamp beyond contact (smoothstep of the distance
     // at x): a particle at contact is held by the restriction alone, as in the paper, so the
     // velocity conditions keep reaching the first layer (docs/method.md, "Near-wall density").
-    SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3 x, float pi, float rhoi, const float* dens) const {
+    SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3 x, float pi, float rhoi, const float* dens,
+                                       Lanes lanes = {}) const {
         if (force == WallForce::None) return Vec3{};
-        if (force == WallForce::Ghost) return ghosts.pressureAccel(i, x, pi, rhoi, dens);
+        if (force == WallForce::Ghost) return ghosts.pressureAccel(i, x, pi, rhoi, dens, lanes);
         const Vec4 pl = plane[i];
         float w = 1.f;
         if (forceRamp > 0.f) {
@@ -113,7 +117,7 @@ struct PereaCorderoTermsOf {
         if (force == WallForce::Hydrostatic) a += xyz(hydrostatic[i]);
         return a * w;
     }
-    SPH_HOST_DEVICE Vec3 viscosityAccel(int, Vec3, Vec3, float) const { return Vec3{}; }
+    SPH_HOST_DEVICE Vec3 viscosityAccel(int, Vec3, Vec3, float, Lanes = {}) const { return Vec3{}; }
 };
 
 using PereaCorderoTerms = PereaCorderoTermsOf<WallShapes::Any>;

@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "sim/core/lanes.h"
 #include "sim/core/memory.h"
 #include "sim/core/parallel.h"
 #include "sim/core/platform.h"
@@ -44,6 +45,17 @@ __global__ void forEachSelectedKernel(const int* index, const int* count, F f) {
     const int c = *count;
     for (int k = blockIdx.x * blockDim.x + threadIdx.x; k < c; k += gridDim.x * blockDim.x) f(index[k]);
 }
+
+// A group of `lanes` threads per index (lanes.h); every lane of a group takes the same k, so a
+// group is always whole (its shuffles name only its own lanes). index null: the identity over n.
+template <class F>
+__global__ void forEachSelectedOnLanesKernel(const int* index, const int* count, int n, int lanes, F f) {
+    const int c = index ? *count : n;
+    const int t = blockIdx.x * blockDim.x + threadIdx.x;
+    const Lanes group = lanesOfThread(threadIdx.x, lanes);
+    const int stride = gridDim.x * blockDim.x / lanes;
+    for (int k = t / lanes; k < c; k += stride) f(index ? index[k] : k, group);
+}
 #endif
 
 // f(i) for every i of the list (a SPH_LAMBDA).
@@ -63,6 +75,28 @@ void parallelForSelected(Backend backend, const char* name, const IndexList& lis
     }
     const int* index = list.index;
     auto each = [&](int64_t k) { f(index[k]); };
+    ThreadPool::global().forEach(list.count, kCpuGrain, each);
+}
+
+// f(i, lanes) for every i of the list with `lanes` threads per index on CUDA (a power of two up
+// to 32; lanes.h), with one (Lanes{}) on the CPU. Where several lanes share i, each writes
+// nothing but through lanes.leader() (they hold the same sums).
+template <class F>
+void parallelForSelected(Backend backend, const char* name, const IndexList& list, int lanes, F f) {
+    if (backend == Backend::Cuda) {
+#if defined(__CUDACC__)
+        if (list.count <= 0) return;
+        const int threads = (list.index ? (list.threads > 0 ? list.threads : 1) : list.count) * lanes;
+        forEachSelectedOnLanesKernel<<<(threads + kBlockSize - 1) / kBlockSize, kBlockSize>>>(
+            list.index, list.deviceCount, list.count, lanes, f);
+        cudaAfterLaunch(name);
+        return;
+#else
+        throwNoCuda(name);
+#endif
+    }
+    const int* index = list.index;
+    auto each = [&](int64_t k) { f(index ? index[k] : static_cast<int>(k), Lanes{}); };
     ThreadPool::global().forEach(list.count, kCpuGrain, each);
 }
 

@@ -39,11 +39,10 @@ void computeNonPressureForces(const PassContext& ctx, const Terms& terms, const 
                 f.aOther[i] = toVec4(acc);  // the model's term follows in its own kernel
             });
         parallelForSelected(
-            ctx.backend, "non_pressure.wall", ctx.wallParticles, SPH_LAMBDA(int i) {
+            ctx.backend, "non_pressure.wall", ctx.wallParticles, ctx.lanesFor(terms), SPH_LAMBDA(int i, Lanes lanes) {
                 const Vec3 vi = integ.evalVelocity(xyz(f.v[i]), f.lastAcceleration(i));
-                Vec3 acc = xyz(f.aOther[i]);
-                acc += terms.viscosityAccel(i, xyz(f.xEval[i]), vi, f.rho[i]);
-                f.aOther[i] = toVec4(acc);
+                const Vec3 a = terms.viscosityAccel(i, xyz(f.xEval[i]), vi, f.rho[i], lanes);
+                if (lanes.leader()) f.aOther[i] = toVec4(xyz(f.aOther[i]) + a);
             });
     });
 }
@@ -79,11 +78,10 @@ void computePressureForces(const PassContext& ctx, const Terms& terms, const flo
             f.aPressure[i] = toVec4(acc);  // the model's term follows in its own kernel
         });
     parallelForSelected(
-        ctx.backend, "pressure_force.wall", ctx.wallParticles, SPH_LAMBDA(int i) {
+        ctx.backend, "pressure_force.wall", ctx.wallParticles, ctx.lanesFor(terms), SPH_LAMBDA(int i, Lanes lanes) {
             const float rhoi = dens ? dens[i] : rho0;
-            Vec3 acc = xyz(f.aPressure[i]);
-            acc += terms.pressureAccel(i, xyz(f.xEval[i]), f.p[i], rhoi, dens);
-            f.aPressure[i] = toVec4(acc);
+            const Vec3 a = terms.pressureAccel(i, xyz(f.xEval[i]), f.p[i], rhoi, dens, lanes);
+            if (lanes.leader()) f.aPressure[i] = toVec4(xyz(f.aPressure[i]) + a);
         });
 }
 

@@ -55,10 +55,18 @@ struct PassContext {
     // the wall kernels of the passes at xEval run over these only (every particle without an
     // index). The PCISPH predicted density, at other positions, runs over all.
     IndexList wallParticles;
+    // Threads per particle of those kernels on CUDA where the model's terms are walks they can
+    // share (search.wall_lanes, sim/core/lanes.h); 1 on the CPU.
+    int wallLanes = 1;
 
     // The fluid's own neighbours within the support at f.xEval: the list where the density pass
     // stored them, the grid walk otherwise.
     FluidNeighbors neighbors() const { return FluidNeighbors{grid, list, kernel}; }
+
+    template <class Terms>
+    int lanesFor(const Terms& terms) const {
+        return terms.sharesWallWalks() ? wallLanes : 1;
+    }
 
     template <class F>
     void timed(const char* pass, F&& f) const {

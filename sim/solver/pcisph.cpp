@@ -34,8 +34,9 @@ struct PcisphCorrection {
     const float* carriedDensity;  // density_restriction carry: rho' starts the first evaluation
     bool first, clampP;
     float relaxDelta;
-    SPH_HOST_DEVICE void operator()(int i) const {
-        float rhoStar = terms.density(i, xyz(f.xPred[i]), f.rhoPred[i], f.xPred);
+    SPH_HOST_DEVICE void operator()(int i, Lanes lanes = {}) const {
+        float rhoStar = terms.density(i, xyz(f.xPred[i]), f.rhoPred[i], f.xPred, lanes);
+        if (!lanes.leader()) return;  // the other lanes hold the same sum
         if (carriedDensity && first && carriedDensity[i] > 0.f) rhoStar = carriedDensity[i];
         f.rhoPred[i] = rhoStar;
         const float p = f.p[i] + relaxDelta * (rhoStar - target.at(i));
@@ -125,7 +126,8 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
                 });
             if (near.index)
                 parallelForSelected(
-                    ctx.backend, "pcisph.density_wall_near", near, SPH_LAMBDA(int i) { correct(i); });
+                    ctx.backend, "pcisph.density_wall_near", near, ctx.lanesFor(terms),
+                    SPH_LAMBDA(int i, Lanes lanes) { correct(i, lanes); });
             // The error comes back while the pressure forces run (the one read-back of a
             // step's solve, asynchronous: reduceAsync).
             auto pendingError = reduceAsync(

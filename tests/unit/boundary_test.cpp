@@ -365,3 +365,65 @@ TEST(GhostFluid, ContainerBoxesFormSumsAsTheGeneralOne) {
     EXPECT_GT(withGhosts, 1000);
     EXPECT_GT(inCorners, 100);
 }
+
+// The lanes of a CUDA wall kernel (sim/core/lanes.h) share a particle's walk: lane l of c takes
+// the candidates l, l + c, ... of every cell range. On the host each lane's sum is its partial
+// one, so this checks that the shares partition the walk — every ghost (j, image) and every
+// boundary sample once, over all lanes — and that the partial sums add up to the serial one,
+// around a floating mesh sphere and in the corners of its tank (the general ghost form, with its
+// solid test).
+TEST(Lanes, SharesOfAWalkPartitionIt) {
+    const SceneDesc scene = test::loadPreset("floating_sphere_3d", {"boundary.method=perea_cordero"});
+    Simulation sim(scene, Backend::Cpu);
+    for (int step = 0; step < 5; ++step) sim.step();
+    const CubicSpline& k = sim.kernel();
+    const float far = k.supportRadius;
+    const FluidView f = sim.fluidView();
+    const BoundaryView wall = sim.boundaryView();
+    std::vector<Vec4> plane(f.n);
+    std::vector<int> obstacle(f.n);
+    for (int i = 0; i < f.n; ++i)
+        plane[i] = wall.surfaces.nearestPlaneAndObstacle(xyz(f.xEval[i]), 1e-3f * far, false, far, &obstacle[i]);
+    const auto ghosts = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, plane.data(), obstacle.data(),
+                                         scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
+    int walked = 0, nearObstacles = 0;
+    for (int i = 0; i < f.n; i += 7) {
+        const Vec3 x = xyz(f.xEval[i]);
+        std::multiset<std::pair<int, int>> serialGhosts;
+        ghosts.forEachGhost(i, x, f.xEval, [&](Vec3, int j, float, const WallPlanes&, int mask) {
+            serialGhosts.insert({j, mask});
+        });
+        std::multiset<int> serialSamples;
+        wall.grid.forEachNeighbor(x, k.supportRadius2, [&](int s, Vec3, float) { serialSamples.insert(s); });
+        if (serialGhosts.empty() && serialSamples.empty()) continue;
+        ++walked;
+        if (obstacle[i] >= 0) ++nearObstacles;
+        const float density = ghosts.density(i, x, f.xEval);
+        const Vec3 accel = ghosts.pressureAccel(i, x, f.p[i], f.rho[i], f.rho);
+        for (int count : {2, 4, 32}) {
+            std::multiset<std::pair<int, int>> laneGhosts;
+            std::multiset<int> laneSamples;
+            double densitySum = 0, accelSum[3] = {0, 0, 0};
+            for (int lane = 0; lane < count; ++lane) {
+                const Lanes lanes{lane, count};
+                ghosts.forEachGhost(
+                    i, x, f.xEval,
+                    [&](Vec3, int j, float, const WallPlanes&, int mask) { laneGhosts.insert({j, mask}); }, lanes);
+                wall.grid.forEachNeighbor(
+                    x, k.supportRadius2, [&](int s, Vec3, float) { laneSamples.insert(s); }, lanes);
+                densitySum += ghosts.density(i, x, f.xEval, lanes);
+                const Vec3 a = ghosts.pressureAccel(i, x, f.p[i], f.rho[i], f.rho, lanes);
+                accelSum[0] += a.x, accelSum[1] += a.y, accelSum[2] += a.z;
+            }
+            ASSERT_EQ(laneGhosts, serialGhosts) << "particle " << i << ", " << count << " lanes";
+            ASSERT_EQ(laneSamples, serialSamples) << "particle " << i << ", " << count << " lanes";
+            EXPECT_NEAR(densitySum, density, 1e-5 * std::fabs(density) + 1e-9) << "particle " << i;
+            const double scale = 1e-5 * (std::fabs(accel.x) + std::fabs(accel.y) + std::fabs(accel.z)) + 1e-9;
+            EXPECT_NEAR(accelSum[0], accel.x, scale) << "particle " << i;
+            EXPECT_NEAR(accelSum[1], accel.y, scale) << "particle " << i;
+            EXPECT_NEAR(accelSum[2], accel.z, scale) << "particle " << i;
+        }
+    }
+    EXPECT_GT(walked, 100);
+    EXPECT_GT(nearObstacles, 10);
+}
