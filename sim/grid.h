@@ -157,14 +157,13 @@ struct GridView {
     }
 
     // Calls f(j, rij = p - x_j, r2) for every j with r2 < radius2. `at` is the array the distances
-    // are taken to (the sorted positions, or a predicted copy in the same order). With several
-    // lanes (lanes.h) each visits its share of the candidates.
+    // are taken to (the sorted positions, or a predicted copy in the same order).
     template <class F>
-    SPH_HOST_DEVICE void forEachNeighbor(Vec3 p, float radius2, const Vec4* at, F&& f, Lanes lanes = {}) const {
+    SPH_HOST_DEVICE void forEachNeighbor(Vec3 p, float radius2, const Vec4* at, F&& f) const {
         forEachCandidateRange(
             p,
             [&](int begin, int end) {
-                for (int j = lanes.first(begin); j < end; j += lanes.count) {
+                for (int j = begin; j < end; ++j) {
                     const Vec4 q = at[j];
                     const Vec3 rij{p.x - q.x, p.y - q.y, p.z - q.z};
                     const float r2 = dot(rij, rij);
@@ -174,8 +173,23 @@ struct GridView {
             geometry.prune ? radius2 : -1.f);
     }
     template <class F>
-    SPH_HOST_DEVICE void forEachNeighbor(Vec3 p, float radius2, F&& f, Lanes lanes = {}) const {
-        forEachNeighbor(p, radius2, positions, f, lanes);
+    SPH_HOST_DEVICE void forEachNeighbor(Vec3 p, float radius2, F&& f) const {
+        forEachNeighbor(p, radius2, positions, f);
+    }
+    // The same walk over the grid's positions shared by lanes (lanes.h): f(j, rij, r2, slot).
+    template <class F>
+    SPH_HOST_DEVICE void forEachNeighborOnLanes(Vec3 p, float radius2, Lanes lanes, F&& f) const {
+        forEachCandidateRange(
+            p,
+            [&](int begin, int end) {
+                for (int j = lanes.first(begin); j < end; j += lanes.step()) {
+                    const Vec4 q = positions[j];
+                    const Vec3 rij{p.x - q.x, p.y - q.y, p.z - q.z};
+                    const float r2 = dot(rij, rij);
+                    if (r2 < radius2) f(j, rij, r2, lanes.slot(j, begin));
+                }
+            },
+            geometry.prune ? radius2 : -1.f);
     }
 };
 

@@ -351,9 +351,10 @@ ParamTable makeSceneTable() {
              "same state, bit for bit); auto: on CUDA when there are more particles than the card "
              "holds threads at once, on the CPU always");
     b.integer("search.wall_lanes", "Wall lanes", ACCESS(SceneDesc, search.wallLanes), 1, 32,
-              "CUDA: threads per particle of the boundary models' wall kernels, each taking a share "
-              "of the particle's walk over the ghosts or the boundary samples (a power of two; the "
-              "sums' order changes with it, within the CPU parity tolerance); the CPU takes one");
+              "the lanes sharing a particle's walk over the ghosts or the boundary samples in the "
+              "boundary models' wall kernels: a power of two, threads of a warp on CUDA; the CPU adds "
+              "the terms in the same order, so the sums are the same on both backends (they change "
+              "with the value)");
     b.number("search.list_headroom", "List headroom", ACCESS(SceneDesc, search.listHeadroom), 1, 4, "",
              "neighbour-list slots per particle over the lattice points within the support (a "
              "particle with more neighbours walks the grid)");

@@ -99,8 +99,9 @@ struct SearchParams {
     // The models' wall kernels run over the particles with a wall term only (sim/core/select.h);
     // auto: wantsWallSelection() in sim/simulation.h.
     AutoOnOff wallSelection = AutoOnOff::Auto;
-    // CUDA: threads per particle of the models' wall kernels, sharing each walk (sim/core/lanes.h;
-    // a power of two up to 32). The CPU takes one: its sums do not depend on it.
+    // The lanes that share a particle's walk in the models' wall kernels (sim/core/lanes.h; a
+    // power of two up to 32): threads on CUDA; the CPU sums in the same order, so both backends
+    // keep the same sums.
     int wallLanes = 4;
 };
 

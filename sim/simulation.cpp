@@ -484,7 +484,7 @@ PassContext Simulation::passContext(float dt) {
                        m_scene.fluid.restDensity,
                        &m_timer,
                        IndexList{nullptr, m_fluid.size()},
-                       m_backend == Backend::Cuda ? m_scene.search.wallLanes : 1};
+                       m_scene.search.wallLanes};
 }
 
 // How the model's wall fields of the last step enter this step's solve (WallCoupling).

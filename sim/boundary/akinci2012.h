@@ -42,12 +42,12 @@ struct Akinci2012Terms {
 
     // rho_i = sum_j m_j W_ij + sum_k rho0 V_k W_ik   [Akinci 2012, eq. 4]
     SPH_HOST_DEVICE float density(int i, Vec3 xi, float fluidSum, const Vec4*, Lanes lanes = {}) const {
-        float sum = 0;
-        if (!farFromSamples(i, xi))
-            wall.grid.forEachNeighbor(
-                xi, kernel.supportRadius2,
-                [&](int k, Vec3, float r2) { sum += wall.x[k].w * kernel.W(sqrtf(r2)); }, lanes);
-        return fluidSum + restDensity * lanes.sum(sum);
+        if (farFromSamples(i, xi)) return fluidSum + restDensity * 0.f;
+        LaneSum<float> sum(lanes);
+        wall.grid.forEachNeighborOnLanes(xi, kernel.supportRadius2, lanes, [&](int k, Vec3, float r2, int slot) {
+            sum.at(slot) += wall.x[k].w * kernel.W(sqrtf(r2));
+        });
+        return fluidSum + restDensity * sum.total();
     }
 
     // The walls' own pressure terms keep the PCISPH prediction in front of them.
@@ -59,34 +59,33 @@ struct Akinci2012Terms {
     // docs/method.md gives the measured difference (floor-zone pressure 36 % high with `single`).
     SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3 xi, float pi, float rhoi, const float*,
                                        Lanes lanes = {}) const {
-        Vec3 a;
-        if (farFromSamples(i, xi)) return a;
+        if (farFromSamples(i, xi)) return Vec3{};
         const float f = -pressureFactor * restDensity * pi / (rhoi * rhoi);
-        wall.grid.forEachNeighbor(
-            xi, kernel.supportRadius2,
-            [&](int k, Vec3 rik, float r2) { a += kernel.gradW(rik, sqrtf(r2)) * (f * wall.x[k].w); }, lanes);
-        return lanes.sum(a);
+        LaneSum<Vec3> a(lanes);
+        wall.grid.forEachNeighborOnLanes(xi, kernel.supportRadius2, lanes, [&](int k, Vec3 rik, float r2, int slot) {
+            a.at(slot) += kernel.gradW(rik, sqrtf(r2)) * (f * wall.x[k].w);
+        });
+        return a.total();
     }
 
     // Boundary friction: Pi_ik = -nu min(v_ik . x_ik, 0) / (|x_ik|^2 + 0.01 h^2),
     // nu = sigma h c_s / (2 rho_i), a_i = -rho0 V_k Pi_ik grad W_ik   [Akinci 2012, eq. 11-12]
     SPH_HOST_DEVICE Vec3 viscosityAccel(int i, Vec3 xi, Vec3 vi, float rhoi, Lanes lanes = {}) const {
-        Vec3 a;
-        if (friction <= 0.f || farFromSamples(i, xi)) return a;
+        if (friction <= 0.f || farFromSamples(i, xi)) return Vec3{};
+        LaneSum<Vec3> a(lanes);
         const float h = kernel.smoothingLength;
         const float nu = friction * h * soundSpeed / (2.f * rhoi);
-        wall.grid.forEachNeighbor(
-            xi, kernel.supportRadius2,
-            [&](int k, Vec3 rik, float r2) {
+        wall.grid.forEachNeighborOnLanes(
+            xi, kernel.supportRadius2, lanes,
+            [&](int k, Vec3 rik, float r2, int slot) {
                 // The wall's velocity at the sample: v + omega x r of its boundary (rigid_motion.h).
                 const Vec3 vik = vi - wall.surfaces.items[wall.boundaryId[k]].velocityAt(xyz(wall.x[k]));
                 const float vx = dot(vik, rik);
                 if (vx >= 0.f) return;
                 const float pi = -nu * vx / (r2 + 0.01f * h * h);
-                a -= kernel.gradW(rik, sqrtf(r2)) * (restDensity * wall.x[k].w * pi);
-            },
-            lanes);
-        return lanes.sum(a);
+                a.at(slot) -= kernel.gradW(rik, sqrtf(r2)) * (restDensity * wall.x[k].w * pi);
+            });
+        return a.total();
     }
 };
 

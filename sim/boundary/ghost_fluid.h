@@ -190,11 +190,11 @@ struct GhostFluidOf {
     SPH_HOST_DEVICE bool noPlanesNear(int i) const {
         return kAnyShapes && fitted ? fitted[i].count == 0 : !(plane[i].w < kernel.supportRadius);
     }
-    // visit(ghost position, j, r2, planes, mask) for every ghost of fluid particle j within the
-    // support of x (particle i's position at `at`: xEval or the PCISPH prediction; candidates
+    // visit(ghost position, j, r2, planes, mask, slot) for every ghost of fluid particle j within
+    // the support of x (particle i's position at `at`: xEval or the PCISPH prediction; candidates
     // from the evaluation-state grid around the image of i's evaluation point). j = i is
-    // included: the self-mirror is a first-layer particle's main wall term. With several lanes
-    // (lanes.h) each visits its share of the candidates; the caller sums over the lanes.
+    // included: the self-mirror is a first-layer particle's main wall term. slot: the LaneSum
+    // slot the ghost's term adds into (lanes.h; 0 with one lane).
     template <class Visit>
     SPH_HOST_DEVICE void forEachGhost(int i, Vec3 x, const Vec4* at, Visit&& visit, Lanes lanes = {}) const {
         const WallPlanes w = planesNear(i);
@@ -208,41 +208,42 @@ struct GhostFluidOf {
             // docs/method.md, "The ghost fluid"). A container face's images always lie outside.
             const bool solidOnly = kAnyShapes && (mask & w.obstacles) != 0;
             grid.forEachCandidateRange(w.reflect(xe, mask), [&](int b, int e) {
-                for (int j = lanes.first(b); j < e; j += lanes.count) {
+                for (int j = lanes.first(b); j < e; j += lanes.step()) {
                     Vec3 g;
                     if (!imageOf(w, xyz(at[j]), mask, skew, g)) continue;
                     const float r2 = length2(x - g);
                     if (!(r2 < kernel.supportRadius2)) continue;
                     if (solidOnly && !(surfaces.signedDistance(g) < 0.f)) continue;
-                    visit(g, j, r2, w, mask);
+                    visit(g, j, r2, w, mask, lanes.slot(j, b));
                 }
             });
         }
     }
     // The ghosts' share of the density sum: sum_G m W_iG.
     SPH_HOST_DEVICE float density(int i, Vec3 x, const Vec4* at, Lanes lanes = {}) const {
-        float sum = 0;
+        LaneSum<float> sum(lanes);
         forEachGhost(
-            i, x, at, [&](Vec3, int, float r2, const WallPlanes&, int) { sum += kernel.W(sqrtf(r2)); },
+            i, x, at,
+            [&](Vec3, int, float r2, const WallPlanes&, int, int slot) { sum.at(slot) += kernel.W(sqrtf(r2)); },
             lanes);
-        return mass * lanes.sum(sum);
+        return mass * sum.total();
     }
     // The symmetric pressure term over the ghosts: a ghost of j carries rho_j (rho0 where the
     // solver divides by rho0, PCISPH) and the hydrostatic continuation of p_j to its position,
     // p_G = p_j + rho0 g.(x_G - x_j).
     SPH_HOST_DEVICE Vec3 pressureAccel(int i, Vec3 x, float pi, float rhoi, const float* dens,
                                        Lanes lanes = {}) const {
-        Vec3 a;
+        LaneSum<Vec3> a(lanes);
         const float fi = pi / (rhoi * rhoi);
         forEachGhost(
             i, x, xEval,
-            [&](Vec3 g, int j, float r2, const WallPlanes&, int) {
+            [&](Vec3 g, int j, float r2, const WallPlanes&, int, int slot) {
                 const float rhoj = dens ? dens[j] : restDensity;
                 const float pg = p[j] + restDensity * dot(gravity, g - xyz(xEval[j]));
-                a -= kernel.gradW(x - g, sqrtf(r2)) * (mass * (fi + pg / (rhoj * rhoj)));
+                a.at(slot) -= kernel.gradW(x - g, sqrtf(r2)) * (mass * (fi + pg / (rhoj * rhoj)));
             },
             lanes);
-        return lanes.sum(a);
+        return a.total();
     }
 };
 

@@ -39,22 +39,22 @@ struct Oger2006TermsOf {
     // Monaghan's artificial viscosity [Monaghan 1992, eq. 4.1] over the ghost pairs, the same
     // term the fluid pairs get (simulation.cpp, non_pressure), with the ghost's mirrored velocity.
     SPH_HOST_DEVICE Vec3 viscosityAccel(int i, Vec3 xi, Vec3 vi, float rhoi, Lanes lanes = {}) const {
-        Vec3 a;
-        if (alpha <= 0.f) return a;
+        if (alpha <= 0.f) return Vec3{};
+        LaneSum<Vec3> a(lanes);
         const float h = ghosts.kernel.smoothingLength, eps = 0.01f * h * h;
         ghosts.forEachGhost(
             i, xi, ghosts.xEval,
-            [&](Vec3 g, int j, float r2, const WallPlanes& w, int mask) {
+            [&](Vec3 g, int j, float r2, const WallPlanes& w, int mask, int slot) {
                 const Vec3 rig = xi - g;
                 const Vec3 vig = vi - w.reflectVelocity(xyz(v[j]), mask, noSlip);
                 const float vr = dot(vig, rig);
                 if (vr >= 0.f) return;
                 const float mu = h * vr / (r2 + eps);
                 const float pig = -alpha * soundSpeed * mu / (0.5f * (rhoi + rho[j]));
-                a -= ghosts.kernel.gradW(rig, sqrtf(r2)) * (ghosts.mass * pig);
+                a.at(slot) -= ghosts.kernel.gradW(rig, sqrtf(r2)) * (ghosts.mass * pig);
             },
             lanes);
-        return lanes.sum(a);
+        return a.total();
     }
 };
 

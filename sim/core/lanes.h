@@ -1,14 +1,17 @@
-// Several threads of one warp sharing one particle's walk: the wall kernels on CUDA
-// (parallelForSelected with lanes > 1, select.h). They run over the few particles near a wall
-// (8 % of the 1M dam break), one thread each filled a fifth of the card (19 % occupancy), and
-// each thread's walk over the images' cells or the boundary samples is long: with `count` lanes
-// per particle lane l takes the candidates l, l + count, ... of every cell range and sum() adds the
-// lanes' partial sums.
+// A particle's walk shared out among `count` lanes: the boundary models' wall kernels
+// (parallelForSelected with lanes, select.h; search.wall_lanes). They run over the few
+// particles near a wall (8 % of the 1M dam break), and with one CUDA thread each they filled a
+// fifth of the card (19 % occupancy) while each thread's walk over the images' cells or the
+// boundary samples was long.
 //
-// The sum is a butterfly of shuffles: at each step lane a adds lane a^o's value, and IEEE
-// addition commutes, so every lane ends with the same bits, the same run to run. On the CPU
-// count is 1: the walk and the sum are the serial ones, bit for bit (CPU results do not depend on
-// the lanes; CUDA's differ from them by the summation order, within the parity tolerance).
+// The sums are the same on both backends, bit for bit: candidate k of every cell range [b, e)
+// (k = j - b) goes to lane k mod count, each lane sums its candidates in the walk's order, and
+// the lanes' sums are added by a butterfly (at step o, lane a < o takes lane a + o's sum:
+// o = count/2, ..., 1). On CUDA each lane is a thread of one warp, visiting j = b + lane,
+// b + lane + count, ..., and the butterfly is a shuffle at each step (IEEE addition commutes,
+// so every lane ends with lane 0's bits). The CPU visits every candidate once, adds it into its
+// lane's slot (LaneSum) and runs the butterfly over the slots. With count 1 both are the serial
+// sum.
 #pragma once
 
 #include "sim/core/platform.h"
@@ -16,19 +19,51 @@
 
 namespace orilla {
 
+constexpr int kMaxLanes = 32;  // a warp
+
 struct Lanes {
-    int lane = 0, count = 1;  // count: a power of two up to 32
+    int lane = 0, count = 1;  // count: a power of two up to kMaxLanes
     unsigned mask = 1u;       // CUDA: the group's lanes in the warp
     SPH_HOST_DEVICE bool leader() const { return lane == 0; }
-    // The first candidate of a range [begin, end) this lane takes; then every count-th.
-    SPH_HOST_DEVICE int first(int begin) const { return begin + lane; }
-    SPH_HOST_DEVICE float sum(float v) const {
+    // The candidates of a range [begin, end) this thread visits: first(begin), then every step().
+    SPH_HOST_DEVICE int first(int begin) const { return SPH_IS_GPU_CODE ? begin + lane : begin; }
+    SPH_HOST_DEVICE int step() const { return SPH_IS_GPU_CODE ? count : 1; }
+    // The slot of LaneSum that candidate j of the range from `begin` adds into (the thread's own
+    // sum on CUDA, its lane's on the CPU).
+    SPH_HOST_DEVICE int slot(int j, int begin) const { return SPH_IS_GPU_CODE ? 0 : (j - begin) & (count - 1); }
+};
+
+// A sum over a walk shared by lanes: at(slot) += each term, total() the lanes' butterfly.
+template <class T>
+struct LaneSum {
+    Lanes lanes;
 #if SPH_IS_GPU_CODE
-        for (int o = count >> 1; o > 0; o >>= 1) v += __shfl_xor_sync(mask, v, o);
-#endif
+    T value{};
+    SPH_HOST_DEVICE explicit LaneSum(const Lanes& l) : lanes(l) {}
+    SPH_HOST_DEVICE T& at(int) { return value; }
+    SPH_HOST_DEVICE T total() const {
+        T v = value;
+        for (int o = lanes.count >> 1; o > 0; o >>= 1) v = v + shuffled(v, o);
         return v;
     }
-    SPH_HOST_DEVICE Vec3 sum(Vec3 v) const { return Vec3{sum(v.x), sum(v.y), sum(v.z)}; }
+
+private:
+    SPH_HOST_DEVICE float shuffled(float v, int o) const { return __shfl_xor_sync(lanes.mask, v, o); }
+    SPH_HOST_DEVICE Vec3 shuffled(Vec3 v, int o) const {
+        return Vec3{shuffled(v.x, o), shuffled(v.y, o), shuffled(v.z, o)};
+    }
+#else
+    T slots[kMaxLanes];
+    explicit LaneSum(const Lanes& l) : lanes(l) {
+        for (int a = 0; a < lanes.count; ++a) slots[a] = T{};
+    }
+    T& at(int slot) { return slots[slot]; }
+    T total() {
+        for (int o = lanes.count >> 1; o > 0; o >>= 1)
+            for (int a = 0; a < o; ++a) slots[a] = slots[a] + slots[a + o];
+        return slots[0];
+    }
+#endif
 };
 
 // The group of `count` lanes that thread t of its block belongs to (count divides the warp).

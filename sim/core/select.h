@@ -78,9 +78,9 @@ void parallelForSelected(Backend backend, const char* name, const IndexList& lis
     ThreadPool::global().forEach(list.count, kCpuGrain, each);
 }
 
-// f(i, lanes) for every i of the list with `lanes` threads per index on CUDA (a power of two up
-// to 32; lanes.h), with one (Lanes{}) on the CPU. Where several lanes share i, each writes
-// nothing but through lanes.leader() (they hold the same sums).
+// f(i, lanes) for every i of the list, its walks shared by `lanes` lanes (a power of two up to
+// 32; lanes.h): on CUDA as many threads per index, on the CPU one thread with `lanes` slots per
+// sum. The lanes of an index hold the same sums; only lanes.leader() writes.
 template <class F>
 void parallelForSelected(Backend backend, const char* name, const IndexList& list, int lanes, F f) {
     if (backend == Backend::Cuda) {
@@ -96,7 +96,8 @@ void parallelForSelected(Backend backend, const char* name, const IndexList& lis
 #endif
     }
     const int* index = list.index;
-    auto each = [&](int64_t k) { f(index ? index[k] : static_cast<int>(k), Lanes{}); };
+    const Lanes one{0, lanes};
+    auto each = [&](int64_t k) { f(index ? index[k] : static_cast<int>(k), one); };
     ThreadPool::global().forEach(list.count, kCpuGrain, each);
 }
 

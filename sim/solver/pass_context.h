@@ -55,8 +55,8 @@ struct PassContext {
     // the wall kernels of the passes at xEval run over these only (every particle without an
     // index). The PCISPH predicted density, at other positions, runs over all.
     IndexList wallParticles;
-    // Threads per particle of those kernels on CUDA where the model's terms are walks they can
-    // share (search.wall_lanes, sim/core/lanes.h); 1 on the CPU.
+    // The lanes that share a particle's walk in those kernels where the model's terms are walks
+    // (search.wall_lanes, sim/core/lanes.h): threads on CUDA, slots of one thread on the CPU.
     int wallLanes = 1;
 
     // The fluid's own neighbours within the support at f.xEval: the list where the density pass

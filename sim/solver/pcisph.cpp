@@ -119,15 +119,19 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
             // in warps of their own (IndexSelection): each particle once, the same operations.
             const PcisphCorrection<Terms> correct{terms, f,      target,       carriedDensity,
                                                   first, clampP, relax * delta};
+            // Without a selection the second kernel runs over all and skips the first's, so each
+            // particle gets the same lanes either way (search.wall_selection keeps the state).
             parallelFor(
                 ctx.backend, "pcisph.density_wall", n, SPH_LAMBDA(int i) {
-                    if (near.index && !correct.terms.wallFreeAtEval(i)) return;
+                    if (!correct.terms.wallFreeAtEval(i)) return;
                     correct(i);
                 });
-            if (near.index)
-                parallelForSelected(
-                    ctx.backend, "pcisph.density_wall_near", near, ctx.lanesFor(terms),
-                    SPH_LAMBDA(int i, Lanes lanes) { correct(i, lanes); });
+            parallelForSelected(
+                ctx.backend, "pcisph.density_wall_near", near, ctx.lanesFor(terms),
+                SPH_LAMBDA(int i, Lanes lanes) {
+                    if (!near.index && correct.terms.wallFreeAtEval(i)) return;
+                    correct(i, lanes);
+                });
             // The error comes back while the pressure forces run (the one read-back of a
             // step's solve, asynchronous: reduceAsync).
             auto pendingError = reduceAsync(

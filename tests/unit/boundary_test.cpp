@@ -366,13 +366,14 @@ TEST(GhostFluid, ContainerBoxesFormSumsAsTheGeneralOne) {
     EXPECT_GT(inCorners, 100);
 }
 
-// The lanes of a CUDA wall kernel (sim/core/lanes.h) share a particle's walk: lane l of c takes
-// the candidates l, l + c, ... of every cell range. On the host each lane's sum is its partial
-// one, so this checks that the shares partition the walk — every ghost (j, image) and every
-// boundary sample once, over all lanes — and that the partial sums add up to the serial one,
-// around a floating mesh sphere and in the corners of its tank (the general ghost form, with its
-// solid test).
-TEST(Lanes, SharesOfAWalkPartitionIt) {
+// The lanes that share a wall kernel's walk (sim/core/lanes.h): on the CPU every candidate is
+// visited once and adds into the slot of the lane that visits it on CUDA. Checked here around a
+// floating mesh sphere and in the corners of its tank (the general ghost form, with its solid
+// test): the slots take every ghost (j, image) and every boundary sample once, within the lane
+// count; with one lane the sums are the serial ones bit for bit (search.wall_lanes = 1 keeps the
+// single-thread results); with more they add up to the serial sums to rounding. That CUDA's
+// shuffles give the same bits as the CPU's slots is Parity's (tests/physics/parity_test.cpp).
+TEST(Lanes, SlotsShareTheWalkAndAddUpToTheSerialSum) {
     const SceneDesc scene = test::loadPreset("floating_sphere_3d", {"boundary.method=perea_cordero"});
     Simulation sim(scene, Backend::Cpu);
     for (int step = 0; step < 5; ++step) sim.step();
@@ -390,38 +391,43 @@ TEST(Lanes, SharesOfAWalkPartitionIt) {
     for (int i = 0; i < f.n; i += 7) {
         const Vec3 x = xyz(f.xEval[i]);
         std::multiset<std::pair<int, int>> serialGhosts;
-        ghosts.forEachGhost(i, x, f.xEval, [&](Vec3, int j, float, const WallPlanes&, int mask) {
+        float serialDensity = 0;
+        ghosts.forEachGhost(i, x, f.xEval, [&](Vec3, int j, float r2, const WallPlanes&, int mask, int slot) {
             serialGhosts.insert({j, mask});
+            serialDensity += k.W(sqrtf(r2));
+            ASSERT_EQ(slot, 0);
         });
         std::multiset<int> serialSamples;
         wall.grid.forEachNeighbor(x, k.supportRadius2, [&](int s, Vec3, float) { serialSamples.insert(s); });
         if (serialGhosts.empty() && serialSamples.empty()) continue;
         ++walked;
         if (obstacle[i] >= 0) ++nearObstacles;
+        ASSERT_EQ(ghosts.density(i, x, f.xEval, Lanes{0, 1}), ghosts.mass * serialDensity) << "particle " << i;
         const float density = ghosts.density(i, x, f.xEval);
         const Vec3 accel = ghosts.pressureAccel(i, x, f.p[i], f.rho[i], f.rho);
         for (int count : {2, 4, 32}) {
-            std::multiset<std::pair<int, int>> laneGhosts;
-            std::multiset<int> laneSamples;
-            double densitySum = 0, accelSum[3] = {0, 0, 0};
-            for (int lane = 0; lane < count; ++lane) {
-                const Lanes lanes{lane, count};
-                ghosts.forEachGhost(
-                    i, x, f.xEval,
-                    [&](Vec3, int j, float, const WallPlanes&, int mask) { laneGhosts.insert({j, mask}); }, lanes);
-                wall.grid.forEachNeighbor(
-                    x, k.supportRadius2, [&](int s, Vec3, float) { laneSamples.insert(s); }, lanes);
-                densitySum += ghosts.density(i, x, f.xEval, lanes);
-                const Vec3 a = ghosts.pressureAccel(i, x, f.p[i], f.rho[i], f.rho, lanes);
-                accelSum[0] += a.x, accelSum[1] += a.y, accelSum[2] += a.z;
-            }
-            ASSERT_EQ(laneGhosts, serialGhosts) << "particle " << i << ", " << count << " lanes";
-            ASSERT_EQ(laneSamples, serialSamples) << "particle " << i << ", " << count << " lanes";
-            EXPECT_NEAR(densitySum, density, 1e-5 * std::fabs(density) + 1e-9) << "particle " << i;
-            const double scale = 1e-5 * (std::fabs(accel.x) + std::fabs(accel.y) + std::fabs(accel.z)) + 1e-9;
-            EXPECT_NEAR(accelSum[0], accel.x, scale) << "particle " << i;
-            EXPECT_NEAR(accelSum[1], accel.y, scale) << "particle " << i;
-            EXPECT_NEAR(accelSum[2], accel.z, scale) << "particle " << i;
+            const Lanes lanes{0, count};
+            std::multiset<std::pair<int, int>> slotGhosts;
+            std::multiset<int> slotSamples;
+            ghosts.forEachGhost(
+                i, x, f.xEval,
+                [&](Vec3, int j, float, const WallPlanes&, int mask, int slot) {
+                    ASSERT_TRUE(slot >= 0 && slot < count);
+                    slotGhosts.insert({j, mask});
+                },
+                lanes);
+            wall.grid.forEachNeighborOnLanes(x, k.supportRadius2, lanes, [&](int s, Vec3, float, int slot) {
+                ASSERT_TRUE(slot >= 0 && slot < count);
+                slotSamples.insert(s);
+            });
+            ASSERT_EQ(slotGhosts, serialGhosts) << "particle " << i << ", " << count << " lanes";
+            ASSERT_EQ(slotSamples, serialSamples) << "particle " << i << ", " << count << " lanes";
+            EXPECT_NEAR(ghosts.density(i, x, f.xEval, lanes), density, 1e-5f * density + 1e-9f) << "particle " << i;
+            const Vec3 a = ghosts.pressureAccel(i, x, f.p[i], f.rho[i], f.rho, lanes);
+            const float scale = 1e-5f * (std::fabs(accel.x) + std::fabs(accel.y) + std::fabs(accel.z)) + 1e-9f;
+            EXPECT_NEAR(a.x, accel.x, scale) << "particle " << i;
+            EXPECT_NEAR(a.y, accel.y, scale) << "particle " << i;
+            EXPECT_NEAR(a.z, accel.z, scale) << "particle " << i;
         }
     }
     EXPECT_GT(walked, 100);
