@@ -25,6 +25,9 @@ def label(n):
     for key, m in rules:
         if key in n:
             if 'reduceKernel' in n: return 'pcisph error (reduce)'
+            # The wall kernels on lanes (sim/core/lanes.h): the pass's last kernel, the only
+            # lambda(int, orilla::Lanes) of its function (nvcc numbers lambdas per signature).
+            if 'OnLanesKernel' in n: return m[max(m)]
             # The lambda's number: ncu demangles it as "[lambda(int) (instance N)]" (the last
             # one in the name is the kernel's own), some tools as "lambda(int)#N".
             g = re.findall(r'\(instance (\d+)\)', n) or re.findall(r'lambda\(int\)#(\d+)', n)

@@ -40,12 +40,6 @@ __global__ void selectIndicesKernel(int n, Pred pred, int* out, int* count) {
     if (i < n && pred(i)) out[atomicAdd(count, 1)] = i;
 }
 
-template <class F>
-__global__ void forEachSelectedKernel(const int* index, const int* count, F f) {
-    const int c = *count;
-    for (int k = blockIdx.x * blockDim.x + threadIdx.x; k < c; k += gridDim.x * blockDim.x) f(index[k]);
-}
-
 // A group of `lanes` threads per index (lanes.h); every lane of a group takes the same k, so a
 // group is always whole (its shuffles name only its own lanes). index null: the identity over n.
 template <class F>
@@ -57,26 +51,6 @@ __global__ void forEachSelectedOnLanesKernel(const int* index, const int* count,
     for (int k = t / lanes; k < c; k += stride) f(index ? index[k] : k, group);
 }
 #endif
-
-// f(i) for every i of the list (a SPH_LAMBDA).
-template <class F>
-void parallelForSelected(Backend backend, const char* name, const IndexList& list, F f) {
-    if (!list.index) return parallelFor(backend, name, list.count, f);
-    if (backend == Backend::Cuda) {
-#if defined(__CUDACC__)
-        const int threads = list.threads > 0 ? list.threads : 1;
-        forEachSelectedKernel<<<(threads + kBlockSize - 1) / kBlockSize, kBlockSize>>>(list.index,
-                                                                                       list.deviceCount, f);
-        cudaAfterLaunch(name);
-        return;
-#else
-        throwNoCuda(name);
-#endif
-    }
-    const int* index = list.index;
-    auto each = [&](int64_t k) { f(index[k]); };
-    ThreadPool::global().forEach(list.count, kCpuGrain, each);
-}
 
 // f(i, lanes) for every i of the list, its walks shared by `lanes` lanes (a power of two up to
 // 32; lanes.h): on CUDA as many threads per index, on the CPU one thread with `lanes` slots per
@@ -99,6 +73,17 @@ void parallelForSelected(Backend backend, const char* name, const IndexList& lis
     const Lanes one{0, lanes};
     auto each = [&](int64_t k) { f(index ? index[k] : static_cast<int>(k), one); };
     ThreadPool::global().forEach(list.count, kCpuGrain, each);
+}
+
+// f(i) for every i of the list (a SPH_LAMBDA): one lane each.
+template <class F>
+struct OneLane {
+    F f;
+    SPH_HOST_DEVICE void operator()(int i, Lanes) const { f(i); }
+};
+template <class F>
+void parallelForSelected(Backend backend, const char* name, const IndexList& list, F f) {
+    parallelForSelected(backend, name, list, 1, OneLane<F>{f});
 }
 
 class IndexSelection {
