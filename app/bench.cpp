@@ -73,7 +73,8 @@ struct Result {
     // arrays the model allocates at its first step, and the step's temporaries.
     std::vector<std::pair<std::string, double>> memory;
     int listCapacity = 0, listOverflow = 0;
-    int wallParticles = 0;  // the last solve's particles with wall terms (the wall kernels' threads)
+    int wallParticles = 0;  // the last solve's particles with wall terms
+    int wallLanes = 1;      // the lanes sharing each one's walk (search.wall_lanes as resolved)
 };
 
 // "name value, name value, ..." with each value in `format`.
@@ -180,6 +181,7 @@ int benchCommand(int argc, char** argv) {
             r.listCapacity = sim.neighbourListCapacity();
             r.listOverflow = sim.neighbourListOverflow();
             r.wallParticles = sim.wallParticleCount();
+            r.wallLanes = sim.wallLanes();
             r.wallPerSimSecond = wall / (steps * scene.time.dt);
             for (const auto& [name, ms] : sim.passTimes()) r.passMs.emplace_back(name, ms / steps);
             const std::string split = joined(r.passMs, "%.2f");
@@ -190,9 +192,9 @@ int benchCommand(int argc, char** argv) {
             const std::string mem = joined(r.memory, "%.1f");
             std::printf(
                 "#   bytes/particle by array: %s; neighbour list: %d slots, %d particles beyond them; "
-                "wall terms: %d particles (%.1f %%)\n",
+                "wall terms: %d particles (%.1f %%), %d lanes each\n",
                 mem.c_str(), r.listCapacity, r.listOverflow, r.wallParticles,
-                100.0 * r.wallParticles / r.fluid);
+                100.0 * r.wallParticles / r.fluid, r.wallLanes);
             std::fflush(stdout);
             results.push_back(r);
         }
@@ -228,6 +230,7 @@ int benchCommand(int argc, char** argv) {
             j["neighbour_list_slots"] = r.listCapacity;
             j["neighbour_list_overflow"] = r.listOverflow;
             j["wall_particles"] = r.wallParticles;
+            j["wall_lanes"] = r.wallLanes;
             out["results"].push_back(j);
         }
         std::ofstream(jsonPath) << out.dump(2) << "\n";

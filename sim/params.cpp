@@ -350,11 +350,11 @@ ParamTable makeSceneTable() {
              "the boundary model's kernels run over the particles that have a wall term only (the "
              "same state, bit for bit); auto: on CUDA when there are more particles than the card "
              "holds threads at once, on the CPU always");
-    b.integer("search.wall_lanes", "Wall lanes", ACCESS(SceneDesc, search.wallLanes), 1, 32,
+    b.integer("search.wall_lanes", "Wall lanes", ACCESS(SceneDesc, search.wallLanes), 0, 32,
               "the lanes sharing a particle's walk over the ghosts or the boundary samples in the "
               "boundary models' wall kernels: a power of two, threads of a warp on CUDA; the CPU adds "
               "the terms in the same order, so the sums are the same on both backends (they change "
-              "with the value)");
+              "with the value); 0 = auto: 4 up to 2M fluid particles, 1 beyond");
     b.number("search.list_headroom", "List headroom", ACCESS(SceneDesc, search.listHeadroom), 1, 4, "",
              "neighbour-list slots per particle over the lattice points within the support (a "
              "particle with more neighbours walks the grid)");

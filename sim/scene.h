@@ -101,8 +101,8 @@ struct SearchParams {
     AutoOnOff wallSelection = AutoOnOff::Auto;
     // The lanes that share a particle's walk in the models' wall kernels (sim/core/lanes.h; a
     // power of two up to 32): threads on CUDA; the CPU sums in the same order, so both backends
-    // keep the same sums.
-    int wallLanes = 4;
+    // keep the same sums. 0: auto, resolvedWallLanes() in sim/simulation.h.
+    int wallLanes = 0;
 };
 
 enum class IntegratorType : int { SymplecticEuler, ModakSotelino };

@@ -56,6 +56,11 @@ bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentT
     return backend == Backend::Cpu || n > residentThreads;
 }
 
+int resolvedWallLanes(int setting, int n) {
+    if (setting > 0) return setting;
+    return n <= kWallLanesUpTo ? 4 : 1;
+}
+
 bool wantsNeighbourList(AutoOnOff setting, int n, int capacity, size_t budget, const std::string& source) {
     if (setting == AutoOnOff::Off) return false;
     // The list indexes its slots with 32-bit ints. auto also keeps it within the budget (8 bytes
@@ -167,6 +172,7 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
     m_selectWalls = wantsWallSelection(scene.search.wallSelection, backend, n,
                                        backend == Backend::Cuda ? cudaResidentThreads() : 0);
     m_model->setWallSelection(m_selectWalls);
+    m_wallLanes = resolvedWallLanes(scene.search.wallLanes, n);
 
     float vmax = 0;
     for (const auto& vi : v) vmax = std::max(vmax, length(xyz(vi)));
@@ -484,7 +490,7 @@ PassContext Simulation::passContext(float dt) {
                        m_scene.fluid.restDensity,
                        &m_timer,
                        IndexList{nullptr, m_fluid.size()},
-                       m_scene.search.wallLanes};
+                       m_wallLanes};
 }
 
 // How the model's wall fields of the last step enter this step's solve (WallCoupling).

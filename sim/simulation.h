@@ -83,6 +83,14 @@ size_t neighbourListBudget(Backend backend);
 // particle's walk, so the selection only adds its launches (H200 and H100, docs/BENCHMARKS.md:
 // 0.86-0.90x at 100k, 1.06-1.59x at 1M and 4M).
 bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads);
+// The lanes sharing a wall particle's walk (search.wall_lanes, sim/core/lanes.h; `setting` 0 is
+// auto). auto: 4 up to kWallLanesUpTo fluid particles, 1 beyond. It depends on n alone, not on
+// the backend or the card, so a CPU run and a CUDA run of a scene add the same terms in the same
+// order. Measured on an H200 (docs/BENCHMARKS.md): 4 lanes 1.09-1.16x at 1M for Perea-Cordero,
+// 1.11x for Oger, 1.02-1.05x for Akinci; at 4M, where one thread per wall particle (113k-227k)
+// nearly fills the card already, 0.97-1.01x. The threshold lies between the two measured sizes.
+constexpr int kWallLanesUpTo = 2000000;
+int resolvedWallLanes(int setting, int n);
 // Whether the neighbour list stores the gradient factors (search.list_gradients) of a list with
 // `capacity` slots a particle. auto: on the CPU always (the step 15-16 % faster at 36 and 75
 // slots on the 2-core CPU); on CUDA while the list has at most kStoredGradientSlots slots (an
@@ -171,6 +179,7 @@ public:
     // others have no wall term there: Terms::wallFreeAtEval); 0 when they run over every
     // particle (search.wall_selection).
     int wallParticleCount() const { return m_selectWalls ? m_wallParticles.count() : 0; }
+    int wallLanes() const { return m_wallLanes; }  // search.wall_lanes as resolved
     // Bytes on the backend by holder: each fluid array ("fluid.x", ...), the neighbour list, the
     // grid's cells and sort buffers, and the boundary (samples, their grid, the model's arrays).
     // Temporaries of a step (reductions) are not in it: peak minus the sum (orilla bench).
@@ -200,6 +209,7 @@ private:
     NeighborList m_neighborList;  // search.neighbour_list
     IndexSelection m_wallParticles;  // of each solve: the particles with wall terms at xEval
     bool m_selectWalls = true;
+    int m_wallLanes = 1;
     std::unique_ptr<BoundaryModel> m_model;
     StepStats m_stats;
     double m_time = 0, m_evalTime = 0;

@@ -280,6 +280,21 @@ void expectWallSelectionMatchesAll(Backend backend) {
     }
 }
 
+// search.wall_lanes = auto: 4 lanes up to 2M fluid particles, 1 beyond, whatever the backend
+// (a CPU run and a CUDA run of a scene must add the same terms in the same order); a set value
+// is kept.
+TEST(WallLanes, AutoByTheParticleCountAlone) {
+    EXPECT_EQ(resolvedWallLanes(0, 1000), 4);
+    EXPECT_EQ(resolvedWallLanes(0, 1062882), 4);
+    EXPECT_EQ(resolvedWallLanes(0, kWallLanesUpTo), 4);
+    EXPECT_EQ(resolvedWallLanes(0, kWallLanesUpTo + 1), 1);
+    EXPECT_EQ(resolvedWallLanes(0, 4194304), 1);
+    EXPECT_EQ(resolvedWallLanes(8, 4194304), 8);
+    EXPECT_EQ(resolvedWallLanes(1, 1000), 1);
+    const SceneDesc scene = test::loadPreset("dam_break", {"boundary.method=perea_cordero", "fluid.spacing=0.03"});
+    EXPECT_EQ(Simulation(scene, Backend::Cpu).wallLanes(), 4);
+}
+
 TEST(WallSelection, AutoOnTheCpuAndBeyondOneWaveOnCuda) {
     EXPECT_TRUE(wantsWallSelection(AutoOnOff::Auto, Backend::Cpu, 1000, 0));
     // An H100: 132 multiprocessors x 2048 threads.

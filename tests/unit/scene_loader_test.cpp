@@ -105,9 +105,9 @@ TEST(SceneLoader, BadValuesNameTheirLocation) {
         {R"("version": 1,)", R"("version": 1, "probes": [{"type": "pressure", "name": "a/b"}],)",
          "/probes/0/name: use letters"},
         {R"("version": 1,)", R"("version": 1, "search": {"wall_lanes": 3},)",
-         "/search/wall_lanes: must be a power of two (1, 2, 4, 8, 16 or 32), got 3"},
+         "/search/wall_lanes: must be 0 (auto) or a power of two (1, 2, 4, 8, 16 or 32), got 3"},
         {R"("version": 1,)", R"("version": 1, "search": {"wall_lanes": 64},)",
-         "/search/wall_lanes: must be in [1, 32]"},
+         "/search/wall_lanes: must be in [0, 32]"},
     };
     for (const auto& c : cases) {
         const std::string e = errorOf(withReplaced(c.from, c.to));
