@@ -35,7 +35,7 @@ section_info() {
 
 # Parity (CPU vs CUDA) and the determinism / boundary-model unit tests on this machine.
 section_tests() {
-  orilla_tests --gtest_filter='Parity*:Determinism*:NeighbourList*:PereaCordero.*:NeighborGrid*:GhostFluid*:WallSelection*' \
+  orilla_tests --gtest_filter='Parity*:Determinism*:NeighbourList*:PereaCordero.*:NeighborGrid*:GhostFluid*:WallSelection*:Lanes*:WallLanes*' \
     > "$out/tests.txt" 2>&1
 }
 
