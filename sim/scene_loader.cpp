@@ -285,8 +285,8 @@ void validate(SceneDesc& s, const std::string& src) {
     }
     for (size_t i = 0; i < s.boundaries.size(); ++i) validateMotion(s, i, src);
     if (s.search.wallLanes & (s.search.wallLanes - 1))
-        fail(at("/search/wall_lanes"),
-             "must be 0 (auto) or a power of two (1, 2, 4, 8, 16 or 32), got " + std::to_string(s.search.wallLanes));
+        fail(at("/search/wall_lanes"), "must be 0 (auto) or a power of two (1, 2, 4, 8, 16 or 32), got " +
+                                           std::to_string(s.search.wallLanes));
     names.clear();
     for (size_t i = 0; i < s.probes.size(); ++i) {
         ProbeDesc& p = s.probes[i];

@@ -44,9 +44,9 @@ struct Akinci2012Terms {
     SPH_HOST_DEVICE float density(int i, Vec3 xi, float fluidSum, const Vec4*, Lanes lanes = {}) const {
         if (farFromSamples(i, xi)) return fluidSum + restDensity * 0.f;
         LaneSum<float> sum(lanes);
-        wall.grid.forEachNeighborOnLanes(xi, kernel.supportRadius2, lanes, [&](int k, Vec3, float r2, int slot) {
-            sum.at(slot) += wall.x[k].w * kernel.W(sqrtf(r2));
-        });
+        wall.grid.forEachNeighborOnLanes(
+            xi, kernel.supportRadius2, lanes,
+            [&](int k, Vec3, float r2, int slot) { sum.at(slot) += wall.x[k].w * kernel.W(sqrtf(r2)); });
         return fluidSum + restDensity * sum.total();
     }
 
@@ -62,9 +62,10 @@ struct Akinci2012Terms {
         if (farFromSamples(i, xi)) return Vec3{};
         const float f = -pressureFactor * restDensity * pi / (rhoi * rhoi);
         LaneSum<Vec3> a(lanes);
-        wall.grid.forEachNeighborOnLanes(xi, kernel.supportRadius2, lanes, [&](int k, Vec3 rik, float r2, int slot) {
-            a.at(slot) += kernel.gradW(rik, sqrtf(r2)) * (f * wall.x[k].w);
-        });
+        wall.grid.forEachNeighborOnLanes(xi, kernel.supportRadius2, lanes,
+                                         [&](int k, Vec3 rik, float r2, int slot) {
+                                             a.at(slot) += kernel.gradW(rik, sqrtf(r2)) * (f * wall.x[k].w);
+                                         });
         return a.total();
     }
 
@@ -76,8 +77,7 @@ struct Akinci2012Terms {
         const float h = kernel.smoothingLength;
         const float nu = friction * h * soundSpeed / (2.f * rhoi);
         wall.grid.forEachNeighborOnLanes(
-            xi, kernel.supportRadius2, lanes,
-            [&](int k, Vec3 rik, float r2, int slot) {
+            xi, kernel.supportRadius2, lanes, [&](int k, Vec3 rik, float r2, int slot) {
                 // The wall's velocity at the sample: v + omega x r of its boundary (rigid_motion.h).
                 const Vec3 vik = vi - wall.surfaces.items[wall.boundaryId[k]].velocityAt(xyz(wall.x[k]));
                 const float vx = dot(vik, rik);

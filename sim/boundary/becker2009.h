@@ -61,7 +61,9 @@ struct Becker2009Terms {
     }
     // The walls add no force: "Becker neglects some dynamic forces, such as viscosity, at the
     // wall" (the Perea-Cordero paper, §2); the direct forcing after the step is the whole wall.
-    SPH_HOST_DEVICE Vec3 pressureAccel(int, Vec3, float, float, const float*, Lanes = {}) const { return Vec3{}; }
+    SPH_HOST_DEVICE Vec3 pressureAccel(int, Vec3, float, float, const float*, Lanes = {}) const {
+        return Vec3{};
+    }
     SPH_HOST_DEVICE Vec3 viscosityAccel(int, Vec3, Vec3, float, Lanes = {}) const { return Vec3{}; }
 };
 

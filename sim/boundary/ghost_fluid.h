@@ -224,7 +224,9 @@ struct GhostFluidOf {
         LaneSum<float> sum(lanes);
         forEachGhost(
             i, x, at,
-            [&](Vec3, int, float r2, const WallPlanes&, int, int slot) { sum.at(slot) += kernel.W(sqrtf(r2)); },
+            [&](Vec3, int, float r2, const WallPlanes&, int, int slot) {
+                sum.at(slot) += kernel.W(sqrtf(r2));
+            },
             lanes);
         return mass * sum.total();
     }

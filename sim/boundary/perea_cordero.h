@@ -65,7 +65,8 @@ struct PereaCorderoTermsOf {
     bool sharesWallWalks() const { return mode == WallDensity::Ghost || force == WallForce::Ghost; }
     SPH_HOST_DEVICE float density(int i, Vec3 x, float fluidSum, const Vec4* at, Lanes lanes = {}) const {
         switch (mode) {
-            case WallDensity::Ghost: return fluidSum + ghosts.density(i, x, at, lanes);
+            case WallDensity::Ghost:
+                return fluidSum + ghosts.density(i, x, at, lanes);
             case WallDensity::KernelFraction: return fluidSum + restDensity * (1.f - gammaAt(i, x));
             case WallDensity::CalibratedFraction: {
                 const float phi = plane[i].w;

@@ -30,7 +30,9 @@ struct Lanes {
     SPH_HOST_DEVICE int step() const { return SPH_IS_GPU_CODE ? count : 1; }
     // The slot of LaneSum that candidate j of the range from `begin` adds into (the thread's own
     // sum on CUDA, its lane's on the CPU).
-    SPH_HOST_DEVICE int slot(int j, int begin) const { return SPH_IS_GPU_CODE ? 0 : (j - begin) & (count - 1); }
+    SPH_HOST_DEVICE int slot(int j, int begin) const {
+        return SPH_IS_GPU_CODE ? 0 : (j - begin) & (count - 1);
+    }
 };
 
 // A sum over a walk shared by lanes: at(slot) += each term, total() the lanes' butterfly.

@@ -28,7 +28,8 @@ void computeDensity(const PassContext& ctx, const Terms& terms) {
             f.neighbours[i] = count - 1;  // without i itself
         });
         parallelForSelected(
-            ctx.backend, "density.wall", ctx.wallParticles, ctx.lanesFor(terms), SPH_LAMBDA(int i, Lanes lanes) {
+            ctx.backend, "density.wall", ctx.wallParticles, ctx.lanesFor(terms),
+            SPH_LAMBDA(int i, Lanes lanes) {
                 const float rho = terms.density(i, xyz(f.xEval[i]), f.rho[i], f.xEval, lanes);
                 if (lanes.leader()) f.rho[i] = rho;
             });

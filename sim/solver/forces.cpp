@@ -39,7 +39,8 @@ void computeNonPressureForces(const PassContext& ctx, const Terms& terms, const 
                 f.aOther[i] = toVec4(acc);  // the model's term follows in its own kernel
             });
         parallelForSelected(
-            ctx.backend, "non_pressure.wall", ctx.wallParticles, ctx.lanesFor(terms), SPH_LAMBDA(int i, Lanes lanes) {
+            ctx.backend, "non_pressure.wall", ctx.wallParticles, ctx.lanesFor(terms),
+            SPH_LAMBDA(int i, Lanes lanes) {
                 const Vec3 vi = integ.evalVelocity(xyz(f.v[i]), f.lastAcceleration(i));
                 const Vec3 a = terms.viscosityAccel(i, xyz(f.xEval[i]), vi, f.rho[i], lanes);
                 if (lanes.leader()) f.aOther[i] = toVec4(xyz(f.aOther[i]) + a);
@@ -78,7 +79,8 @@ void computePressureForces(const PassContext& ctx, const Terms& terms, const flo
             f.aPressure[i] = toVec4(acc);  // the model's term follows in its own kernel
         });
     parallelForSelected(
-        ctx.backend, "pressure_force.wall", ctx.wallParticles, ctx.lanesFor(terms), SPH_LAMBDA(int i, Lanes lanes) {
+        ctx.backend, "pressure_force.wall", ctx.wallParticles, ctx.lanesFor(terms),
+        SPH_LAMBDA(int i, Lanes lanes) {
             const float rhoi = dens ? dens[i] : rho0;
             const Vec3 a = terms.pressureAccel(i, xyz(f.xEval[i]), f.p[i], rhoi, dens, lanes);
             if (lanes.leader()) f.aPressure[i] = toVec4(xyz(f.aPressure[i]) + a);

@@ -291,7 +291,8 @@ TEST(WallLanes, AutoByTheParticleCountAlone) {
     EXPECT_EQ(resolvedWallLanes(0, 4194304), 1);
     EXPECT_EQ(resolvedWallLanes(8, 4194304), 8);
     EXPECT_EQ(resolvedWallLanes(1, 1000), 1);
-    const SceneDesc scene = test::loadPreset("dam_break", {"boundary.method=perea_cordero", "fluid.spacing=0.03"});
+    const SceneDesc scene =
+        test::loadPreset("dam_break", {"boundary.method=perea_cordero", "fluid.spacing=0.03"});
     EXPECT_EQ(Simulation(scene, Backend::Cpu).wallLanes(), 4);
 }
 

@@ -384,7 +384,8 @@ TEST(Lanes, SlotsShareTheWalkAndAddUpToTheSerialSum) {
     std::vector<Vec4> plane(f.n);
     std::vector<int> obstacle(f.n);
     for (int i = 0; i < f.n; ++i)
-        plane[i] = wall.surfaces.nearestPlaneAndObstacle(xyz(f.xEval[i]), 1e-3f * far, false, far, &obstacle[i]);
+        plane[i] =
+            wall.surfaces.nearestPlaneAndObstacle(xyz(f.xEval[i]), 1e-3f * far, false, far, &obstacle[i]);
     const auto ghosts = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, plane.data(), obstacle.data(),
                                          scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
     int walked = 0, nearObstacles = 0;
@@ -402,7 +403,8 @@ TEST(Lanes, SlotsShareTheWalkAndAddUpToTheSerialSum) {
         if (serialGhosts.empty() && serialSamples.empty()) continue;
         ++walked;
         if (obstacle[i] >= 0) ++nearObstacles;
-        ASSERT_EQ(ghosts.density(i, x, f.xEval, Lanes{0, 1}), ghosts.mass * serialDensity) << "particle " << i;
+        ASSERT_EQ(ghosts.density(i, x, f.xEval, Lanes{0, 1}), ghosts.mass * serialDensity)
+            << "particle " << i;
         const float density = ghosts.density(i, x, f.xEval);
         const Vec3 accel = ghosts.pressureAccel(i, x, f.p[i], f.rho[i], f.rho);
         for (int count : {2, 4, 32}) {
@@ -422,9 +424,11 @@ TEST(Lanes, SlotsShareTheWalkAndAddUpToTheSerialSum) {
             });
             ASSERT_EQ(slotGhosts, serialGhosts) << "particle " << i << ", " << count << " lanes";
             ASSERT_EQ(slotSamples, serialSamples) << "particle " << i << ", " << count << " lanes";
-            EXPECT_NEAR(ghosts.density(i, x, f.xEval, lanes), density, 1e-5f * density + 1e-9f) << "particle " << i;
+            EXPECT_NEAR(ghosts.density(i, x, f.xEval, lanes), density, 1e-5f * density + 1e-9f)
+                << "particle " << i;
             const Vec3 a = ghosts.pressureAccel(i, x, f.p[i], f.rho[i], f.rho, lanes);
-            const float scale = 1e-5f * (std::fabs(accel.x) + std::fabs(accel.y) + std::fabs(accel.z)) + 1e-9f;
+            const float scale =
+                1e-5f * (std::fabs(accel.x) + std::fabs(accel.y) + std::fabs(accel.z)) + 1e-9f;
             EXPECT_NEAR(a.x, accel.x, scale) << "particle " << i;
             EXPECT_NEAR(a.y, accel.y, scale) << "particle " << i;
             EXPECT_NEAR(a.z, accel.z, scale) << "particle " << i;
