@@ -168,7 +168,7 @@ void Runner::openOutputs(bool resuming, long resumeStep, double resumeTime) {
                       {"domain_max", {d.domain.max.x, d.domain.max.y, d.domain.max.z}}};
     if (resuming) run["resumed_from_step"] = resumeStep;
     run["snapshot_precision"] = enumName(m_scene.output.snapshotPrecision);
-    run["wall_lanes"] = m_sim->wallLanes();  // search.wall_lanes as resolved (auto: 0)
+    run["wall_lanes"] = m_sim->wallLanes();  // search.wall_lanes as resolved (auto's choice)
     if (m_exports) {
         Json formats = Json::array();
         if (m_opt.exports.vtu) formats.push_back("vtu");

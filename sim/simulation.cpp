@@ -332,7 +332,9 @@ void Simulation::sortAndEvaluate(float dt) {
 
 // The fluid's force and torque on dynamic body `body` from the wall terms of the solve: minus the
 // mass times the wall accelerations (pressureAccel + viscosityAccel, as the solver's last pressure
-// forces evaluated them: WCSPH with the densities, PCISPH with rho0) of the particles whose
+// forces evaluated them: WCSPH with the densities, PCISPH with rho0; here on one lane, so to
+// rounding where the solver's kernels shared the walks among lanes, sim/core/lanes.h, the same on
+// both backends) of the particles whose
 // nearest surface is the body (docs/bodies.md, "Forces on a body"). The torque takes each force
 // at the particle: the wall terms are central (along x_i - x_k or x_i - x_ghost), so the lever
 // arm along the pair's line gives the same moment. A fixed-order reduction: bit-identical at any

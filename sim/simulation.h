@@ -86,8 +86,8 @@ bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentT
 // The lanes sharing a wall particle's walk (search.wall_lanes, sim/core/lanes.h; `setting` 0 is
 // auto). auto: 4 up to kWallLanesUpTo fluid particles, 1 beyond. It depends on n alone, not on
 // the backend or the card, so a CPU run and a CUDA run of a scene add the same terms in the same
-// order. Measured on an H200 (docs/BENCHMARKS.md): 4 lanes 1.09-1.16x at 1M for Perea-Cordero,
-// 1.11x for Oger, 1.02-1.05x for Akinci; at 4M, where one thread per wall particle (113k-227k)
+// order. Measured on an H200 (docs/BENCHMARKS.md): 4 lanes 1.07-1.15x at 1M for Perea-Cordero,
+// 1.09x for Oger, 1.02-1.05x for Akinci; at 4M, where one thread per wall particle (113k-227k)
 // nearly fills the card already, 0.97-1.01x. The threshold lies between the two measured sizes.
 constexpr int kWallLanesUpTo = 2000000;
 int resolvedWallLanes(int setting, int n);

@@ -21,6 +21,7 @@ namespace orilla {
 
 constexpr int kMaxLanes = 32;  // a warp
 
+// On CUDA a group's Lanes come from lanesOfThread (its mask); the CPU reads lane and count only.
 struct Lanes {
     int lane = 0, count = 1;  // count: a power of two up to kMaxLanes
     unsigned mask = 1u;       // CUDA: the group's lanes in the warp

@@ -60,7 +60,11 @@ void parallelForSelected(Backend backend, const char* name, const IndexList& lis
     if (backend == Backend::Cuda) {
 #if defined(__CUDACC__)
         if (list.count <= 0) return;
-        const int threads = (list.index ? (list.threads > 0 ? list.threads : 1) : list.count) * lanes;
+        // Any thread count is correct (the kernel's loop strides over the count): at most 2^30,
+        // so that the kernel's int thread indices never overflow.
+        const long long wanted =
+            static_cast<long long>(list.index ? (list.threads > 0 ? list.threads : 1) : list.count) * lanes;
+        const int threads = static_cast<int>(wanted < (1ll << 30) ? wanted : (1ll << 30));
         forEachSelectedOnLanesKernel<<<(threads + kBlockSize - 1) / kBlockSize, kBlockSize>>>(
             list.index, list.deviceCount, list.count, lanes, f);
         cudaAfterLaunch(name);

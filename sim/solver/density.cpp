@@ -30,7 +30,10 @@ void computeDensity(const PassContext& ctx, const Terms& terms) {
         parallelForSelected(
             ctx.backend, "density.wall", ctx.wallParticles, ctx.lanesFor(terms),
             SPH_LAMBDA(int i, Lanes lanes) {
-                const float rho = terms.density(i, xyz(f.xEval[i]), f.rho[i], f.xEval, lanes);
+                // Only the leader reads the fluid's sum it will overwrite (the others' results are
+                // not kept), so no lane reads rho_i while the leader writes it.
+                const float fluidSum = lanes.leader() ? f.rho[i] : 0.f;
+                const float rho = terms.density(i, xyz(f.xEval[i]), fluidSum, f.xEval, lanes);
                 if (lanes.leader()) f.rho[i] = rho;
             });
     });

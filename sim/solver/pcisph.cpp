@@ -35,7 +35,9 @@ struct PcisphCorrection {
     bool first, clampP;
     float relaxDelta;
     SPH_HOST_DEVICE void operator()(int i, Lanes lanes = {}) const {
-        float rhoStar = terms.density(i, xyz(f.xPred[i]), f.rhoPred[i], f.xPred, lanes);
+        // Only the leader reads the fluid's share it will overwrite (the others' results are not kept).
+        const float fluidSum = lanes.leader() ? f.rhoPred[i] : 0.f;
+        float rhoStar = terms.density(i, xyz(f.xPred[i]), fluidSum, f.xPred, lanes);
         if (!lanes.leader()) return;  // the other lanes hold the same sum
         if (carriedDensity && first && carriedDensity[i] > 0.f) rhoStar = carriedDensity[i];
         f.rhoPred[i] = rhoStar;

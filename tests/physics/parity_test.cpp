@@ -52,6 +52,31 @@ std::vector<std::string> splitOverrides(const std::string& text) {
     return out;
 }
 
+// The wall kernels on lanes (sim/core/lanes.h): CUDA's lanes and shuffles add the same terms in
+// the same order as the CPU's slots, so with FMA off (the default) the two backends' states are
+// the same bits, not only within the tolerances above: the 3-D dam break, 30 steps, each model
+// whose wall terms share their walks, at 2, 4 and 32 lanes, with the wall selection and without.
+TEST(Parity, WallLanesAddAsTheCpuBitForBit) {
+    if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
+    for (const char* method : {"boundary.method=akinci2012", "boundary.method=perea_cordero", "boundary.method=oger2006"})
+    for (const char* lanes : {"search.wall_lanes=2", "search.wall_lanes=4", "search.wall_lanes=32"})
+    for (const char* selection : {"search.wall_selection=on", "search.wall_selection=off"}) {
+        SCOPED_TRACE(std::string(method) + " " + lanes + " " + selection);
+        const SceneDesc scene =
+            test::loadPreset("dam_break", {method, lanes, selection, "fluid.spacing=0.02", "solver.eta=0.01"});
+        Simulation cpu(scene, Backend::Cpu), gpu(scene, Backend::Cuda);
+        for (int i = 0; i < 30; ++i) {
+            cpu.step();
+            gpu.step();
+        }
+        const SimState a = cpu.state(), b = gpu.state();
+        ASSERT_EQ(a.x.size(), b.x.size());
+        EXPECT_EQ(0, std::memcmp(a.x.data(), b.x.data(), a.x.size() * sizeof(Vec4)));
+        EXPECT_EQ(0, std::memcmp(a.v.data(), b.v.data(), a.v.size() * sizeof(Vec4)));
+        EXPECT_TRUE(cpu.density() == gpu.density());
+    }
+}
+
 TEST(Parity, ThirtyStepsFromTheSameState) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
     for (const char* method : kStepMethods)

@@ -372,7 +372,7 @@ TEST(GhostFluid, ContainerBoxesFormSumsAsTheGeneralOne) {
 // test): the slots take every ghost (j, image) and every boundary sample once, within the lane
 // count; with one lane the sums are the serial ones bit for bit (search.wall_lanes = 1 keeps the
 // single-thread results); with more they add up to the serial sums to rounding. That CUDA's
-// shuffles give the same bits as the CPU's slots is Parity's (tests/physics/parity_test.cpp).
+// shuffles give the same bits as the CPU's slots is Parity.WallLanesAddAsTheCpuBitForBit's.
 TEST(Lanes, SlotsShareTheWalkAndAddUpToTheSerialSum) {
     const SceneDesc scene = test::loadPreset("floating_sphere_3d", {"boundary.method=perea_cordero"});
     Simulation sim(scene, Backend::Cpu);
