@@ -25,6 +25,23 @@ using namespace orilla;
 
 namespace {
 
+// What a ghost model's prepare pass gives each fluid particle at its evaluation position: the
+// nearest surface's (grad phi, phi) and the nearest obstacle within the support.
+struct NearestPlanes {
+    std::vector<Vec4> plane;
+    std::vector<int> obstacle;
+};
+NearestPlanes nearestPlanes(Simulation& sim, bool flat) {
+    const FluidView f = sim.fluidView();
+    const BoundaryView wall = sim.boundaryView();
+    const float far = sim.kernel().supportRadius;
+    NearestPlanes out{std::vector<Vec4>(f.n), std::vector<int>(f.n)};
+    for (int i = 0; i < f.n; ++i)
+        out.plane[i] =
+            wall.surfaces.nearestPlaneAndObstacle(xyz(f.xEval[i]), 1e-3f * far, flat, far, &out.obstacle[i]);
+    return out;
+}
+
 BoundaryDesc box(Vec3 lo, Vec3 hi, Orientation orientation = Orientation::Inside) {
     BoundaryDesc b;
     b.name = "b";
@@ -332,23 +349,18 @@ TEST(GhostFluid, ContainerBoxesFormSumsAsTheGeneralOne) {
     EXPECT_FALSE(wallsAreContainerBoxes(test::loadPreset("mesh_obstacles")));
     Simulation sim(scene, Backend::Cpu);
     const CubicSpline& k = sim.kernel();
-    const float far = k.supportRadius;
     int withGhosts = 0, inCorners = 0;
     for (int step = 0; step < 120; ++step) {
         sim.step();
         if (step % 30 != 29) continue;
         const FluidView f = sim.fluidView();
         const BoundaryView wall = sim.boundaryView();
-        std::vector<Vec4> plane(f.n);
-        std::vector<int> obstacle(f.n);
-        for (int i = 0; i < f.n; ++i)
-            plane[i] =
-                wall.surfaces.nearestPlaneAndObstacle(xyz(f.xEval[i]), 1e-3f * far, false, far, &obstacle[i]);
+        const NearestPlanes near = nearestPlanes(sim, false);
         const auto general =
-            GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, plane.data(), obstacle.data(),
+            GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, near.plane.data(), near.obstacle.data(),
                              scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
         const auto boxes = GhostFluidOf<WallShapes::ContainerBoxes>::make(
-            wall.surfaces, sim.fluidGrid(), f, plane.data(), obstacle.data(), scene.fluid.restDensity,
+            wall.surfaces, sim.fluidGrid(), f, near.plane.data(), near.obstacle.data(), scene.fluid.restDensity,
             Vec3{0, 0, -9.81f}, k, false);
         for (int i = 0; i < f.n; ++i) {
             const Vec3 x = xyz(f.xEval[i]);
@@ -378,15 +390,11 @@ TEST(Lanes, SlotsShareTheWalkAndAddUpToTheSerialSum) {
     Simulation sim(scene, Backend::Cpu);
     for (int step = 0; step < 5; ++step) sim.step();
     const CubicSpline& k = sim.kernel();
-    const float far = k.supportRadius;
     const FluidView f = sim.fluidView();
     const BoundaryView wall = sim.boundaryView();
-    std::vector<Vec4> plane(f.n);
-    std::vector<int> obstacle(f.n);
-    for (int i = 0; i < f.n; ++i)
-        plane[i] =
-            wall.surfaces.nearestPlaneAndObstacle(xyz(f.xEval[i]), 1e-3f * far, false, far, &obstacle[i]);
-    const auto ghosts = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, plane.data(), obstacle.data(),
+    const NearestPlanes near = nearestPlanes(sim, false);
+    const std::vector<int>& obstacle = near.obstacle;
+    const auto ghosts = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, near.plane.data(), obstacle.data(),
                                          scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
     int walked = 0, nearObstacles = 0;
     for (int i = 0; i < f.n; i += 7) {
