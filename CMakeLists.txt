@@ -76,8 +76,12 @@ else()
   target_compile_options(orilla_options INTERFACE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false>)
 endif()
 # Bit-identical CPU results need the same floating-point operations whatever the compiler sees:
-# no fast-math, no FMA contraction differences between the CPU and the reference.
-target_compile_options(orilla_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
+# no fast-math, no FMA contraction differences between the CPU and the reference. The kernel
+# sources compile as CUDA in a CUDA build, and their CPU backend is host code that nvcc hands to
+# the host compiler: it gets the flag too (else an ORILLA_MARCH with FMA would let GCC contract
+# the CPU backend's sums and part it from the device code, built with --fmad=false).
+target_compile_options(orilla_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>
+                       $<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-ffp-contract=off>)
 if(ORILLA_MARCH)
   target_compile_options(orilla_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-march=${ORILLA_MARCH}>
                          $<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-march=${ORILLA_MARCH}>)
