@@ -42,7 +42,7 @@ struct Akinci2012Terms {
 
     // rho_i = sum_j m_j W_ij + sum_k rho0 V_k W_ik   [Akinci 2012, eq. 4]
     SPH_HOST_DEVICE float density(int i, Vec3 xi, float fluidSum, const Vec4*, Lanes lanes = {}) const {
-        if (farFromSamples(i, xi)) return fluidSum + restDensity * 0.f;
+        if (farFromSamples(i, xi)) return fluidSum;  // no sample within the support
         LaneSum<float> sum(lanes);
         wall.grid.forEachNeighborOnLanes(
             xi, kernel.supportRadius2, lanes,
