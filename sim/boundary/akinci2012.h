@@ -87,6 +87,8 @@ struct Akinci2012Terms {
             });
         return a.total();
     }
+    bool addsPressure() const { return true; }
+    bool addsViscosity() const { return friction > 0.f; }
 };
 
 // clearance[i] for the fluid particles at `positions`: the distance to the nearest sample, or

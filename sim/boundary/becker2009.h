@@ -65,6 +65,8 @@ struct Becker2009Terms {
         return Vec3{};
     }
     SPH_HOST_DEVICE Vec3 viscosityAccel(int, Vec3, Vec3, float, Lanes = {}) const { return Vec3{}; }
+    bool addsPressure() const { return false; }
+    bool addsViscosity() const { return false; }
 };
 
 // One plane of the direct forcing: its unit normal into the fluid, the signed distance of the

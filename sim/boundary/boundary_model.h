@@ -8,6 +8,8 @@
 //     pressureAccel(i, xi, pi, rhoi, dens) -> a_i       inside every pressure-solver iteration
 //                                                       (dens: the densities, null = rho0)
 //     viscosityAccel(i, xi, vi, rhoi)     -> a_i        with the non-pressure forces
+//     addsPressure(), addsViscosity()     (host) false where the term is 0 for every particle:
+//                                         its kernel is not launched (an addition of 0 less)
 //   host hooks (each launches its own passes):
 //     prepare(...)      per-particle data of the kernel terms, on the evaluation state
 //     restrictMotion(ctx) post-solve restriction (v*, r*) -> (v', r') into ctx.end,
@@ -16,7 +18,7 @@
 //     coupling()        how the wall fields (P', rho') feed the next step's solve
 //     metrics           per-step counters, appended to metrics.csv
 //
-// Adding a model: a Terms struct with the four functions, a BoundaryModel subclass, an entry in
+// Adding a model: a Terms struct with the four functions and the two flags, a BoundaryModel subclass, an entry in
 // BoundaryTerms, ORILLA_FOR_EACH_BOUNDARY_TERMS and makeBoundaryModel() (boundary_model.cpp). The
 // solver passes (sim/solver/) are templates over the Terms type and stay untouched.
 //

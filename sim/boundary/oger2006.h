@@ -56,6 +56,8 @@ struct Oger2006TermsOf {
             lanes);
         return a.total();
     }
+    bool addsPressure() const { return true; }
+    bool addsViscosity() const { return alpha > 0.f; }
 };
 
 using Oger2006Terms = Oger2006TermsOf<WallShapes::Any>;

@@ -119,6 +119,8 @@ struct PereaCorderoTermsOf {
         return a * w;
     }
     SPH_HOST_DEVICE Vec3 viscosityAccel(int, Vec3, Vec3, float, Lanes = {}) const { return Vec3{}; }
+    bool addsPressure() const { return true; }
+    bool addsViscosity() const { return false; }
 };
 
 using PereaCorderoTerms = PereaCorderoTermsOf<WallShapes::Any>;

@@ -1,6 +1,8 @@
 // IndexSelection's buffers and, on CUDA, its device count and the count's pinned copy.
 #include "sim/core/select.h"
 
+#include <algorithm>
+#include <cstdint>
 #include <utility>
 
 #if defined(ORILLA_WITH_CUDA)
@@ -11,6 +13,7 @@ namespace orilla {
 
 IndexSelection::IndexSelection(Backend backend) : m_backend(backend) {
     m_indices.setBackend(backend);
+    m_bits.setBackend(backend);
     m_counter.setBackend(backend);
 }
 
@@ -23,22 +26,32 @@ IndexSelection::~IndexSelection() {
 void IndexSelection::swap(IndexSelection& o) noexcept {
     std::swap(m_backend, o.m_backend);
     m_indices.swap(o.m_indices);
+    m_bits.swap(o.m_bits);
     m_counter.swap(o.m_counter);
     std::swap(m_pinned, o.m_pinned);
     std::swap(m_n, o.m_n);
     std::swap(m_count, o.m_count);
     std::swap(m_threads, o.m_threads);
+    std::swap(m_counted, o.m_counted);
 }
 
 IndexList IndexSelection::view() const {
-    if (m_backend == Backend::Cuda) return IndexList{m_indices.data(), m_n, m_counter.data(), m_threads};
-    return IndexList{m_indices.data(), m_count, nullptr, m_count};
+    if (m_backend == Backend::Cuda)
+        return IndexList{m_indices.data(), m_n, m_counter.data(), m_threads, room(), m_bits.data()};
+    return IndexList{m_indices.data(), m_count, nullptr, m_count, room(), nullptr};
 }
 
 int IndexSelection::count() const {
     if (m_backend != Backend::Cuda || !m_pinned || m_n == 0) return m_count;
     memory::synchronize(m_backend);
     return *m_pinned;
+}
+
+void IndexSelection::makeRoom(int count) {
+    if (count <= room() && !m_indices.empty()) return;
+    // A growing count (a wave reaching the walls) then grows the buffer a few times, not every step.
+    const int64_t wanted = std::max<int64_t>(kFirstRoom, int64_t(count) + count / 4 + 1024);
+    m_indices.resize(static_cast<size_t>(std::min<int64_t>(std::max(m_n, count), wanted)));
 }
 
 void IndexSelection::beginDeviceSelection() {
@@ -48,9 +61,21 @@ void IndexSelection::beginDeviceSelection() {
         *m_pinned = m_n;  // no count yet: a thread per index
     }
     if (m_counter.size() != 1) m_counter.resize(1);
+    const size_t words = (static_cast<size_t>(m_n) + 31) / 32;
+    if (m_bits.size() < words) m_bits.resize(words);
     // The last selection's count, copied back while the step ran (a value being written is
     // either the old or the new one, and either is only a thread count), with a quarter to spare.
-    const int last = *m_pinned;
+    int last = *m_pinned;
+    if (!m_counted) {
+        makeRoom(0);
+    } else if (last > room()) {
+        // The last selection overflowed (its passes walked the bits) or its count is not back
+        // yet: wait for it, and for the passes still reading the buffer it replaces.
+        memory::synchronize(m_backend);
+        last = *m_pinned;
+        makeRoom(last);
+    }
+    m_counted = true;
     m_threads = std::min(m_n, std::max(1, last + last / 4 + 1024));
     CUDA_CHECK(cudaMemsetAsync(m_counter.data(), 0, sizeof(int)));
 #endif

@@ -4,7 +4,7 @@
 // warps in which a few lanes walked the walls and the rest idled).
 //
 // The CPU fills it in index order (chunk counts, a prefix, then each chunk's indices: the same
-// at any thread count). On CUDA each selected thread takes its slot with an atomic add, so the
+// at any thread count). On CUDA each selecting warp takes its slots with one atomic add, so the
 // order varies from run to run: use it only for passes whose per-index results do not depend on
 // the order in which the indices run (each writes its own particle and reads nothing another
 // writes), which then stay bit for bit what a pass over every index gives.
@@ -13,6 +13,12 @@
 // waiting for the host (a read-back of the count before the step's first pass cost the 100k step
 // 0.1 ms on an H200). The passes' kernels loop over the device's count with as many threads as
 // the last selection had indices (read back asynchronously), so any thread count is correct.
+//
+// The buffer holds the last count and a quarter more, not n (4 B a particle, the largest array
+// of the lean Akinci step after the fluid's): on CUDA a selection may then find more indices
+// than it has room for before the host knows the count. It also writes one bit per index (n / 8
+// bytes), and a pass over a selection that overflowed walks every index by its bit instead: the
+// same indices, so the same results. The host grows the buffer before the next selection.
 #pragma once
 
 #include <algorithm>
@@ -31,24 +37,46 @@ struct IndexList {
     int count = 0;                     // the CPU's count; on CUDA the n it was selected from
     const int* deviceCount = nullptr;  // CUDA: the count, on the device
     int threads = 0;                   // CUDA: threads for a pass over it (any number is correct)
+    int room = 0;                      // CUDA: indices the buffer holds
+    const unsigned* bits = nullptr;    // CUDA: bit i of the selection, where the count passed room
 };
 
 #if defined(__CUDACC__)
+// One atomic add per warp, its indices in ascending order (kBlockSize is a multiple of 32, so
+// every warp is whole); slots past `room` are counted but not written.
 template <class Pred>
-__global__ void selectIndicesKernel(int n, Pred pred, int* out, int* count) {
+__global__ void selectIndicesKernel(int n, Pred pred, int* out, int room, unsigned* bits, int* count) {
     const int i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i < n && pred(i)) out[atomicAdd(count, 1)] = i;
+    const bool selected = i < n && pred(i);
+    const unsigned warp = __ballot_sync(0xffffffffu, selected);
+    const int lane = threadIdx.x & 31;
+    if (lane == 0 && i < n) bits[i >> 5] = warp;
+    int first = 0;
+    if (lane == 0 && warp) first = atomicAdd(count, __popc(warp));
+    first = __shfl_sync(0xffffffffu, first, 0);
+    const int k = first + __popc(warp & ((1u << lane) - 1u));
+    if (selected && k < room) out[k] = i;
 }
 
 // A group of `lanes` threads per index (lanes.h); every lane of a group takes the same k, so a
 // group is always whole (its shuffles name only its own lanes). index null: the identity over n.
 template <class F>
-__global__ void forEachSelectedOnLanesKernel(const int* index, const int* count, int n, int lanes, F f) {
-    const int c = index ? *count : n;
+__global__ void forEachSelectedOnLanesKernel(IndexList list, int lanes, F f) {
     const int t = blockIdx.x * blockDim.x + threadIdx.x;
     const Lanes group = lanesOfThread(threadIdx.x, lanes);
     const int stride = gridDim.x * blockDim.x / lanes;
-    for (int k = t / lanes; k < c; k += stride) f(index ? index[k] : k, group);
+    if (!list.index) {
+        for (int k = t / lanes; k < list.count; k += stride) f(k, group);
+        return;
+    }
+    const int c = *list.deviceCount;
+    if (c <= list.room) {
+        for (int k = t / lanes; k < c; k += stride) f(list.index[k], group);
+        return;
+    }
+    // More indices than room (the count outgrew the last one's margin): every index by its bit.
+    for (int i = t / lanes; i < list.count; i += stride)
+        if ((list.bits[i >> 5] >> (i & 31)) & 1u) f(i, group);
 }
 #endif
 
@@ -65,8 +93,7 @@ void parallelForSelected(Backend backend, const char* name, const IndexList& lis
         const long long wanted =
             static_cast<long long>(list.index ? (list.threads > 0 ? list.threads : 1) : list.count) * lanes;
         const int threads = static_cast<int>(wanted < (1ll << 30) ? wanted : (1ll << 30));
-        forEachSelectedOnLanesKernel<<<(threads + kBlockSize - 1) / kBlockSize, kBlockSize>>>(
-            list.index, list.deviceCount, list.count, lanes, f);
+        forEachSelectedOnLanesKernel<<<(threads + kBlockSize - 1) / kBlockSize, kBlockSize>>>(list, lanes, f);
         cudaAfterLaunch(name);
         return;
 #else
@@ -106,12 +133,11 @@ public:
         m_n = n;
         m_count = 0;
         if (n <= 0) return view();
-        m_indices.resize(static_cast<size_t>(n));  // room for all: no read-back to size it
         if (m_backend == Backend::Cuda) {
 #if defined(__CUDACC__)
             beginDeviceSelection();
-            selectIndicesKernel<<<(n + kBlockSize - 1) / kBlockSize, kBlockSize>>>(n, pred, m_indices.data(),
-                                                                                   m_counter.data());
+            selectIndicesKernel<<<(n + kBlockSize - 1) / kBlockSize, kBlockSize>>>(
+                n, pred, m_indices.data(), room(), m_bits.data(), m_counter.data());
             cudaAfterLaunch(name);
             endDeviceSelection();
             return view();
@@ -132,6 +158,7 @@ public:
         pool.forEach(chunks, 1, count);
         for (int c = 0; c < chunks; ++c) start[c + 1] += start[c];
         m_count = start[chunks];
+        makeRoom(m_count);
         int* out = m_indices.data();
         auto write = [&](int64_t c) {
             const int b = static_cast<int>(c) * kChunk, e = std::min(n, b + kChunk);
@@ -146,19 +173,26 @@ public:
     IndexList view() const;
     // The last selection's count (on CUDA it waits for the device).
     int count() const;
-    size_t bytes() const { return m_indices.size() * sizeof(int); }
+    // Indices the buffer holds before a CUDA selection falls back to its bits (the first one:
+    // kFirstRoom, or n where smaller).
+    int room() const { return static_cast<int>(m_indices.size()); }
+    static constexpr int kFirstRoom = 1024;
+    size_t bytes() const { return m_indices.size() * sizeof(int) + m_bits.size() * sizeof(unsigned); }
 
 private:
-    void beginDeviceSelection();  // the count zeroed, the pass threads from the last count
+    void makeRoom(int count);     // room for count and a quarter more (at most n), never less
+    void beginDeviceSelection();  // room from the last count, the count zeroed, the pass threads
     void endDeviceSelection();    // the count copied to the host, asynchronously
     void swap(IndexSelection& o) noexcept;
 
     Backend m_backend = Backend::Cpu;
     Buffer<int> m_indices;
+    Buffer<unsigned> m_bits;   // CUDA: one bit per index, for a selection past room()
     Buffer<int> m_counter;     // CUDA: the selected count
     int* m_pinned = nullptr;   // CUDA: its asynchronous copy on the host
     int m_n = 0, m_count = 0;  // CPU: the count
     int m_threads = 0;         // CUDA: threads of a pass over the selection
+    bool m_counted = false;    // CUDA: *m_pinned holds a count (else n, for the threads)
 };
 
 }  // namespace orilla

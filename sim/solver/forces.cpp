@@ -38,6 +38,7 @@ void computeNonPressureForces(const PassContext& ctx, const Terms& terms, const 
                 }
                 f.aOther[i] = toVec4(acc);  // the model's term follows in its own kernel
             });
+        if (!terms.addsViscosity()) return;
         parallelForSelected(
             ctx.backend, "non_pressure.wall", ctx.wallParticles, ctx.lanesFor(terms),
             SPH_LAMBDA(int i, Lanes lanes) {
@@ -78,6 +79,7 @@ void computePressureForces(const PassContext& ctx, const Terms& terms, const flo
             });
             f.aPressure[i] = toVec4(acc);  // the model's term follows in its own kernel
         });
+    if (!terms.addsPressure()) return;
     parallelForSelected(
         ctx.backend, "pressure_force.wall", ctx.wallParticles, ctx.lanesFor(terms),
         SPH_LAMBDA(int i, Lanes lanes) {

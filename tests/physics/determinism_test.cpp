@@ -250,10 +250,12 @@ TEST(NeighbourList, BitIdenticalToTheWalkOnCuda) {
 // The wall kernels at the evaluation positions run over the particles that have a wall term there
 // (Terms::wallFreeAtEval, IndexSelection): the same state bit for bit as running them over every
 // particle, for each model (with Oger's fitted planes and Akinci's friction, whose terms have
-// walks of their own), and the selection leaves out the particles away from the walls.
-void expectWallSelectionMatchesAll(Backend backend) {
+// walks of their own), and the selection leaves out the particles away from the walls. On CUDA
+// the first step selects more particles than IndexSelection::kFirstRoom, so its passes walk
+// the selection's bits (the overflow path) and the later ones its grown buffer.
+void expectWallSelectionMatchesAll(Backend backend, const char* spacing = "fluid.spacing=0.04") {
     for (const char* method : {"akinci2012", "perea_cordero", "oger2006", "becker2009"}) {
-        std::vector<std::string> o = {"fluid.spacing=0.04", std::string("boundary.method=") + method,
+        std::vector<std::string> o = {spacing, std::string("boundary.method=") + method,
                                       "boundary.oger2006.planes=samples",
                                       "boundary.akinci2012.viscosity=0.05"};
         std::vector<std::string> on = o, off = o;
@@ -261,13 +263,15 @@ void expectWallSelectionMatchesAll(Backend backend) {
         off.push_back("search.wall_selection=off");
         Simulation selected(test::loadPreset("dam_break", on), backend),
             all(test::loadPreset("dam_break", off), backend);
-        int fewest = selected.fluidCount(), most = 0;
+        int fewest = selected.fluidCount(), most = 0, first = 0;
         for (int i = 0; i < 30; ++i) {
             selected.step();
             all.step();
             fewest = std::min(fewest, selected.wallParticleCount());
             most = std::max(most, selected.wallParticleCount());
+            if (i == 0) first = selected.wallParticleCount();
         }
+        if (backend == Backend::Cuda) EXPECT_GT(first, IndexSelection::kFirstRoom) << method;
         EXPECT_EQ(all.wallParticleCount(), 0) << method;
         EXPECT_GT(fewest, 0) << method;
         EXPECT_LT(most, selected.fluidCount() * 3 / 4) << method;  // a coarse tank: most are near a wall
@@ -305,11 +309,44 @@ TEST(WallSelection, AutoOnTheCpuAndBeyondOneWaveOnCuda) {
     EXPECT_FALSE(wantsWallSelection(AutoOnOff::Off, Backend::Cpu, 1000000, 0));
 }
 
+// The selection's buffer holds its count and a quarter more (IndexSelection::makeRoom), not one
+// index per particle: it grows with the count, never shrinks, and keeps the indices in order.
+TEST(WallSelection, RoomFollowsTheCountNotTheParticles) {
+    const int n = 100000;
+    IndexSelection selection(Backend::Cpu);
+    int grown = 0, most = 0;
+    for (const int every : {10, 2, 10}) {
+        const IndexList list = selection.select("test", n, [every](int i) { return i % every == 0; });
+        const int count = (n + every - 1) / every;
+        most = std::max(most, count);
+        ASSERT_EQ(list.count, count) << every;
+        for (int k = 0; k < count; ++k) ASSERT_EQ(list.index[k], k * every) << every;
+        EXPECT_GE(selection.room(), count) << every;
+        EXPECT_LE(selection.room(), most + most / 4 + 1024) << every;
+        EXPECT_GE(selection.room(), grown) << "never shrinks";
+        grown = selection.room();
+        EXPECT_EQ(selection.bytes(), size_t(selection.room()) * sizeof(int)) << "no bits on the CPU";
+    }
+    EXPECT_LT(grown, n);
+    // In a run: the dam break's wall selection holds far fewer indices than particles.
+    Simulation sim(test::loadPreset("dam_break", {"fluid.spacing=0.04", "search.wall_selection=on"}), Backend::Cpu);
+    most = 0;
+    for (int i = 0; i < 10; ++i) {
+        sim.step();
+        most = std::max(most, sim.wallParticleCount());
+    }
+    size_t held = 0;
+    for (const auto& [name, bytes] : sim.memoryBreakdown())
+        if (name == "wall_particles") held = bytes;
+    EXPECT_GE(held, size_t(most) * sizeof(int));
+    EXPECT_LE(held, size_t(most + most / 4 + 1024) * sizeof(int));
+}
+
 TEST(WallSelection, BitIdenticalToEveryParticle) { expectWallSelectionMatchesAll(Backend::Cpu); }
 
 TEST(WallSelection, BitIdenticalToEveryParticleOnCuda) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
-    expectWallSelectionMatchesAll(Backend::Cuda);
+    expectWallSelectionMatchesAll(Backend::Cuda, "fluid.spacing=0.02");
 }
 
 // The lean fluid layout (FluidArrays): with symplectic Euler the restriction reads r^n from
