@@ -60,23 +60,31 @@ __global__ void selectIndicesKernel(int n, Pred pred, int* out, int room, unsign
 
 // A group of `lanes` threads per index (lanes.h); every lane of a group takes the same k, so a
 // group is always whole (its shuffles name only its own lanes). index null: the identity over n.
+// f is called from one place, with the mode decided before the loop: the wall terms inline into
+// f, and a second inlined copy (one loop per mode) took Perea-Cordero's box kernels from 52-54 to
+// 63-70 registers and its 1M step 1-2 % slower on an H100; a test of the mode inside the loop
+// took Akinci's from 39 to 44-45 (docs/BENCHMARKS.md).
 template <class F>
 __global__ void forEachSelectedOnLanesKernel(IndexList list, int lanes, F f) {
     const int t = blockIdx.x * blockDim.x + threadIdx.x;
     const Lanes group = lanesOfThread(threadIdx.x, lanes);
     const int stride = gridDim.x * blockDim.x / lanes;
-    if (!list.index) {
-        for (int k = t / lanes; k < list.count; k += stride) f(k, group);
-        return;
+    const int* index = list.index;
+    const unsigned* bits = nullptr;
+    int end = list.count;
+    if (index) {
+        const int c = *list.deviceCount;
+        if (c <= list.room) {
+            end = c;
+        } else {  // more indices than room (the count outgrew the last one's margin): by the bits
+            bits = list.bits;
+            index = nullptr;
+        }
     }
-    const int c = *list.deviceCount;
-    if (c <= list.room) {
-        for (int k = t / lanes; k < c; k += stride) f(list.index[k], group);
-        return;
+    for (int k = t / lanes; k < end; k += stride) {
+        if (bits && !((bits[k >> 5] >> (k & 31)) & 1u)) continue;
+        f(index ? index[k] : k, group);
     }
-    // More indices than room (the count outgrew the last one's margin): every index by its bit.
-    for (int i = t / lanes; i < list.count; i += stride)
-        if ((list.bits[i >> 5] >> (i & 31)) & 1u) f(i, group);
 }
 #endif
 
