@@ -4,7 +4,9 @@
 #include <cmath>
 
 #include "sim/core/error.h"
+#include "sim/core/lanes.h"
 #include "sim/core/parallel.h"
+#include "sim/core/select.h"
 #include "sim/simulation.h"
 
 namespace orilla {
@@ -12,6 +14,7 @@ namespace orilla {
 namespace {
 
 enum PointKind : int { kPointPressure = 0, kPointHeight = 1, kPointWall = 2 };
+constexpr int kProbeLanes = 8;
 
 // The pressure the probes read: the one whose gradient holds the fluid. PCISPH's pressure force
 // divides by rho0^2 (solver/forces.cpp), which is the standard form
@@ -154,36 +157,41 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
         m_points.upload(points);
         const PointProbe* pin = m_points.data();
         float* pout = m_values.data();
-        parallelFor(sim.backend(), "probes.points", static_cast<int>(points.size()),
-                    SPH_LAMBDA(int q) {
-            auto field = [&](Vec3 x, float& colour, float& pressure) {
-                colour = 0;
-                pressure = 0;
-                grid.forEachNeighbor(x, k.supportRadius2, [&](int j, Vec3, float r2) {
-                    const float w = m / f.rho[j] * k.W(sqrtf(r2));
-                    colour += w;
-                    pressure += w * pressureOf(f.p[j], f.rho[j]);
-                });
-            };
-            const PointProbe pr = pin[q];
-            float colour, pressure;
-            if (pr.kind == kPointWall) {
-                // Adami et al. 2012, eq. 27 with a_w = 0.
-                float sumW = 0, sumP = 0, colourW = 0;
-                Vec3 sumRho;
-                grid.forEachNeighbor(pr.position, k.supportRadius2, [&](int j, Vec3 rwj, float r2) {
-                    const float w = k.W(sqrtf(r2));
-                    sumW += w;
-                    sumP += pressureOf(f.p[j], f.rho[j]) * w;
-                    sumRho += rwj * (f.rho[j] * w);  // rwj = x_w - x_j
-                    colourW += m / f.rho[j] * w;
-                });
-                pout[q] = colourW >= 0.1f ? (sumP + dot(gravity, sumRho)) / sumW : nanf("");
-                return;
-            }
-            field(pr.position, colour, pressure);
-            pout[q] = pr.kind == kPointHeight ? colour : colour >= 0.5f ? pressure / colour : nanf("");
-        });
+        // kProbeLanes threads share each point's walk (sim/core/lanes.h): a height gauge is a few
+        // hundred points, and one thread each ran the 1M dam break's probe kernel at 4 % occupancy,
+        // 0.11 ms of every 4.4 ms step on an H100. The CPU adds in the lanes' order: the same bits.
+        parallelForSelected(
+            sim.backend(), "probes.points", IndexList{nullptr, static_cast<int>(points.size())}, kProbeLanes,
+            SPH_LAMBDA(int q, Lanes lanes) {
+                const PointProbe pr = pin[q];
+                if (pr.kind == kPointWall) {
+                    // Adami et al. 2012, eq. 27 with a_w = 0.
+                    LaneSum<float> sumW(lanes), sumP(lanes), colourW(lanes);
+                    LaneSum<Vec3> sumRho(lanes);
+                    grid.forEachNeighborOnLanes(pr.position, k.supportRadius2, lanes,
+                                                [&](int j, Vec3 rwj, float r2, int slot) {
+                                                    const float w = k.W(sqrtf(r2));
+                                                    sumW.at(slot) += w;
+                                                    sumP.at(slot) += pressureOf(f.p[j], f.rho[j]) * w;
+                                                    sumRho.at(slot) += rwj * (f.rho[j] * w);  // x_w - x_j
+                                                    colourW.at(slot) += m / f.rho[j] * w;
+                                                });
+                    const float w = sumW.total(), p = sumP.total(), c = colourW.total();
+                    const Vec3 rho = sumRho.total();
+                    if (lanes.leader()) pout[q] = c >= 0.1f ? (p + dot(gravity, rho)) / w : nanf("");
+                    return;
+                }
+                LaneSum<float> colourSum(lanes), pressureSum(lanes);
+                grid.forEachNeighborOnLanes(pr.position, k.supportRadius2, lanes,
+                                            [&](int j, Vec3, float r2, int slot) {
+                                                const float w = m / f.rho[j] * k.W(sqrtf(r2));
+                                                colourSum.at(slot) += w;
+                                                pressureSum.at(slot) += w * pressureOf(f.p[j], f.rho[j]);
+                                            });
+                const float colour = colourSum.total(), pressure = pressureSum.total();
+                if (lanes.leader())
+                    pout[q] = pr.kind == kPointHeight ? colour : colour >= 0.5f ? pressure / colour : nanf("");
+            });
         const std::vector<float> v = m_values.download();
         for (size_t i = 0; i < m_probes.size(); ++i) {
             if (m_probes[i].type == ProbeType::Height) {

@@ -271,7 +271,9 @@ void expectWallSelectionMatchesAll(Backend backend, const char* spacing = "fluid
             most = std::max(most, selected.wallParticleCount());
             if (i == 0) first = selected.wallParticleCount();
         }
-        if (backend == Backend::Cuda) EXPECT_GT(first, IndexSelection::kFirstRoom) << method;
+        if (backend == Backend::Cuda) {
+            EXPECT_GT(first, IndexSelection::kFirstRoom) << method;
+        }
         EXPECT_EQ(all.wallParticleCount(), 0) << method;
         EXPECT_GT(fewest, 0) << method;
         EXPECT_LT(most, selected.fluidCount() * 3 / 4) << method;  // a coarse tank: most are near a wall
