@@ -62,21 +62,26 @@ void IndexSelection::beginDeviceSelection() {
     }
     if (m_counter.size() != 1) m_counter.resize(1);
     const size_t words = (static_cast<size_t>(m_n) + 31) / 32;
-    if (m_bits.size() < words) m_bits.resize(words);
+    if (m_bits.size() < words) {
+        memory::synchronize(m_backend);  // passes still queued may read the bits it replaces
+        m_bits.resize(words);
+    }
     // The last selection's count, copied back while the step ran (a value being written is
     // either the old or the new one, and either is only a thread count), with a quarter to spare.
     int last = *m_pinned;
     if (!m_counted) {
         makeRoom(0);
     } else if (last > room()) {
-        // The last selection overflowed (its passes walked the bits) or its count is not back
-        // yet: wait for it, and for the passes still reading the buffer it replaces.
+        // The last selection overflowed (its passes walked the bits), or before the first count
+        // came back this is still n: wait for the count, and for the passes still reading the
+        // buffer it replaces.
         memory::synchronize(m_backend);
         last = *m_pinned;
         makeRoom(last);
     }
     m_counted = true;
-    m_threads = std::min(m_n, std::max(1, last + last / 4 + 1024));
+    const int64_t threads = int64_t(last) + last / 4 + 1024;
+    m_threads = static_cast<int>(std::min<int64_t>(m_n, std::max<int64_t>(1, threads)));
     CUDA_CHECK(cudaMemsetAsync(m_counter.data(), 0, sizeof(int)));
 #endif
 }
