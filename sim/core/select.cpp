@@ -32,7 +32,6 @@ void IndexSelection::swap(IndexSelection& o) noexcept {
     std::swap(m_n, o.m_n);
     std::swap(m_count, o.m_count);
     std::swap(m_threads, o.m_threads);
-    std::swap(m_counted, o.m_counted);
 }
 
 IndexList IndexSelection::view() const {
@@ -69,8 +68,8 @@ void IndexSelection::beginDeviceSelection() {
     // The last selection's count, copied back while the step ran (a value being written is
     // either the old or the new one, and either is only a thread count), with a quarter to spare.
     int last = *m_pinned;
-    if (!m_counted) {
-        makeRoom(0);
+    if (m_indices.empty()) {
+        makeRoom(0);  // the first selection: no count yet (the pinned value is n, for the threads)
     } else if (last > room()) {
         // The last selection overflowed (its passes walked the bits), or before the first count
         // came back this is still n: wait for the count, and for the passes still reading the
@@ -79,7 +78,6 @@ void IndexSelection::beginDeviceSelection() {
         last = *m_pinned;
         makeRoom(last);
     }
-    m_counted = true;
     const int64_t threads = int64_t(last) + last / 4 + 1024;
     m_threads = static_cast<int>(std::min<int64_t>(m_n, std::max<int64_t>(1, threads)));
     CUDA_CHECK(cudaMemsetAsync(m_counter.data(), 0, sizeof(int)));

@@ -200,7 +200,6 @@ private:
     int* m_pinned = nullptr;   // CUDA: its asynchronous copy on the host
     int m_n = 0, m_count = 0;  // CPU: the count
     int m_threads = 0;         // CUDA: threads of a pass over the selection
-    bool m_counted = false;    // CUDA: *m_pinned holds a count (else n, for the threads)
 };
 
 }  // namespace orilla
