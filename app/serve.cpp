@@ -36,11 +36,11 @@ const char* kPage = R"HTML(<!doctype html>
 </style></head>
 <body>
 <div id="bar"><span id="state">connecting...</span><button id="take" hidden>Take control</button></div>
-<img id="frame" tabindex="0" alt="orilla frame" draggable="false">
+<canvas id="frame" tabindex="0" width="0" height="0"></canvas>
 <script>
 "use strict";
-const img = document.getElementById('frame'), state = document.getElementById('state'),
-      take = document.getElementById('take');
+const canvas = document.getElementById('frame'), ctx = canvas.getContext('2d'),
+      state = document.getElementById('state'), take = document.getElementById('take');
 let token = null, seq = 0, pending = [], frames = 0;
 const sleep = ms => new Promise(r => setTimeout(r, ms));
 async function control() {
@@ -56,38 +56,44 @@ async function poll() {
       const r = await fetch('/frame.jpg?after=' + seq + (token ? '&token=' + token : ''), {cache: 'no-store'});
       if (r.status === 200) {
         seq = Number(r.headers.get('X-Frame'));
-        const url = URL.createObjectURL(await r.blob());
-        img.onload = () => URL.revokeObjectURL(url);
-        img.src = url;
+        // Decoded before it is drawn: the canvas always holds a whole frame at its size. (An
+        // <img> whose src is swapped reads naturalWidth 0 until the next frame decodes, about a
+        // tenth of the time while the simulation plays, and the clicks in that gap were lost.)
+        const frame = await createImageBitmap(await r.blob());
+        if (canvas.width !== frame.width || canvas.height !== frame.height) {
+          canvas.width = frame.width; canvas.height = frame.height;
+        }
+        ctx.drawImage(frame, 0, 0);
+        frame.close();
         document.body.dataset.frame = String(++frames);
       } else if (r.status !== 204) await sleep(500);
     } catch (e) { show('disconnected: retrying'); await sleep(1000); }
   }
 }
 function at(e) {
-  const r = img.getBoundingClientRect();
-  const x = (e.clientX - r.left) * img.naturalWidth / r.width, y = (e.clientY - r.top) * img.naturalHeight / r.height;
-  return {x: Math.min(Math.max(x, 0), img.naturalWidth), y: Math.min(Math.max(y, 0), img.naturalHeight)};
+  const r = canvas.getBoundingClientRect();
+  const x = (e.clientX - r.left) * canvas.width / r.width, y = (e.clientY - r.top) * canvas.height / r.height;
+  return {x: Math.min(Math.max(x, 0), canvas.width), y: Math.min(Math.max(y, 0), canvas.height)};
 }
 function queue(ev) {
-  if (!token || !img.naturalWidth) return;
+  if (!token || !canvas.width) return;
   const last = pending[pending.length - 1];
   if (ev.type === 'mousemove' && last && last.type === 'mousemove') pending[pending.length - 1] = ev;
   else pending.push(ev);
 }
-img.addEventListener('mousemove', e => queue(Object.assign({type: 'mousemove'}, at(e))));
-img.addEventListener('mousedown', e => { img.focus(); queue(Object.assign({type: 'mousedown', button: e.button}, at(e))); e.preventDefault(); });
-window.addEventListener('mouseup', e => { if (img.naturalWidth) queue(Object.assign({type: 'mouseup', button: e.button}, at(e))); });
-img.addEventListener('wheel', e => { queue(Object.assign({type: 'wheel', delta: e.deltaY < 0 ? 1 : -1}, at(e))); e.preventDefault(); }, {passive: false});
-img.addEventListener('contextmenu', e => e.preventDefault());
+canvas.addEventListener('mousemove', e => queue(Object.assign({type: 'mousemove'}, at(e))));
+canvas.addEventListener('mousedown', e => { canvas.focus(); queue(Object.assign({type: 'mousedown', button: e.button}, at(e))); e.preventDefault(); });
+window.addEventListener('mouseup', e => { if (canvas.width) queue(Object.assign({type: 'mouseup', button: e.button}, at(e))); });
+canvas.addEventListener('wheel', e => { queue(Object.assign({type: 'wheel', delta: e.deltaY < 0 ? 1 : -1}, at(e))); e.preventDefault(); }, {passive: false});
+canvas.addEventListener('contextmenu', e => e.preventDefault());
 const keys = new Set(['Tab','ArrowLeft','ArrowRight','ArrowUp','ArrowDown','PageUp','PageDown','Home','End','Insert',
   'Delete','Backspace',' ','Enter','Escape','a','c','v','x','y','z','Control','Shift','Alt']);
-img.addEventListener('keydown', e => {
+canvas.addEventListener('keydown', e => {
   if (keys.has(e.key)) queue({type: 'keydown', key: e.key});
   if (e.key.length === 1 && !e.ctrlKey && !e.altKey) queue({type: 'char', char: e.key});
   e.preventDefault();
 });
-img.addEventListener('keyup', e => { if (keys.has(e.key)) queue({type: 'keyup', key: e.key}); e.preventDefault(); });
+canvas.addEventListener('keyup', e => { if (keys.has(e.key)) queue({type: 'keyup', key: e.key}); e.preventDefault(); });
 async function send() {
   for (;;) {
     await sleep(30);

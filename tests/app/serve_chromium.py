@@ -141,17 +141,26 @@ def main():
         # Frames arrive: the page counts them in body.dataset.frame.
         wait_for("the page's frames", lambda: frames_shown(page) >= 2)
         wait_for("control", lambda: page.evaluate("document.getElementById('state').dataset.mode") == "controlling")
+        # Between frames the page still has a size to map the pointer with: an input event in a
+        # gap of size 0 is dropped (an <img> swapping its src read 0 in 65 of 701 samples here).
+        page.evaluate("window.sizeSamples = 0; window.sizeZero = 0; window.sizeTimer = setInterval(() => {"
+                      " ++window.sizeSamples; if (!document.getElementById('frame').width) ++window.sizeZero; }, 1)")
+        time.sleep(1.0)
+        samples, zero = page.evaluate("clearInterval(window.sizeTimer); [window.sizeSamples, window.sizeZero]")
+        if zero:
+            fail(f"the frame's size read 0 in {zero} of {samples} samples while frames arrived")
         status = json.loads(get(base + "/status")[2])
         if not status["playing"]:
             fail("the session does not play at the start")
         x0, y0, x1, y1 = status["widgets"]["Pause"]
-        # Frame pixels to the page's CSS pixels, through the image's box. While the image swaps
-        # to the next frame its natural size can read 0 (the scale null in JSON): read it again.
+        # Frame pixels to the page's CSS pixels, through the canvas's box and its size in pixels
+        # (the frame's). The canvas keeps its size between frames; the check stays for a page that
+        # has not drawn one yet (size 0: the scale null in JSON).
         def frame_box():
             box = json.loads(page.evaluate(
-                "JSON.stringify((() => { const r = document.getElementById('frame')"
-                ".getBoundingClientRect(); const i = document.getElementById('frame');"
-                " return [r.left, r.top, r.width / i.naturalWidth, r.height / i.naturalHeight]; })())"))
+                "JSON.stringify((() => { const c = document.getElementById('frame');"
+                " const r = c.getBoundingClientRect();"
+                " return [r.left, r.top, r.width / c.width, r.height / c.height]; })())"))
             return box if all(isinstance(v, (int, float)) and math.isfinite(v) for v in box) else None
         left, top, sx, sy = wait_for("the frame's box", frame_box)
         cx, cy = left + 0.5 * (x0 + x1) * sx, top + 0.5 * (y0 + y1) * sy
