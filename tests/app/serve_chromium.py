@@ -6,7 +6,7 @@ the page is taken once the frame has updated.
 usage: serve_chromium.py ORILLA SCENE OUT_DIR   (exit 0: passed; 1: failed, with the reason)
 Standard library only: a minimal WebSocket client speaks the DevTools protocol.
 """
-import base64, json, math, os, socket, struct, subprocess, sys, tempfile, time, urllib.request
+import base64, json, math, os, shutil, socket, struct, subprocess, sys, tempfile, time, urllib.request
 
 
 def fail(why):
@@ -132,7 +132,8 @@ def main():
         browser = subprocess.Popen(["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
                                     f"--user-data-dir={profile}", f"--remote-debugging-port={devtools_port}",
                                     "--window-size=1200,800", "about:blank"],
-                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                   env=dict(os.environ, TMPDIR=profile))  # its temporary files go with the profile
         targets = wait_for("Chromium's DevTools", lambda: [t for t in json.loads(
             get(f"http://127.0.0.1:{devtools_port}/json")[2]) if t.get("type") == "page"])
         page = DevTools(targets[0]["webSocketDebuggerUrl"])
@@ -192,6 +193,7 @@ def main():
             browser.wait(timeout=30)
         server.terminate()
         server.wait(timeout=30)
+        shutil.rmtree(profile, ignore_errors=True)  # the browser's profile, one a run
 
 
 if __name__ == "__main__":
