@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <sstream>
 
 #include "app/exports.h"
@@ -127,7 +128,8 @@ std::pair<float, float> parseRange(const std::string& flag, const std::string& t
 }
 
 void parseSceneCommand(int argc, char** argv, int first, RunOptions& run,
-                       const std::function<bool(const std::string& flag, Args& args)>& own) {
+                       const std::function<bool(const std::string& flag, Args& args)>& own,
+                       const char* resumeScene) {
     Args args(argc, argv, first);
     while (!args.done()) {
         if (parseRunOption(args, run)) continue;
@@ -146,6 +148,8 @@ void parseSceneCommand(int argc, char** argv, int first, RunOptions& run,
         if (!run.scenePath.empty()) throw UsageError("one scene at a time");
         run.scenePath = a;
     }
+    if (run.scenePath.empty() && resumeScene && !run.resumeDir.empty())
+        run.scenePath = (std::filesystem::path(run.resumeDir) / resumeScene).string();
     if (run.scenePath.empty()) throw UsageError("missing SCENE");
     if (run.exports.boundary && !run.exports.particles())
         throw UsageError("--export-boundary: needs --export vtu, ply or vtu,ply");

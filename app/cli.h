@@ -65,9 +65,12 @@ struct RunOptions {
 bool parseRunOption(Args& args, RunOptions& o);
 // The command line of a command on one scene, argv[first...]: the run options, the command's own
 // flags (`own(flag, args)` reads a flag's value from args and returns false for a flag it does
-// not know), and exactly one SCENE. Throws Error naming the flag.
+// not know), and exactly one SCENE. Throws Error naming the flag. With `resumeScene` (a file
+// name), --resume DIR without a SCENE takes DIR/resumeScene: `orilla run --resume DIR` continues
+// with the parameters the run was produced with (its params.json).
 void parseSceneCommand(int argc, char** argv, int first, RunOptions& run,
-                       const std::function<bool(const std::string& flag, Args& args)>& own);
+                       const std::function<bool(const std::string& flag, Args& args)>& own,
+                       const char* resumeScene = nullptr);
 std::vector<double> parseList(const std::string& flag, const std::string& text);
 // "WxH" with minSide <= W, H <= 16384, and "MIN,MAX" with MIN < MAX; errors name the flag.
 std::pair<int, int> parseSize(const std::string& flag, const std::string& text, int minSide);

@@ -33,7 +33,8 @@ const CommandHelp kCommands[] = {
         "      --backend cpu|cuda|auto (default auto)\n"
         "      --out DIR               output folder (default out/<scene name>)\n"
         "      --set key=value         override a scene parameter (repeatable), e.g. solver.eta=0.005\n"
-        "      --resume DIR            continue from the latest snapshot in DIR/snapshots\n"
+        "      --resume DIR            continue from the latest snapshot in DIR/snapshots; without\n"
+        "                              SCENE with the run's own parameters (DIR/params.json)\n"
         "      --export vtu,ply        the fluid particles at output.fps into DIR/exports:\n"
         "                              particles_NNNNN.vtu (ParaView: open particles.pvd) and/or .ply\n"
         "      --export surface.ply,surface.obj  (also in the list) the fluid's surface mesh per frame:\n"
@@ -143,8 +144,8 @@ std::pair<std::string, std::string> synopsis(const CommandHelp& c) {
 
 int runMain(int argc, char** argv) {
     orilla::app::RunOptions options;
-    orilla::app::parseSceneCommand(argc, argv, 2, options,
-                                   [](const std::string&, orilla::app::Args&) { return false; });
+    orilla::app::parseSceneCommand(
+        argc, argv, 2, options, [](const std::string&, orilla::app::Args&) { return false; }, "params.json");
     return orilla::app::runCommand(options);
 }
 

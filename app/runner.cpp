@@ -96,7 +96,20 @@ Runner::Runner(const RunOptions& options, SceneDesc scene) : m_opt(options), m_s
         try {
             m_sim->setState(readSnapshot(snap));
         } catch (const Error& e) {
-            throw Error(snap + ": " + e.what());
+            // A scene other than the run's own (other --set, say) makes another state: name the
+            // parameters that made this one.
+            const fs::path own = fs::path(options.resumeDir) / "params.json";
+            std::error_code ec;
+            const bool ownScene = fs::equivalent(own, fs::path(options.scenePath), ec);
+            std::string message = snap + ": " + e.what();
+            if (fs::exists(own) && !ownScene) {
+                message += " (the run was made with ";
+                message += own.string();
+                message += ": `orilla run --resume ";
+                message += options.resumeDir;
+                message += "` without SCENE continues with it)";
+            }
+            throw Error(message);
         }
         resumeStep = m_sim->stepIndex();
         resumeTime = m_sim->time();

@@ -184,6 +184,31 @@ TEST(Cli, InterruptStopsBetweenStepsAndTheRunResumes) {
     EXPECT_EQ(resumed.value("steps", 0l), steps + 5);
 }
 
+// `orilla run --resume DIR` without a SCENE continues with the run's own parameters
+// (DIR/params.json): a run made with --set overrides resumes to the same state, bytes for bytes,
+// as one uninterrupted run. Given the preset without those overrides, the resume refuses and
+// names the run's params.json.
+TEST(Cli, ResumeWithoutSceneTakesTheRunsOwnParameters) {
+    const std::string dir = test::tempDir("cli_resume_params");
+    const std::string sets = " --set fluid.spacing=0.03 --set solver.eta=0.005 --set output.snapshot_every=0 --quiet";
+    std::string log;
+    ASSERT_EQ(test::runOrilla("run " + test::presetPath("dam_break") + sets + " --steps 6 --out " + dir + "/part", &log), 0)
+        << log;
+    ASSERT_EQ(test::runOrilla("run --resume " + dir + "/part --steps 12", &log), 0) << log;
+    ASSERT_EQ(test::runOrilla("run " + test::presetPath("dam_break") + sets + " --steps 12 --out " + dir + "/whole", &log),
+              0)
+        << log;
+    const std::string last = "/snapshots/step_000000012.bin";
+    ASSERT_TRUE(fs::exists(dir + "/part" + last));
+    EXPECT_EQ(test::readText(dir + "/part" + last), test::readText(dir + "/whole" + last));
+    EXPECT_EQ(Json::parse(test::readText(dir + "/part/run.json")).value("resumed_from_step", 0l), 6);
+
+    EXPECT_EQ(test::runOrilla("run " + test::presetPath("dam_break") + " --resume " + dir + "/part --steps 14", &log), 1);
+    EXPECT_NE(log.find("the run was made with " + dir + "/part/params.json"), std::string::npos) << log;
+    EXPECT_EQ(test::runOrilla("run --steps 3", &log), 2);  // no SCENE and nothing to resume
+    EXPECT_NE(log.find("missing SCENE"), std::string::npos) << log;
+}
+
 // A reader of the output that went away (`orilla run ... | head`, or tee ended by the same
 // Ctrl-C) makes writes fail; the run still finishes and closes its outputs instead of dying of
 // SIGPIPE (exit 141) with run.json never saying how it ended.
