@@ -42,6 +42,15 @@ struct NeighborListView {
         index[slot] = j;
         if (gradFactor) gradFactor[slot] = r <= 1e-12f ? kCoincident : kernel.dWdr(r) / r;  // as in gradW
     }
+    // The same in two parts (search.list_two_phase): the index in the walk, the gradient factor
+    // in the loop over the stored row.
+    SPH_HOST_DEVICE void recordIndex(int i, int k, int j) const {
+        if (k < capacity) index[i * rowStride + k * slotStride] = j;
+    }
+    SPH_HOST_DEVICE void recordGradient(int i, int k, float r, const CubicSpline& kernel) const {
+        if (gradFactor)
+            gradFactor[i * rowStride + k * slotStride] = r <= 1e-12f ? kCoincident : kernel.dWdr(r) / r;  // as in gradW
+    }
     SPH_HOST_DEVICE void finish(int i, int n) const {
         if (index) count[i] = n;
     }

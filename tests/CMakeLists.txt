@@ -77,6 +77,11 @@ find_package(benchmark REQUIRED)
 add_executable(orilla_microbench bench/micro_benchmarks.cpp)
 target_link_libraries(orilla_microbench PRIVATE orilla_sim benchmark::benchmark)
 
+# The lanes of a GPU warp walking the grid, modelled on a saved state (not a test; docs/BENCHMARKS.md,
+# "The lanes' walks, modelled"): build/tests/orilla_walk_model SNAPSHOT RUN_JSON
+add_executable(orilla_walk_model bench/walk_model.cpp)
+target_link_libraries(orilla_walk_model PRIVATE orilla_sim)
+
 # The card's copy bandwidth, the reference of the DRAM-bandwidth analysis (docs/BENCHMARKS.md).
 if(ORILLA_CUDA_ENABLED)
   add_executable(orilla_copy_bandwidth bench/copy_bandwidth.cu)
