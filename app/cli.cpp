@@ -148,8 +148,12 @@ void parseSceneCommand(int argc, char** argv, int first, RunOptions& run,
         if (!run.scenePath.empty()) throw UsageError("one scene at a time");
         run.scenePath = a;
     }
-    if (run.scenePath.empty() && resumeScene && !run.resumeDir.empty())
+    if (run.scenePath.empty() && resumeScene && !run.resumeDir.empty()) {
         run.scenePath = (std::filesystem::path(run.resumeDir) / resumeScene).string();
+        if (!std::filesystem::exists(run.scenePath))
+            throw Error("--resume " + run.resumeDir + ": no " + resumeScene +
+                        " there (not a run's folder?); give the scene file too: SCENE --resume DIR");
+    }
     if (run.scenePath.empty()) throw UsageError("missing SCENE");
     if (run.exports.boundary && !run.exports.particles())
         throw UsageError("--export-boundary: needs --export vtu, ply or vtu,ply");

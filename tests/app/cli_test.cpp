@@ -205,6 +205,8 @@ TEST(Cli, ResumeWithoutSceneTakesTheRunsOwnParameters) {
 
     EXPECT_EQ(test::runOrilla("run " + test::presetPath("dam_break") + " --resume " + dir + "/part --steps 14", &log), 1);
     EXPECT_NE(log.find("the run was made with " + dir + "/part/params.json"), std::string::npos) << log;
+    EXPECT_EQ(test::runOrilla("run --resume " + dir + "/none --steps 3", &log), 1);
+    EXPECT_NE(log.find("--resume " + dir + "/none: no params.json there"), std::string::npos) << log;
     EXPECT_EQ(test::runOrilla("run --steps 3", &log), 2);  // no SCENE and nothing to resume
     EXPECT_NE(log.find("missing SCENE"), std::string::npos) << log;
 }
