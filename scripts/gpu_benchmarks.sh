@@ -82,7 +82,7 @@ section_table16() {
 
 # search.list_two_phase off against on in the same binary, alternated twice: the bench (lattice
 # states) and the 1M dam break from its state at t = 1 s (the spread flow whose lanes diverge),
-# 600 steps each, with --profile's density pass.
+# 600 steps each: plain (the wall time) and with --profile (the density pass).
 section_phases() {
   for round in 1 2; do
     for two in false true; do
@@ -100,10 +100,13 @@ section_phases() {
   steps=$(python3 -c "import json; print(json.load(open('/tmp/phases_dam/run.json'))['steps'] + 600)")
   for round in 1 2; do
     for two in false true; do
-      rm -rf "/tmp/phases_dam_$two" && cp -r /tmp/phases_dam "/tmp/phases_dam_$two"
-      orilla run $dam --set output.snapshot_every=1 --set search.list_two_phase=$two --profile \
-        --resume "/tmp/phases_dam_$two" --steps "$steps" >> "$out/phases_dam.log" 2>&1
-      mkdir -p "$out/phases_dam_${two}_$round" && cp "/tmp/phases_dam_$two/run.json" "$out/phases_dam_${two}_$round/"
+      for profile in "" --profile; do
+        local tag=phases_dam_${two}_$round${profile:+_profile}
+        rm -rf "/tmp/$tag" && cp -r /tmp/phases_dam "/tmp/$tag"
+        orilla run $dam --set output.snapshot_every=1 --set search.list_two_phase=$two $profile \
+          --resume "/tmp/$tag" --steps "$steps" >> "$out/phases_dam.log" 2>&1
+        mkdir -p "$out/$tag" && cp "/tmp/$tag/run.json" "$out/$tag/" && rm -rf "/tmp/$tag"
+      done
     done
   done
 }
