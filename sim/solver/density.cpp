@@ -21,6 +21,9 @@ void computeDensity(const PassContext& ctx, const Terms& terms) {
             // at different iterations of the walk (a third of them at once in a spread flow), and
             // there the kernel's evaluation ran at that fraction of the lanes; over the rows they
             // step together. A kernel of its own, so that the one-phase kernel keeps its registers.
+            // The row loop is FluidNeighbors::forEachWithGradient's without the factors it would
+            // read: calling it (with the factors nulled at run time) compiled both of its loops,
+            // 42 registers against this kernel's 36 (ptxas, sm_90).
             parallelFor(ctx.backend, "density", f.n, SPH_LAMBDA(int i) {
                 const Vec3 xi = xyz(f.xEval[i]);
                 int count = 0;
