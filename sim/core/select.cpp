@@ -11,6 +11,13 @@
 
 namespace orilla {
 
+namespace {
+// A count with its margin: a quarter more and 1024, so that a growing count (a wave reaching the
+// walls) grows the buffer a few times, not every step, and the threads of a pass cover the next
+// count unless it grows beyond that.
+int64_t withMargin(int count) { return int64_t(count) + count / 4 + 1024; }
+}  // namespace
+
 IndexSelection::IndexSelection(Backend backend) : m_backend(backend) {
     m_indices.setBackend(backend);
     m_bits.setBackend(backend);
@@ -48,8 +55,7 @@ int IndexSelection::count() const {
 
 void IndexSelection::makeRoom(int count) {
     if (count <= room() && !m_indices.empty()) return;
-    // A growing count (a wave reaching the walls) then grows the buffer a few times, not every step.
-    const int64_t wanted = std::max<int64_t>(kFirstRoom, int64_t(count) + count / 4 + 1024);
+    const int64_t wanted = std::max<int64_t>(kFirstRoom, withMargin(count));
     m_indices.resize(static_cast<size_t>(std::min<int64_t>(std::max(m_n, count), wanted)));
 }
 
@@ -78,8 +84,7 @@ void IndexSelection::beginDeviceSelection() {
         last = *m_pinned;
         makeRoom(last);
     }
-    const int64_t threads = int64_t(last) + last / 4 + 1024;
-    m_threads = static_cast<int>(std::min<int64_t>(m_n, std::max<int64_t>(1, threads)));
+    m_threads = static_cast<int>(std::min<int64_t>(m_n, std::max<int64_t>(1, withMargin(last))));
     CUDA_CHECK(cudaMemsetAsync(m_counter.data(), 0, sizeof(int)));
 #endif
 }
