@@ -101,6 +101,8 @@ Runner::Runner(const RunOptions& options, SceneDesc scene) : m_opt(options), m_s
             const fs::path own = fs::path(options.resumeDir) / "params.json";
             std::error_code ec;
             const bool ownScene = fs::equivalent(own, fs::path(options.scenePath), ec);
+            // Appended piece by piece: as one expression it trips GCC 12's false -Wrestrict (bug
+            // 105329).
             std::string message = snap + ": " + e.what();
             if (fs::exists(own) && !ownScene) {
                 message += " (the run was made with ";

@@ -80,16 +80,16 @@ int main(int argc, char** argv) {
     const float r2max = support * support;
     auto neighbours = [&](int i, int j) { return length2(xyz(state.x[i]) - xyz(state.x[j])) < r2max; };
 
-    // A lane's walk: for each step (a row of 2 reach + 1 cells, or one cell) its candidates.
+    // A lane's walk: for each step (a row of 2 reach + 1 cells, or one cell) its candidates; the
+    // cells clamped to the grid as GridView::forEachCandidateRange clamps them.
     auto walk = [&](int i, bool rows, std::vector<std::vector<int>>& steps) {
         steps.clear();
         const int r = g.reach;
-        for (int z = cz[i] - r; z <= cz[i] + r; ++z)
-            for (int y = cy[i] - r; y <= cy[i] + r; ++y) {
+        for (int z = std::max(cz[i] - r, 0); z <= std::min(cz[i] + r, g.nz - 1); ++z)
+            for (int y = std::max(cy[i] - r, 0); y <= std::min(cy[i] + r, g.ny - 1); ++y) {
                 if (rows) steps.emplace_back();
-                for (int x = cx[i] - r; x <= cx[i] + r; ++x) {
+                for (int x = std::max(cx[i] - r, 0); x <= std::min(cx[i] + r, g.nx - 1); ++x) {
                     if (!rows) steps.emplace_back();
-                    if (x < 0 || y < 0 || z < 0 || x >= g.nx || y >= g.ny || z >= g.nz) continue;
                     const std::vector<int>& m = members[(z * g.ny + y) * g.nx + x];
                     steps.back().insert(steps.back().end(), m.begin(), m.end());
                 }
