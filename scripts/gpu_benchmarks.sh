@@ -7,12 +7,12 @@
 #         build-gpu/tests/orilla_copy_bandwidth
 # then on the node, carrying build-gpu/bundle:  scripts/gpu_benchmarks.sh build-gpu/bundle "$OUT"
 # Optional after the two: the sections to run, in that order (default: all, in the order below):
-#   info tests cells profile table3 table16 dam cpu runs ncu phases
+#   info tests cells profile table3 table16 dam cpu runs ncu
 # so that a call with a time limit runs first the ones that matter most to it; each section's
 # start and end go to sections.txt.
 # Writes: gpu.txt, copy.json (info); tests.txt; cells_*.json; dam_profile/run.json (pass_ms);
 # table_*.json (table3); the issue-16 table's {akinci2012,perea_cordero}_{list_off,list_on,lean}.json
-# (table16); dam_1s/run.json (dam); phases_*.json and phases_dam_*/run.json (phases); cpu_t*.json (cpu); bench.md (every bench's markdown rows and
+# (table16); dam_1s/run.json (dam); cpu_t*.json (cpu); bench.md (every bench's markdown rows and
 # bytes by array, as printed); runs/*/{metrics.csv,run.json} and runs.md, the boundary-method
 # comparison (runs); and where Nsight Compute is there ncu_*.csv with ncu_*.md (per pass: time,
 # DRAM, issue, occupancy, the floor).
@@ -21,7 +21,7 @@ bundle=${1:-build-gpu/bundle}
 out=${2:-${OUT:-out/gpu}}
 shift 2 2> /dev/null || shift $#
 sections=("$@")
-[ ${#sections[@]} -gt 0 ] || sections=(info tests cells profile table3 table16 dam cpu runs ncu phases)
+[ ${#sections[@]} -gt 0 ] || sections=(info tests cells profile table3 table16 dam cpu runs ncu)
 mkdir -p "$out/runs"
 # shellcheck disable=SC1091
 . "$bundle/env.sh"
@@ -77,37 +77,6 @@ section_table16() {
     orilla bench --backend cuda --method $method --particles 100000,1000000,4000000 --support 2,2.4 \
       --iterations 3 --steps 20 --warmup 5 --set search.neighbour_list=off --set output.acceleration=false \
       --json "$out/${method}_lean.json" >> "$out/bench.md" 2>&1
-  done
-}
-
-# search.list_two_phase off against on in the same binary, alternated twice: the bench (lattice
-# states) and the 1M dam break from its state at t = 1 s (the spread flow whose lanes diverge),
-# 600 steps each: plain (the wall time) and with --profile (the density pass).
-section_phases() {
-  for round in 1 2; do
-    for two in false true; do
-      orilla bench --backend cuda --method akinci2012 --particles 1000000,4000000 --support 2,2.4 --iterations 3 \
-        --steps 20 --warmup 5 --set search.list_two_phase=$two \
-        --json "$out/phases_akinci2012_${two}_$round.json" >> "$out/bench.md" 2>&1
-      orilla bench --backend cuda --method perea_cordero --particles 1000000 --support 2,2.4 --iterations 3 \
-        --steps 20 --warmup 5 --set search.list_two_phase=$two \
-        --json "$out/phases_perea_cordero_${two}_$round.json" >> "$out/bench.md" 2>&1
-    done
-  done
-  local dam="assets/scenes/dam_break.json --backend cuda --set fluid.spacing=0.0039 --quiet"
-  orilla run $dam --time 1 --set output.snapshot_every=1 --out /tmp/phases_dam > "$out/phases_dam.log" 2>&1
-  local steps
-  steps=$(python3 -c "import json; print(json.load(open('/tmp/phases_dam/run.json'))['steps'] + 600)")
-  for round in 1 2; do
-    for two in false true; do
-      for profile in "" --profile; do
-        local tag=phases_dam_${two}_$round${profile:+_profile}
-        rm -rf "/tmp/$tag" && cp -r /tmp/phases_dam "/tmp/$tag"
-        orilla run $dam --set output.snapshot_every=1 --set search.list_two_phase=$two $profile \
-          --resume "/tmp/$tag" --steps "$steps" >> "$out/phases_dam.log" 2>&1
-        mkdir -p "$out/$tag" && cp "/tmp/$tag/run.json" "$out/$tag/" && rm -rf "/tmp/$tag"
-      done
-    done
   done
 }
 

@@ -40,18 +40,7 @@ struct NeighborListView {
         if (!index || k >= capacity) return;
         const int slot = i * rowStride + k * slotStride;
         index[slot] = j;
-        if (gradFactor) gradFactor[slot] = gradientFactor(r, kernel);
-    }
-    // The same in two parts (search.list_two_phase): the index in the walk, the gradient factor
-    // in the loop over the stored row.
-    SPH_HOST_DEVICE void recordIndex(int i, int k, int j) const {
-        if (k < capacity) index[i * rowStride + k * slotStride] = j;
-    }
-    SPH_HOST_DEVICE void recordGradient(int i, int k, float r, const CubicSpline& kernel) const {
-        if (gradFactor) gradFactor[i * rowStride + k * slotStride] = gradientFactor(r, kernel);
-    }
-    SPH_HOST_DEVICE static float gradientFactor(float r, const CubicSpline& kernel) {
-        return r <= 1e-12f ? kCoincident : kernel.dWdr(r) / r;  // as in CubicSpline::gradW
+        if (gradFactor) gradFactor[slot] = r <= 1e-12f ? kCoincident : kernel.dWdr(r) / r;  // as in gradW
     }
     SPH_HOST_DEVICE void finish(int i, int n) const {
         if (index) count[i] = n;

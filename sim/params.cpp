@@ -363,11 +363,6 @@ ParamTable makeSceneTable() {
              "the passes compute it from the pair's distance (the same float, bit for bit) and the "
              "list takes half the memory; auto: on the CPU, and on CUDA while the list has at most 48 "
              "slots a particle (support 2 spacings: 36; 2.4: 75)");
-    b.flag("search.list_two_phase", "List in two phases", ACCESS(SceneDesc, search.listTwoPhase),
-              "the density pass records the neighbour list's indices in its walk, then sums the "
-              "kernel and stores the gradient factors over each particle's stored row: the same "
-              "state bit for bit; for GPUs, where the lanes of a warp accept their candidates at "
-              "different iterations of the walk (a 3-6 % slower density pass on the CPU)");
     b.choice("search.list_predicted_density", "List predicted density",
              ACCESS(SceneDesc, search.listPredictedDensity),
              "PCISPH: the predicted density sums over the neighbour list's pairs (those within the "

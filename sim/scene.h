@@ -96,11 +96,6 @@ struct SearchParams {
     // within the step is dropped; docs/method.md, "Neighbour lists"). auto:
     // usesListPredictedDensity() in sim/simulation.h.
     AutoOnOff listPredictedDensity = AutoOnOff::Auto;
-    // The density pass records the list's indices in its walk, then sums and stores the gradient
-    // factors over each stored row (sim/solver/density.cpp): the same state bit for bit. Off by
-    // default: a 3-6 % slower density pass on the CPU; on CUDA a model of the lanes' walks
-    // predicts fewer warp instructions, not yet measured (docs/BENCHMARKS.md).
-    bool listTwoPhase = false;
     // The models' wall kernels run over the particles with a wall term only (sim/core/select.h);
     // auto: wantsWallSelection() in sim/simulation.h.
     AutoOnOff wallSelection = AutoOnOff::Auto;

@@ -492,8 +492,7 @@ PassContext Simulation::passContext(float dt) {
                        m_scene.fluid.restDensity,
                        &m_timer,
                        IndexList{nullptr, m_fluid.size()},
-                       m_wallLanes,
-                       m_scene.search.listTwoPhase};
+                       m_wallLanes};
 }
 
 // How the model's wall fields of the last step enter this step's solve (WallCoupling).

@@ -58,8 +58,6 @@ struct PassContext {
     // The lanes that share a particle's walk in those kernels where the model's terms are walks
     // (search.wall_lanes, sim/core/lanes.h): threads on CUDA, slots of one thread on the CPU.
     int wallLanes = 1;
-    // The density pass fills the list in two phases (search.list_two_phase, sim/solver/density.cpp).
-    bool listTwoPhase = false;
 
     // The fluid's own neighbours within the support at f.xEval: the list where the density pass
     // stored them, the grid walk otherwise.

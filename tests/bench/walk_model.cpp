@@ -27,7 +27,9 @@ namespace {
 // Instructions a step of the walk costs, fitted to Nsight Compute's counts of the density pass on
 // an H100 (the 1M dam break's first steps and its state at t = 1.5 s, warp and thread
 // instructions): a row's set-up, a candidate's test, an accepted pair's kernel and list record.
-// The two-phase pass's record (an index store) and its pair over the row are estimates.
+// The two-phase pass's record (an index store) and its pair over the row are estimates. The model
+// counts instructions only: its -25 % for the two-phase pass came out as a 12 % slower pass on an
+// H200, whose second gather of the row's positions waits on memory (docs/BENCHMARKS.md).
 constexpr double kRow = 45, kTest = 19.6, kAccept = 48, kRecordIndex = 8, kRowPair = 52;
 
 uint64_t spread3(uint32_t v) {  // the bits of v at every third position (Morton code)

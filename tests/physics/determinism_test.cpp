@@ -175,19 +175,6 @@ TEST(NeighbourList, BitIdenticalToTheWalkWithoutStoredGradients) {
     EXPECT_FALSE(storesListGradients(AutoOnOff::Auto, Backend::Cuda, 75));
 }
 
-// The density pass in two phases (search.list_two_phase: the walk records the indices, the sum
-// and the gradient factors run over the stored row): the same state as the walk, with the slots
-// overflowing (those particles sum in the walk), with and without stored gradients.
-TEST(NeighbourList, TwoPhasesBitIdenticalToTheWalk) {
-    for (const char* gradients : {"search.list_gradients=on", "search.list_gradients=off"}) {
-        SCOPED_TRACE(gradients);
-        expectListMatchesWalk({"search.list_two_phase=true", gradients, "search.list_headroom=1",
-                               "boundary.method=perea_cordero"},
-                              30, true);
-    }
-    expectListMatchesWalk({"search.list_two_phase=true"}, 40, false);
-}
-
 // search.list_predicted_density: PCISPH's predicted density over the list's pairs, distances at
 // the prediction. It drops only the pairs that enter the support within the step, whose kernel is
 // near its edge (W ~ (1 - q)^3): one step from a state of the running dam break (the wave moving
@@ -256,9 +243,8 @@ TEST(NeighbourList, AutoWithinTheBackendsBudget) {
 TEST(NeighbourList, BitIdenticalToTheWalkOnCuda) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
     for (const char* gradients : {"search.list_gradients=on", "search.list_gradients=off"})
-        for (const char* phases : {"search.list_two_phase=false", "search.list_two_phase=true"})
-            expectListMatchesWalk({gradients, phases, "search.list_headroom=1", "boundary.method=perea_cordero"},
-                                  30, true, Backend::Cuda);
+        expectListMatchesWalk({gradients, "search.list_headroom=1", "boundary.method=perea_cordero"}, 30,
+                              true, Backend::Cuda);
 }
 
 // The wall kernels at the evaluation positions run over the particles that have a wall term there
