@@ -7,12 +7,12 @@
 #         build-gpu/tests/orilla_copy_bandwidth
 # then on the node, carrying build-gpu/bundle:  scripts/gpu_benchmarks.sh build-gpu/bundle "$OUT"
 # Optional after the two: the sections to run, in that order (default: all, in the order below):
-#   info tests cells profile table3 table16 dam cpu runs ncu
+#   info tests cells profile table3 table16 dam cpu runs ncu bcells
 # so that a call with a time limit runs first the ones that matter most to it; each section's
 # start and end go to sections.txt.
 # Writes: gpu.txt, copy.json (info); tests.txt; cells_*.json; dam_profile/run.json (pass_ms);
 # table_*.json (table3); the issue-16 table's {akinci2012,perea_cordero}_{list_off,list_on,lean}.json
-# (table16); dam_1s/run.json (dam); cpu_t*.json (cpu); bench.md (every bench's markdown rows and
+# (table16); bcells_*.json and bcells_dam_*/run.json (bcells); dam_1s/run.json (dam); cpu_t*.json (cpu); bench.md (every bench's markdown rows and
 # bytes by array, as printed); runs/*/{metrics.csv,run.json} and runs.md, the boundary-method
 # comparison (runs); and where Nsight Compute is there ncu_*.csv with ncu_*.md (per pass: time,
 # DRAM, issue, occupancy, the floor).
@@ -21,7 +21,7 @@ bundle=${1:-build-gpu/bundle}
 out=${2:-${OUT:-out/gpu}}
 shift 2 2> /dev/null || shift $#
 sections=("$@")
-[ ${#sections[@]} -gt 0 ] || sections=(info tests cells profile table3 table16 dam cpu runs ncu)
+[ ${#sections[@]} -gt 0 ] || sections=(info tests cells profile table3 table16 dam cpu runs ncu bcells)
 mkdir -p "$out/runs"
 # shellcheck disable=SC1091
 . "$bundle/env.sh"
@@ -66,7 +66,7 @@ section_table3() {
 
 # Issue 16's table: three fixed iterations, both boundary models, with the neighbour list and
 # without (auto takes it on CUDA while it fits a quarter of the card's free memory), and the lean
-# memory configuration (no list, output.acceleration=false).
+# memory configuration (no list, output.acceleration=false, the samples' cells of the support).
 section_table16() {
   for method in akinci2012 perea_cordero; do
     for list in on off; do
@@ -76,7 +76,40 @@ section_table16() {
     done
     orilla bench --backend cuda --method $method --particles 100000,1000000,4000000 --support 2,2.4 \
       --iterations 3 --steps 20 --warmup 5 --set search.neighbour_list=off --set output.acceleration=false \
-      --json "$out/${method}_lean.json" >> "$out/bench.md" 2>&1
+      --set search.boundary_cell_size=support --json "$out/${method}_lean.json" >> "$out/bench.md" 2>&1
+  done
+}
+
+# The boundary samples' grid at half-support cells (the fluid's) against cells of the support
+# (search.boundary_cell_size's auto), in the same binary, alternated twice: the bench with the
+# list, and lean for the memory; then 600 steps of the 1M dam break from its state at t = 1 s,
+# where a fifth of the particles have a wall term.
+section_bcells() {
+  for round in 1 2; do
+    for cells in half_support support; do
+      for method in akinci2012 perea_cordero; do
+        orilla bench --backend cuda --method $method --particles 100000,1000000,4000000 --support 2,2.4 \
+          --iterations 3 --steps 20 --warmup 5 --set search.boundary_cell_size=$cells \
+          --json "$out/bcells_${method}_${cells}_$round.json" >> "$out/bench.md" 2>&1
+        [ "$round" = 1 ] && orilla bench --backend cuda --method $method --particles 100000,1000000,4000000 \
+          --support 2,2.4 --iterations 3 --steps 5 --warmup 2 --set search.boundary_cell_size=$cells \
+          --set search.neighbour_list=off --set output.acceleration=false \
+          --json "$out/bcells_${method}_${cells}_lean.json" >> "$out/bench.md" 2>&1
+      done
+    done
+  done
+  local dam="assets/scenes/dam_break.json --backend cuda --set fluid.spacing=0.0039 --quiet"
+  orilla run $dam --time 1 --set output.snapshot_every=1 --out /tmp/bcells_dam > "$out/bcells_dam.log" 2>&1
+  local steps
+  steps=$(python3 -c "import json; print(json.load(open('/tmp/bcells_dam/run.json'))['steps'] + 600)")
+  for round in 1 2; do
+    for cells in half_support support; do
+      local tag=bcells_dam_${cells}_$round
+      rm -rf "/tmp/$tag" && cp -r /tmp/bcells_dam "/tmp/$tag"
+      orilla run $dam --set output.snapshot_every=1 --set search.boundary_cell_size=$cells --profile \
+        --resume "/tmp/$tag" --steps "$steps" >> "$out/bcells_dam.log" 2>&1
+      mkdir -p "$out/$tag" && cp "/tmp/$tag/run.json" "$out/$tag/" && rm -rf "/tmp/$tag"
+    done
   done
 }
 
@@ -152,7 +185,7 @@ section_ncu() {
 
 for section in "${sections[@]}"; do
   if ! declare -F "section_$section" > /dev/null; then
-    echo "gpu_benchmarks.sh: unknown section '$section' (info tests cells profile table3 table16 dam cpu runs ncu)" >&2
+    echo "gpu_benchmarks.sh: unknown section '$section' (info tests cells profile table3 table16 dam cpu runs ncu bcells)" >&2
     exit 2
   fi
   echo "$section start $(date -u +%T)" >> "$out/sections.txt"

@@ -98,6 +98,23 @@ struct GridView {
         return 0.f;
     }
 
+    // Calls visit(begin, end) for the index ranges of the cells overlapping the box [lo, hi], a
+    // row at a time: every point of the box lies in one of them. For walks whose reach is not the
+    // geometry's (Perea-Cordero's Algorithm 3, Akinci's clearance).
+    template <class F>
+    SPH_HOST_DEVICE void forEachRangeInBox(Vec3 lo, Vec3 hi, F&& visit) const {
+        const GridGeometry& g = geometry;
+        const int x0 = g.coord(lo.x, g.origin.x, g.nx), x1 = g.coord(hi.x, g.origin.x, g.nx);
+        const int y0 = g.coord(lo.y, g.origin.y, g.ny), y1 = g.coord(hi.y, g.origin.y, g.ny);
+        const int z0 = g.coord(lo.z, g.origin.z, g.nz), z1 = g.coord(hi.z, g.origin.z, g.nz);
+        for (int z = z0; z <= z1; ++z)
+            for (int y = y0; y <= y1; ++y) {
+                int begin, end;
+                rowRange(z * g.ny + y, x0, x1, begin, end);
+                visit(begin, end);
+            }
+    }
+
     // Calls visit(begin, end) for the contiguous index ranges of the cells around p: the cells of
     // an x-row are adjacent in the sorted order, so a row is one range. With pruneRadius2 > 0
     // (the pruned walk of [PC17], docs/method.md, "Neighbour search") a row whose nearest point is

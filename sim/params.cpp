@@ -340,6 +340,11 @@ ParamTable makeSceneTable() {
     b.choice("search.cell_size", "Cell size", ACCESS(SceneDesc, search.cellSize),
              "grid cell edge: the support radius (27-cell walk), half of it (125-cell walk) or "
              "twice it (8-cell block); auto: half (the fastest on the CPU and the H100)");
+    b.choice("search.boundary_cell_size", "Boundary cell size", ACCESS(SceneDesc, search.boundaryCellSize),
+             "grid cell edge of the boundary samples' own grid (the same choices); auto: the "
+             "fluid's (search.cell_size); support: an eighth of the half-support cells' memory "
+             "for the samples' cell ranges, the samples walked in another order (the same terms "
+             "to rounding)");
     b.flag("search.prune", "Pruned walk", ACCESS(SceneDesc, search.prune),
            "skip the grid cells beyond the support radius (pruned walk)");
     b.choice("search.neighbour_list", "Neighbour list", ACCESS(SceneDesc, search.neighbourList),

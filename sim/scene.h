@@ -81,6 +81,10 @@ struct EnumNames<SearchCellSize> {
 // Neighbour search (sim/grid.h). Defaults: the fastest on the 2-core CPU (docs/BENCHMARKS.md).
 struct SearchParams {
     SearchCellSize cellSize = SearchCellSize::Auto;
+    // The boundary samples' grid has cells of its own (boundaryCellSizeOf in sim/simulation.h):
+    // auto takes the fluid's; support, an eighth of the half-support table's memory (12 B a
+    // fluid particle at 100k; docs/BENCHMARKS.md, "The boundary's own cells").
+    SearchCellSize boundaryCellSize = SearchCellSize::Auto;
     bool prune = false;       // skip the cells beyond the support ([PC17]'s pruned walk)
     // The density pass records the neighbours for the step's later passes (sim/neighbor_list.h);
     // auto: on while it fits neighbourListBudget() (2 GiB on the CPU, a quarter of the card's free memory on

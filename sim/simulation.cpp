@@ -23,16 +23,31 @@ namespace orilla {
 // ---------------------------------------------------------------------------------------------
 // [SECTION] initial state
 
-GridGeometry::CellSize cellSizeOf(const SearchParams& s) {
-    switch (s.cellSize) {
+namespace {
+GridGeometry::CellSize cellSizeOr(SearchCellSize s, GridGeometry::CellSize automatic) {
+    switch (s) {
         case SearchCellSize::Support: return GridGeometry::CellSize::Support;
         case SearchCellSize::DoubleSupport: return GridGeometry::CellSize::DoubleSupport;
         case SearchCellSize::HalfSupport: return GridGeometry::CellSize::HalfSupport;
         case SearchCellSize::Auto: break;
     }
-    // auto: the fastest measured — half-support cells on the 2-core CPU and on the H100 (1M
-    // particles: 2.95 against 3.85 ms/step for the 27-cell walk, docs/BENCHMARKS.md).
-    return GridGeometry::CellSize::HalfSupport;
+    return automatic;
+}
+}  // namespace
+
+// auto: the fastest measured — half-support cells on the 2-core CPU and on the H100 (1M
+// particles: 2.95 against 3.85 ms/step for the 27-cell walk, docs/BENCHMARKS.md).
+GridGeometry::CellSize cellSizeOf(const SearchParams& s) {
+    return cellSizeOr(s.cellSize, GridGeometry::CellSize::HalfSupport);
+}
+
+// auto: the fluid's cells. Cells of the support hold the samples' table of cell ranges in an
+// eighth of the memory (the samples lie on surfaces, so nearly all of their cells are empty), at
+// the price of another order of the samples in every walk: the same terms to rounding, but a
+// chaotic run's outcome changes with it, and with it every measured result of docs/results.md
+// (docs/BENCHMARKS.md, "The boundary's own cells").
+GridGeometry::CellSize boundaryCellSizeOf(const SearchParams& s) {
+    return cellSizeOr(s.boundaryCellSize, cellSizeOf(s));
 }
 
 size_t neighbourListBudget(Backend backend) {
@@ -125,7 +140,10 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
     geometry.prune = scene.search.prune;
     m_grid = NeighborGrid(backend, geometry);
     const size_t before = memory::currentBytes(backend);
-    m_boundary.build(scene, backend, geometry, m_derived.boundarySpacing,
+    GridGeometry boundaryGeometry = GridGeometry::make(dom.min, dom.max, m_derived.supportRadius, scene.dimension,
+                                                       boundaryCellSizeOf(scene.search));
+    boundaryGeometry.prune = scene.search.prune;
+    m_boundary.build(scene, backend, boundaryGeometry, m_derived.boundarySpacing,
                      m_derived.boundarySampleOffset);
     m_model->initialize(backend, m_boundary, m_kernel);
     m_boundaryBytes = memory::currentBytes(backend) - before;

@@ -70,6 +70,7 @@ struct SimState {
 };
 
 GridGeometry::CellSize cellSizeOf(const SearchParams& search);
+GridGeometry::CellSize boundaryCellSizeOf(const SearchParams& search);
 // Whether the fluid gets the neighbour list (search.neighbour_list) at `capacity` slots for n
 // particles: auto while it takes at most `budget` bytes; `on` throws, naming `source` and the
 // parameter, when the slots exceed the list's 32-bit index.

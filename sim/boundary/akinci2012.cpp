@@ -26,6 +26,7 @@ public:
 
     void initialize(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) override {
         storeSampleVolumes(backend, boundary, kernel);
+        m_supportRadius = kernel.supportRadius;
         m_clearance.setBackend(backend);
         m_nearSurfaces = IndexSelection(backend);
     }
@@ -75,7 +76,7 @@ public:
     void prepare(Backend backend, const FluidView& fluid, const GridView&,
                  const BoundaryView& wall) override {
         m_clearance.resize(fluid.n);  // allocates once (the backend is set in initialize)
-        sampleClearance(backend, wall, fluid.xEval, fluid.n, m_clearance.data(), m_samplesOnSurfaces,
+        sampleClearance(backend, wall, fluid.xEval, fluid.n, m_supportRadius, m_clearance.data(), m_samplesOnSurfaces,
                         m_selectWalls ? &m_nearSurfaces : nullptr);
         m_xEval = fluid.xEval;
     }
@@ -95,16 +96,20 @@ private:
     Akinci2012Params m_params;
     float m_restDensity, m_soundSpeed;
     bool m_samplesOnSurfaces;  // sampleClearance's shortcut applies
+    float m_supportRadius = 0;
     Buffer<float> m_clearance;
     IndexSelection m_nearSurfaces;  // sampleClearance's walkers
     const Vec4* m_xEval = nullptr;
 };
 
-// The distance from p to the nearest sample within `certified` (the walked cells), or certified.
+// The distance from p to the nearest sample, or `certified` where none is nearer: the walk covers
+// the cells of the cube of half-edge certified around p, and every sample outside them lies
+// farther. The same value on any grid (a min over the same samples, in any order).
 SPH_INLINE float walkedClearance(const GridView& grid, Vec3 p, float certified) {
     float nearest2 = certified * certified;
     const Vec4* samples = grid.positions;  // the samples in the grid's order
-    grid.forEachCandidateRange(p, [&](int b, int e) {
+    const Vec3 c{certified, certified, certified};
+    grid.forEachRangeInBox(p - c, p + c, [&](int b, int e) {
         for (int k = b; k < e; ++k) nearest2 = fminf(nearest2, length2(p - xyz(samples[k])));
     });
     return sqrtf(nearest2);
@@ -112,13 +117,12 @@ SPH_INLINE float walkedClearance(const GridView& grid, Vec3 p, float certified) 
 }  // namespace
 
 void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* positions, int n,
-                     float* clearance, bool samplesOnSurfaces, IndexSelection* nearSurfaces) {
-    GridView grid = wall.grid;
-    GridGeometry& g = grid.geometry;
-    g.reach = g.reach == 0 ? 1 : g.reach + 1;  // the 8-cell block's cells take the 27-cell walk
-    g.prune = false;
-    // Every sample outside the walked cells lies at least `reach` cells from the particle.
-    const float certified = g.reach * g.cellSize;
+                     float supportRadius, float* clearance, bool samplesOnSurfaces, IndexSelection* nearSurfaces) {
+    const GridView grid = wall.grid;
+    // 1.5 supports: room for a step's displacement before Terms::wallFreeAt must walk (1.0001
+    // supports plus it). The 7 half-support cells of each axis that the 125-cell walk's cells
+    // gave this radius; on cells of a support, the 4 that cover it.
+    const float certified = 1.5f * supportRadius;
     const float none = sqrtf(certified * certified);  // what the walk finds with nothing nearer
     const SurfaceList surfaces = wall.surfaces;
     // The shortcut's margin keeps the surfaces' rounding (the samples are placed by their own

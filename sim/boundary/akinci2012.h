@@ -92,15 +92,14 @@ struct Akinci2012Terms {
 };
 
 // clearance[i] for the fluid particles at `positions`: the distance to the nearest sample, or
-// the radius the walk certifies empty when none is nearer (the sample grid walked one cell
-// farther than the neighbour walk: 1.5 support radii with half-support cells). With
+// the radius the walk certifies empty (1.5 support radii) when none is nearer. With
 // samplesOnSurfaces (every boundary a box, its samples on its surfaces or behind them), a
 // particle whose distance to the surfaces exceeds that radius gets it without the walk: no sample
 // can be nearer than the surfaces.
 // With `nearSurfaces` (the step's wall selection on) the surfaces' test is a pass of its own and
 // the walk runs over the particles it leaves, selected into it; null: one pass over all.
 void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* positions, int n,
-                     float* clearance, bool samplesOnSurfaces = false,
+                     float supportRadius, float* clearance, bool samplesOnSurfaces = false,
                      IndexSelection* nearSurfaces = nullptr);
 
 // V_k = 1 / sum_l W(x_k - x_l) over all samples, k included [Akinci 2012, eq. 2], stored in the

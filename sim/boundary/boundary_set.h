@@ -1,8 +1,8 @@
 // The boundary particles of a scene: one layer of samples on every wall at boundary.spacing (1.9
 // R_f by default), placed the model's sample offset behind the geometric surface. Each sample keeps
 // its boundary id and a surface id (one per box face) for the ghost and direct-forcing baselines.
-// Samples are sorted by cell once, on the same grid geometry as the fluid, so kernels walk them with
-// the fluid particle's own cell coordinates.
+// Samples are sorted by cell once, on a grid of their own over the fluid's domain
+// (search.boundary_cell_size); kernels walk it from a fluid particle's position.
 #pragma once
 
 #include <map>

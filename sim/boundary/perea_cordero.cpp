@@ -400,7 +400,7 @@ void PereaCorderoModel::restrictMotion(StepContext& ctx) {
                 if (!(length2(s) > 0.f)) break;
                 const Vec3 pad{c.lambda, c.lambda, c.lambda};
                 float tEntry = 2.f;
-                forEachCellInBox(K.wall.grid, vmin(a, r1) - pad, vmax(a, r1) + pad,
+                K.wall.grid.forEachRangeInBox(vmin(a, r1) - pad, vmax(a, r1) + pad,
                                  [&](int b, int e) {
                                      for (int k = b; k < e; ++k) {
                                          const Vec3 ck = xyz(K.wall.x[k]);

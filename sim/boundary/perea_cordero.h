@@ -345,20 +345,4 @@ SPH_HOST_DEVICE inline float segmentDistance(Vec3 a, Vec3 s, Vec3 c) {
     return length(a + s * t - c);
 }
 
-// Calls visit(begin, end) for the sample ranges of every grid cell row overlapping the box
-// [lo, hi] (Algorithm 3: the candidates of a step that may exceed the support).
-template <class F>
-SPH_HOST_DEVICE void forEachCellInBox(const GridView& grid, Vec3 lo, Vec3 hi, F&& visit) {
-    const GridGeometry& g = grid.geometry;
-    const int x0 = g.coord(lo.x, g.origin.x, g.nx), x1 = g.coord(hi.x, g.origin.x, g.nx);
-    const int y0 = g.coord(lo.y, g.origin.y, g.ny), y1 = g.coord(hi.y, g.origin.y, g.ny);
-    const int z0 = g.coord(lo.z, g.origin.z, g.nz), z1 = g.coord(hi.z, g.origin.z, g.nz);
-    for (int z = z0; z <= z1; ++z)
-        for (int y = y0; y <= y1; ++y) {
-            int begin, end;
-            grid.rowRange(z * g.ny + y, x0, x1, begin, end);
-            visit(begin, end);
-        }
-}
-
 }  // namespace orilla

@@ -3,7 +3,9 @@
 // per-sample volumes and the rest distance of the first fluid layer.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <map>
@@ -138,7 +140,7 @@ TEST(Akinci2012, ClearanceSkipsOnlyWalksThatFindNoSample) {
     const FluidView f = sim.fluidView();
     const BoundaryView wall = sim.boundaryView();
     std::vector<float> clearance(f.n);
-    sampleClearance(Backend::Cpu, wall, f.xEval, f.n, clearance.data());
+    sampleClearance(Backend::Cpu, wall, f.xEval, f.n, sim.kernel().supportRadius, clearance.data());
     const CubicSpline& k = sim.kernel();
     Akinci2012Terms walked{wall, k, 1000.f, 0.05f, 20.f, 2.f};
     Akinci2012Terms skipping = walked;
@@ -180,15 +182,15 @@ TEST(Akinci2012, ClearanceShortcutEqualsTheWalk) {
         const FluidView f = sim.fluidView();
         const BoundaryView wall = sim.boundaryView();
         std::vector<float> walked(f.n), shortcut(f.n);
-        sampleClearance(Backend::Cpu, wall, f.xEval, f.n, walked.data(), false);
-        sampleClearance(Backend::Cpu, wall, f.xEval, f.n, shortcut.data(), true);
+        sampleClearance(Backend::Cpu, wall, f.xEval, f.n, sim.kernel().supportRadius, walked.data(), false);
+        sampleClearance(Backend::Cpu, wall, f.xEval, f.n, sim.kernel().supportRadius, shortcut.data(), true);
         EXPECT_EQ(0, std::memcmp(walked.data(), shortcut.data(), walked.size() * sizeof(float))) << preset;
         // With a selection (the step's wall selection on): the surfaces' test, then the walk over
         // the selected particles, with and without the shortcut.
         for (const bool onSurfaces : {true, false}) {
             IndexSelection near(Backend::Cpu);
             std::vector<float> split(f.n, 0.f);
-            sampleClearance(Backend::Cpu, wall, f.xEval, f.n, split.data(), onSurfaces, &near);
+            sampleClearance(Backend::Cpu, wall, f.xEval, f.n, sim.kernel().supportRadius, split.data(), onSurfaces, &near);
             EXPECT_EQ(0, std::memcmp(walked.data(), split.data(), walked.size() * sizeof(float)))
                 << preset << (onSurfaces ? ", selected near the surfaces" : ", all selected");
             EXPECT_EQ(near.count() < f.n, onSurfaces) << preset;
@@ -444,4 +446,75 @@ TEST(Lanes, SlotsShareTheWalkAndAddUpToTheSerialSum) {
     }
     EXPECT_GT(walked, 100);
     EXPECT_GT(nearObstacles, 10);
+}
+
+// The boundary samples' own grid (search.boundary_cell_size). The clearance walks a box of 1.5
+// supports, so the clearances are the same floats on cells of half the support and of the support.
+TEST(Akinci2012, ClearanceTheSameOnEitherBoundaryCellSize) {
+    for (const char* preset : {"dam_break", "martin_moyce"}) {
+        const auto scene = [&](const char* cells) {
+            return test::loadPreset(preset, {"boundary.method=akinci2012", std::string("search.boundary_cell_size=") + cells});
+        };
+        Simulation half(scene("half_support"), Backend::Cpu), whole(scene("support"), Backend::Cpu);
+        for (int i = 0; i < 20; ++i) half.step();  // the wave set off: particles at every distance
+        const FluidView f = half.fluidView();
+        const float support = half.kernel().supportRadius;
+        std::vector<float> onHalf(f.n), onWhole(f.n);
+        sampleClearance(Backend::Cpu, half.boundaryView(), f.xEval, f.n, support, onHalf.data());
+        sampleClearance(Backend::Cpu, whole.boundaryView(), f.xEval, f.n, support, onWhole.data());
+        EXPECT_EQ(0, std::memcmp(onHalf.data(), onWhole.data(), onHalf.size() * sizeof(float))) << preset;
+        long near = 0;
+        for (float c : onHalf) near += c < 1.5f * support;
+        EXPECT_GT(near, f.n / 20) << preset;  // the walls' neighbourhood is in the sample
+    }
+}
+
+// What the boundary's own grid saves: exactly the difference of the two tables of cell ranges (a
+// row's start and a 16-bit offset a cell), the samples and their other arrays being the same.
+TEST(BoundarySet, SupportCellsSaveTheHalfSupportTablesBytes) {
+    const auto boundaryBytes = [](const char* cells) {
+        const SceneDesc s = test::loadPreset("dam_break", {std::string("search.boundary_cell_size=") + cells});
+        for (const auto& [name, bytes] : Simulation(s, Backend::Cpu).memoryBreakdown())
+            if (name == "boundary") return bytes;
+        return size_t(0);
+    };
+    const SceneDesc s = test::loadPreset("dam_break", {});
+    const Simulation sim(s, Backend::Cpu);
+    const auto tableBytes = [&](GridGeometry::CellSize cells) {
+        const Box& dom = sim.derived().domain;
+        const GridGeometry g = GridGeometry::make(dom.min, dom.max, sim.kernel().supportRadius, 3, cells);
+        return (size_t(g.ny) * g.nz + 1) * sizeof(int) + size_t(g.ny) * g.nz * (g.nx + 1) * sizeof(uint16_t);
+    };
+    const size_t half = boundaryBytes("half_support"), whole = boundaryBytes("support");
+    EXPECT_EQ(half - whole, tableBytes(GridGeometry::CellSize::HalfSupport) - tableBytes(GridGeometry::CellSize::Support));
+    EXPECT_EQ(half, boundaryBytes("auto"));  // the fluid's cells
+    EXPECT_LT(whole, half * 0.8);  // the table was about half of the boundary's memory
+}
+
+// Another cell size sums each particle's samples in another order: the same terms to rounding.
+// Every model's 3-D hydrostatic tank after 30 steps: positions within 1e-4 spacings of each other
+// (measured: Akinci 6e-6, the others 0).
+TEST(BoundarySet, EveryModelAgreesOnEitherBoundaryCellSizeToRounding) {
+    for (const char* method : {"perea_cordero", "akinci2012", "oger2006", "becker2009"}) {
+        std::vector<Vec4> x[2];
+        float spacing = 0;
+        int which = 0;
+        for (const char* cells : {"half_support", "support"}) {
+            const SceneDesc s = test::loadPreset(
+                "hydrostatic_3d", {std::string("boundary.method=") + method, std::string("search.boundary_cell_size=") + cells});
+            Simulation sim(s, Backend::Cpu);
+            for (int i = 0; i < 30; ++i) sim.step();
+            SimState st = sim.state();
+            // The fluid's order is the sort's: compare by particle id.
+            std::vector<Vec4> byId(st.x.size());
+            for (size_t i = 0; i < st.x.size(); ++i) byId[st.id[i]] = st.x[i];
+            x[which++] = byId;
+            spacing = s.fluid.spacing;
+        }
+        ASSERT_EQ(x[0].size(), x[1].size()) << method;
+        double worst = 0;
+        for (size_t i = 0; i < x[0].size(); ++i) worst = std::max(worst, double(length(xyz(x[0][i]) - xyz(x[1][i]))));
+        EXPECT_LT(worst, 1e-4 * spacing) << method;
+        std::printf("%s: the positions differ by at most %.3g spacings\n", method, worst / spacing);
+    }
 }
