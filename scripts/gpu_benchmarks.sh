@@ -66,7 +66,7 @@ section_table3() {
 
 # Issue 16's table: three fixed iterations, both boundary models, with the neighbour list and
 # without (auto takes it on CUDA while it fits a quarter of the card's free memory), and the lean
-# memory configuration (no list, output.acceleration=false, the samples' cells of the support).
+# memory configuration (no list, output.acceleration=false).
 section_table16() {
   for method in akinci2012 perea_cordero; do
     for list in on off; do
@@ -76,12 +76,12 @@ section_table16() {
     done
     orilla bench --backend cuda --method $method --particles 100000,1000000,4000000 --support 2,2.4 \
       --iterations 3 --steps 20 --warmup 5 --set search.neighbour_list=off --set output.acceleration=false \
-      --set search.boundary_cell_size=support --json "$out/${method}_lean.json" >> "$out/bench.md" 2>&1
+      --json "$out/${method}_lean.json" >> "$out/bench.md" 2>&1
   done
 }
 
 # The boundary samples' grid at half-support cells (the fluid's) against cells of the support
-# (search.boundary_cell_size's auto), in the same binary, alternated twice: the bench with the
+# (search.boundary_cell_size's auto since 2026-12-25), in the same binary, alternated twice: the bench with the
 # list, and lean for the memory; then 600 steps of the 1M dam break from its state at t = 1 s,
 # where a fifth of the particles have a wall term.
 section_bcells() {

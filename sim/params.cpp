@@ -342,9 +342,9 @@ ParamTable makeSceneTable() {
              "twice it (8-cell block); auto: half (the fastest on the CPU and the H100)");
     b.choice("search.boundary_cell_size", "Boundary cell size", ACCESS(SceneDesc, search.boundaryCellSize),
              "grid cell edge of the boundary samples' own grid (the same choices); auto: the "
-             "fluid's (search.cell_size); support: an eighth of the half-support cells' memory "
-             "for the samples' cell ranges, the samples walked in another order (the same terms "
-             "to rounding)");
+             "support radius (an eighth of the half-support cells' memory for the samples' cell "
+             "ranges, and the faster wall kernels on an H100); another size walks the samples in "
+             "another order, the same terms to rounding");
     b.flag("search.prune", "Pruned walk", ACCESS(SceneDesc, search.prune),
            "skip the grid cells beyond the support radius (pruned walk)");
     b.choice("search.neighbour_list", "Neighbour list", ACCESS(SceneDesc, search.neighbourList),

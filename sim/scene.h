@@ -82,8 +82,9 @@ struct EnumNames<SearchCellSize> {
 struct SearchParams {
     SearchCellSize cellSize = SearchCellSize::Auto;
     // The boundary samples' grid has cells of its own (boundaryCellSizeOf in sim/simulation.h):
-    // auto takes the fluid's; support, an eighth of the half-support table's memory (12 B a
-    // fluid particle at 100k; docs/BENCHMARKS.md, "The boundary's own cells").
+    // auto takes cells of the support: an eighth of the half-support table's memory (12 B a fluid
+    // particle at 100k), and faster wall kernels on an H100 (docs/BENCHMARKS.md, "The boundary's
+    // own cells").
     SearchCellSize boundaryCellSize = SearchCellSize::Auto;
     bool prune = false;       // skip the cells beyond the support ([PC17]'s pruned walk)
     // The density pass records the neighbours for the step's later passes (sim/neighbor_list.h);

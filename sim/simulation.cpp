@@ -41,13 +41,13 @@ GridGeometry::CellSize cellSizeOf(const SearchParams& s) {
     return cellSizeOr(s.cellSize, GridGeometry::CellSize::HalfSupport);
 }
 
-// auto: the fluid's cells. Cells of the support hold the samples' table of cell ranges in an
-// eighth of the memory (the samples lie on surfaces, so nearly all of their cells are empty), at
-// the price of another order of the samples in every walk: the same terms to rounding, but a
-// chaotic run's outcome changes with it, and with it every measured result of docs/results.md
+// auto: cells of the support. The samples lie on surfaces, so nearly all of their cells are empty:
+// the table of their cell ranges takes an eighth of the half-support one's memory, and on an H100
+// the wall kernels ran faster over 27 larger cells than over 125 (the 1M dam break's late step
+// 4 %). Another cell size walks the samples in another order: the same terms to rounding
 // (docs/BENCHMARKS.md, "The boundary's own cells").
 GridGeometry::CellSize boundaryCellSizeOf(const SearchParams& s) {
-    return cellSizeOr(s.boundaryCellSize, cellSizeOf(s));
+    return cellSizeOr(s.boundaryCellSize, GridGeometry::CellSize::Support);
 }
 
 size_t neighbourListBudget(Backend backend) {

@@ -327,12 +327,15 @@ TEST(PereaCorderoDamBreak, NoPenetrationAtThePapersStepAndAtTheCflStep) {
 }
 
 TEST(PereaCorderoDamBreak, LiteralReadingsDivergeAndAreCaughtCleanly) {
-    // `replace` and the paper-literal reading on the paper's set-up (2-D, dt = 0.025 s) diverge
-    // (measured: step 10 and step 61; 14 and 23 with the predicted density walking in every step,
-    // search.list_predicted_density = off): the run stops with exit code 3, a message naming the
-    // step and the cause, and the last good snapshot kept; nothing half-written.
+    // `replace` on the paper's set-up (2-D, dt = 0.025 s) and the paper-literal reading at the
+    // CFL step diverge (measured: step 10 and step 576, on the samples' cells of either size):
+    // the run stops with exit code 3, a message naming the step and the cause, and the last good
+    // snapshot kept; nothing half-written. At dt = 0.025 s the literal reading trips the speed
+    // guard at step 61 with the samples on half-support cells and not within its 120 steps on
+    // cells of the support (the default since 2026-12-25): a chaotic outcome, so the test takes
+    // the CFL step (docs/method.md, "Neighbour search").
     for (const char* reading : {"boundary.perea_cordero.pressure_restriction=replace",
-                                "boundary.reading=paper_literal"}) {
+                                "boundary.reading=paper_literal --set time.step=cfl"}) {
         const std::string out = test::tempDir("pc_diverge");
         std::string log;
         const int rc = test::runOrilla("run " + test::presetPath("paper") +

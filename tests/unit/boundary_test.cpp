@@ -487,7 +487,7 @@ TEST(BoundarySet, SupportCellsSaveTheHalfSupportTablesBytes) {
     };
     const size_t half = boundaryBytes("half_support"), whole = boundaryBytes("support");
     EXPECT_EQ(half - whole, tableBytes(GridGeometry::CellSize::HalfSupport) - tableBytes(GridGeometry::CellSize::Support));
-    EXPECT_EQ(half, boundaryBytes("auto"));  // the fluid's cells
+    EXPECT_EQ(whole, boundaryBytes("auto"));
     EXPECT_LT(whole, half * 0.8);  // the table was about half of the boundary's memory
 }
 
