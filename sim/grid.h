@@ -1,5 +1,5 @@
 // Uniform-grid neighbour search: cells over the domain box (of the support radius, half of it —
-// the default — or twice it: GridGeometry::CellSize), particles sorted (stably) by cell, a prefix
+// the fluid's default — or twice it: GridGeometry::CellSize), particles sorted (stably) by cell, a prefix
 // array cellStart (particles of cell c are [cellStart[c], cellStart[c+1])), and the walk over the
 // cells within reach (27 cells, 5x5x5 with half-support cells, optionally pruned to the cells the
 // support touches, or the 8-cell block). Coordinates outside the domain clamp to the

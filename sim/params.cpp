@@ -338,8 +338,9 @@ ParamTable makeSceneTable() {
 
     b.group = "Neighbour search";
     b.choice("search.cell_size", "Cell size", ACCESS(SceneDesc, search.cellSize),
-             "grid cell edge: the support radius (27-cell walk), half of it (125-cell walk) or "
-             "twice it (8-cell block); auto: half (the fastest on the CPU and the H100)");
+             "the fluid grid's cell edge: the support radius (27-cell walk), half of it (125-cell "
+             "walk) or twice it (8-cell block); auto: half (the fastest on the CPU and the H100); "
+             "the boundary samples have their own (search.boundary_cell_size)");
     b.choice("search.boundary_cell_size", "Boundary cell size", ACCESS(SceneDesc, search.boundaryCellSize),
              "grid cell edge of the boundary samples' own grid (the same choices); auto: the "
              "support radius (an eighth of the half-support cells' memory for the samples' cell "

@@ -119,9 +119,10 @@ SPH_INLINE float walkedClearance(const GridView& grid, Vec3 p, float certified) 
 void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* positions, int n,
                      float supportRadius, float* clearance, bool samplesOnSurfaces, IndexSelection* nearSurfaces) {
     const GridView grid = wall.grid;
-    // 1.5 supports: room for a step's displacement before Terms::wallFreeAt must walk (1.0001
-    // supports plus it). The 7 half-support cells of each axis that the 125-cell walk's cells
-    // gave this radius; on cells of a support, the 4 that cover it.
+    // 1.5 supports: room for a step's displacement before farFromSamples (akinci2012.h, which
+    // needs 1.0001 supports plus the displacement) falls back to the walk. The radius the old walk
+    // one cell wider than the 125-cell walk certified; the box covers 7 half-support cells an
+    // axis, or 4 of the support.
     const float certified = 1.5f * supportRadius;
     const float none = sqrtf(certified * certified);  // what the walk finds with nothing nearer
     const SurfaceList surfaces = wall.surfaces;

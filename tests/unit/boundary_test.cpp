@@ -449,23 +449,46 @@ TEST(Lanes, SlotsShareTheWalkAndAddUpToTheSerialSum) {
 }
 
 // The boundary samples' own grid (search.boundary_cell_size). The clearance walks a box of 1.5
-// supports, so the clearances are the same floats on cells of half the support and of the support.
-TEST(Akinci2012, ClearanceTheSameOnEitherBoundaryCellSize) {
+// supports, so on every cell size it is the brute-force nearest sample capped at that radius, the
+// same floats: at the particles of a running dam break and at points beyond the domain (clamped
+// into the border cells).
+TEST(Akinci2012, ClearanceIsTheNearestSampleOnEveryBoundaryCellSize) {
     for (const char* preset : {"dam_break", "martin_moyce"}) {
         const auto scene = [&](const char* cells) {
             return test::loadPreset(preset, {"boundary.method=akinci2012", std::string("search.boundary_cell_size=") + cells});
         };
-        Simulation half(scene("half_support"), Backend::Cpu), whole(scene("support"), Backend::Cpu);
-        for (int i = 0; i < 20; ++i) half.step();  // the wave set off: particles at every distance
-        const FluidView f = half.fluidView();
-        const float support = half.kernel().supportRadius;
-        std::vector<float> onHalf(f.n), onWhole(f.n);
-        sampleClearance(Backend::Cpu, half.boundaryView(), f.xEval, f.n, support, onHalf.data());
-        sampleClearance(Backend::Cpu, whole.boundaryView(), f.xEval, f.n, support, onWhole.data());
-        EXPECT_EQ(0, std::memcmp(onHalf.data(), onWhole.data(), onHalf.size() * sizeof(float))) << preset;
+        Simulation run(scene("half_support"), Backend::Cpu);
+        for (int i = 0; i < 20; ++i) run.step();  // the wave set off: particles at every distance
+        const FluidView f = run.fluidView();
+        const float support = run.kernel().supportRadius, certified = 1.5f * support;
+        std::vector<Vec4> points(f.xEval, f.xEval + f.n);
+        const Box& dom = run.derived().domain;
+        const bool flat = run.scene().dimension == 2;
+        for (int k = 0; k < 50; ++k) {  // beyond the domain, near its faces and corners
+            const float t = k / 49.f;
+            points.push_back(Vec4{dom.min.x - 0.3f * support * (k % 3), flat ? 0.f : dom.min.y + t * (dom.max.y - dom.min.y),
+                                  dom.min.z + t * (dom.max.z - dom.min.z), 0.f});
+            points.push_back(Vec4{dom.max.x + 0.7f * support * (k % 4), flat ? 0.f : dom.max.y + 0.2f * support,
+                                  dom.min.z - 0.5f * support * (k % 2), 0.f});
+        }
+        const int n = static_cast<int>(points.size());
+        const BoundaryView samples = run.boundaryView();
+        std::vector<float> brute(n);
+        for (int i = 0; i < n; ++i) {
+            float nearest2 = certified * certified;
+            for (int k = 0; k < samples.n; ++k)
+                nearest2 = std::fmin(nearest2, length2(xyz(points[i]) - xyz(samples.x[k])));
+            brute[i] = std::sqrt(nearest2);
+        }
+        for (const char* cells : {"half_support", "support", "double_support"}) {
+            Simulation sim(scene(cells), Backend::Cpu);
+            std::vector<float> walked(n);
+            sampleClearance(Backend::Cpu, sim.boundaryView(), points.data(), n, support, walked.data());
+            EXPECT_EQ(0, std::memcmp(brute.data(), walked.data(), n * sizeof(float))) << preset << ", " << cells;
+        }
         long near = 0;
-        for (float c : onHalf) near += c < 1.5f * support;
-        EXPECT_GT(near, f.n / 20) << preset;  // the walls' neighbourhood is in the sample
+        for (float c : brute) near += c < certified;
+        EXPECT_GT(near, n / 20) << preset;  // the walls' neighbourhood is in the sample
     }
 }
 
