@@ -134,16 +134,16 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
     m_derived.boundarySampleOffset = offsetRf * m_derived.particleRadius;
     m_kernel = CubicSpline::make(m_derived.supportRadius, scene.dimension);
 
-    const Box& dom = m_derived.domain;
-    GridGeometry geometry = GridGeometry::make(dom.min, dom.max, m_derived.supportRadius,
-                                               scene.dimension, cellSizeOf(scene.search));
-    geometry.prune = scene.search.prune;
-    m_grid = NeighborGrid(backend, geometry);
+    // The fluid's grid and the boundary samples' own, over the same domain.
+    const auto gridOver = [&](GridGeometry::CellSize cells) {
+        const Box& dom = m_derived.domain;
+        GridGeometry g = GridGeometry::make(dom.min, dom.max, m_derived.supportRadius, scene.dimension, cells);
+        g.prune = scene.search.prune;
+        return g;
+    };
+    m_grid = NeighborGrid(backend, gridOver(cellSizeOf(scene.search)));
     const size_t before = memory::currentBytes(backend);
-    GridGeometry boundaryGeometry = GridGeometry::make(dom.min, dom.max, m_derived.supportRadius, scene.dimension,
-                                                       boundaryCellSizeOf(scene.search));
-    boundaryGeometry.prune = scene.search.prune;
-    m_boundary.build(scene, backend, boundaryGeometry, m_derived.boundarySpacing,
+    m_boundary.build(scene, backend, gridOver(boundaryCellSizeOf(scene.search)), m_derived.boundarySpacing,
                      m_derived.boundarySampleOffset);
     m_model->initialize(backend, m_boundary, m_kernel);
     m_boundaryBytes = memory::currentBytes(backend) - before;

@@ -119,10 +119,10 @@ SPH_INLINE float walkedClearance(const GridView& grid, Vec3 p, float certified) 
 void sampleClearance(Backend backend, const BoundaryView& wall, const Vec4* positions, int n,
                      float supportRadius, float* clearance, bool samplesOnSurfaces, IndexSelection* nearSurfaces) {
     const GridView grid = wall.grid;
-    // 1.5 supports: room for a step's displacement before farFromSamples (akinci2012.h, which
-    // needs 1.0001 supports plus the displacement) falls back to the walk. The radius the old walk
-    // one cell wider than the 125-cell walk certified; the box covers 7 half-support cells an
-    // axis, or 4 of the support.
+    // 1.5 supports: farFromSamples (akinci2012.h) needs 1.0001 supports plus a step's
+    // displacement, so this leaves room for half a support of it. It is the radius the walk one
+    // cell beyond the 125-cell walk certified before the samples had cells of their own; the box
+    // covers 7 half-support cells an axis, or 4 of the support.
     const float certified = 1.5f * supportRadius;
     const float none = sqrtf(certified * certified);  // what the walk finds with nothing nearer
     const SurfaceList surfaces = wall.surfaces;
