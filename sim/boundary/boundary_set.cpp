@@ -376,8 +376,15 @@ void BoundarySet::build(const SceneDesc& scene, Backend backend, const GridGeome
     m_surfaces.setBackend(backend);
     m_x.upload(sortedPos);
     m_boundaryId.upload(bid);
-    m_surfaceId.upload(sid);
-    m_alsoSurfaces.upload(also);
+    // The surface ids only where planes are fitted to the samples (plane_fit.h), their one
+    // reader: 8 B a sample, 3-4 B a fluid particle in the bench's tank, kept out of the others.
+    if (fitsPlanesToSamples(scene)) {
+        m_surfaceId.upload(sid);
+        m_alsoSurfaces.upload(also);
+    } else {
+        m_surfaceId.resize(0);
+        m_alsoSurfaces.resize(0);
+    }
     m_surfaces.upload(deviceSurfaces);
     m_grid = NeighborGrid(backend, geometry);
     m_grid.build(m_x.data(), m_n);  // already sorted: the permutation is the identity
@@ -462,6 +469,7 @@ void BoundarySet::sortSamples() {
         b->swap(m_scratchX);
     }
     for (Buffer<int>* b : {&m_boundaryId, &m_surfaceId, &m_alsoSurfaces}) {
+        if (b->size() == 0) continue;  // the surface ids, where no plane is fitted
         gather(m_backend, m_grid.order(), b->data(), m_scratchId.data(), m_n);
         b->swap(m_scratchId);
     }

@@ -1,6 +1,7 @@
 // The boundary particles of a scene: one layer of samples on every wall at boundary.spacing (1.9
 // R_f by default), placed the model's sample offset behind the geometric surface. Each sample keeps
-// its boundary id and a surface id (one per box face) for the ghost and direct-forcing baselines.
+// its boundary id, and a surface id (one per box face) where the ghost or direct-forcing baseline
+// fits its planes to the samples.
 // Samples are sorted by cell once, on a grid of their own over the fluid's domain
 // (search.boundary_cell_size); kernels walk it from a fluid particle's position.
 #pragma once
@@ -41,14 +42,23 @@ std::vector<BoundarySample> sampleBox(const BoundaryDesc& desc, int boundaryId, 
                                       float spacing, float offset, int dimension);
 unsigned faceMask(const std::vector<std::string>& faces);
 
+// The scene's model fits wall planes to the samples (boundary.oger2006.planes or
+// boundary.becker2009.planes = samples; plane_fit.h), the one reader of their surface ids.
+inline bool fitsPlanesToSamples(const SceneDesc& scene) {
+    const BoundaryMethodParams& b = scene.boundary;
+    return (b.method == BoundaryMethod::Oger2006 && b.oger2006.planes == WallGeometry::Samples) ||
+           (b.method == BoundaryMethod::Becker2009 && b.becker2009.planes == WallGeometry::Samples);
+}
+
 // The wall velocity at a point of boundary b is surfaces.items[b].velocityAt(p) (one surface per
 // boundary, in boundary order; rigid_motion.h).
 struct BoundaryView {
     int n = 0;
     const Vec4* x = nullptr;  // w = the sample's volume (Akinci) or 0
     const int* boundaryId = nullptr;
+    // BoundarySample::surfaceId and alsoSurfaces; null unless fitsPlanesToSamples(scene).
     const int* surfaceId = nullptr;
-    const int* alsoSurfaces = nullptr;  // BoundarySample::alsoSurfaces
+    const int* alsoSurfaces = nullptr;
     GridView grid;
     SurfaceList surfaces;
 };

@@ -122,10 +122,11 @@ struct GhostFluidOf {
     SurfaceList surfaces;
     GridView grid;                  // the fluid's, on xEval
     const Vec4* xEval = nullptr;
-    // Per particle at xEval, from the model's prepare pass (SurfaceList::nearestPlaneAndObstacle):
-    // the nearest surface's (grad phi, phi), and the nearest mesh or obstacle box within the
-    // support (its index; -(index + 2) when a container face is nearer; -1: none).
-    const Vec4* plane = nullptr;
+    // Per particle at xEval: the nearest surface's (grad phi, phi) (stored by the model's prepare
+    // pass, SurfaceList::nearestPlaneAndObstacle, or in container boxes evaluated here), and the
+    // nearest mesh or obstacle box within the support (its index; -(index + 2) when a container
+    // face is nearer; -1: none; null in container boxes, where it is -1 everywhere).
+    NearestPlanes plane;
     const int* obstacle = nullptr;
     const float* p = nullptr;
     float mass = 0, restDensity = 1000;
@@ -137,8 +138,8 @@ struct GhostFluidOf {
     const FittedPlanes* fitted = nullptr;
 
     static GhostFluidOf make(const SurfaceList& surfaces, const GridView& grid, const FluidView& f,
-                             const Vec4* plane, const int* obstacle, float restDensity, Vec3 gravity,
-                             const CubicSpline& kernel, bool flat) {
+                             const NearestPlanes& plane, const int* obstacle, float restDensity,
+                             Vec3 gravity, const CubicSpline& kernel, bool flat) {
         return GhostFluidOf{surfaces, grid,        f.xEval, plane,  obstacle, f.p,
                             f.mass,   restDensity, gravity, kernel, flat};
     }
@@ -176,7 +177,8 @@ struct GhostFluidOf {
             const Surface& S = surfaces.items[s];
             // The wall's velocity at the foot of xe on the plane (v + omega x r of a turning body).
             if (o >= 0) {
-                w.add(xyz(plane[i]), xe, plane[i].w, S.velocityAt(xe - xyz(plane[i]) * plane[i].w), true);
+                const Vec4 pl = plane.at(i, xe);
+                w.add(xyz(pl), xe, pl.w, S.velocityAt(xe - xyz(pl) * pl.w), true);
             } else {
                 const Vec3 n = S.unitNormal(xe, 1e-3f * far, flat);
                 const float phi = S.signedDistance(xe);
@@ -188,7 +190,8 @@ struct GhostFluidOf {
     // No plane of planesNear(i) can exist (no fitted plane, or the nearest surface beyond the
     // support): particle i has no ghosts, so every ghost sum of it is 0 (the wall selection's test).
     SPH_HOST_DEVICE bool noPlanesNear(int i) const {
-        return kAnyShapes && fitted ? fitted[i].count == 0 : !(plane[i].w < kernel.supportRadius);
+        return kAnyShapes && fitted ? fitted[i].count == 0
+                                    : !(plane.distance(i, xyz(xEval[i])) < kernel.supportRadius);
     }
     // visit(ghost position, j, r2, planes, mask, slot) for every ghost of fluid particle j within
     // the support of x (particle i's position at `at`: xEval or the PCISPH prediction; candidates

@@ -38,6 +38,7 @@ public:
             });
             return;
         }
+        if (!storesPlanes()) return;  // evaluated where read (NearestPlanes)
         if (m_plane.size() != static_cast<size_t>(f.n)) m_plane.resize(f.n), m_nearest.resize(f.n);
         Vec4* plane = m_plane.data();
         int* nearest = m_nearest.data();
@@ -50,15 +51,16 @@ public:
         });
     }
     BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const override {
-        if (!fittedPlanes() && wallsAreContainerBoxes(m_scene))
-            return termsOf<Oger2006BoxTerms>(wall, kernel);
+        if (!fittedPlanes() && !storesPlanes()) return termsOf<Oger2006BoxTerms>(wall, kernel);
         return termsOf<Oger2006Terms>(wall, kernel);
     }
     template <class Terms>
     Terms termsOf(const BoundaryView& wall, const CubicSpline& kernel) const {
         const Oger2006Params& p = m_scene.boundary.oger2006;
         Terms t;
-        t.ghosts = decltype(t.ghosts)::make(wall.surfaces, m_grid, m_fluid, m_plane.data(), m_nearest.data(),
+        const float far = kernel.supportRadius;
+        const NearestPlanes planes{m_plane.data(), wall.surfaces, 1e-3f * far, far, flat()};
+        t.ghosts = decltype(t.ghosts)::make(wall.surfaces, m_grid, m_fluid, planes, m_nearest.data(),
                                             m_scene.fluid.restDensity,
                                             p.hydrostatic ? gravityOf(m_scene) : Vec3{}, kernel, flat());
         if (fittedPlanes()) t.ghosts.fitted = m_fitted.data();
@@ -77,6 +79,8 @@ private:
     FluidView m_fluid;
     GridView m_grid;
     bool flat() const { return m_scene.dimension == 2; }
+    // Container boxes: the planes are evaluated where read (NearestPlanes), not stored.
+    bool storesPlanes() const { return !wallsAreContainerBoxes(m_scene); }
     // Per particle at xEval: (grad phi, phi) of the nearest surface, and the nearest obstacle
     // (SurfaceList::nearestPlaneAndObstacle).
     Buffer<Vec4> m_plane;

@@ -118,11 +118,11 @@ public:
         t.forceRamp = m_config.wallForceRamp;
         t.xEval = m_fluid.xEval;
         t.fraction = m_fraction.data();
-        t.plane = m_plane.data();
+        t.plane = nearestPlanes(wall.surfaces, kernel);
         t.wall = wall;
         t.kernel = kernel;
-        t.ghosts = decltype(t.ghosts)::make(wall.surfaces, m_fluidGrid, m_fluid, m_plane.data(),
-                                            m_nearest.data(), m_scene.fluid.restDensity, gravityOf(m_scene),
+        t.ghosts = decltype(t.ghosts)::make(wall.surfaces, m_fluidGrid, m_fluid, t.plane,
+                                            m_nearest.size() ? m_nearest.data() : nullptr, m_scene.fluid.restDensity, gravityOf(m_scene),
                                             kernel, m_scene.dimension == 2);
         return t;
     }
@@ -163,12 +163,21 @@ private:
         k.restDensity = ctx.restDensity;
         k.gravity = ctx.gravity;
         if (m_config.contactBand > 0.f) {
-            k.plane = m_plane.data();
+            k.withContactLayer = true;
+            k.plane = nearestPlanes(ctx.boundary.surfaces, ctx.kernel);
             k.contactLayer = m_contact + m_config.contactBand;
         }
         k.boxWalls = wallsAreBoxes(m_scene);
         k.samplesInFront = ContourKernel::samplesInFrontOf(m_sampleOffset);
         return k;
+    }
+    // Container boxes: the planes are evaluated where read (NearestPlanes), not stored: 16 B a
+    // particle, and 4 more of the nearest obstacle, which container boxes have none of.
+    bool storesPlanes() const { return !wallsAreContainerBoxes(m_scene); }
+    NearestPlanes nearestPlanes(const SurfaceList& surfaces, const CubicSpline& kernel) const {
+        const float far = kernel.supportRadius;
+        return NearestPlanes{m_plane.size() ? m_plane.data() : nullptr, surfaces, 1e-3f * far, far,
+                             m_scene.dimension == 2};
     }
 
     SceneDesc m_scene;
@@ -179,7 +188,8 @@ private:
     float m_contact = 0;
     float m_sampleOffset = 0;  // how far the samples lie behind the surface (negative: in front)
     // Per particle at the evaluation state (prepare): (grad gamma, gamma) and (grad phi, phi).
-    Buffer<Vec4> m_fraction, m_plane;
+    Buffer<Vec4> m_fraction, m_plane;  // m_plane: empty in container boxes (storesPlanes)
+    int m_prepared = -1;               // the particle count the arrays were sized for
     Buffer<Vec4> m_hydrostatic;  // hydrostatic wall force: the wall regions' gravity term at xEval
     Buffer<int> m_nearest;       // ghost fluid: the nearest obstacle at xEval (nearestPlaneAndObstacle)
     FluidView m_fluid;      // the evaluation state's arrays (xEval; the ghost fluid reads p)
@@ -208,33 +218,37 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridV
     const bool withHydrostatic = m_config.wallForce == WallForce::Hydrostatic;
     const bool withGhosts =
         m_config.wallDensity == WallDensity::Ghost || m_config.wallForce == WallForce::Ghost;
-    if (m_plane.size() != static_cast<size_t>(f.n)) {
+    const bool withPlanes = storesPlanes();
+    if (!withPlanes && !withFraction && !withHydrostatic) return;  // every plane evaluated where read
+    if (m_prepared != f.n) {
+        m_prepared = f.n;
         for (Buffer<Vec4>* b : {&m_fraction, &m_plane, &m_hydrostatic}) {
-            const bool used = b == &m_plane || (b == &m_fraction ? withFraction : withHydrostatic);
+            const bool used = b == &m_plane ? withPlanes : (b == &m_fraction ? withFraction : withHydrostatic);
             b->setBackend(backend);
             b->resize(used ? f.n : 0);
         }
         m_nearest.setBackend(backend);
-        m_nearest.resize(withGhosts ? f.n : 0);
+        m_nearest.resize(withPlanes && withGhosts ? f.n : 0);
     }
     const WallFraction table = m_fractionTable;
     const SurfaceList surfaces = wall.surfaces;
     const float far = m_kernel.supportRadius, e = 1e-3f * m_kernel.supportRadius;
     const bool flat = m_scene.dimension == 2;
     Vec4* fraction = withFraction ? m_fraction.data() : nullptr;
-    Vec4* plane = m_plane.data();
+    Vec4* plane = withPlanes ? m_plane.data() : nullptr;
     Vec4* hydrostatic = withHydrostatic ? m_hydrostatic.data() : nullptr;
-    int* nearest = withGhosts ? m_nearest.data() : nullptr;
+    int* nearest = m_nearest.size() ? m_nearest.data() : nullptr;
     const Vec3 gravity = gravityOf(m_scene);
     const Vec4* xEval = f.xEval;
     parallelFor(backend, "perea_cordero.wall_geometry", f.n, SPH_LAMBDA(int i) {
         const Vec3 x = xyz(xEval[i]);
-        plane[i] = nearest ? surfaces.nearestPlaneAndObstacle(x, e, flat, far, nearest + i)
-                           : surfaces.nearestPlane(x, e, flat, far);
+        const Vec4 pl = nearest ? surfaces.nearestPlaneAndObstacle(x, e, flat, far, nearest + i)
+                                : surfaces.nearestPlane(x, e, flat, far);
+        if (plane) plane[i] = pl;
         if (hydrostatic) hydrostatic[i] = Vec4{};
         if (!fraction) return;
-        fraction[i] = table.packedFraction(surfaces, x, plane[i].w, far);
-        if (withHydrostatic && plane[i].w < far) hydrostatic[i] = toVec4(table.hydrostaticWallAccel(gravity, surfaces, x, flat));
+        fraction[i] = table.packedFraction(surfaces, x, pl.w, far);
+        if (withHydrostatic && pl.w < far) hydrostatic[i] = toVec4(table.hydrostaticWallAccel(gravity, surfaces, x, flat));
     });
 }
 
@@ -347,7 +361,7 @@ void PereaCorderoModel::restrictMotion(StepContext& ctx) {
             }
             wr = K.cornerPasses(x0, wr, alpha, dt);
             flags |= kWallInteracting;
-        } else if (K.plane && K.plane[i].w < K.contactLayer && !slow) {
+        } else if (K.withContactLayer && K.plane.distance(i, xe) < K.contactLayer && !slow) {
             // The contact layer (contact_band; docs/method.md, "Near-wall density"): the wall
             // force holds a resting first layer just off contact, so the eq. 1 test no longer
             // sees it; it still gets the wall's conditions, in the exact surface normal.
@@ -356,7 +370,7 @@ void PereaCorderoModel::restrictMotion(StepContext& ctx) {
             // inflow wall (value != 0) gives it the normal speed of eq. 9 off the wall,
             // alpha |v_n|, approaching or not.
             if (beta != 1.f || cond.value != 0.f) {
-                const Vec3 n = -xyz(K.plane[i]);  // into the wall
+                const Vec3 n = -xyz(K.plane.at(i, xe));  // into the wall
                 const float zeta = dot(w, n);
                 const Vec3 wt = w - n * zeta;
                 const Vec3 wn = cond.value == 0.f ? n * zeta : n * (-robinAlpha(w, n) * fabsf(zeta));

@@ -43,7 +43,7 @@ struct PereaCorderoTermsOf {
     float forceRamp = 0;            // distance beyond contact over which the wall force fades in
     const Vec4* xEval = nullptr;
     const Vec4* fraction = nullptr; // per particle at xEval: (grad gamma, gamma)
-    const Vec4* plane = nullptr;    // per particle at xEval: (grad phi, phi) of the nearest surface
+    NearestPlanes plane;            // per particle at xEval: (grad phi, phi) of the nearest surface
     const Vec4* hydrostatic = nullptr;  // per particle at xEval: the wall regions' gravity term
     BoundaryView wall;              // sample_volume: samples with V_k in x.w
     CubicSpline kernel;
@@ -69,7 +69,7 @@ struct PereaCorderoTermsOf {
                 return fluidSum + ghosts.density(i, x, at, lanes);
             case WallDensity::KernelFraction: return fluidSum + restDensity * (1.f - gammaAt(i, x));
             case WallDensity::CalibratedFraction: {
-                const float phi = plane[i].w;
+                const float phi = plane.distance(i, xyz(xEval[i]));
                 const float corr = phi < farFromWalls ? table.lookup(table.latticeCorrection, phi) : 0.f;
                 return fluidSum + restDensity * (1.f - gammaAt(i, x) + corr);
             }
@@ -92,8 +92,10 @@ struct PereaCorderoTermsOf {
     // at the evaluation point).
     SPH_HOST_DEVICE Vec3 predictedPosition(int i, Vec3 xp) const {
         if (!solverContact) return xp;
-        if (!(plane[i].w < farFromWalls)) return xp;
-        return holdAtContact(plane[i], xyz(xEval[i]), xp, contact);
+        const Vec3 xe = xyz(xEval[i]);
+        const Vec4 pl = plane.at(i, xe);
+        if (!(pl.w < farFromWalls)) return xp;
+        return holdAtContact(pl, xe, xp, contact);
     }
     // The wall region's share of the pressure force (wall_force): the symmetric SPH term over a
     // virtual fluid behind the wall at p_i (mirrored: (2 p_i rho0 / rho_i^2) grad gamma) or at
@@ -105,9 +107,9 @@ struct PereaCorderoTermsOf {
                                        Lanes lanes = {}) const {
         if (force == WallForce::None) return Vec3{};
         if (force == WallForce::Ghost) return ghosts.pressureAccel(i, x, pi, rhoi, dens, lanes);
-        const Vec4 pl = plane[i];
         float w = 1.f;
         if (forceRamp > 0.f) {
+            const Vec4 pl = plane.at(i, xyz(xEval[i]));
             if (!(pl.w < farFromWalls)) return Vec3{};  // gamma = 1 there: no wall share
             const float phi = pl.w + dot(xyz(pl), x - xyz(xEval[i]));
             const float t = (phi - contact) / forceRamp;
@@ -187,7 +189,8 @@ struct ContourKernel {
     Vec3 gravity;
     // The contact layer (contact_band > 0): per particle at xEval (grad phi, phi) of the nearest
     // surface, and the layer's extent in phi (contact distance + band).
-    const Vec4* plane = nullptr;
+    bool withContactLayer = false;
+    NearestPlanes plane;
     float contactLayer = 0;
     // Every wall is a box (wallsAreBoxes): the surfaces' signed distance at a point bounds its
     // distance to every sample from below (an obstacle's is exact, a container's is that of

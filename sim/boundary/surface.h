@@ -165,4 +165,28 @@ struct SurfaceList {
     }
 };
 
+// The nearest surface's plane (SurfaceList::nearestPlane) at each particle's evaluation point:
+// read from a model's per-particle array, filled by its prepare pass, or, without one, evaluated
+// where it is read. A container box's distance is a few flops, so in container boxes the models
+// keep no array (16 B a particle); the evaluation is the same function of the same point, and the
+// surfaces do not move between the prepare pass and the restriction, so the floats are the same
+// (no FMA contraction on either backend).
+struct NearestPlanes {
+    const Vec4* stored = nullptr;  // per particle at xEval; null: evaluated
+    SurfaceList surfaces;
+    float e = 0, far = 0;          // the central differences' step; beyond `far`: no plane
+    bool flat = false;
+
+    SPH_HOST_DEVICE Vec4 at(int i, Vec3 xEval) const {
+        return stored ? stored[i] : surfaces.nearestPlane(xEval, e, flat, far);
+    }
+    // at(i, xEval).w without the normal: phi, or kHuge beyond `far`.
+    SPH_HOST_DEVICE float distance(int i, Vec3 xEval) const {
+        if (stored) return stored[i].w;
+        float phi;
+        surfaces.nearest(xEval, &phi);
+        return phi < far ? phi : kHuge;
+    }
+};
+
 }  // namespace orilla

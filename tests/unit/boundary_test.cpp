@@ -29,15 +29,15 @@ namespace {
 
 // What a ghost model's prepare pass gives each fluid particle at its evaluation position: the
 // nearest surface's (grad phi, phi) and the nearest obstacle within the support.
-struct NearestPlanes {
+struct PlanesAtEval {
     std::vector<Vec4> plane;
     std::vector<int> obstacle;
 };
-NearestPlanes nearestPlanes(Simulation& sim, bool flat) {
+PlanesAtEval nearestPlanes(Simulation& sim, bool flat) {
     const FluidView f = sim.fluidView();
     const BoundaryView wall = sim.boundaryView();
     const float far = sim.kernel().supportRadius;
-    NearestPlanes out{std::vector<Vec4>(f.n), std::vector<int>(f.n)};
+    PlanesAtEval out{std::vector<Vec4>(f.n), std::vector<int>(f.n)};
     for (int i = 0; i < f.n; ++i)
         out.plane[i] =
             wall.surfaces.nearestPlaneAndObstacle(xyz(f.xEval[i]), 1e-3f * far, flat, far, &out.obstacle[i]);
@@ -211,7 +211,8 @@ TEST(PlaneFit, SamplesOfABoxFitItsFacePlanes) {
     for (int dim : {2, 3}) {
         SCOPED_TRACE(std::to_string(dim) + "-D");
         const SceneDesc scene = test::loadPreset(dim == 2 ? "hydrostatic" : "hydrostatic_3d",
-                                                 {"boundary.method=oger2006", "fluid.spacing=0.0075"});
+                                                 {"boundary.method=oger2006", "boundary.oger2006.planes=samples",
+                                                  "fluid.spacing=0.0075"});
         Simulation sim(scene, Backend::Cpu);
         const BoundaryView wall = sim.boundaryView();
         const CubicSpline& k = sim.kernel();
@@ -303,7 +304,9 @@ TEST(GhostFluid, ImagesCoverTheSolidAroundACornerOnce) {
 // exact planes, particle by particle, in a resting 2-D tank (Oger 2006's density terms), at every
 // step checked (ORILLA_FIT_STEPS, ORILLA_FIT_SET="k=v ..." for a diagnosis).
 TEST(PlaneFit, GhostsOfTheFittedPlanesAreTheExactOnes) {
-    std::vector<std::string> o = {"boundary.method=oger2006", "fluid.spacing=0.0075"};
+    // planes samples: the samples keep the surface ids that fitPlanes reads (fitsPlanesToSamples).
+    std::vector<std::string> o = {"boundary.method=oger2006", "boundary.oger2006.planes=samples",
+                                  "fluid.spacing=0.0075"};
     for (const std::string& kv : test::overridesFromEnv("ORILLA_FIT_SET")) o.push_back(kv);
     const SceneDesc scene = test::loadPreset("hydrostatic", o);
     Simulation sim(scene, Backend::Cpu);
@@ -322,7 +325,7 @@ TEST(PlaneFit, GhostsOfTheFittedPlanesAreTheExactOnes) {
             plane[i] = wall.surfaces.nearestPlaneAndObstacle(xyz(f.xEval[i]), 1e-3f * far, true, far, &obstacle[i]);
             fitted[i] = fitPlanes(wall, k, xyz(f.xEval[i]), true);
         }
-        GhostFluid exact = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, plane.data(), obstacle.data(),
+        GhostFluid exact = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, NearestPlanes{plane.data()}, obstacle.data(),
                                             scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, true);
         GhostFluid fit = exact;
         fit.fitted = fitted.data();
@@ -342,8 +345,9 @@ TEST(PlaneFit, GhostsOfTheFittedPlanesAreTheExactOnes) {
 
 // The ghost fluid compiled for container boxes (WallShapes::ContainerBoxes: no obstacle planes,
 // no solid test, no fitted planes) sums what the general one sums, bit for bit, particle by
-// particle, in the 3-D dam break's tank once the wave has reached the far wall and the corners;
-// and the models take that form only where every wall is a container box.
+// particle, in the 3-D dam break's tank once the wave has reached the far wall and the corners,
+// with the planes stored per particle or evaluated where read (NearestPlanes: the models' form in
+// container boxes); and the models take that form only where every wall is a container box.
 TEST(GhostFluid, ContainerBoxesFormSumsAsTheGeneralOne) {
     const SceneDesc scene = test::loadPreset(
         "dam_break", {"boundary.method=perea_cordero", "fluid.spacing=0.03", "time.duration=0.6"});
@@ -357,20 +361,31 @@ TEST(GhostFluid, ContainerBoxesFormSumsAsTheGeneralOne) {
         if (step % 30 != 29) continue;
         const FluidView f = sim.fluidView();
         const BoundaryView wall = sim.boundaryView();
-        const NearestPlanes near = nearestPlanes(sim, false);
+        const PlanesAtEval near = nearestPlanes(sim, false);
         const auto general =
-            GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, near.plane.data(), near.obstacle.data(),
-                             scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
+            GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, NearestPlanes{near.plane.data()},
+                             near.obstacle.data(), scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
         const auto boxes = GhostFluidOf<WallShapes::ContainerBoxes>::make(
-            wall.surfaces, sim.fluidGrid(), f, near.plane.data(), near.obstacle.data(), scene.fluid.restDensity,
-            Vec3{0, 0, -9.81f}, k, false);
+            wall.surfaces, sim.fluidGrid(), f, NearestPlanes{near.plane.data()}, near.obstacle.data(),
+            scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
+        // The models' form in container boxes: no stored planes, evaluated where read.
+        const float far = k.supportRadius;
+        const auto evaluated = GhostFluidOf<WallShapes::ContainerBoxes>::make(
+            wall.surfaces, sim.fluidGrid(), f, NearestPlanes{nullptr, wall.surfaces, 1e-3f * far, far, false},
+            nullptr, scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
         for (int i = 0; i < f.n; ++i) {
             const Vec3 x = xyz(f.xEval[i]);
             const float a = general.density(i, x, f.xEval), b = boxes.density(i, x, f.xEval);
             ASSERT_EQ(a, b) << "step " << step << ", particle " << i;
+            ASSERT_EQ(a, evaluated.density(i, x, f.xEval)) << "step " << step << ", particle " << i;
+            const Vec4 stored = near.plane[i], eval = evaluated.plane.at(i, x);
+            ASSERT_TRUE(stored.x == eval.x && stored.y == eval.y && stored.z == eval.z && stored.w == eval.w)
+                << "step " << step << ", particle " << i;
+            ASSERT_EQ(evaluated.noPlanesNear(i), boxes.noPlanesNear(i)) << "step " << step << ", particle " << i;
             const Vec3 pa = general.pressureAccel(i, x, f.p[i], f.rho[i], f.rho);
             const Vec3 pb = boxes.pressureAccel(i, x, f.p[i], f.rho[i], f.rho);
-            ASSERT_TRUE(pa.x == pb.x && pa.y == pb.y && pa.z == pb.z)
+            const Vec3 pe = evaluated.pressureAccel(i, x, f.p[i], f.rho[i], f.rho);
+            ASSERT_TRUE(pa.x == pb.x && pa.y == pb.y && pa.z == pb.z && pa.x == pe.x && pa.y == pe.y && pa.z == pe.z)
                 << "step " << step << ", particle " << i;
             if (a > 0.f) ++withGhosts;
             if (general.planesNear(i).count >= 2) ++inCorners;
@@ -394,9 +409,9 @@ TEST(Lanes, SlotsShareTheWalkAndAddUpToTheSerialSum) {
     const CubicSpline& k = sim.kernel();
     const FluidView f = sim.fluidView();
     const BoundaryView wall = sim.boundaryView();
-    const NearestPlanes near = nearestPlanes(sim, false);
+    const PlanesAtEval near = nearestPlanes(sim, false);
     const std::vector<int>& obstacle = near.obstacle;
-    const auto ghosts = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, near.plane.data(), obstacle.data(),
+    const auto ghosts = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, NearestPlanes{near.plane.data()}, obstacle.data(),
                                          scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
     int walked = 0, nearObstacles = 0;
     for (int i = 0; i < f.n; i += 7) {

@@ -368,11 +368,15 @@ TEST(MeshSampling, SurfaceIdsFollowSharpEdges) {
     // Ids reach the loaded samples: box tank 0-5, the mesh cube 6-11.
     const std::string dir = test::tempDir("mesh_ids");
     writeObj(makeBox(Vec3{0.3f, 0.3f, 0.3f}, Vec3{0.5f, 0.5f, 0.5f}), dir + "/cube.obj");
-    const SceneDesc scene = loadScene(writeScene(
+    SceneDesc scene = loadScene(writeScene(
         dir, R"({"min": [0, 0, 0], "max": [1, 1, 1]}, {"type": "mesh", "mesh": "cube.obj", "orientation": "outside"})",
         R"({"min": [0.6, 0.6, 0.1], "max": [0.8, 0.8, 0.3]})"));
+    // The ids are kept where planes are fitted to the samples, their one reader.
+    scene.boundary.method = BoundaryMethod::Oger2006;
+    scene.boundary.oger2006.planes = WallGeometry::Samples;
     Simulation sim(scene, Backend::Cpu);
     const BoundaryView v = sim.boundaryView();
+    ASSERT_NE(v.surfaceId, nullptr);
     std::set<int> ids;
     for (int i = 0; i < v.n; ++i)
         if (v.boundaryId[i] == 1) ids.insert(v.surfaceId[i]);
