@@ -231,7 +231,7 @@ std::vector<double> ProbeSet::sample(Simulation& sim) const {
                 const Vec4 x = f.xEval[j];
                 return (x.z - floorZ < limit && f.neighbours[j] >= 5) ? x.x : -kHuge;
             },
-            SPH_LAMBDA(float a, float b) { return fmaxf(a, b); });
+            SPH_LAMBDA(float a, float b) { return maxOf(a, b); });
         // The front: the outermost centre plus the particle's radius R_f.
         out[i] =
             front > -kHuge ? front + double(sim.derived().particleRadius) - m_probes[i].origin : std::nan("");

@@ -196,6 +196,9 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
     for (const auto& vi : v) vmax = std::max(vmax, length(xyz(vi)));
     m_speedMax = vmax;
     m_stats.modelMetrics.assign(m_model->metricNames().size(), 0.0);
+    m_statsScratch.setBackend(backend);
+    m_statsScratch.resize(kEndStateScratchBytes);
+    m_statsScratch.zero();
 }
 
 Simulation::~Simulation() = default;
@@ -274,7 +277,7 @@ void Simulation::setState(const SimState& s) {
     const FluidView f = fluidView();
     m_speedMax = static_cast<float>(reduce(
         m_backend, "state.speed", f.n, 0.f, SPH_LAMBDA(int i) { return length(xyz(f.v[i])); },
-        SPH_LAMBDA(float a, float b) { return fmaxf(a, b); }));
+        SPH_LAMBDA(float a, float b) { return maxOf(a, b); }));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -531,7 +534,7 @@ void Simulation::computeStats(float dt) {
     const EndStateParams params{m_derived.particleRadius, 2.f * m_scene.fluid.spacing,
                                 m_boundary.surfaces(), m_derived.domain, m_scene.dimension == 2};
     // swap1 is free between the sorts: the per-particle phi of the first-layer pass.
-    const EndStateTotals t = measureEndState(ctx, params, m_fluid.swap1.data(), m_stats);
+    const EndStateTotals t = measureEndState(ctx, params, m_fluid.swap1.data(), m_statsScratch.data(), m_stats);
     m_pairCount = t.pairs;
     m_speedMax = t.speedMax;
 

@@ -220,6 +220,7 @@ private:
     long long m_pairCount = 0;
     size_t m_boundaryBytes = 0;  // allocated by the boundary set and the model's initialisation
     PassTimer m_timer;
+    Buffer<unsigned char> m_statsScratch;  // the end state's reductions (measureEndState)
     // Dynamic bodies: the wall terms' reaction of the accepted solve, and the last step's total.
     std::map<int, BodyLoad> m_solveLoads, m_lastLoads;
 };

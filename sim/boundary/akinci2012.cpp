@@ -110,7 +110,7 @@ SPH_INLINE float walkedClearance(const GridView& grid, Vec3 p, float certified) 
     const Vec4* samples = grid.positions;  // the samples in the grid's order
     const Vec3 c{certified, certified, certified};
     grid.forEachRangeInBox(p - c, p + c, [&](int b, int e) {
-        for (int k = b; k < e; ++k) nearest2 = fminf(nearest2, length2(p - xyz(samples[k])));
+        for (int k = b; k < e; ++k) nearest2 = minOf(nearest2, length2(p - xyz(samples[k])));
     });
     return sqrtf(nearest2);
 }

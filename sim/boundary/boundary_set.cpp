@@ -566,7 +566,7 @@ BodyContact contactAgainst(Backend backend, int n, const Vec4* x, const int* bid
             return c;
         },
         SPH_LAMBDA(BodyContact a, BodyContact b) {
-            return BodyContact{fmaxf(a.depth, b.depth), a.weight + b.weight, a.point + b.point,
+            return BodyContact{maxOf(a.depth, b.depth), a.weight + b.weight, a.point + b.point,
                                a.normal + b.normal};
         });
 }

@@ -190,8 +190,7 @@ struct GhostFluidOf {
     // No plane of planesNear(i) can exist (no fitted plane, or the nearest surface beyond the
     // support): particle i has no ghosts, so every ghost sum of it is 0 (the wall selection's test).
     SPH_HOST_DEVICE bool noPlanesNear(int i) const {
-        return kAnyShapes && fitted ? fitted[i].count == 0
-                                    : !(plane.distance(i, xyz(xEval[i])) < kernel.supportRadius);
+        return kAnyShapes && fitted ? fitted[i].count == 0 : !plane.nearSurface(i);  // far: the support
     }
     // visit(ghost position, j, r2, planes, mask, slot) for every ghost of fluid particle j within
     // the support of x (particle i's position at `at`: xEval or the PCISPH prediction; candidates

@@ -20,6 +20,7 @@ public:
         m_plane.setBackend(backend);
         m_nearest.setBackend(backend);
         m_fitted.setBackend(backend);
+        m_nearSurface.setBackend(backend);
     }
     bool fittedPlanes() const { return m_scene.boundary.oger2006.planes == WallGeometry::Samples; }
     void prepare(Backend backend, const FluidView& f, const GridView& fluidGrid,
@@ -38,14 +39,23 @@ public:
             });
             return;
         }
-        if (!storesPlanes()) return;  // evaluated where read (NearestPlanes)
-        if (m_plane.size() != static_cast<size_t>(f.n)) m_plane.resize(f.n), m_nearest.resize(f.n);
-        Vec4* plane = m_plane.data();
-        int* nearest = m_nearest.data();
         const Vec4* xEval = f.xEval;
         const SurfaceList surfaces = wall.surfaces;
         const float far = m_kernel.supportRadius, e = 1e-3f * far;
         const bool flat = m_scene.dimension == 2;
+        if (!storesPlanes()) {  // container boxes: a byte a particle, the planes evaluated where read
+            if (m_nearSurface.size() != static_cast<size_t>(f.n)) m_nearSurface.resize(f.n);
+            unsigned char* nearSurface = m_nearSurface.data();
+            parallelFor(backend, "oger2006.near_surface", f.n, SPH_LAMBDA(int i) {
+                float phi;
+                surfaces.nearest(xyz(xEval[i]), &phi);
+                nearSurface[i] = phi < far;
+            });
+            return;
+        }
+        if (m_plane.size() != static_cast<size_t>(f.n)) m_plane.resize(f.n), m_nearest.resize(f.n);
+        Vec4* plane = m_plane.data();
+        int* nearest = m_nearest.data();
         parallelFor(backend, "oger2006.planes", f.n, SPH_LAMBDA(int i) {
             plane[i] = surfaces.nearestPlaneAndObstacle(xyz(xEval[i]), e, flat, far, nearest + i);
         });
@@ -59,7 +69,8 @@ public:
         const Oger2006Params& p = m_scene.boundary.oger2006;
         Terms t;
         const float far = kernel.supportRadius;
-        const NearestPlanes planes{m_plane.data(), wall.surfaces, 1e-3f * far, far, flat()};
+        const NearestPlanes planes{m_plane.size() ? m_plane.data() : nullptr, m_nearSurface.data(),
+                                   wall.surfaces, 1e-3f * far, far, flat()};
         t.ghosts = decltype(t.ghosts)::make(wall.surfaces, m_grid, m_fluid, planes, m_nearest.data(),
                                             m_scene.fluid.restDensity,
                                             p.hydrostatic ? gravityOf(m_scene) : Vec3{}, kernel, flat());
@@ -85,6 +96,7 @@ private:
     // (SurfaceList::nearestPlaneAndObstacle).
     Buffer<Vec4> m_plane;
     Buffer<int> m_nearest;
+    Buffer<unsigned char> m_nearSurface;  // container boxes: a surface within the support (NearestPlanes)
     Buffer<FittedPlanes> m_fitted;  // planes samples: per particle at xEval
 };
 

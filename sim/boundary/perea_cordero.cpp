@@ -171,13 +171,13 @@ private:
         k.samplesInFront = ContourKernel::samplesInFrontOf(m_sampleOffset);
         return k;
     }
-    // Container boxes: the planes are evaluated where read (NearestPlanes), not stored: 16 B a
-    // particle, and 4 more of the nearest obstacle, which container boxes have none of.
+    // Container boxes: the planes are evaluated where read (NearestPlanes), a byte a particle
+    // stored for 16 B of plane and 4 of the nearest obstacle, which container boxes have none of.
     bool storesPlanes() const { return !wallsAreContainerBoxes(m_scene); }
     NearestPlanes nearestPlanes(const SurfaceList& surfaces, const CubicSpline& kernel) const {
         const float far = kernel.supportRadius;
-        return NearestPlanes{m_plane.size() ? m_plane.data() : nullptr, surfaces, 1e-3f * far, far,
-                             m_scene.dimension == 2};
+        return NearestPlanes{m_plane.size() ? m_plane.data() : nullptr, m_nearSurface.data(), surfaces,
+                             1e-3f * far, far, m_scene.dimension == 2};
     }
 
     SceneDesc m_scene;
@@ -189,6 +189,7 @@ private:
     float m_sampleOffset = 0;  // how far the samples lie behind the surface (negative: in front)
     // Per particle at the evaluation state (prepare): (grad gamma, gamma) and (grad phi, phi).
     Buffer<Vec4> m_fraction, m_plane;  // m_plane: empty in container boxes (storesPlanes)
+    Buffer<unsigned char> m_nearSurface;  // container boxes: a surface within the support (NearestPlanes)
     int m_prepared = -1;               // the particle count the arrays were sized for
     Buffer<Vec4> m_hydrostatic;  // hydrostatic wall force: the wall regions' gravity term at xEval
     Buffer<int> m_nearest;       // ghost fluid: the nearest obstacle at xEval (nearestPlaneAndObstacle)
@@ -219,7 +220,6 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridV
     const bool withGhosts =
         m_config.wallDensity == WallDensity::Ghost || m_config.wallForce == WallForce::Ghost;
     const bool withPlanes = storesPlanes();
-    if (!withPlanes && !withFraction && !withHydrostatic) return;  // every plane evaluated where read
     if (m_prepared != f.n) {
         m_prepared = f.n;
         for (Buffer<Vec4>* b : {&m_fraction, &m_plane, &m_hydrostatic}) {
@@ -229,6 +229,8 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridV
         }
         m_nearest.setBackend(backend);
         m_nearest.resize(withPlanes && withGhosts ? f.n : 0);
+        m_nearSurface.setBackend(backend);
+        m_nearSurface.resize(withPlanes ? 0 : f.n);
     }
     const WallFraction table = m_fractionTable;
     const SurfaceList surfaces = wall.surfaces;
@@ -238,13 +240,21 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridV
     Vec4* plane = withPlanes ? m_plane.data() : nullptr;
     Vec4* hydrostatic = withHydrostatic ? m_hydrostatic.data() : nullptr;
     int* nearest = m_nearest.size() ? m_nearest.data() : nullptr;
+    unsigned char* nearSurface = m_nearSurface.size() ? m_nearSurface.data() : nullptr;
     const Vec3 gravity = gravityOf(m_scene);
     const Vec4* xEval = f.xEval;
     parallelFor(backend, "perea_cordero.wall_geometry", f.n, SPH_LAMBDA(int i) {
         const Vec3 x = xyz(xEval[i]);
+        if (nearSurface && !fraction) {  // container boxes: the byte only (NearestPlanes)
+            float phi;
+            surfaces.nearest(x, &phi);
+            nearSurface[i] = phi < far;
+            return;
+        }
         const Vec4 pl = nearest ? surfaces.nearestPlaneAndObstacle(x, e, flat, far, nearest + i)
                                 : surfaces.nearestPlane(x, e, flat, far);
         if (plane) plane[i] = pl;
+        if (nearSurface) nearSurface[i] = pl.w < far;
         if (hydrostatic) hydrostatic[i] = Vec4{};
         if (!fraction) return;
         fraction[i] = table.packedFraction(surfaces, x, pl.w, far);
@@ -461,7 +471,7 @@ void PereaCorderoModel::restrictMotion(StepContext& ctx) {
                 const float rhoRef = c.pressure == PressureConsumer::Increment ? rhoi : rho0;
                 // A pressure at i pushes its neighbours along sum_j grad W_ij: only that part of
                 // dv is what P' can produce (eq20_form; the printed equation matches |dv|).
-                const float dvPart = c.eq20AlongGradient ? fmaxf(dot(dv, sumGrad) / gradLen, 0.f)
+                const float dvPart = c.eq20AlongGradient ? maxOf(dot(dv, sumGrad) / gradLen, 0.f)
                                                          : length(dv);
                 pWall = K.wallPressure(rhoRef, dvPart, gradLen);
                 flags |= kWallPressure;

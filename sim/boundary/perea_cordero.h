@@ -91,11 +91,13 @@ struct PereaCorderoTermsOf {
     // The predicted end position, kept at contact distance from the nearest surface (its plane
     // at the evaluation point).
     SPH_HOST_DEVICE Vec3 predictedPosition(int i, Vec3 xp) const {
-        if (!solverContact) return xp;
+        if (!solverContact || !plane.nearSurface(i)) return xp;
         const Vec3 xe = xyz(xEval[i]);
-        const Vec4 pl = plane.at(i, xe);
-        if (!(pl.w < farFromWalls)) return xp;
-        return holdAtContact(pl, xe, xp, contact);
+        // Beyond contact by more than the step's reach, holdAtContact returns xp whatever the
+        // normal (its phi at xp is at least phi - |xp - xe|): the normal's central differences
+        // are left out there (1e-4 h covers the rounding, 1e-6 h).
+        if (plane.distance(i, xe) - length(xp - xe) > contact + 1e-4f * farFromWalls) return xp;
+        return holdAtContact(plane.at(i, xe), xe, xp, contact);
     }
     // The wall region's share of the pressure force (wall_force): the symmetric SPH term over a
     // virtual fluid behind the wall at p_i (mirrored: (2 p_i rho0 / rho_i^2) grad gamma) or at

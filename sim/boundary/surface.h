@@ -66,22 +66,22 @@ struct Surface {
         if (kind == 1) return mesh.signedDistance(p);
         if (inside) {
             float d = kHuge;
-            if (faces & kFaceMinusX) d = fminf(d, p.x - min.x);
-            if (faces & kFacePlusX) d = fminf(d, max.x - p.x);
+            if (faces & kFaceMinusX) d = minOf(d, p.x - min.x);
+            if (faces & kFacePlusX) d = minOf(d, max.x - p.x);
             if (dimension == 3) {
-                if (faces & kFaceMinusY) d = fminf(d, p.y - min.y);
-                if (faces & kFacePlusY) d = fminf(d, max.y - p.y);
+                if (faces & kFaceMinusY) d = minOf(d, p.y - min.y);
+                if (faces & kFacePlusY) d = minOf(d, max.y - p.y);
             }
-            if (faces & kFaceMinusZ) d = fminf(d, p.z - min.z);
-            if (faces & kFacePlusZ) d = fminf(d, max.z - p.z);
+            if (faces & kFaceMinusZ) d = minOf(d, p.z - min.z);
+            if (faces & kFacePlusZ) d = minOf(d, max.z - p.z);
             return d;
         }
         // Obstacle: the exact box distance, negative inside the solid.
         const Vec3 c = (min + max) * 0.5f, half = (max - min) * 0.5f;
         float qx = fabsf(p.x - c.x) - half.x, qz = fabsf(p.z - c.z) - half.z;
         float qy = dimension == 3 ? fabsf(p.y - c.y) - half.y : -kHuge;
-        const float ox = fmaxf(qx, 0.f), oy = fmaxf(qy, 0.f), oz = fmaxf(qz, 0.f);
-        return sqrtf(ox * ox + oy * oy + oz * oz) + fminf(fmaxf(qx, fmaxf(qy, qz)), 0.f);
+        const float ox = maxOf(qx, 0.f), oy = maxOf(qy, 0.f), oz = maxOf(qz, 0.f);
+        return sqrtf(ox * ox + oy * oy + oz * oz) + minOf(maxOf(qx, maxOf(qy, qz)), 0.f);
     }
     // grad phi by central differences of step e (y skipped in 2-D), not normalised.
     SPH_HOST_DEVICE Vec3 gradient(Vec3 p, float e, bool flat) const {
@@ -115,7 +115,7 @@ struct SurfaceList {
 
     SPH_HOST_DEVICE float signedDistance(Vec3 p) const {
         float d = kHuge;
-        for (int s = 0; s < count; ++s) d = fminf(d, items[s].signedDistance(p));
+        for (int s = 0; s < count; ++s) d = minOf(d, items[s].signedDistance(p));
         return d;
     }
     // The surface nearest to p (-1 when there is none), its signed distance into *phi.
@@ -165,27 +165,32 @@ struct SurfaceList {
     }
 };
 
-// The nearest surface's plane (SurfaceList::nearestPlane) at each particle's evaluation point:
-// read from a model's per-particle array, filled by its prepare pass, or, without one, evaluated
-// where it is read. A container box's distance is a few flops, so in container boxes the models
-// keep no array (16 B a particle); the evaluation is the same function of the same point, and the
-// surfaces do not move between the prepare pass and the restriction, so the floats are the same
-// (no FMA contraction on either backend).
+// The nearest surface's plane (SurfaceList::nearestPlane) at each particle's evaluation point.
+// Either stored per particle by a model's prepare pass, or, in container boxes, whose distance is
+// a few flops, evaluated where it is read: the prepare pass then stores one byte per particle,
+// whether a surface lies within `far` (16 + 4 B of plane and obstacle become 1), and the plane of
+// a particle that has one is the same function of the same point as the stored one (the surfaces
+// do not move between the prepare pass and the restriction, and there is no FMA contraction on
+// either backend), so the floats are the same.
 struct NearestPlanes {
-    const Vec4* stored = nullptr;  // per particle at xEval; null: evaluated
+    const Vec4* stored = nullptr;          // per particle at xEval; null: evaluated
+    const unsigned char* near = nullptr;   // evaluated: 1 where a surface lies within `far`
     SurfaceList surfaces;
-    float e = 0, far = 0;          // the central differences' step; beyond `far`: no plane
+    float e = 0, far = 0;                  // the central differences' step; beyond `far`: no plane
     bool flat = false;
 
+    SPH_HOST_DEVICE bool nearSurface(int i) const { return stored ? stored[i].w < far : near && near[i]; }
     SPH_HOST_DEVICE Vec4 at(int i, Vec3 xEval) const {
-        return stored ? stored[i] : surfaces.nearestPlane(xEval, e, flat, far);
+        if (stored) return stored[i];
+        return nearSurface(i) ? surfaces.nearestPlane(xEval, e, flat, far) : Vec4{0.f, 0.f, 0.f, kHuge};
     }
     // at(i, xEval).w without the normal: phi, or kHuge beyond `far`.
     SPH_HOST_DEVICE float distance(int i, Vec3 xEval) const {
         if (stored) return stored[i].w;
+        if (!nearSurface(i)) return kHuge;
         float phi;
         surfaces.nearest(xEval, &phi);
-        return phi < far ? phi : kHuge;
+        return phi;
     }
 };
 

@@ -36,13 +36,11 @@ __global__ void parallelForKernel(int n, F f) {
     if (i < n) f(i);
 }
 
-template <class T, class Map, class Combine>
-__global__ void reduceKernel(int n, T identity, Map map, Combine combine, T* partials) {
+// The block's values combined in a fixed tree order; the result is thread 0's.
+template <class T, class Combine>
+__device__ T blockCombine(T acc, Combine combine) {
     __shared__ alignas(16) unsigned char raw[kBlockSize * sizeof(T)];
     T* s = reinterpret_cast<T*>(raw);
-    T acc = identity;
-    for (int i = blockIdx.x * kBlockSize + threadIdx.x; i < n; i += gridDim.x * kBlockSize)
-        acc = combine(acc, map(i));
     s[threadIdx.x] = acc;
     __syncthreads();
     for (int stride = kBlockSize / 2; stride > 0; stride >>= 1) {
@@ -50,7 +48,25 @@ __global__ void reduceKernel(int n, T identity, Map map, Combine combine, T* par
             s[threadIdx.x] = combine(s[threadIdx.x], s[threadIdx.x + stride]);
         __syncthreads();
     }
-    if (threadIdx.x == 0) partials[blockIdx.x] = s[0];
+    return s[0];
+}
+
+template <class T, class Map, class Combine>
+__global__ void reduceKernel(int n, T identity, Map map, Combine combine, T* partials) {
+    T acc = identity;
+    for (int i = blockIdx.x * kBlockSize + threadIdx.x; i < n; i += gridDim.x * kBlockSize)
+        acc = combine(acc, map(i));
+    acc = blockCombine(acc, combine);
+    if (threadIdx.x == 0) partials[blockIdx.x] = acc;
+}
+
+// One block: the partials of reduceKernel into *out (thread t takes partials t, t + 256, ...).
+template <class T, class Combine>
+__global__ void combinePartialsKernel(int count, T identity, Combine combine, const T* partials, T* out) {
+    T acc = identity;
+    for (int i = threadIdx.x; i < count; i += kBlockSize) acc = combine(acc, partials[i]);
+    acc = blockCombine(acc, combine);
+    if (threadIdx.x == 0) *out = acc;
 }
 
 // Scratch for reduction partials (device) and their read-back (pinned host), and the event that
@@ -155,6 +171,32 @@ PendingReduction<T, Combine> reduceAsync(Backend backend, const char* name, int 
 template <class T, class Map, class Combine>
 T reduce(Backend backend, const char* name, int n, T identity, Map map, Combine combine) {
     return reduceAsync(backend, name, n, identity, map, combine).get();
+}
+
+// The reduction's value written to *out, in the backend's memory, without a read-back: on CUDA a
+// second kernel combines the block partials (in a fixed order: the same value run to run), so a
+// later kernel can read the value where it lies and the host can fetch several with one copy
+// (the end state's statistics: one round trip a step, not two). On the CPU, *out = reduce(...).
+template <class T, class Map, class Combine>
+void reduceInto(Backend backend, const char* name, int n, T identity, Map map, Combine combine, T* out) {
+    static_assert(std::is_trivially_copyable_v<T>, "reduction values are copied between devices");
+    if (backend == Backend::Cuda) {
+#if defined(__CUDACC__)
+        int blocks = (n + kBlockSize - 1) / kBlockSize;
+        if (blocks > kReduceBlocks) blocks = kReduceBlocks;
+        if (blocks < 1) blocks = 1;
+        void* pinned = nullptr;
+        T* partials = static_cast<T*>(cudaReduceScratch(blocks * sizeof(T), &pinned));
+        reduceKernel<<<blocks, kBlockSize>>>(n, identity, map, combine, partials);
+        cudaAfterLaunch(name);
+        combinePartialsKernel<<<1, kBlockSize>>>(blocks, identity, combine, partials, out);
+        cudaAfterLaunch(name);
+        return;
+#else
+        throwNoCuda(name);
+#endif
+    }
+    *out = reduce(backend, name, n, identity, map, combine);
 }
 
 }  // namespace orilla

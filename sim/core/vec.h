@@ -12,6 +12,26 @@ namespace orilla {
 // (FLT_MAX rounded down), so that it survives arithmetic that infinity would turn into NaN.
 constexpr float kHuge = 3.4e38f;
 
+// fminf and fmaxf, inline on the host too: GCC calls libm's for them (it may not assume away
+// their NaN rule), which made a container box's distance several calls on the CPU backend. These
+// are glibc's values bit for bit (a NaN operand loses, the first of equal operands wins; only a
+// signalling NaN, which no arithmetic makes, comes out otherwise; tests/unit/kernel_test.cpp). On
+// the device, the hardware's.
+SPH_INLINE float minOf(float a, float b) {
+#if defined(__CUDA_ARCH__)
+    return fminf(a, b);
+#else
+    return (a <= b || (b != b && a == a)) ? a : b;
+#endif
+}
+SPH_INLINE float maxOf(float a, float b) {
+#if defined(__CUDA_ARCH__)
+    return fmaxf(a, b);
+#else
+    return (a >= b || (b != b && a == a)) ? a : b;
+#endif
+}
+
 struct Vec3 {
     float x = 0, y = 0, z = 0;
 };
@@ -39,8 +59,8 @@ SPH_INLINE float length(Vec3 a) { return sqrtf(dot(a, a)); }
 SPH_INLINE Vec3 cross(Vec3 a, Vec3 b) {
     return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
-SPH_INLINE Vec3 vmin(Vec3 a, Vec3 b) { return {fminf(a.x, b.x), fminf(a.y, b.y), fminf(a.z, b.z)}; }
-SPH_INLINE Vec3 vmax(Vec3 a, Vec3 b) { return {fmaxf(a.x, b.x), fmaxf(a.y, b.y), fmaxf(a.z, b.z)}; }
+SPH_INLINE Vec3 vmin(Vec3 a, Vec3 b) { return {minOf(a.x, b.x), minOf(a.y, b.y), minOf(a.z, b.z)}; }
+SPH_INLINE Vec3 vmax(Vec3 a, Vec3 b) { return {maxOf(a.x, b.x), maxOf(a.y, b.y), maxOf(a.z, b.z)}; }
 SPH_INLINE float component(Vec3 a, int axis) { return axis == 0 ? a.x : (axis == 1 ? a.y : a.z); }
 SPH_INLINE float& componentRef(Vec3& a, int axis) { return axis == 0 ? a.x : (axis == 1 ? a.y : a.z); }
 

@@ -67,9 +67,9 @@ SPH_INLINE Vec3 closestOnTriangle(Vec3 p, Vec3 a, Vec3 b, Vec3 c, int& feature) 
 }
 
 SPH_INLINE float boxDistance2(Vec3 p, Vec3 lo, Vec3 hi) {
-    const float dx = fmaxf(fmaxf(lo.x - p.x, 0.f), p.x - hi.x);
-    const float dy = fmaxf(fmaxf(lo.y - p.y, 0.f), p.y - hi.y);
-    const float dz = fmaxf(fmaxf(lo.z - p.z, 0.f), p.z - hi.z);
+    const float dx = maxOf(maxOf(lo.x - p.x, 0.f), p.x - hi.x);
+    const float dy = maxOf(maxOf(lo.y - p.y, 0.f), p.y - hi.y);
+    const float dz = maxOf(maxOf(lo.z - p.z, 0.f), p.z - hi.z);
     return dx * dx + dy * dy + dz * dz;
 }
 
@@ -127,9 +127,9 @@ struct MeshField {
 
     // Trilinear interpolation of the node values (p clamped into the grid).
     SPH_HOST_DEVICE float coarse(Vec3 p) const {
-        const float fx = fminf(fmaxf((p.x - origin.x) / cell, 0.f), float(nx - 1) - 1e-3f);
-        const float fy = fminf(fmaxf((p.y - origin.y) / cell, 0.f), float(ny - 1) - 1e-3f);
-        const float fz = fminf(fmaxf((p.z - origin.z) / cell, 0.f), float(nz - 1) - 1e-3f);
+        const float fx = minOf(maxOf((p.x - origin.x) / cell, 0.f), float(nx - 1) - 1e-3f);
+        const float fy = minOf(maxOf((p.y - origin.y) / cell, 0.f), float(ny - 1) - 1e-3f);
+        const float fz = minOf(maxOf((p.z - origin.z) / cell, 0.f), float(nz - 1) - 1e-3f);
         const int ix = static_cast<int>(fx), iy = static_cast<int>(fy), iz = static_cast<int>(fz);
         const float tx = fx - ix, ty = fy - iy, tz = fz - iz;
         auto at = [&](int dx, int dy, int dz) {

@@ -65,7 +65,7 @@ void computePressureForces(const PassContext& ctx, const Terms& terms, const flo
     parallelFor(
         ctx.backend, "pressure_term", f.n, SPH_LAMBDA(int j) {
             const float rhoj = dens ? dens[j] : rho0;
-            const float pj = pushThrough ? f.p[j] + fmaxf(pushThrough[j], 0.f) : f.p[j];
+            const float pj = pushThrough ? f.p[j] + maxOf(pushThrough[j], 0.f) : f.p[j];
             term[j] = pj / (rhoj * rhoj);
         });
     parallelFor(

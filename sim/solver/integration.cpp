@@ -28,14 +28,14 @@ std::string rejectionReason(const PassContext& ctx, const PressureSolveResult& s
         solveMaxError = reduce(
             ctx.backend, "guard.density", n, -kHuge,
             SPH_LAMBDA(int i) { return f.rho[i] / rho0 - 1.f; },
-            SPH_LAMBDA(float a, float b) { return fmaxf(a, b); });
+            SPH_LAMBDA(float a, float b) { return maxOf(a, b); });
     const float vmax = reduce(
         ctx.backend, "guard.speed", n, 0.f,
         SPH_LAMBDA(int i) {
             const Vec3 acc = integ.alpha(xyz(f.aOther[i])) + integ.alpha(xyz(f.aPressure[i]));
             return length(integ.endVelocity(xyz(f.v[i]), acc) * damp);
         },
-        SPH_LAMBDA(float a, float b) { return fmaxf(a, b); });
+        SPH_LAMBDA(float a, float b) { return maxOf(a, b); });
     std::ostringstream why;
     const float cfl = vmax * dt / ctx.kernel.smoothingLength;
     // A solve that stalls just above eta is stuck on the slow mode of a uniform compression

@@ -19,7 +19,7 @@ struct PcisphTarget {
     float rho0, keep;       // keep = 1 - scale
     const float* rhoEval;   // the density at the evaluation state
     SPH_HOST_DEVICE float at(int i) const {
-        return keep > 0.f ? rho0 + keep * fmaxf(rhoEval[i] - rho0, 0.f) : rho0;
+        return keep > 0.f ? rho0 + keep * maxOf(rhoEval[i] - rho0, 0.f) : rho0;
     }
 };
 
@@ -42,7 +42,7 @@ struct PcisphCorrection {
         if (carriedDensity && first && carriedDensity[i] > 0.f) rhoStar = carriedDensity[i];
         f.rhoPred[i] = rhoStar;
         const float p = f.p[i] + relaxDelta * (rhoStar - target.at(i));
-        f.p[i] = clampP ? fmaxf(p, 0.f) : p;
+        f.p[i] = clampP ? maxOf(p, 0.f) : p;
     }
 };
 
@@ -143,7 +143,7 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
                     return PcisphErrorSum{e > 0.f ? double(e) : 0.0, e};
                 },
                 SPH_LAMBDA(PcisphErrorSum a, PcisphErrorSum b) {
-                    return PcisphErrorSum{a.positiveSum + b.positiveSum, fmaxf(a.maxError, b.maxError)};
+                    return PcisphErrorSum{a.positiveSum + b.positiveSum, maxOf(a.maxError, b.maxError)};
                 });
             computePressureForces(ctx, terms, nullptr, wall.pushThrough);
             const PcisphErrorSum err = pendingError.get();

@@ -22,9 +22,17 @@ struct LayerSum {
     double phi = 0;
 };
 
+// Both reductions' values, where the backend's kernels write them (EndStateScratch).
+struct EndStateSums {
+    StatsSum stats;
+    LayerSum layer;
+};
+static_assert(sizeof(EndStateSums) <= kEndStateScratchBytes, "EndStateScratch too small");
+
 }  // namespace
 
-EndStateTotals measureEndState(const PassContext& ctx, const EndStateParams& params, float* phiOf, StepStats& stats) {
+EndStateTotals measureEndState(const PassContext& ctx, const EndStateParams& params, float* phiOf,
+                               void* scratch, StepStats& stats) {
     const FluidView f = ctx.f;
     const float rho0 = ctx.restDensity, m = f.mass, h = ctx.kernel.smoothingLength, dt = ctx.integ.dt;
     const float rf = params.particleRadius;
@@ -34,7 +42,8 @@ EndStateTotals measureEndState(const PassContext& ctx, const EndStateParams& par
     // phi of every particle, kept for the first-layer pass below (a mesh's distance is a BVH
     // query: evaluate it once).
     const float nearWall = params.nearWall;
-    const StatsSum acc = reduce(
+    EndStateSums* sums = static_cast<EndStateSums*>(scratch);
+    reduceInto(
         ctx.backend, "stats", f.n, StatsSum{},
         SPH_LAMBDA(int i) {
             StatsSum a;
@@ -66,18 +75,38 @@ EndStateTotals measureEndState(const PassContext& ctx, const EndStateParams& par
             StatsSum c;
             c.densityErrorSum = a.densityErrorSum + b.densityErrorSum;
             c.kinetic = a.kinetic + b.kinetic;
-            c.densityErrorMax = fmaxf(a.densityErrorMax, b.densityErrorMax);
-            c.nearWallErrorMax = fmaxf(a.nearWallErrorMax, b.nearWallErrorMax);
-            c.bulkErrorMax = fmaxf(a.bulkErrorMax, b.bulkErrorMax);
-            c.speedMax = fmaxf(a.speedMax, b.speedMax);
+            c.densityErrorMax = maxOf(a.densityErrorMax, b.densityErrorMax);
+            c.nearWallErrorMax = maxOf(a.nearWallErrorMax, b.nearWallErrorMax);
+            c.bulkErrorMax = maxOf(a.bulkErrorMax, b.bulkErrorMax);
+            c.speedMax = maxOf(a.speedMax, b.speedMax);
             c.penetrating = a.penetrating + b.penetrating;
             c.overlapping = a.overlapping + b.overlapping;
-            c.minPhi = fminf(a.minPhi, b.minPhi);
+            c.minPhi = minOf(a.minPhi, b.minPhi);
             c.lost = a.lost + b.lost;
             c.nonFinite = a.nonFinite + b.nonFinite;
             c.pairs = a.pairs + b.pairs;
             return c;
-        });
+        },
+        &sums->stats);
+    // The first fluid layer: the particles within R_f of the closest one's distance to a surface
+    // (docs/method.md, "What to measure", separation); its mean phi in units of R_f. Its kernel
+    // reads that distance where the first reduction left it: no read-back between the two.
+    if (surfaces.count) {
+        reduceInto(
+            ctx.backend, "stats.first_layer", f.n, LayerSum{},
+            SPH_LAMBDA(int i) {
+                const float minPhi = sums->stats.minPhi;
+                const float phi = phiOf[i];
+                LayerSum l;
+                if (minPhi < kHuge && phi >= 0.f && phi < minPhi + rf) l.count = 1, l.phi = phi / rf;
+                return l;
+            },
+            SPH_LAMBDA(LayerSum a, LayerSum b) { return LayerSum{a.count + b.count, a.phi + b.phi}; },
+            &sums->layer);
+    }
+    EndStateSums host;
+    memory::copyToHost(ctx.backend, &host, sums, sizeof(EndStateSums));
+    const StatsSum& acc = host.stats;
     stats.densityErrorMean = acc.densityErrorSum / f.n;
     stats.densityErrorMax = acc.densityErrorMax;
     stats.densityErrorMaxNearWall = acc.nearWallErrorMax;
@@ -87,22 +116,9 @@ EndStateTotals measureEndState(const PassContext& ctx, const EndStateParams& par
     stats.cflMax = acc.speedMax * dt / h;
     stats.penetrating = static_cast<long>(acc.penetrating);
     stats.overlapping = static_cast<long>(acc.overlapping);
-    // The first fluid layer: the particles within R_f of the closest one's distance to a surface
-    // (docs/method.md, "What to measure", separation); its mean phi in units of R_f.
     stats.firstLayerGap = 0;
-    if (surfaces.count && acc.minPhi < kHuge) {
-        const float upTo = acc.minPhi + rf;
-        const LayerSum layer = reduce(
-            ctx.backend, "stats.first_layer", f.n, LayerSum{},
-            SPH_LAMBDA(int i) {
-                const float phi = phiOf[i];
-                LayerSum l;
-                if (phi >= 0.f && phi < upTo) l.count = 1, l.phi = phi / rf;
-                return l;
-            },
-            SPH_LAMBDA(LayerSum a, LayerSum b) { return LayerSum{a.count + b.count, a.phi + b.phi}; });
-        if (layer.count) stats.firstLayerGap = layer.phi / layer.count;
-    }
+    if (surfaces.count && acc.minPhi < kHuge && host.layer.count)
+        stats.firstLayerGap = host.layer.phi / host.layer.count;
     stats.lost = static_cast<long>(acc.lost);
     return EndStateTotals{f.n, acc.nonFinite, acc.lost, acc.pairs, acc.speedMax};
 }

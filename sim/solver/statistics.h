@@ -24,9 +24,13 @@ struct EndStateTotals {
     float speedMax = 0;
 };
 
+// The bytes of backend memory measureEndState's reductions write their values into.
+constexpr size_t kEndStateScratchBytes = 256;
+
 // Fills the measured fields of stats (not step, time, dt, iterations, rejections or the model's
-// metrics). phi: n floats of scratch.
+// metrics). phi: n floats of scratch; scratch: kEndStateScratchBytes of the backend's memory.
+// One read-back (on CUDA: one wait for the device) a step.
 EndStateTotals measureEndState(const PassContext& ctx, const EndStateParams& params, float* phi,
-                               StepStats& stats);
+                               void* scratch, StepStats& stats);
 
 }  // namespace orilla

@@ -11,7 +11,7 @@ namespace {
 // B = c0^2 rho0 / gamma.
 SPH_INLINE float taitPressure(float rho, float rho0, float B, float gamma, bool clampNegative) {
     const float p = B * (powf(rho / rho0, gamma) - 1.f);
-    return clampNegative ? fmaxf(p, 0.f) : p;
+    return clampNegative ? maxOf(p, 0.f) : p;
 }
 }  // namespace
 

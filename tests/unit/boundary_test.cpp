@@ -44,6 +44,14 @@ PlanesAtEval nearestPlanes(Simulation& sim, bool flat) {
     return out;
 }
 
+// Those planes as the ghost fluid reads them (NearestPlanes: stored, no plane beyond the support).
+NearestPlanes storedPlanes(const std::vector<Vec4>& plane, const CubicSpline& k) {
+    NearestPlanes p;
+    p.stored = plane.data();
+    p.far = k.supportRadius;
+    return p;
+}
+
 BoundaryDesc box(Vec3 lo, Vec3 hi, Orientation orientation = Orientation::Inside) {
     BoundaryDesc b;
     b.name = "b";
@@ -325,7 +333,7 @@ TEST(PlaneFit, GhostsOfTheFittedPlanesAreTheExactOnes) {
             plane[i] = wall.surfaces.nearestPlaneAndObstacle(xyz(f.xEval[i]), 1e-3f * far, true, far, &obstacle[i]);
             fitted[i] = fitPlanes(wall, k, xyz(f.xEval[i]), true);
         }
-        GhostFluid exact = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, NearestPlanes{plane.data()}, obstacle.data(),
+        GhostFluid exact = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, storedPlanes(plane, k), obstacle.data(),
                                             scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, true);
         GhostFluid fit = exact;
         fit.fitted = fitted.data();
@@ -363,16 +371,20 @@ TEST(GhostFluid, ContainerBoxesFormSumsAsTheGeneralOne) {
         const BoundaryView wall = sim.boundaryView();
         const PlanesAtEval near = nearestPlanes(sim, false);
         const auto general =
-            GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, NearestPlanes{near.plane.data()},
+            GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, storedPlanes(near.plane, k),
                              near.obstacle.data(), scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
         const auto boxes = GhostFluidOf<WallShapes::ContainerBoxes>::make(
-            wall.surfaces, sim.fluidGrid(), f, NearestPlanes{near.plane.data()}, near.obstacle.data(),
+            wall.surfaces, sim.fluidGrid(), f, storedPlanes(near.plane, k), near.obstacle.data(),
             scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
-        // The models' form in container boxes: no stored planes, evaluated where read.
+        // The models' form in container boxes: a byte a particle (a surface within the support),
+        // the planes evaluated where read.
         const float far = k.supportRadius;
+        std::vector<unsigned char> nearSurface(f.n);
+        for (int i = 0; i < f.n; ++i) nearSurface[i] = wall.surfaces.signedDistance(xyz(f.xEval[i])) < far;
         const auto evaluated = GhostFluidOf<WallShapes::ContainerBoxes>::make(
-            wall.surfaces, sim.fluidGrid(), f, NearestPlanes{nullptr, wall.surfaces, 1e-3f * far, far, false},
-            nullptr, scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
+            wall.surfaces, sim.fluidGrid(), f,
+            NearestPlanes{nullptr, nearSurface.data(), wall.surfaces, 1e-3f * far, far, false}, nullptr,
+            scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
         for (int i = 0; i < f.n; ++i) {
             const Vec3 x = xyz(f.xEval[i]);
             const float a = general.density(i, x, f.xEval), b = boxes.density(i, x, f.xEval);
@@ -381,6 +393,7 @@ TEST(GhostFluid, ContainerBoxesFormSumsAsTheGeneralOne) {
             const Vec4 stored = near.plane[i], eval = evaluated.plane.at(i, x);
             ASSERT_TRUE(stored.x == eval.x && stored.y == eval.y && stored.z == eval.z && stored.w == eval.w)
                 << "step " << step << ", particle " << i;
+            ASSERT_EQ(stored.w, evaluated.plane.distance(i, x)) << "step " << step << ", particle " << i;
             ASSERT_EQ(evaluated.noPlanesNear(i), boxes.noPlanesNear(i)) << "step " << step << ", particle " << i;
             const Vec3 pa = general.pressureAccel(i, x, f.p[i], f.rho[i], f.rho);
             const Vec3 pb = boxes.pressureAccel(i, x, f.p[i], f.rho[i], f.rho);
@@ -411,7 +424,7 @@ TEST(Lanes, SlotsShareTheWalkAndAddUpToTheSerialSum) {
     const BoundaryView wall = sim.boundaryView();
     const PlanesAtEval near = nearestPlanes(sim, false);
     const std::vector<int>& obstacle = near.obstacle;
-    const auto ghosts = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, NearestPlanes{near.plane.data()}, obstacle.data(),
+    const auto ghosts = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, storedPlanes(near.plane, k), obstacle.data(),
                                          scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
     int walked = 0, nearObstacles = 0;
     for (int i = 0; i < f.n; i += 7) {

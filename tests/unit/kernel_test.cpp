@@ -1,11 +1,15 @@
 // The cubic spline's properties (the criterion of SPlisHSPlasH's kernel tests,
 // Tests/Kernel/KernelTests.cpp): unit integral, zero summed gradient, W >= 0, compact support,
 // gradient antisymmetry, and dW/dr equal to the finite difference of W — in 2-D and 3-D, at both
-// support factors the project uses.
+// support factors the project uses. And the inline float min/max the kernels use (vec.h).
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <ostream>
+#include <random>
+#include <vector>
 
 #include "sim/kernel.h"
 
@@ -98,3 +102,33 @@ INSTANTIATE_TEST_SUITE_P(DimensionsAndSupports, KernelTest,
                          });
 
 }  // namespace
+
+// minOf/maxOf (sim/core/vec.h) give the host libm's fminf/fmaxf bit for bit: zeros of either
+// sign, infinities, subnormals, quiet NaNs in either place, and random bit patterns (a
+// signalling NaN, which no arithmetic makes, is left out: libm quiets it).
+TEST(MinMax, InlineFormsAreTheLibmOnesBitForBit) {
+    auto bits = [](float f) {
+        uint32_t u;
+        std::memcpy(&u, &f, 4);
+        return u;
+    };
+    auto signalling = [&](float f) { return f != f && !(bits(f) & 0x00400000u); };
+    std::vector<float> v = {0.f, -0.f, 1.f, -1.f, INFINITY, -INFINITY, NAN, -NAN, 1e-45f, -1e-45f, kHuge, 0.5f};
+    std::mt19937 rng(7);
+    for (int k = 0; k < 20000; ++k) {
+        const uint32_t u = rng();
+        float f;
+        std::memcpy(&f, &u, 4);
+        if (!signalling(f)) v.push_back(f);
+    }
+    v.push_back(v[100]);  // equal operands
+    long checked = 0;
+    for (size_t a = 0; a < v.size(); a += (a < 12 ? 1 : 97))
+        for (size_t b = 0; b < v.size(); b += (b < 12 ? 1 : 89)) {
+            volatile float x = v[a], y = v[b];
+            ASSERT_EQ(bits(minOf(x, y)), bits(std::fmin(float(x), float(y)))) << x << " " << y;
+            ASSERT_EQ(bits(maxOf(x, y)), bits(std::fmax(float(x), float(y)))) << x << " " << y;
+            ++checked;
+        }
+    EXPECT_GT(checked, 40000);
+}
