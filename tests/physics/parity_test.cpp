@@ -77,6 +77,36 @@ TEST(Parity, WallLanesAddAsTheCpuBitForBit) {
     }
 }
 
+// The end state's statistics (sim/solver/statistics.cpp) on CUDA: its reductions are combined on
+// the device and the first-layer pass reads the minimum distance where the first left it. With the
+// states the same bits (above), the maxima, minima and counts are the same and the sums agree to
+// their order's rounding, every step.
+TEST(Parity, EndStateStatisticsAgree) {
+    if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
+    for (const char* method : {"boundary.method=akinci2012", "boundary.method=perea_cordero", "boundary.method=oger2006"}) {
+        SCOPED_TRACE(method);
+        const SceneDesc scene = test::loadPreset("dam_break", {method, "fluid.spacing=0.02", "solver.eta=0.01"});
+        Simulation cpu(scene, Backend::Cpu), gpu(scene, Backend::Cuda);
+        for (int i = 0; i < 30; ++i) {
+            cpu.step();
+            gpu.step();
+            const StepStats &a = cpu.stats(), &b = gpu.stats();
+            SCOPED_TRACE("step " + std::to_string(a.step));
+            EXPECT_EQ(a.densityErrorMax, b.densityErrorMax);
+            EXPECT_EQ(a.densityErrorMaxNearWall, b.densityErrorMaxNearWall);
+            EXPECT_EQ(a.densityErrorMaxBulk, b.densityErrorMaxBulk);
+            EXPECT_EQ(a.speedMax, b.speedMax);
+            EXPECT_EQ(a.penetrating, b.penetrating);
+            EXPECT_EQ(a.overlapping, b.overlapping);
+            EXPECT_EQ(a.lost, b.lost);
+            EXPECT_NEAR(a.kineticEnergy, b.kineticEnergy, 1e-9 * a.kineticEnergy + 1e-30);
+            EXPECT_NEAR(a.densityErrorMean, b.densityErrorMean, 1e-9 * a.densityErrorMean + 1e-30);
+            EXPECT_GT(a.firstLayerGap, 0.0);
+            EXPECT_NEAR(a.firstLayerGap, b.firstLayerGap, 1e-9 * a.firstLayerGap);
+        }
+    }
+}
+
 TEST(Parity, ThirtyStepsFromTheSameState) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
     for (const char* method : kStepMethods)
