@@ -149,7 +149,15 @@ public:
     std::vector<std::string> metricNames() const override {
         return std::vector<std::string>(kMetricNames, kMetricNames + kWallFlagCount);
     }
-    std::vector<double> metrics() const override { return m_metrics; }
+    // The counts where afterWallsMoved's reduction left them: read once the step's statistics
+    // have waited for the device, so the step's passes never wait for this copy.
+    std::vector<double> metrics() const override {
+        std::vector<double> out(kWallFlagCount, 0.0);
+        if (m_counts.size() == 0) return out;
+        const WallCounts c = m_counts.download()[0];
+        for (int b = 0; b < kWallFlagCount; ++b) out[b] = static_cast<double>(c.c[b]);
+        return out;
+    }
 
 private:
     ContourKernel kernelFor(const StepContext& ctx) const {
@@ -196,7 +204,7 @@ private:
     FluidView m_fluid;      // the evaluation state's arrays (xEval; the ghost fluid reads p)
     GridView m_fluidGrid;   // on xEval
     Buffer<WallCondition> m_conditions;
-    std::vector<double> m_metrics = std::vector<double>(kWallFlagCount, 0.0);
+    Buffer<WallCounts> m_counts;  // the last step's metrics (afterWallsMoved), in the backend's memory
 };
 
 }  // namespace
@@ -568,7 +576,11 @@ void PereaCorderoModel::afterWallsMoved(StepContext& ctx) {
     });
 
     const uint32_t* flagsArray = f.wallFlags;
-    const WallCounts counts = reduce(
+    if (m_counts.size() != 1) {
+        m_counts.setBackend(ctx.backend);
+        m_counts.resize(1);
+    }
+    reduceInto(
         ctx.backend, "perea_cordero.metrics", f.n, WallCounts{},
         SPH_LAMBDA(int i) {
             WallCounts w;
@@ -579,8 +591,8 @@ void PereaCorderoModel::afterWallsMoved(StepContext& ctx) {
         SPH_LAMBDA(WallCounts a, WallCounts b) {
             for (int k = 0; k < kWallFlagCount; ++k) a.c[k] += b.c[k];
             return a;
-        });
-    for (int b = 0; b < kWallFlagCount; ++b) m_metrics[b] = static_cast<double>(counts.c[b]);
+        },
+        m_counts.data());
 }
 
 std::unique_ptr<BoundaryModel> makePereaCordero(const SceneDesc& scene, const DerivedParams& derived) {
