@@ -48,7 +48,7 @@ public:
             unsigned char* nearSurface = m_nearSurface.data();
             parallelFor(backend, "oger2006.near_surface", f.n, SPH_LAMBDA(int i) {
                 float phi;
-                surfaces.nearest(xyz(xEval[i]), &phi);
+                surfaces.nearest<true>(xyz(xEval[i]), &phi);
                 nearSurface[i] = phi < far;
             });
             return;

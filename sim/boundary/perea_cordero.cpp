@@ -255,7 +255,7 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridV
         const Vec3 x = xyz(xEval[i]);
         if (nearSurface && !fraction) {  // container boxes: the byte only (NearestPlanes)
             float phi;
-            surfaces.nearest(x, &phi);
+            surfaces.nearest<true>(x, &phi);
             nearSurface[i] = phi < far;
             return;
         }

@@ -95,7 +95,7 @@ struct PereaCorderoTermsOf {
         const Vec3 xe = xyz(xEval[i]);
         // Beyond contact by more than the step's reach, holdAtContact returns xp whatever the
         // normal (its phi at xp is at least phi - |xp - xe|): the normal's central differences
-        // are left out there (1e-4 h covers the rounding, 1e-6 h).
+        // are left out there (1e-4 of the support covers the rounding, about 1e-6 of it).
         if (plane.distance(i, xe) - length(xp - xe) > contact + 1e-4f * farFromWalls) return xp;
         return holdAtContact(plane.at(i, xe), xe, xp, contact);
     }

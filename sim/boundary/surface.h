@@ -60,10 +60,13 @@ struct Surface {
     }
 
     // Signed distance to the walls, positive on the fluid side (a rigid transform keeps
-    // distances: evaluated at the reference-frame point).
+    // distances: evaluated at the reference-frame point). kBoxes: the caller knows every surface
+    // is a box, and the mesh's distance is left out of the code (the same value for a box; on
+    // the GPU the mesh's inlined distance would set a kernel's registers).
+    template <bool kBoxes = false>
     SPH_HOST_DEVICE float signedDistance(Vec3 pWorld) const {
         const Vec3 p = motion.toReference(pWorld);
-        if (kind == 1) return mesh.signedDistance(p);
+        if (!kBoxes && kind == 1) return mesh.signedDistance(p);
         if (inside) {
             float d = kHuge;
             if (faces & kFaceMinusX) d = minOf(d, p.x - min.x);
@@ -113,36 +116,41 @@ struct SurfaceList {
     const Surface* items = nullptr;
     int count = 0;
 
+    // kBoxes: every surface is a box (Surface::signedDistance); the same values.
+    template <bool kBoxes = false>
     SPH_HOST_DEVICE float signedDistance(Vec3 p) const {
         float d = kHuge;
-        for (int s = 0; s < count; ++s) d = minOf(d, items[s].signedDistance(p));
+        for (int s = 0; s < count; ++s) d = minOf(d, items[s].template signedDistance<kBoxes>(p));
         return d;
     }
     // The surface nearest to p (-1 when there is none), its signed distance into *phi.
+    template <bool kBoxes = false>
     SPH_HOST_DEVICE int nearest(Vec3 p, float* phi) const {
         int best = -1;
         *phi = kHuge;
         for (int s = 0; s < count; ++s) {
-            const float d = items[s].signedDistance(p);
+            const float d = items[s].template signedDistance<kBoxes>(p);
             if (d < *phi) *phi = d, best = s;
         }
         return best;
     }
     // grad phi by central differences of step e (y skipped in 2-D), not normalised.
+    template <bool kBoxes = false>
     SPH_HOST_DEVICE Vec3 gradient(Vec3 p, float e, bool flat) const {
         const Vec3 ex{e, 0.f, 0.f}, ey{0.f, e, 0.f}, ez{0.f, 0.f, e};
-        return Vec3{signedDistance(p + ex) - signedDistance(p - ex),
-                    flat ? 0.f : signedDistance(p + ey) - signedDistance(p - ey),
-                    signedDistance(p + ez) - signedDistance(p - ez)} / (2.f * e);
+        return Vec3{signedDistance<kBoxes>(p + ex) - signedDistance<kBoxes>(p - ex),
+                    flat ? 0.f : signedDistance<kBoxes>(p + ey) - signedDistance<kBoxes>(p - ey),
+                    signedDistance<kBoxes>(p + ez) - signedDistance<kBoxes>(p - ez)} / (2.f * e);
     }
     // The nearest surface's plane at p: (unit normal into the fluid, phi), and that surface's
     // index into *which when given; (0, 0, 0, kHuge) and -1 where no surface lies within `far`.
+    template <bool kBoxes = false>
     SPH_HOST_DEVICE Vec4 nearestPlane(Vec3 p, float e, bool flat, float far, int* which = nullptr) const {
         float phi;
-        const int s = nearest(p, &phi);
+        const int s = nearest<kBoxes>(p, &phi);
         if (which) *which = phi < far ? s : -1;
         if (!(phi < far)) return Vec4{0.f, 0.f, 0.f, kHuge};
-        const Vec3 n = unitOrZero(gradient(p, e, flat));
+        const Vec3 n = unitOrZero(gradient<kBoxes>(p, e, flat));
         return Vec4{n.x, n.y, n.z, phi};
     }
     // nearestPlane, and in *obstacle the nearest mesh or obstacle box within `far` (the ghost
@@ -171,9 +179,9 @@ struct SurfaceList {
 // whether a surface lies within `far` (16 + 4 B of plane and obstacle become 1), and the plane of
 // a particle that has one is the same function of the same point as the stored one (the surfaces
 // do not move between the prepare pass and the restriction, and there is no FMA contraction on
-// either backend), so the floats are the same.
+// either backend: ORILLA_CUDA_FMAD=OFF, the default), so the floats are the same.
 struct NearestPlanes {
-    const Vec4* stored = nullptr;          // per particle at xEval; null: evaluated
+    const Vec4* stored = nullptr;          // per particle at xEval; null: evaluated (boxes only)
     const unsigned char* near = nullptr;   // evaluated: 1 where a surface lies within `far`
     SurfaceList surfaces;
     float e = 0, far = 0;                  // the central differences' step; beyond `far`: no plane
@@ -182,14 +190,14 @@ struct NearestPlanes {
     SPH_HOST_DEVICE bool nearSurface(int i) const { return stored ? stored[i].w < far : near && near[i]; }
     SPH_HOST_DEVICE Vec4 at(int i, Vec3 xEval) const {
         if (stored) return stored[i];
-        return nearSurface(i) ? surfaces.nearestPlane(xEval, e, flat, far) : Vec4{0.f, 0.f, 0.f, kHuge};
+        return nearSurface(i) ? surfaces.nearestPlane<true>(xEval, e, flat, far) : Vec4{0.f, 0.f, 0.f, kHuge};
     }
     // at(i, xEval).w without the normal: phi, or kHuge beyond `far`.
     SPH_HOST_DEVICE float distance(int i, Vec3 xEval) const {
         if (stored) return stored[i].w;
         if (!nearSurface(i)) return kHuge;
         float phi;
-        surfaces.nearest(xEval, &phi);
+        surfaces.nearest<true>(xEval, &phi);
         return phi;
     }
 };

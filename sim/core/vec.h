@@ -14,21 +14,22 @@ constexpr float kHuge = 3.4e38f;
 
 // fminf and fmaxf, inline on the host too: GCC calls libm's for them (it may not assume away
 // their NaN rule), which made a container box's distance several calls on the CPU backend. These
-// are glibc's values bit for bit (a NaN operand loses, the first of equal operands wins; only a
-// signalling NaN, which no arithmetic makes, comes out otherwise; tests/unit/kernel_test.cpp). On
-// the device, the hardware's.
+// are x86-64 glibc's values bit for bit (minss/maxss: the second of equal operands, so of +0 and
+// -0; a NaN operand loses, of two NaNs the first comes back); only a signalling NaN, which no
+// arithmetic makes, comes out otherwise (libm quiets it; tests/unit/kernel_test.cpp). On the
+// device, the hardware's, as before.
 SPH_INLINE float minOf(float a, float b) {
 #if defined(__CUDA_ARCH__)
     return fminf(a, b);
 #else
-    return (a <= b || (b != b && a == a)) ? a : b;
+    return (a < b || b != b) ? a : b;
 #endif
 }
 SPH_INLINE float maxOf(float a, float b) {
 #if defined(__CUDA_ARCH__)
     return fmaxf(a, b);
 #else
-    return (a >= b || (b != b && a == a)) ? a : b;
+    return (a > b || b != b) ? a : b;
 #endif
 }
 

@@ -312,12 +312,18 @@ TEST(GhostFluid, ImagesCoverTheSolidAroundACornerOnce) {
 // exact planes, particle by particle, in a resting 2-D tank (Oger 2006's density terms), at every
 // step checked (ORILLA_FIT_STEPS, ORILLA_FIT_SET="k=v ..." for a diagnosis).
 TEST(PlaneFit, GhostsOfTheFittedPlanesAreTheExactOnes) {
-    // planes samples: the samples keep the surface ids that fitPlanes reads (fitsPlanesToSamples).
-    std::vector<std::string> o = {"boundary.method=oger2006", "boundary.oger2006.planes=samples",
-                                  "fluid.spacing=0.0075"};
+    std::vector<std::string> o = {"boundary.method=oger2006", "fluid.spacing=0.0075"};
     for (const std::string& kv : test::overridesFromEnv("ORILLA_FIT_SET")) o.push_back(kv);
     const SceneDesc scene = test::loadPreset("hydrostatic", o);
-    Simulation sim(scene, Backend::Cpu);
+    Simulation sim(scene, Backend::Cpu);  // the exact planes' run, whose states are checked
+    // The same samples with their surface ids, which fitPlanes reads (kept where the scene fits
+    // planes to the samples: fitsPlanesToSamples).
+    SceneDesc fitScene = scene;
+    fitScene.boundary.oger2006.planes = WallGeometry::Samples;
+    const Simulation withIds(fitScene, Backend::Cpu);
+    const BoundaryView samples = withIds.boundaryView();
+    ASSERT_EQ(samples.n, sim.boundaryView().n);
+    ASSERT_EQ(0, std::memcmp(samples.x, sim.boundaryView().x, sizeof(Vec4) * samples.n));
     const long steps = std::getenv("ORILLA_FIT_STEPS") ? std::atol(std::getenv("ORILLA_FIT_STEPS")) : 20;
     const CubicSpline& k = sim.kernel();
     const float far = k.supportRadius;
@@ -331,7 +337,7 @@ TEST(PlaneFit, GhostsOfTheFittedPlanesAreTheExactOnes) {
         std::vector<FittedPlanes> fitted(f.n);
         for (int i = 0; i < f.n; ++i) {
             plane[i] = wall.surfaces.nearestPlaneAndObstacle(xyz(f.xEval[i]), 1e-3f * far, true, far, &obstacle[i]);
-            fitted[i] = fitPlanes(wall, k, xyz(f.xEval[i]), true);
+            fitted[i] = fitPlanes(samples, k, xyz(f.xEval[i]), true);
         }
         GhostFluid exact = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, storedPlanes(plane, k), obstacle.data(),
                                             scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, true);

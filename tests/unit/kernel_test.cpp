@@ -104,8 +104,13 @@ INSTANTIATE_TEST_SUITE_P(DimensionsAndSupports, KernelTest,
 }  // namespace
 
 // minOf/maxOf (sim/core/vec.h) give the host libm's fminf/fmaxf bit for bit: zeros of either
-// sign, infinities, subnormals, quiet NaNs in either place, and random bit patterns (a
-// signalling NaN, which no arithmetic makes, is left out: libm quiets it).
+// sign in either order, infinities, subnormals, quiet NaNs in either place, and random bit
+// patterns (a signalling NaN, which no arithmetic makes, is left out: libm quiets it). libm is
+// called through volatile pointers: GCC takes fminf as commutative and may swap the operands of a
+// direct call, which hides which of two equal operands comes back.
+float (*volatile libmMin)(float, float) = ::fminf;
+float (*volatile libmMax)(float, float) = ::fmaxf;
+
 TEST(MinMax, InlineFormsAreTheLibmOnesBitForBit) {
     auto bits = [](float f) {
         uint32_t u;
@@ -125,9 +130,9 @@ TEST(MinMax, InlineFormsAreTheLibmOnesBitForBit) {
     long checked = 0;
     for (size_t a = 0; a < v.size(); a += (a < 12 ? 1 : 97))
         for (size_t b = 0; b < v.size(); b += (b < 12 ? 1 : 89)) {
-            volatile float x = v[a], y = v[b];
-            ASSERT_EQ(bits(minOf(x, y)), bits(std::fmin(float(x), float(y)))) << x << " " << y;
-            ASSERT_EQ(bits(maxOf(x, y)), bits(std::fmax(float(x), float(y)))) << x << " " << y;
+            const float x = v[a], y = v[b];
+            ASSERT_EQ(bits(minOf(x, y)), bits(libmMin(x, y))) << x << " " << y;
+            ASSERT_EQ(bits(maxOf(x, y)), bits(libmMax(x, y))) << x << " " << y;
             ++checked;
         }
     EXPECT_GT(checked, 40000);
