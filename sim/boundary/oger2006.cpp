@@ -47,9 +47,7 @@ public:
             if (m_nearSurface.size() != static_cast<size_t>(f.n)) m_nearSurface.resize(f.n);
             unsigned char* nearSurface = m_nearSurface.data();
             parallelFor(backend, "oger2006.near_surface", f.n, SPH_LAMBDA(int i) {
-                float phi;
-                surfaces.nearest<true>(xyz(xEval[i]), &phi);
-                nearSurface[i] = phi < far;
+                nearSurface[i] = surfaces.within<true>(xyz(xEval[i]), far);
             });
             return;
         }
@@ -68,9 +66,9 @@ public:
     Terms termsOf(const BoundaryView& wall, const CubicSpline& kernel) const {
         const Oger2006Params& p = m_scene.boundary.oger2006;
         Terms t;
-        const float far = kernel.supportRadius;
-        const NearestPlanes planes{m_plane.size() ? m_plane.data() : nullptr, m_nearSurface.data(),
-                                   wall.surfaces, 1e-3f * far, far, flat()};
+        const NearestPlanes planes = NearestPlanes::make(m_plane.size() ? m_plane.data() : nullptr,
+                                                         m_nearSurface.data(), wall.surfaces,
+                                                         kernel.supportRadius, flat());
         t.ghosts = decltype(t.ghosts)::make(wall.surfaces, m_grid, m_fluid, planes, m_nearest.data(),
                                             m_scene.fluid.restDensity,
                                             p.hydrostatic ? gravityOf(m_scene) : Vec3{}, kernel, flat());

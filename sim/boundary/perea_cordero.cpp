@@ -94,6 +94,8 @@ public:
         if (conds.empty()) conds.push_back(WallCondition{});
         m_conditions.setBackend(backend);
         m_conditions.upload(conds);
+        m_counts.setBackend(backend);
+        m_counts.upload(std::vector<WallCounts>(1));  // zero until the first step
     }
     void boundaryMoved(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) override {
         if (m_config.wallDensity == WallDensity::SampleVolume) storeSampleVolumes(backend, boundary, kernel);
@@ -153,7 +155,6 @@ public:
     // have waited for the device, so the step's passes never wait for this copy.
     std::vector<double> metrics() const override {
         std::vector<double> out(kWallFlagCount, 0.0);
-        if (m_counts.size() == 0) return out;
         const WallCounts c = m_counts.download()[0];
         for (int b = 0; b < kWallFlagCount; ++b) out[b] = static_cast<double>(c.c[b]);
         return out;
@@ -183,9 +184,8 @@ private:
     // stored for 16 B of plane and 4 of the nearest obstacle, which container boxes have none of.
     bool storesPlanes() const { return !wallsAreContainerBoxes(m_scene); }
     NearestPlanes nearestPlanes(const SurfaceList& surfaces, const CubicSpline& kernel) const {
-        const float far = kernel.supportRadius;
-        return NearestPlanes{m_plane.size() ? m_plane.data() : nullptr, m_nearSurface.data(), surfaces,
-                             1e-3f * far, far, m_scene.dimension == 2};
+        return NearestPlanes::make(m_plane.size() ? m_plane.data() : nullptr, m_nearSurface.data(), surfaces,
+                                   kernel.supportRadius, m_scene.dimension == 2);
     }
 
     SceneDesc m_scene;
@@ -254,9 +254,7 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridV
     parallelFor(backend, "perea_cordero.wall_geometry", f.n, SPH_LAMBDA(int i) {
         const Vec3 x = xyz(xEval[i]);
         if (nearSurface && !fraction) {  // container boxes: the byte only (NearestPlanes)
-            float phi;
-            surfaces.nearest<true>(x, &phi);
-            nearSurface[i] = phi < far;
+            nearSurface[i] = surfaces.within<true>(x, far);
             return;
         }
         const Vec4 pl = nearest ? surfaces.nearestPlaneAndObstacle(x, e, flat, far, nearest + i)
@@ -576,10 +574,6 @@ void PereaCorderoModel::afterWallsMoved(StepContext& ctx) {
     });
 
     const uint32_t* flagsArray = f.wallFlags;
-    if (m_counts.size() != 1) {
-        m_counts.setBackend(ctx.backend);
-        m_counts.resize(1);
-    }
     reduceInto(
         ctx.backend, "perea_cordero.metrics", f.n, WallCounts{},
         SPH_LAMBDA(int i) {

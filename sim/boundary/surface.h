@@ -134,6 +134,13 @@ struct SurfaceList {
         }
         return best;
     }
+    // A surface lies within `far` of p.
+    template <bool kBoxes = false>
+    SPH_HOST_DEVICE bool within(Vec3 p, float far) const {
+        float phi;
+        nearest<kBoxes>(p, &phi);
+        return phi < far;
+    }
     // grad phi by central differences of step e (y skipped in 2-D), not normalised.
     template <bool kBoxes = false>
     SPH_HOST_DEVICE Vec3 gradient(Vec3 p, float e, bool flat) const {
@@ -186,6 +193,13 @@ struct NearestPlanes {
     SurfaceList surfaces;
     float e = 0, far = 0;                  // the central differences' step; beyond `far`: no plane
     bool flat = false;
+
+    // The models' planes: no plane beyond the support, central differences of 1e-3 of it (their
+    // prepare passes' step). stored null: evaluated, with `near` from the prepare pass.
+    static NearestPlanes make(const Vec4* stored, const unsigned char* near, const SurfaceList& surfaces,
+                              float supportRadius, bool flat) {
+        return NearestPlanes{stored, near, surfaces, 1e-3f * supportRadius, supportRadius, flat};
+    }
 
     SPH_HOST_DEVICE bool nearSurface(int i) const { return stored ? stored[i].w < far : near && near[i]; }
     SPH_HOST_DEVICE Vec4 at(int i, Vec3 xEval) const {

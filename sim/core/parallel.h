@@ -60,6 +60,12 @@ __global__ void reduceKernel(int n, T identity, Map map, Combine combine, T* par
     if (threadIdx.x == 0) partials[blockIdx.x] = acc;
 }
 
+// reduceKernel's blocks for n values (at least one: n = 0 gives the identity).
+inline int reduceBlockCount(int n) {
+    const int blocks = (n + kBlockSize - 1) / kBlockSize;
+    return blocks > kReduceBlocks ? kReduceBlocks : (blocks < 1 ? 1 : blocks);
+}
+
 // One block: the partials of reduceKernel into *out (thread t takes partials t, t + 256, ...).
 template <class T, class Combine>
 __global__ void combinePartialsKernel(int count, T identity, Combine combine, const T* partials, T* out) {
@@ -129,8 +135,7 @@ PendingReduction<T, Combine> reduceAsync(Backend backend, const char* name, int 
     if (n <= 0) return PendingReduction<T, Combine>(identity, combine);
     if (backend == Backend::Cuda) {
 #if defined(__CUDACC__)
-        int blocks = (n + kBlockSize - 1) / kBlockSize;
-        if (blocks > kReduceBlocks) blocks = kReduceBlocks;
+        const int blocks = reduceBlockCount(n);
         void* pinned = nullptr;
         T* partials = static_cast<T*>(cudaReduceScratch(blocks * sizeof(T), &pinned));
         reduceKernel<<<blocks, kBlockSize>>>(n, identity, map, combine, partials);
@@ -182,9 +187,7 @@ void reduceInto(Backend backend, const char* name, int n, T identity, Map map, C
     static_assert(std::is_trivially_copyable_v<T>, "reduction values are copied between devices");
     if (backend == Backend::Cuda) {
 #if defined(__CUDACC__)
-        int blocks = (n + kBlockSize - 1) / kBlockSize;
-        if (blocks > kReduceBlocks) blocks = kReduceBlocks;
-        if (blocks < 1) blocks = 1;
+        const int blocks = reduceBlockCount(n);
         void* pinned = nullptr;
         T* partials = static_cast<T*>(cudaReduceScratch(blocks * sizeof(T), &pinned));
         reduceKernel<<<blocks, kBlockSize>>>(n, identity, map, combine, partials);

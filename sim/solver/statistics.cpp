@@ -22,12 +22,12 @@ struct LayerSum {
     double phi = 0;
 };
 
-// Both reductions' values, where the backend's kernels write them (EndStateScratch).
+// Both reductions' values, where the backend's kernels write them (kEndStateScratchBytes).
 struct EndStateSums {
     StatsSum stats;
     LayerSum layer;
 };
-static_assert(sizeof(EndStateSums) <= kEndStateScratchBytes, "EndStateScratch too small");
+static_assert(sizeof(EndStateSums) <= kEndStateScratchBytes, "kEndStateScratchBytes too small");
 
 }  // namespace
 

@@ -46,10 +46,7 @@ PlanesAtEval nearestPlanes(Simulation& sim, bool flat) {
 
 // Those planes as the ghost fluid reads them (NearestPlanes: stored, no plane beyond the support).
 NearestPlanes storedPlanes(const std::vector<Vec4>& plane, const CubicSpline& k) {
-    NearestPlanes p;
-    p.stored = plane.data();
-    p.far = k.supportRadius;
-    return p;
+    return NearestPlanes::make(plane.data(), nullptr, SurfaceList{}, k.supportRadius, false);
 }
 
 BoundaryDesc box(Vec3 lo, Vec3 hi, Orientation orientation = Orientation::Inside) {
@@ -389,7 +386,7 @@ TEST(GhostFluid, ContainerBoxesFormSumsAsTheGeneralOne) {
         for (int i = 0; i < f.n; ++i) nearSurface[i] = wall.surfaces.signedDistance(xyz(f.xEval[i])) < far;
         const auto evaluated = GhostFluidOf<WallShapes::ContainerBoxes>::make(
             wall.surfaces, sim.fluidGrid(), f,
-            NearestPlanes{nullptr, nearSurface.data(), wall.surfaces, 1e-3f * far, far, false}, nullptr,
+            NearestPlanes::make(nullptr, nearSurface.data(), wall.surfaces, far, false), nullptr,
             scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
         for (int i = 0; i < f.n; ++i) {
             const Vec3 x = xyz(f.xEval[i]);
