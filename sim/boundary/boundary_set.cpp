@@ -377,7 +377,7 @@ void BoundarySet::build(const SceneDesc& scene, Backend backend, const GridGeome
     m_x.upload(sortedPos);
     m_boundaryId.upload(bid);
     // The surface ids only where planes are fitted to the samples (plane_fit.h), their one
-    // reader: 8 B a sample, 3-4 B a fluid particle in the bench's tank, kept out of the others.
+    // reader: 8 B a sample, about 4 B a fluid particle at 100k in the bench's tank, kept out of the others.
     if (fitsPlanesToSamples(scene)) {
         m_surfaceId.upload(sid);
         m_alsoSurfaces.upload(also);
