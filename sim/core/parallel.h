@@ -80,6 +80,18 @@ __global__ void combinePartialsKernel(int count, T identity, Combine combine, co
 void* cudaReduceScratch(size_t bytes, void** pinnedHost);
 cudaEvent_t cudaReduceEvent();
 void cudaAfterLaunch(const char* name);
+
+// reduceKernel over n values into the shared scratch: returns the partials (device memory), with
+// their count and the pinned host room for their read-back.
+template <class T, class Map, class Combine>
+T* launchReducePartials(const char* name, int n, T identity, Map map, Combine combine, int& blocks,
+                        void*& pinned) {
+    blocks = reduceBlockCount(n);
+    T* partials = static_cast<T*>(cudaReduceScratch(blocks * sizeof(T), &pinned));
+    reduceKernel<<<blocks, kBlockSize>>>(n, identity, map, combine, partials);
+    cudaAfterLaunch(name);
+    return partials;
+}
 #endif
 
 [[noreturn]] void throwNoCuda(const char* name);
@@ -135,11 +147,9 @@ PendingReduction<T, Combine> reduceAsync(Backend backend, const char* name, int 
     if (n <= 0) return PendingReduction<T, Combine>(identity, combine);
     if (backend == Backend::Cuda) {
 #if defined(__CUDACC__)
-        const int blocks = reduceBlockCount(n);
+        int blocks = 0;
         void* pinned = nullptr;
-        T* partials = static_cast<T*>(cudaReduceScratch(blocks * sizeof(T), &pinned));
-        reduceKernel<<<blocks, kBlockSize>>>(n, identity, map, combine, partials);
-        cudaAfterLaunch(name);
+        T* partials = launchReducePartials(name, n, identity, map, combine, blocks, pinned);
         CUDA_CHECK(cudaMemcpyAsync(pinned, partials, blocks * sizeof(T), cudaMemcpyDeviceToHost));
         CUDA_CHECK(cudaEventRecord(cudaReduceEvent()));
         return PendingReduction<T, Combine>(identity, combine, static_cast<const T*>(pinned), blocks);
@@ -187,11 +197,9 @@ void reduceInto(Backend backend, const char* name, int n, T identity, Map map, C
     static_assert(std::is_trivially_copyable_v<T>, "reduction values are copied between devices");
     if (backend == Backend::Cuda) {
 #if defined(__CUDACC__)
-        const int blocks = reduceBlockCount(n);
+        int blocks = 0;
         void* pinned = nullptr;
-        T* partials = static_cast<T*>(cudaReduceScratch(blocks * sizeof(T), &pinned));
-        reduceKernel<<<blocks, kBlockSize>>>(n, identity, map, combine, partials);
-        cudaAfterLaunch(name);
+        T* partials = launchReducePartials(name, n, identity, map, combine, blocks, pinned);
         combinePartialsKernel<<<1, kBlockSize>>>(blocks, identity, combine, partials, out);
         cudaAfterLaunch(name);
         return;
