@@ -73,6 +73,7 @@ struct Result {
     // arrays the model allocates at its first step, and the step's temporaries.
     std::vector<std::pair<std::string, double>> memory;
     int listCapacity = 0, listOverflow = 0;
+    int ghostSlots = 0, ghostOverflow = 0;  // the ghost list's room per lane, lanes beyond it
     int wallParticles = 0;  // the last solve's particles with wall terms
     int wallLanes = 1;      // the lanes sharing each one's walk (search.wall_lanes as resolved)
 };
@@ -180,6 +181,8 @@ int benchCommand(int argc, char** argv) {
             r.memory.emplace_back("other", double(memory::peakBytes(backend) - held) / r.fluid);
             r.listCapacity = sim.neighbourListCapacity();
             r.listOverflow = sim.neighbourListOverflow();
+            r.ghostSlots = sim.ghostListSlots();
+            r.ghostOverflow = sim.ghostListOverflow();
             r.wallParticles = sim.wallParticleCount();
             r.wallLanes = sim.wallLanes();
             r.wallPerSimSecond = wall / (steps * scene.time.dt);
@@ -192,9 +195,10 @@ int benchCommand(int argc, char** argv) {
             const std::string mem = joined(r.memory, "%.1f");
             std::printf(
                 "#   bytes/particle by array: %s; neighbour list: %d slots, %d particles beyond them; "
-                "wall terms: %d particles (%.1f %%), %d lanes each\n",
+                "wall terms: %d particles (%.1f %%), %d lanes each; ghost list: %d slots a lane, %d "
+                "lanes beyond them\n",
                 mem.c_str(), r.listCapacity, r.listOverflow, r.wallParticles,
-                100.0 * r.wallParticles / r.fluid, r.wallLanes);
+                100.0 * r.wallParticles / r.fluid, r.wallLanes, r.ghostSlots, r.ghostOverflow);
             std::fflush(stdout);
             results.push_back(r);
         }
@@ -231,6 +235,8 @@ int benchCommand(int argc, char** argv) {
             j["neighbour_list_overflow"] = r.listOverflow;
             j["wall_particles"] = r.wallParticles;
             j["wall_lanes"] = r.wallLanes;
+            j["ghost_list_slots"] = r.ghostSlots;
+            j["ghost_list_overflow"] = r.ghostOverflow;
             out["results"].push_back(j);
         }
         std::ofstream(jsonPath) << out.dump(2) << "\n";

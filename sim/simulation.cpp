@@ -122,7 +122,7 @@ std::vector<FluidSeed> initialFluid(const SceneDesc& s) {
 // [SECTION] construction and state
 
 Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layout)
-    : m_scene(scene), m_backend(backend), m_wallParticles(backend), m_timer(backend) {
+    : m_scene(scene), m_backend(backend), m_ghostList(backend), m_wallParticles(backend), m_timer(backend) {
     checkScene(scene);
     // c0 does not depend on where the samples lie; the model then says where they do, unless
     // the scene does.
@@ -208,6 +208,7 @@ std::vector<std::pair<std::string, size_t>> Simulation::memoryBreakdown() const 
     for (const auto& [name, bytes] : m_fluid.bytesByArray())
         out.emplace_back(std::string("fluid.") + name, bytes);
     if (m_neighborList.bytes()) out.emplace_back("neighbour_list", m_neighborList.bytes());
+    if (m_ghostList.bytes()) out.emplace_back("ghost_list", m_ghostList.bytes());
     if (m_wallParticles.bytes()) out.emplace_back("wall_particles", m_wallParticles.bytes());
     out.emplace_back("grid.cells", m_grid.cellBytes());
     out.emplace_back("grid.sort", m_grid.sortBytes());
@@ -441,23 +442,28 @@ IndexList selectWallParticles(IndexSelection& selection, int n, const Terms& ter
 // The solve of one attempt at the step (the passes: sim/solver/). Returns false when a rejection
 // guard fails (nothing integrated: redo it).
 template <class Terms>
-bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
+bool Simulation::solve(const Terms& modelTerms, float dt, bool guarded) {
     PassContext ctx = passContext(dt);
     if (m_selectWalls)
         ctx.timed("wall_particles",
-                  [&] { ctx.wallParticles = selectWallParticles(m_wallParticles, ctx.f.n, terms); });
+                  [&] { ctx.wallParticles = selectWallParticles(m_wallParticles, ctx.f.n, modelTerms); });
+    const SolverParams& sp = m_scene.solver;
+    const bool listPredicted = sp.type == SolverType::Pcisph && ctx.list.index &&
+                               usesListPredictedDensity(m_scene.search.listPredictedDensity, m_speedMax * dt,
+                                                        m_derived.smoothingLength);
+    // The density pass records the wall particles' ghosts; the later passes read them.
+    const GhostListView ghosts = ghostList(ctx, modelTerms, listPredicted);
+    const Terms terms = withGhostList(modelTerms, ghosts);
+    GhostListView recording = ghosts;
+    recording.record = ghosts.entry != nullptr;
     const float c0 = m_derived.soundSpeed;
-    computeDensity(ctx, terms);
+    computeDensity(ctx, withGhostList(modelTerms, recording));
     const FluidParams& fluid = m_scene.fluid;
     computeNonPressureForces(
         ctx, terms,
         NonPressureParams{gravityOf(m_scene), fluid.viscosity == Viscosity::Artificial, fluid.viscosityAlpha, c0});
 
-    const SolverParams& sp = m_scene.solver;
     const WallInputs wall = wallInputs(ctx.f);
-    const bool listPredicted = sp.type == SolverType::Pcisph && ctx.list.index &&
-                               usesListPredictedDensity(m_scene.search.listPredictedDensity, m_speedMax * dt,
-                                                        m_derived.smoothingLength);
     const PressureSolveResult solved =
         sp.type == SolverType::Wcsph
             ? solveWcsph(ctx, terms, WcsphParams{sp.gamma, c0, sp.clampNegativePressure}, wall)
@@ -501,6 +507,27 @@ bool Simulation::solve(const Terms& terms, float dt, bool guarded) {
         });
     }
     return true;
+}
+
+// The ghost list of this solve's wall particles (ghost_fluid.h): with the neighbour list, for
+// the models whose wall terms are ghost walks, over the selection's rows; none otherwise.
+template <class Terms>
+GhostListView Simulation::ghostList(const PassContext& ctx, const Terms& terms, bool atPrediction) {
+    if constexpr (!requires { terms.ghosts.list; }) {
+        return {};
+    } else {
+        GhostListView none;
+        none.atPrediction = atPrediction;  // the prediction's ghosts, stored or not
+        if (!ctx.list.index || !terms.sharesWallWalks() || ctx.f.n > GhostListView::kIndexMask) return none;
+        // A row per position in the selection, or per particle without one.
+        const IndexList& selected = ctx.wallParticles;
+        const int rows = selected.index ? selected.room : ctx.f.n;
+        const int lanes = ctx.lanesFor(terms);
+        // As many ghosts a particle as the list has neighbours (a corner's seven images may
+        // overflow and walk), shared by the lanes.
+        m_ghostList.reserve(rows, lanes, (m_neighborList.capacity() + lanes - 1) / lanes);
+        return m_ghostList.view(false, atPrediction);
+    }
 }
 
 PassContext Simulation::passContext(float dt) {

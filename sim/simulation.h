@@ -176,6 +176,10 @@ public:
     // pass that did not fit (they walked the grid).
     int neighbourListCapacity() const { return m_neighborList.capacity(); }
     int neighbourListOverflow() const { return m_neighborList.overflowing(); }
+    // The ghost list's room per lane of a wall particle (0: none; ghost_fluid.h, GhostList) and
+    // the lanes of the last solve whose ghosts did not fit (they walked).
+    int ghostListSlots() const { return m_ghostList.perStream(); }
+    int ghostListOverflow() const { return m_ghostList.overflowing(wallParticleCount()); }
     // The particles the last solve's wall kernels at the evaluation positions ran over (the
     // others have no wall term there: Terms::wallFreeAtEval); 0 when they run over every
     // particle (search.wall_selection).
@@ -195,6 +199,8 @@ public:
     void sortAndEvaluate(float dt);
     void computeStats(float dt);
     PassContext passContext(float dt);
+    template <class Terms>
+    GhostListView ghostList(const PassContext& ctx, const Terms& terms, bool atPrediction);
     WallInputs wallInputs(const FluidView& f) const;
     void exchangeRestrictionMomentum(float dt);
 
@@ -208,6 +214,7 @@ private:
     BoundarySet m_boundary;
     NeighborGrid m_grid;
     NeighborList m_neighborList;  // search.neighbour_list
+    GhostList m_ghostList;        // with it, the wall particles' ghosts (ghost models)
     IndexSelection m_wallParticles;  // of each solve: the particles with wall terms at xEval
     bool m_selectWalls = true;
     int m_wallLanes = 1;

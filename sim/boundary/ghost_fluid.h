@@ -8,6 +8,7 @@
 #include "sim/boundary/plane_fit.h"
 #include "sim/boundary/surface.h"
 #include "sim/core/lanes.h"
+#include "sim/core/memory.h"
 #include "sim/fluid.h"
 #include "sim/grid.h"
 #include "sim/kernel.h"
@@ -108,6 +109,78 @@ SPH_HOST_DEVICE inline bool imageOf(const WallPlanes& w, Vec3 y, int mask, int s
     return !(skew && w.leftToAnotherPlane(g, mask, skew));
 }
 
+// The wall particles' ghosts at the evaluation state (with the neighbour list,
+// search.neighbour_list): the density pass's wall kernel records each ghost its walk finds
+// within the support, as (j, mask), and the step's later wall kernels at the same positions (the
+// pressure forces of every iteration, Oger's viscosity) read them instead of walking the images'
+// cells. The same ghosts in the same order, the same image and r2 computed the same way: every
+// sum at the evaluation positions is bit-identical with and without it. With the predicted
+// density over the list (search.list_predicted_density) PCISPH's correction reads it too, at the
+// prediction: a ghost that enters the support within the step is dropped there, as the fluid's
+// list drops its pairs (docs/method.md, "Neighbour lists").
+//
+// A row per position in the step's wall selection (Lanes::row) and a stream per lane of it: lane
+// s keeps the ghosts it visits, in its walk's order, so each lane's sum is its walk's on either
+// backend (lanes.h). A stream whose ghosts do not fit (count > perStream) is not stored: that lane
+// walks its share, so the list is never wrong, only slower there.
+struct GhostListView {
+    int* count = nullptr;  // per stream: the ghosts its lane found
+    int* entry = nullptr;  // j | mask << kMaskShift; null: no list, every wall kernel walks
+    int rows = 0, lanes = 1, perStream = 0;
+    int streamStride = 0, slotStride = 0;  // entry k of stream s: entry[s * streamStride + k * slotStride]
+    bool record = false;        // this pass records (the density pass at the evaluation state)
+    // The predicted density over the lists (search.list_predicted_density): the passes at the
+    // prediction read it too, and without a row they walk only the ghosts within the support at
+    // xEval (set with or without storage).
+    bool atPrediction = false;
+    static constexpr int kMaskShift = 29;  // j < 2^29 (the list is off beyond: GhostList)
+    static constexpr int kIndexMask = (1 << kMaskShift) - 1;
+
+    // Whether the wall kernel of `l` at the evaluation positions (atEval) or at others reads or
+    // records it: rows past the room of the list (it grows with the selection's) walk.
+    SPH_HOST_DEVICE bool holds(const Lanes& l) const {
+        return entry && l.row >= 0 && l.row < rows && l.count == lanes;
+    }
+    SPH_HOST_DEVICE bool reads(const Lanes& l, bool atEval) const {
+        return !record && holds(l) && (atEval || atPrediction);
+    }
+    SPH_HOST_DEVICE bool records(const Lanes& l, bool atEval) const { return record && atEval && holds(l); }
+    // The stream of the row's lane `slot` (on CUDA the thread's own lane; lanes.h).
+    SPH_HOST_DEVICE int stream(const Lanes& l, int slot) const {
+        return l.row * lanes + (SPH_IS_GPU_CODE ? l.lane : slot);
+    }
+    SPH_HOST_DEVICE int& at(int stream, int k) const { return entry[stream * streamStride + k * slotStride]; }
+};
+
+// Owns the ghost list's storage on the simulation's backend. Its rows follow the room of the wall
+// selection's buffer, which only grows (select.h), so the list is reallocated a few times a run.
+// Layout: stream-major on the CPU (a thread reads its streams), slot-major on CUDA (a warp reads
+// entry k of 32 consecutive streams in one transaction).
+class GhostList {
+public:
+    explicit GhostList(Backend backend = Backend::Cpu);
+    // Room for `rows` rows of `lanes` streams of `perStream` ghosts each.
+    void reserve(int rows, int lanes, int perStream);
+    GhostListView view(bool record, bool atPrediction);
+    size_t bytes() const { return (m_count.size() + m_entry.size()) * sizeof(int); }
+    int perStream() const { return m_perStream; }
+    // The streams of the first `rows` rows (the last selection's count) whose ghosts did not fit
+    // (their lanes walked).
+    int overflowing(int rows) const;
+
+private:
+    Backend m_backend;
+    int m_rows = 0, m_lanes = 1, m_perStream = 0;
+    Buffer<int> m_count, m_entry;
+};
+
+// The terms with the ghost list of this solve (a copy; terms without ghosts are returned as they are).
+template <class Terms>
+Terms withGhostList(Terms t, const GhostListView& list) {
+    if constexpr (requires { t.ghosts.list; }) t.ghosts.list = list;
+    return t;
+}
+
 // Which walls the ghost fluid may meet, fixed when the kernels are compiled. ContainerBoxes: the
 // scene's walls are container boxes only and the planes exact (no obstacle or mesh, no fitted
 // planes), so the walk leaves out the obstacles' tangent planes and the test that an obstacle's
@@ -136,12 +209,13 @@ struct GhostFluidOf {
     // planes samples: per particle at xEval, the planes fitted to the boundary samples
     // (plane_fit.h) instead of the exact geometry's; null: the exact planes.
     const FittedPlanes* fitted = nullptr;
+    GhostListView list;             // the wall particles' ghosts at xEval (none: every kernel walks)
 
     static GhostFluidOf make(const SurfaceList& surfaces, const GridView& grid, const FluidView& f,
                              const NearestPlanes& plane, const int* obstacle, float restDensity,
                              Vec3 gravity, const CubicSpline& kernel, bool flat) {
         return GhostFluidOf{surfaces, grid,        f.xEval, plane,  obstacle, f.p,
-                            f.mass,   restDensity, gravity, kernel, flat};
+                            f.mass,   restDensity, gravity, kernel, flat, nullptr, GhostListView{}};
     }
 
     // The planes of the walls within the support of particle i at its evaluation point: the
@@ -194,32 +268,74 @@ struct GhostFluidOf {
     }
     // visit(ghost position, j, r2, planes, mask, slot) for every ghost of fluid particle j within
     // the support of x (particle i's position at `at`: xEval or the PCISPH prediction; candidates
-    // from the evaluation-state grid around the image of i's evaluation point). j = i is
-    // included: the self-mirror is a first-layer particle's main wall term. slot: the LaneSum
-    // slot the ghost's term adds into (lanes.h; 0 with one lane).
+    // from the evaluation-state grid around the image of i's evaluation point, or the ghosts the
+    // list recorded there). j = i is included: the self-mirror is a first-layer particle's main
+    // wall term. slot: the LaneSum slot the ghost's term adds into (lanes.h; 0 with one lane).
     template <class Visit>
     SPH_HOST_DEVICE void forEachGhost(int i, Vec3 x, const Vec4* at, Visit&& visit, Lanes lanes = {}) const {
         const WallPlanes w = planesNear(i);
         const Vec3 xe = xyz(xEval[i]);
         const int skew = w.skewPlanes();  // 0 in a box: every image is kept, as before
-        for (int mask = 1; mask < (1 << w.count); ++mask) {
-            if (!w.orthogonal(mask)) continue;
+        // The ghost of j across `mask` at positions `pos`, if it lies within the support of xi.
+        auto within = [&](const Vec4* pos, Vec3 xi, int j, int mask, Vec3& g, float& r2) {
+            if (!imageOf(w, xyz(pos[j]), mask, skew, g)) return false;
+            r2 = length2(xi - g);
+            if (!(r2 < kernel.supportRadius2)) return false;
             // An image across the tangent plane of a mesh or an obstacle box must lie in solid:
             // near a convex edge the plane extends past the face, and an image there would lie
             // where real fluid is (counted twice: 15 % compression at the top edge of a step,
             // docs/method.md, "The ghost fluid"). A container face's images always lie outside.
-            const bool solidOnly = kAnyShapes && (mask & w.obstacles) != 0;
+            return !(kAnyShapes && (mask & w.obstacles) && !(surfaces.signedDistance(g) < 0.f));
+        };
+        auto ghost = [&](int j, int mask, int slot) {
+            Vec3 g;
+            float r2;
+            if (!within(at, x, j, mask, g, r2)) return false;
+            visit(g, j, r2, w, mask, slot);
+            return true;
+        };
+        const bool atEval = at == xEval;
+        const int slots = SPH_IS_GPU_CODE ? 1 : lanes.count;  // the LaneSum slots this thread adds into
+        unsigned walking = slots >= 32 ? ~0u : (1u << slots) - 1u;  // bit s: slot s walks
+        if (list.reads(lanes, atEval)) {
+            for (int s = 0; s < slots; ++s) {
+                const int stream = list.stream(lanes, s), n = list.count[stream];
+                if (n > list.perStream) continue;  // not stored: this lane walks
+                walking &= ~(1u << s);
+                for (int k = 0; k < n; ++k) {
+                    const int e = list.at(stream, k);
+                    ghost(e & GhostListView::kIndexMask, e >> GhostListView::kMaskShift, s);
+                }
+            }
+            if (!walking) return;
+        }
+        // With the predicted density over the lists, the ghosts at the prediction are those
+        // within the support at xEval (the ones the list holds) wherever they are found: a walk
+        // gives what a read gives, whichever rows the scheduling gave the list.
+        const bool evalGhostsOnly = !atEval && list.atPrediction;
+        const bool recording = list.records(lanes, atEval);
+        int found[SPH_IS_GPU_CODE ? 1 : kMaxLanes];
+        if (recording)
+            for (int s = 0; s < slots; ++s) found[s] = 0;
+        for (int mask = 1; mask < (1 << w.count); ++mask) {
+            if (!w.orthogonal(mask)) continue;
             grid.forEachCandidateRange(w.reflect(xe, mask), [&](int b, int e) {
                 for (int j = lanes.first(b); j < e; j += lanes.step()) {
-                    Vec3 g;
-                    if (!imageOf(w, xyz(at[j]), mask, skew, g)) continue;
-                    const float r2 = length2(x - g);
-                    if (!(r2 < kernel.supportRadius2)) continue;
-                    if (solidOnly && !(surfaces.signedDistance(g) < 0.f)) continue;
-                    visit(g, j, r2, w, mask, lanes.slot(j, b));
+                    const int slot = lanes.slot(j, b);
+                    if (!((walking >> slot) & 1u)) continue;
+                    if (evalGhostsOnly) {
+                        Vec3 g;
+                        float r2;
+                        if (!within(xEval, xe, j, mask, g, r2)) continue;
+                    }
+                    if (!ghost(j, mask, slot) || !recording) continue;
+                    const int k = found[slot]++;
+                    if (k < list.perStream) list.at(list.stream(lanes, slot), k) = j | (mask << GhostListView::kMaskShift);
                 }
             });
         }
+        if (recording)
+            for (int s = 0; s < slots; ++s) list.count[list.stream(lanes, s)] = found[s];
     }
     // The ghosts' share of the density sum: sum_G m W_iG.
     SPH_HOST_DEVICE float density(int i, Vec3 x, const Vec4* at, Lanes lanes = {}) const {

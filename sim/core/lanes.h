@@ -25,6 +25,10 @@ constexpr int kMaxLanes = 32;  // a warp
 struct Lanes {
     int lane = 0, count = 1;  // count: a power of two up to kMaxLanes
     unsigned mask = 1u;       // CUDA: the group's lanes in the warp
+    // The particle's position in the list the pass runs over (parallelForSelected: in the
+    // selection, or its index without one), the row of what a wall kernel records of its walk
+    // (GhostListView); -1: none (a CUDA selection past its room, run by its bits).
+    int row = -1;
     SPH_HOST_DEVICE bool leader() const { return lane == 0; }
     // The candidates of a range [begin, end) this thread visits: first(begin), then every step().
     SPH_HOST_DEVICE int first(int begin) const { return SPH_IS_GPU_CODE ? begin + lane : begin; }

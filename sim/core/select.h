@@ -81,9 +81,11 @@ __global__ void forEachSelectedOnLanesKernel(IndexList list, int lanes, F f) {
             index = nullptr;
         }
     }
+    Lanes item = group;
     for (int k = t / lanes; k < end; k += stride) {
         if (bits && !((bits[k >> 5] >> (k & 31)) & 1u)) continue;
-        f(index ? index[k] : k, group);
+        item.row = bits ? -1 : k;
+        f(index ? index[k] : k, item);
     }
 }
 #endif
@@ -109,8 +111,10 @@ void parallelForSelected(Backend backend, const char* name, const IndexList& lis
 #endif
     }
     const int* index = list.index;
-    const Lanes one{0, lanes};
-    auto each = [&](int64_t k) { f(index ? index[k] : static_cast<int>(k), one); };
+    auto each = [&](int64_t k) {
+        const int row = static_cast<int>(k);
+        f(index ? index[k] : row, Lanes{0, lanes, 1u, row});
+    };
     ThreadPool::global().forEach(list.count, kCpuGrain, each);
 }
 

@@ -123,24 +123,31 @@ TEST(Determinism, ResumedRunContinuesBitIdentically) {
 // same order, so the state is bit-identical to walking the grid in every pass. With the headroom
 // at 1 the compressed particles overflow their slots and walk: both paths in one run.
 void expectListMatchesWalk(std::vector<std::string> overrides, int steps, bool expectOverflow,
-                           Backend backend = Backend::Cpu) {
-    overrides.push_back("fluid.spacing=0.04");
+                           Backend backend = Backend::Cpu, const char* preset = "dam_break") {
+    if (std::string(preset) == "dam_break") overrides.push_back("fluid.spacing=0.04");
     // The predicted density's own sum differs from the walk's with the list (the next test).
     overrides.push_back("search.list_predicted_density=off");
     auto with = [&](const std::string& list) {
         std::vector<std::string> o = overrides;
         o.push_back("search.neighbour_list=" + list);
-        return test::loadPreset("dam_break", o);
+        return test::loadPreset(preset, o);
     };
     Simulation walked(with("off"), backend), listed(with("on"), backend);
     ASSERT_EQ(walked.neighbourListCapacity(), 0);
     ASSERT_GT(listed.neighbourListCapacity(), 0);
-    int overflow = 0;
+    // The ghost models' wall kernels read the ghost list (ghost_fluid.h) where the list is on.
+    const BoundaryMethod method = listed.scene().boundary.method;
+    const bool ghosts = method == BoundaryMethod::Oger2006 || method == BoundaryMethod::PereaCordero;
+    int overflow = 0, ghostOverflow = 0;
     for (int i = 0; i < steps; ++i) {
         walked.step();
         listed.step();
         overflow = std::max(overflow, listed.neighbourListOverflow());
+        ghostOverflow = std::max(ghostOverflow, listed.ghostListOverflow());
     }
+    EXPECT_EQ(walked.ghostListSlots(), 0);
+    EXPECT_EQ(listed.ghostListSlots() > 0, ghosts) << preset;
+    if (ghosts && expectOverflow) EXPECT_GT(ghostOverflow, 0) << "no lane's ghosts overflowed: the walk not exercised";
     const SimState a = walked.state(), b = listed.state();
     ASSERT_EQ(a.x.size(), b.x.size());
     EXPECT_EQ(0, std::memcmp(a.x.data(), b.x.data(), a.x.size() * sizeof(Vec4)));
@@ -158,6 +165,19 @@ TEST(NeighbourList, BitIdenticalToTheWalk) { expectListMatchesWalk({}, 40, false
 TEST(NeighbourList, BitIdenticalToTheWalkWithOverflowXsphAndPereaCordero) {
     expectListMatchesWalk({"search.list_headroom=1", "fluid.viscosity=xsph", "boundary.method=perea_cordero"},
                           30, true);
+}
+
+// The ghost models' wall kernels with the list read the ghosts the density pass recorded
+// (ghost_fluid.h, GhostListView): the same state as walking, around meshes and obstacle boxes
+// (the general form's tangent planes and solid test), with a moving tank and with Oger's
+// viscosity ghosts, where lanes' ghosts fit and where they overflow.
+TEST(NeighbourList, GhostListBitIdenticalToTheWalk) {
+    for (const char* method : {"perea_cordero", "oger2006"}) {
+        const std::string m = std::string("boundary.method=") + method;
+        expectListMatchesWalk({m, "search.list_headroom=1", "boundary.oger2006.alpha=0.05"}, 15, true, Backend::Cpu,
+                              "mesh_obstacles");
+        expectListMatchesWalk({m, "boundaries.0.velocity=[0.2,0,0]"}, 30, false);
+    }
 }
 
 // Without the stored gradient factors (search.list_gradients=off) the passes compute them: the

@@ -479,6 +479,91 @@ TEST(Lanes, SlotsShareTheWalkAndAddUpToTheSerialSum) {
     EXPECT_GT(nearObstacles, 10);
 }
 
+// The ghost list (GhostListView, search.neighbour_list): recorded by a walk at the evaluation
+// positions, read back it gives every sum of the walk bit for bit, lane by lane, where a lane's
+// ghosts fit and where they do not (that lane walks); at other positions (the PCISPH prediction,
+// search.list_predicted_density) it holds the ghosts within the support at xEval, and a walk under
+// the same rule gives the same bits, so the result does not depend on where the list has room.
+// Those differ from the plain walk at the prediction only by the ghosts that enter the support,
+// whose kernel is near its edge. Around a floating mesh sphere in a tank (the general form:
+// obstacles' tangent planes, the solid test, the tank's edges and corners).
+TEST(GhostFluid, TheListHoldsTheWalksGhosts) {
+    const SceneDesc scene = test::loadPreset("floating_sphere_3d", {"boundary.method=perea_cordero"});
+    Simulation sim(scene, Backend::Cpu);
+    for (int step = 0; step < 5; ++step) sim.step();
+    const CubicSpline& k = sim.kernel();
+    const FluidView f = sim.fluidView();
+    const BoundaryView wall = sim.boundaryView();
+    const PlanesAtEval near = nearestPlanes(sim, false);
+    const auto walk = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, storedPlanes(near.plane, k),
+                                       near.obstacle.data(), scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
+    // A displaced copy of the positions (up to 0.3 spacings a coordinate, fixed pseudo-random),
+    // as a prediction would be.
+    const float spacing = scene.fluid.spacing;
+    std::vector<Vec4> moved(f.xEval, f.xEval + f.n);
+    unsigned seed = 12345u;
+    auto jitter = [&] {
+        seed = seed * 1664525u + 1013904223u;
+        return (float(seed >> 8) / float(1u << 24) - 0.5f) * 0.6f * spacing;
+    };
+    for (Vec4& q : moved) q = Vec4{q.x + jitter(), q.y + jitter(), q.z + jitter(), q.w};
+    const Vec4* at = moved.data();
+    auto same = [](Vec3 a, Vec3 b) { return a.x == b.x && a.y == b.y && a.z == b.z; };
+    for (int lanes : {1, 4}) {
+        // Room for 2 ghosts a lane: most of the near-wall lanes hold more and walk.
+        for (int perStream : {2, 64}) {
+            GhostList list(Backend::Cpu);
+            list.reserve(f.n, lanes, perStream);
+            GhostListView view = list.view(true, true);
+            auto listed = walk;
+            listed.list = view;
+            for (int i = 0; i < f.n; ++i) listed.density(i, xyz(f.xEval[i]), f.xEval, Lanes{0, lanes, 1u, i});
+            listed.list.record = false;
+            auto evalRule = walk;  // no storage, the prediction's rule
+            evalRule.list.atPrediction = true;
+            int stored = 0, overflowing = 0, dropped = 0;
+            for (int i = 0; i < f.n; ++i) {
+                const Lanes l{0, lanes, 1u, i};
+                const Vec3 x = xyz(f.xEval[i]), xp = xyz(at[i]);
+                for (int s = 0; s < lanes; ++s) {
+                    const int c = view.count[view.stream(l, s)];
+                    if (c > 0) (c > perStream ? overflowing : stored) += 1;
+                }
+                ASSERT_EQ(listed.density(i, x, f.xEval, l), walk.density(i, x, f.xEval, l)) << "particle " << i;
+                ASSERT_TRUE(same(listed.pressureAccel(i, x, f.p[i], f.rho[i], f.rho, l),
+                                 walk.pressureAccel(i, x, f.p[i], f.rho[i], f.rho, l)))
+                    << "particle " << i;
+                const float predicted = listed.density(i, xp, at, l);
+                ASSERT_EQ(predicted, evalRule.density(i, xp, at, l)) << "particle " << i;
+                // The plain walk at the prediction: the same ghosts and those entering the support.
+                std::multiset<std::pair<int, int>> kept, all;
+                float enteringMax = 0;
+                evalRule.forEachGhost(i, xp, at, [&](Vec3, int j, float, const WallPlanes&, int mask, int) {
+                    kept.insert({j, mask});
+                });
+                walk.forEachGhost(i, xp, at, [&](Vec3, int j, float r2, const WallPlanes&, int mask, int) {
+                    all.insert({j, mask});
+                    if (!kept.count({j, mask})) enteringMax = std::max(enteringMax, std::sqrt(r2));
+                });
+                ASSERT_TRUE(std::includes(all.begin(), all.end(), kept.begin(), kept.end())) << "particle " << i;
+                if (all.size() > kept.size()) {
+                    ++dropped;
+                    // Each moved by at most 0.3 sqrt(3) spacings: a dropped ghost lies beyond the
+                    // support less than twice that.
+                    ASSERT_GT(std::sqrt(k.supportRadius2) - enteringMax, 0.f);
+                    ASSERT_LT(std::sqrt(k.supportRadius2) - enteringMax, 1.04f * spacing) << "particle " << i;
+                }
+            }
+            std::printf("%d lanes, %d ghosts a lane: %d lanes stored, %d walked, %d particles dropped ghosts\n",
+                        lanes, perStream, stored, overflowing, dropped);
+            EXPECT_GT(stored, 20) << lanes << " lanes, " << perStream << " a lane";
+            if (perStream == 2) EXPECT_GT(overflowing, 100) << lanes << " lanes";
+            if (perStream == 64) EXPECT_EQ(overflowing, 0) << lanes << " lanes";
+            EXPECT_GT(dropped, 100) << "no ghost entered the support: the prediction's rule is not exercised";
+        }
+    }
+}
+
 // The boundary samples' own grid (search.boundary_cell_size). The clearance walks a box of 1.5
 // supports, so on every cell size it is the brute-force nearest sample capped at that radius, the
 // same floats: at the particles of a running dam break and at points beyond the domain (clamped
