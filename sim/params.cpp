@@ -349,9 +349,10 @@ ParamTable makeSceneTable() {
     b.flag("search.prune", "Pruned walk", ACCESS(SceneDesc, search.prune),
            "skip the grid cells beyond the support radius (pruned walk)");
     b.choice("search.neighbour_list", "Neighbour list", ACCESS(SceneDesc, search.neighbourList),
-             "the density pass records each particle's neighbours and the step's later passes read "
-             "them instead of walking the grid (the same sums, bit for bit); auto: on while the list "
-             "takes at most 2 GiB on the CPU, a quarter of the card's free memory on CUDA");
+             "the density pass records each particle's neighbours (and the ghost models' wall "
+             "particles their ghosts) and the step's later passes read them instead of walking the "
+             "grid (the same sums, bit for bit); auto: on while the list takes at most 2 GiB on the "
+             "CPU, a quarter of the card's free memory on CUDA");
     b.choice("search.wall_selection", "Wall selection", ACCESS(SceneDesc, search.wallSelection),
              "the boundary model's kernels run over the particles that have a wall term only (the "
              "same state, bit for bit); auto: on CUDA when there are more particles than the card "

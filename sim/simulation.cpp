@@ -71,9 +71,10 @@ bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentT
     return backend == Backend::Cpu || n > residentThreads;
 }
 
-int resolvedWallLanes(int setting, int n) {
+int resolvedWallLanes(int setting, int n, bool ghostWalks) {
     if (setting > 0) return setting;
-    return n <= kWallLanesUpTo ? 4 : 1;
+    if (n > kWallLanesUpTo) return 1;
+    return ghostWalks ? 2 : 4;
 }
 
 bool wantsNeighbourList(AutoOnOff setting, int n, int capacity, size_t budget, const std::string& source) {
@@ -190,7 +191,7 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
     m_selectWalls = wantsWallSelection(scene.search.wallSelection, backend, n,
                                        backend == Backend::Cuda ? cudaResidentThreads() : 0);
     m_model->setWallSelection(m_selectWalls);
-    m_wallLanes = resolvedWallLanes(scene.search.wallLanes, n);
+    m_wallLanes = resolvedWallLanes(scene.search.wallLanes, n, m_model->wallTermsAreGhostWalks());
 
     float vmax = 0;
     for (const auto& vi : v) vmax = std::max(vmax, length(xyz(vi)));
@@ -519,9 +520,12 @@ GhostListView Simulation::ghostList(const PassContext& ctx, const Terms& terms, 
         GhostListView none;
         none.atPrediction = atPrediction;  // the prediction's ghosts, stored or not
         if (!ctx.list.index || !terms.sharesWallWalks() || ctx.f.n > GhostListView::kIndexMask) return none;
-        // A row per position in the selection, or per particle without one.
+        // A row per position in the selection. Without one (CUDA below a wave of threads) the
+        // kernels walk: rows for every particle took 160 B a particle at 100k on an H100 for 3 %
+        // of the step.
         const IndexList& selected = ctx.wallParticles;
-        const int rows = selected.index ? selected.room : ctx.f.n;
+        if (!selected.index) return none;
+        const int rows = selected.room;
         const int lanes = ctx.lanesFor(terms);
         // As many ghosts a particle as the list has neighbours (a corner's seven images may
         // overflow and walk), shared by the lanes.

@@ -85,13 +85,19 @@ size_t neighbourListBudget(Backend backend);
 // 0.86-0.90x at 100k, 1.06-1.59x at 1M and 4M).
 bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads);
 // The lanes sharing a wall particle's walk (search.wall_lanes, sim/core/lanes.h; `setting` 0 is
-// auto). auto: 4 up to kWallLanesUpTo fluid particles, 1 beyond. It depends on n alone, not on
-// the backend or the card, so a CPU run and a CUDA run of a scene add the same terms in the same
-// order. Measured on an H200 (docs/BENCHMARKS.md): 4 lanes 1.07-1.15x at 1M for Perea-Cordero,
-// 1.09x for Oger, 1.02-1.05x for Akinci; at 4M, where one thread per wall particle (113k-227k)
-// nearly fills the card already, 0.97-1.01x. The threshold lies between the two measured sizes.
+// auto). auto: 4 up to kWallLanesUpTo fluid particles, 1 beyond; 2 where the wall terms are ghost
+// walks (`ghostWalks`, BoundaryModel::wallTermsAreGhostWalks: the neighbour list's ghost list
+// leaves each lane a short read). It depends on n and the model alone, not on the backend, the
+// card or the list, so a CPU run and a CUDA run of a scene add the same terms in the same order,
+// and the list still gives the walk's sums bit for bit. Measured on an H200 before the ghost list
+// (docs/BENCHMARKS.md): 4 lanes 1.07-1.15x at 1M for Perea-Cordero, 1.09x for Oger, 1.02-1.05x
+// for Akinci; at 4M, where one thread per wall particle (113k-227k) nearly fills the card already,
+// 0.97-1.01x. The threshold lies between the two measured sizes. With the ghost list, on an H100
+// at 1M: 2 lanes 1.11x (support 2) and 1.07x (2.4) against 4 for Perea-Cordero, 1.14x and 1.08x
+// for Oger; at 4M 1 lane stays the fastest. (Without the list, 2 lanes were 2-4 % slower than 4
+// for Perea-Cordero at 1M and support 2.4 on an H200: the lean step pays that.)
 constexpr int kWallLanesUpTo = 2000000;
-int resolvedWallLanes(int setting, int n);
+int resolvedWallLanes(int setting, int n, bool ghostWalks);
 // Whether the neighbour list stores the gradient factors (search.list_gradients) of a list with
 // `capacity` slots a particle. auto: on the CPU always (the step 15-16 % faster at 36 and 75
 // slots on the 2-core CPU); on CUDA while the list has at most kStoredGradientSlots slots (an
@@ -179,7 +185,9 @@ public:
     // The ghost list's room per lane of a wall particle (0: none; ghost_fluid.h, GhostList) and
     // the lanes of the last solve whose ghosts did not fit (they walked).
     int ghostListSlots() const { return m_ghostList.perStream(); }
-    int ghostListOverflow() const { return m_ghostList.overflowing(wallParticleCount()); }
+    int ghostListOverflow() const {
+        return m_selectWalls ? m_ghostList.overflowing(m_wallParticles.count()) : 0;  // its rows
+    }
     // The particles the last solve's wall kernels at the evaluation positions ran over (the
     // others have no wall term there: Terms::wallFreeAtEval); 0 when they run over every
     // particle (search.wall_selection).

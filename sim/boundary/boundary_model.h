@@ -122,6 +122,9 @@ public:
     virtual WallCoupling coupling() const { return {}; }
     virtual std::vector<std::string> metricNames() const { return {}; }
     virtual std::vector<double> metrics() const { return {}; }
+    // The wall terms are walks over the ghost fluid (ghost_fluid.h: Oger 2006, Perea-Cordero's
+    // ghost readings), which the neighbour list's ghost list replays.
+    virtual bool wallTermsAreGhostWalks() const { return false; }
 
 protected:
     bool m_selectWalls = false;

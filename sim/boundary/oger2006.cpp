@@ -58,6 +58,7 @@ public:
             plane[i] = surfaces.nearestPlaneAndObstacle(xyz(xEval[i]), e, flat, far, nearest + i);
         });
     }
+    bool wallTermsAreGhostWalks() const override { return true; }
     BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const override {
         if (!fittedPlanes() && !storesPlanes()) return termsOf<Oger2006BoxTerms>(wall, kernel);
         return termsOf<Oger2006Terms>(wall, kernel);

@@ -102,6 +102,9 @@ public:
     }
     void prepare(Backend backend, const FluidView& f, const GridView& fluidGrid,
                  const BoundaryView& wall) override;
+    bool wallTermsAreGhostWalks() const override {
+        return m_config.wallDensity == WallDensity::Ghost || m_config.wallForce == WallForce::Ghost;
+    }
     BoundaryTerms terms(const BoundaryView& wall, const CubicSpline& kernel) const override {
         if (wallsAreContainerBoxes(m_scene)) return termsOf<PereaCorderoBoxTerms>(wall, kernel);
         return termsOf<PereaCorderoTerms>(wall, kernel);

@@ -174,8 +174,9 @@ TEST(NeighbourList, BitIdenticalToTheWalkWithOverflowXsphAndPereaCordero) {
 TEST(NeighbourList, GhostListBitIdenticalToTheWalk) {
     for (const char* method : {"perea_cordero", "oger2006"}) {
         const std::string m = std::string("boundary.method=") + method;
-        expectListMatchesWalk({m, "search.list_headroom=1", "boundary.oger2006.alpha=0.05"}, 15, true, Backend::Cpu,
-                              "mesh_obstacles");
+        // 8 lanes: a few ghosts a lane, so that some overflow and walk.
+        expectListMatchesWalk({m, "search.list_headroom=1", "search.wall_lanes=8", "boundary.oger2006.alpha=0.05"},
+                              15, true, Backend::Cpu, "mesh_obstacles");
         expectListMatchesWalk({m, "boundaries.0.velocity=[0.2,0,0]"}, 30, false);
     }
 }
@@ -263,8 +264,9 @@ TEST(NeighbourList, AutoWithinTheBackendsBudget) {
 TEST(NeighbourList, BitIdenticalToTheWalkOnCuda) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
     for (const char* gradients : {"search.list_gradients=on", "search.list_gradients=off"})
-        expectListMatchesWalk({gradients, "search.list_headroom=1", "boundary.method=perea_cordero"}, 30,
-                              true, Backend::Cuda);
+        expectListMatchesWalk({gradients, "search.list_headroom=1", "boundary.method=perea_cordero",
+                               "search.wall_selection=on"},  // the ghost list's rows
+                              30, true, Backend::Cuda);
 }
 
 // The wall kernels at the evaluation positions run over the particles that have a wall term there
@@ -309,17 +311,33 @@ void expectWallSelectionMatchesAll(Backend backend, const char* spacing = "fluid
 // search.wall_lanes = auto: 4 lanes up to 2M fluid particles, 1 beyond, whatever the backend
 // (a CPU run and a CUDA run of a scene must add the same terms in the same order); a set value
 // is kept.
-TEST(WallLanes, AutoByTheParticleCountAlone) {
-    EXPECT_EQ(resolvedWallLanes(0, 1000), 4);
-    EXPECT_EQ(resolvedWallLanes(0, 1062882), 4);
-    EXPECT_EQ(resolvedWallLanes(0, kWallLanesUpTo), 4);
-    EXPECT_EQ(resolvedWallLanes(0, kWallLanesUpTo + 1), 1);
-    EXPECT_EQ(resolvedWallLanes(0, 4194304), 1);
-    EXPECT_EQ(resolvedWallLanes(8, 4194304), 8);
-    EXPECT_EQ(resolvedWallLanes(1, 1000), 1);
-    const SceneDesc scene =
-        test::loadPreset("dam_break", {"boundary.method=perea_cordero", "fluid.spacing=0.03"});
-    EXPECT_EQ(Simulation(scene, Backend::Cpu).wallLanes(), 4);
+TEST(WallLanes, AutoByTheParticleCountAndTheModel) {
+    for (bool ghostWalks : {false, true}) {
+        const int lanes = ghostWalks ? 2 : 4;
+        EXPECT_EQ(resolvedWallLanes(0, 1000, ghostWalks), lanes);
+        EXPECT_EQ(resolvedWallLanes(0, 1062882, ghostWalks), lanes);
+        EXPECT_EQ(resolvedWallLanes(0, kWallLanesUpTo, ghostWalks), lanes);
+        EXPECT_EQ(resolvedWallLanes(0, kWallLanesUpTo + 1, ghostWalks), 1);
+        EXPECT_EQ(resolvedWallLanes(0, 4194304, ghostWalks), 1);
+        EXPECT_EQ(resolvedWallLanes(8, 4194304, ghostWalks), 8);
+        EXPECT_EQ(resolvedWallLanes(1, 1000, ghostWalks), 1);
+    }
+    // The ghost models take 2 with the list or without (so the list keeps the walk's sums);
+    // Akinci and Perea-Cordero's fraction readings 4.
+    auto lanes = [](const char* method, const char* list) {
+        const SceneDesc scene = test::loadPreset(
+            "dam_break", {std::string("boundary.method=") + method, "fluid.spacing=0.03",
+                          std::string("search.neighbour_list=") + list});
+        return Simulation(scene, Backend::Cpu).wallLanes();
+    };
+    EXPECT_EQ(lanes("perea_cordero", "on"), 2);
+    EXPECT_EQ(lanes("oger2006", "on"), 2);
+    EXPECT_EQ(lanes("perea_cordero", "off"), 2);
+    EXPECT_EQ(lanes("akinci2012", "on"), 4);
+    const SceneDesc fractions = test::loadPreset(
+        "dam_break", {"boundary.method=perea_cordero", "fluid.spacing=0.03",
+                      "boundary.perea_cordero.wall_density=kernel_fraction", "boundary.perea_cordero.wall_force=none"});
+    EXPECT_EQ(Simulation(fractions, Backend::Cpu).wallLanes(), 4);
 }
 
 TEST(WallSelection, AutoOnTheCpuAndBeyondOneWaveOnCuda) {
