@@ -303,8 +303,9 @@ struct GhostFluidOf {
                 if (n > list.perStream) continue;  // not stored: this lane walks
                 walking &= ~(1u << s);
                 for (int k = 0; k < n; ++k) {
-                    const int e = list.at(stream, k);
-                    ghost(e & GhostListView::kIndexMask, e >> GhostListView::kMaskShift, s);
+                    const unsigned e = static_cast<unsigned>(list.at(stream, k));  // masks 4-7 set the top bit
+                    ghost(static_cast<int>(e & GhostListView::kIndexMask),
+                          static_cast<int>(e >> GhostListView::kMaskShift), s);
                 }
             }
             if (!walking) return;
@@ -330,7 +331,9 @@ struct GhostFluidOf {
                     }
                     if (!ghost(j, mask, slot) || !recording) continue;
                     const int k = found[slot]++;
-                    if (k < list.perStream) list.at(list.stream(lanes, slot), k) = j | (mask << GhostListView::kMaskShift);
+                    if (k < list.perStream)
+                        list.at(list.stream(lanes, slot), k) =
+                            static_cast<int>(static_cast<unsigned>(j) | (static_cast<unsigned>(mask) << GhostListView::kMaskShift));
                 }
             });
         }

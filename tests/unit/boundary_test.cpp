@@ -521,13 +521,22 @@ TEST(GhostFluid, TheListHoldsTheWalksGhosts) {
             listed.list.record = false;
             auto evalRule = walk;  // no storage, the prediction's rule
             evalRule.list.atPrediction = true;
-            int stored = 0, overflowing = 0, dropped = 0;
+            int stored = 0, overflowing = 0, dropped = 0, cornerImages = 0;
             for (int i = 0; i < f.n; ++i) {
                 const Lanes l{0, lanes, 1u, i};
                 const Vec3 x = xyz(f.xEval[i]), xp = xyz(at[i]);
                 for (int s = 0; s < lanes; ++s) {
                     const int c = view.count[view.stream(l, s)];
                     if (c > 0) (c > perStream ? overflowing : stored) += 1;
+                    // Each entry decodes to a fluid particle and a mask of the particle's planes
+                    // (a corner's masks 4-7 set the entry's top bit).
+                    for (int e = 0; c <= perStream && e < c; ++e) {
+                        const unsigned code = static_cast<unsigned>(view.at(view.stream(l, s), e));
+                        const int mask = static_cast<int>(code >> GhostListView::kMaskShift);
+                        ASSERT_LT(int(code & GhostListView::kIndexMask), f.n);
+                        ASSERT_TRUE(mask >= 1 && mask < (1 << walk.planesNear(i).count)) << "particle " << i;
+                        cornerImages += mask >= 4;
+                    }
                 }
                 ASSERT_EQ(listed.density(i, x, f.xEval, l), walk.density(i, x, f.xEval, l)) << "particle " << i;
                 ASSERT_TRUE(same(listed.pressureAccel(i, x, f.p[i], f.rho[i], f.rho, l),
@@ -559,6 +568,7 @@ TEST(GhostFluid, TheListHoldsTheWalksGhosts) {
             EXPECT_GT(stored, 20) << lanes << " lanes, " << perStream << " a lane";
             if (perStream == 2) EXPECT_GT(overflowing, 100) << lanes << " lanes";
             if (perStream == 64) EXPECT_EQ(overflowing, 0) << lanes << " lanes";
+            if (perStream == 64) EXPECT_GT(cornerImages, 10) << lanes << " lanes";
             EXPECT_GT(dropped, 100) << "no ghost entered the support: the prediction's rule is not exercised";
         }
     }
