@@ -361,7 +361,8 @@ ParamTable makeSceneTable() {
               "the lanes sharing a particle's walk over the ghosts or the boundary samples in the "
               "boundary models' wall kernels: a power of two, threads of a warp on CUDA; the CPU adds "
               "the terms in the same order, so the sums are the same on both backends (they change "
-              "with the value); 0 = auto: 4 up to 2M fluid particles, 1 beyond");
+              "with the value); 0 = auto: up to 2M fluid particles 4, or 2 for the ghost models "
+              "(Oger, Perea-Cordero's ghost readings), 1 beyond");
     b.number("search.list_headroom", "List headroom", ACCESS(SceneDesc, search.listHeadroom), 1, 4, "",
              "neighbour-list slots per particle over the lattice points within the support (a "
              "particle with more neighbours walks the grid)");
