@@ -360,15 +360,15 @@ void Simulation::sortAndEvaluate(float dt) {
 // both backends) of the particles whose
 // nearest surface is the body (docs/bodies.md, "Forces on a body"). The torque takes each force
 // at the particle: the wall terms are central (along x_i - x_k or x_i - x_ghost), so the lever
-// arm along the pair's line gives the same moment. A fixed-order reduction: bit-identical at any
-// thread count.
+// arm along the pair's line gives the same moment. A reduction in the same order on both backends
+// (reduceAlike): bit-identical at any thread count and between the CPU and CUDA.
 template <class Terms>
 BodyLoad wallTermsLoad(const PassContext& ctx, const Terms& terms, SurfaceList surfaces, int body,
                        Vec3 centre, const float* dens) {
     const FluidView f = ctx.f;
     const Integrator integ = ctx.integ;
     const float m = f.mass, rho0 = ctx.restDensity, far = ctx.kernel.supportRadius;
-    return reduce(
+    return reduceAlike(
         ctx.backend, "body.wall_terms", f.n, BodyLoad{},
         SPH_LAMBDA(int i) {
             BodyLoad load;
@@ -394,7 +394,7 @@ BodyLoad restrictionImpulse(Backend backend, const FluidView& f, const Vec4* xOu
                             SurfaceList surfaces, int body, Vec3 centre, float far) {
     const float m = f.mass;
     const Vec4* vStar = f.v;
-    return reduce(
+    return reduceAlike(
         backend, "body.restriction", f.n, BodyLoad{},
         SPH_LAMBDA(int i) {
             BodyLoad load;

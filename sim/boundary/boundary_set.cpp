@@ -551,7 +551,7 @@ void BoundarySet::applyImpulse(int b, Vec3 impulse, Vec3 angularImpulse) {
 // The penetration of body `body`'s samples into the surface of boundary `other`.
 BodyContact contactAgainst(Backend backend, int n, const Vec4* x, const int* bid, int body, int other,
                            float offset, SurfaceList surfaces, bool flat, float e) {
-    return reduce(
+    return reduceAlike(
         backend, "boundary.contact", n, BodyContact{},
         SPH_LAMBDA(int i) {
             BodyContact c;

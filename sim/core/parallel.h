@@ -22,13 +22,19 @@ namespace orilla {
 // Chunk of a CPU reduction: fixed, never derived from the thread count (determinism).
 constexpr int kReduceChunk = 2048;
 constexpr int kCpuGrain = 512;
+// CUDA's launch geometry (on the host too: reduceAlike adds in its order on the CPU).
+constexpr int kBlockSize = 256;
+constexpr int kReduceBlocks = 512;
+
+// reduceKernel's blocks for n values (at least one: n = 0 gives the identity).
+inline int reduceBlockCount(int n) {
+    const int blocks = (n + kBlockSize - 1) / kBlockSize;
+    return blocks > kReduceBlocks ? kReduceBlocks : (blocks < 1 ? 1 : blocks);
+}
 
 #if defined(__CUDACC__)
 void cudaCheck(cudaError_t err, const char* what, const char* file, int line);
 #define CUDA_CHECK(call) ::orilla::cudaCheck((call), #call, __FILE__, __LINE__)
-
-constexpr int kBlockSize = 256;
-constexpr int kReduceBlocks = 512;
 
 template <class F>
 __global__ void parallelForKernel(int n, F f) {
@@ -58,12 +64,6 @@ __global__ void reduceKernel(int n, T identity, Map map, Combine combine, T* par
         acc = combine(acc, map(i));
     acc = blockCombine(acc, combine);
     if (threadIdx.x == 0) partials[blockIdx.x] = acc;
-}
-
-// reduceKernel's blocks for n values (at least one: n = 0 gives the identity).
-inline int reduceBlockCount(int n) {
-    const int blocks = (n + kBlockSize - 1) / kBlockSize;
-    return blocks > kReduceBlocks ? kReduceBlocks : (blocks < 1 ? 1 : blocks);
 }
 
 // One block: the partials of reduceKernel into *out (thread t takes partials t, t + 256, ...).
@@ -186,6 +186,35 @@ PendingReduction<T, Combine> reduceAsync(Backend backend, const char* name, int 
 template <class T, class Map, class Combine>
 T reduce(Backend backend, const char* name, int n, T identity, Map map, Combine combine) {
     return reduceAsync(backend, name, n, identity, map, combine).get();
+}
+
+// reduce() with the same bits on both backends, for sums that enter the state (the dynamic
+// bodies' loads: a float sum in CUDA's tree order against the CPU's chunk order differed in its
+// last bits, and a floating box then drifted apart on the two backends by 3e-2 spacings in 60
+// steps). The CPU adds in CUDA's order: reduceKernel's thread t of block b takes i = b kBlockSize
+// + t, then every blocks x kBlockSize, from the identity; each block's tree (blockCombine); then
+// the blocks in order from the identity (PendingReduction::get). Bit-identical at any thread
+// count as well; it holds kBlockSize partial values a block, so use it for small T.
+template <class T, class Map, class Combine>
+T reduceAlike(Backend backend, const char* name, int n, T identity, Map map, Combine combine) {
+    if (backend == Backend::Cuda || n <= 0) return reduce(backend, name, n, identity, map, combine);
+    const int blocks = reduceBlockCount(n), stride = blocks * kBlockSize;
+    std::vector<T> partial(blocks, identity);
+    auto block = [&](int64_t b) {
+        std::vector<T> s(kBlockSize, identity);
+        for (int t = 0; t < kBlockSize; ++t) {
+            T acc = identity;
+            for (int i = static_cast<int>(b) * kBlockSize + t; i < n; i += stride) acc = combine(acc, map(i));
+            s[t] = acc;
+        }
+        for (int w = kBlockSize / 2; w > 0; w >>= 1)
+            for (int t = 0; t < w; ++t) s[t] = combine(s[t], s[t + w]);
+        partial[b] = s[0];
+    };
+    ThreadPool::global().forEach(blocks, 1, block);
+    T acc = identity;
+    for (int b = 0; b < blocks; ++b) acc = combine(acc, partial[b]);
+    return acc;
 }
 
 // The reduction's value written to *out, in the backend's memory, without a read-back: on CUDA a
