@@ -418,17 +418,30 @@ TEST(GhostFluid, ContainerBoxesFormSumsAsTheGeneralOne) {
 // count; with one lane the sums are the serial ones bit for bit (search.wall_lanes = 1 keeps the
 // single-thread results); with more they add up to the serial sums to rounding. That CUDA's
 // shuffles give the same bits as the CPU's slots is Parity.WallLanesAddAsTheCpuBitForBit's.
+// A floating mesh sphere in its tank under Perea-Cordero after 5 steps, and the ghost fluid of its
+// evaluation state in the general form (obstacles' tangent planes, the solid test, the tank's
+// edges and corners).
+struct SphereTankGhosts {
+    SceneDesc scene = test::loadPreset("floating_sphere_3d", {"boundary.method=perea_cordero"});
+    Simulation sim{scene, Backend::Cpu};
+    PlanesAtEval near;
+    GhostFluid ghosts;
+    SphereTankGhosts() {
+        for (int step = 0; step < 5; ++step) sim.step();
+        near = nearestPlanes(sim, false);
+        ghosts = GhostFluid::make(sim.boundaryView().surfaces, sim.fluidGrid(), sim.fluidView(),
+                                  storedPlanes(near.plane, sim.kernel()), near.obstacle.data(),
+                                  scene.fluid.restDensity, Vec3{0, 0, -9.81f}, sim.kernel(), false);
+    }
+};
+
 TEST(Lanes, SlotsShareTheWalkAndAddUpToTheSerialSum) {
-    const SceneDesc scene = test::loadPreset("floating_sphere_3d", {"boundary.method=perea_cordero"});
-    Simulation sim(scene, Backend::Cpu);
-    for (int step = 0; step < 5; ++step) sim.step();
-    const CubicSpline& k = sim.kernel();
-    const FluidView f = sim.fluidView();
-    const BoundaryView wall = sim.boundaryView();
-    const PlanesAtEval near = nearestPlanes(sim, false);
-    const std::vector<int>& obstacle = near.obstacle;
-    const auto ghosts = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, storedPlanes(near.plane, k), obstacle.data(),
-                                         scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
+    SphereTankGhosts tank;
+    const CubicSpline& k = tank.sim.kernel();
+    const FluidView f = tank.sim.fluidView();
+    const BoundaryView wall = tank.sim.boundaryView();
+    const std::vector<int>& obstacle = tank.near.obstacle;
+    const GhostFluid& ghosts = tank.ghosts;
     int walked = 0, nearObstacles = 0;
     for (int i = 0; i < f.n; i += 7) {
         const Vec3 x = xyz(f.xEval[i]);
@@ -488,15 +501,11 @@ TEST(Lanes, SlotsShareTheWalkAndAddUpToTheSerialSum) {
 // whose kernel is near its edge. Around a floating mesh sphere in a tank (the general form:
 // obstacles' tangent planes, the solid test, the tank's edges and corners).
 TEST(GhostFluid, TheListHoldsTheWalksGhosts) {
-    const SceneDesc scene = test::loadPreset("floating_sphere_3d", {"boundary.method=perea_cordero"});
-    Simulation sim(scene, Backend::Cpu);
-    for (int step = 0; step < 5; ++step) sim.step();
-    const CubicSpline& k = sim.kernel();
-    const FluidView f = sim.fluidView();
-    const BoundaryView wall = sim.boundaryView();
-    const PlanesAtEval near = nearestPlanes(sim, false);
-    const auto walk = GhostFluid::make(wall.surfaces, sim.fluidGrid(), f, storedPlanes(near.plane, k),
-                                       near.obstacle.data(), scene.fluid.restDensity, Vec3{0, 0, -9.81f}, k, false);
+    SphereTankGhosts tank;
+    const SceneDesc& scene = tank.scene;
+    const CubicSpline& k = tank.sim.kernel();
+    const FluidView f = tank.sim.fluidView();
+    const GhostFluid& walk = tank.ghosts;
     // A displaced copy of the positions (up to 0.3 spacings a coordinate, fixed pseudo-random),
     // as a prediction would be.
     const float spacing = scene.fluid.spacing;
