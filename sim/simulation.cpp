@@ -456,7 +456,7 @@ bool Simulation::solve(const Terms& modelTerms, float dt, bool guarded) {
     const GhostListView ghosts = ghostList(ctx, modelTerms, listPredicted);
     const Terms terms = withGhostList(modelTerms, ghosts);
     GhostListView recording = ghosts;
-    recording.record = ghosts.entry != nullptr;
+    recording.record = true;  // where it has storage (GhostListView::records)
     const float c0 = m_derived.soundSpeed;
     computeDensity(ctx, withGhostList(modelTerms, recording));
     const FluidParams& fluid = m_scene.fluid;
@@ -517,8 +517,8 @@ GhostListView Simulation::ghostList(const PassContext& ctx, const Terms& terms, 
     if constexpr (!requires { terms.ghosts.list; }) {
         return {};
     } else {
-        GhostListView none;
-        none.atPrediction = atPrediction;  // the prediction's ghosts, stored or not
+        // The prediction's ghosts follow the list's rule, stored or not.
+        const GhostListView none = GhostListView::unstored(atPrediction);
         if (!ctx.list.index || !terms.sharesWallWalks() || ctx.f.n > GhostListView::kIndexMask) return none;
         // A row per position in the selection. Without one (CUDA below a wave of threads) the
         // kernels walk: rows for every particle took 160 B a particle at 100k on an H100 for 3 %

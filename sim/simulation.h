@@ -94,8 +94,9 @@ bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentT
 // for Akinci; at 4M, where one thread per wall particle (113k-227k) nearly fills the card already,
 // 0.97-1.01x. The threshold lies between the two measured sizes. With the ghost list, on an H100
 // at 1M: 2 lanes 1.11x (support 2) and 1.07x (2.4) against 4 for Perea-Cordero, 1.14x and 1.08x
-// for Oger; at 4M 1 lane stays the fastest. (Without the list, 2 lanes were 2-4 % slower than 4
-// for Perea-Cordero at 1M and support 2.4 on an H200: the lean step pays that.)
+// for Oger; at 4M 1 lane stays the fastest. (Before the ghost list, 2 lanes were 2-4 % slower than
+// 4 for Perea-Cordero at 1M and support 2.4 on an H200; a step without the neighbour list walks as
+// then, so it likely pays that: not measured.)
 constexpr int kWallLanesUpTo = 2000000;
 int resolvedWallLanes(int setting, int n, bool ghostWalks);
 // Whether the neighbour list stores the gradient factors (search.list_gradients) of a list with

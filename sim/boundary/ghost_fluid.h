@@ -136,6 +136,13 @@ struct GhostListView {
     static constexpr int kMaskShift = 29;  // j < 2^29 (the list is off beyond: GhostList)
     static constexpr int kIndexMask = (1 << kMaskShift) - 1;
 
+    // No storage (every kernel walks), with the prediction's rule of the solve.
+    static GhostListView unstored(bool atPrediction) {
+        GhostListView v;
+        v.atPrediction = atPrediction;
+        return v;
+    }
+
     // Whether the wall kernel of `l` at the evaluation positions (atEval) or at others reads or
     // records it: rows past the room of the list (it grows with the selection's) walk.
     SPH_HOST_DEVICE bool holds(const Lanes& l) const {

@@ -25,11 +25,7 @@ void GhostList::reserve(int rows, int lanes, int perStream) {
 }
 
 GhostListView GhostList::view(bool record, bool atPrediction) {
-    if (m_rows == 0 || m_perStream == 0) {
-        GhostListView none;
-        none.atPrediction = atPrediction;
-        return none;
-    }
+    if (m_rows == 0 || m_perStream == 0) return GhostListView::unstored(atPrediction);
     const bool slotMajor = m_backend == Backend::Cuda;
     const int streams = m_rows * m_lanes;
     return GhostListView{m_count.data(), m_entry.data(),      m_rows,
