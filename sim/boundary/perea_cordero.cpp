@@ -7,6 +7,7 @@
 #include "sim/boundary/wall_fraction.h"
 #include "sim/core/error.h"
 #include "sim/core/parallel.h"
+#include "sim/core/select.h"
 
 namespace orilla {
 
@@ -96,6 +97,7 @@ public:
         m_conditions.upload(conds);
         m_counts.setBackend(backend);
         m_counts.upload(std::vector<WallCounts>(1));  // zero until the first step
+        m_restricting = IndexSelection(backend);
     }
     void boundaryMoved(Backend backend, BoundarySet& boundary, const CubicSpline& kernel) override {
         if (m_config.wallDensity == WallDensity::SampleVolume) storeSampleVolumes(backend, boundary, kernel);
@@ -208,6 +210,7 @@ private:
     GridView m_fluidGrid;   // on xEval
     Buffer<WallCondition> m_conditions;
     Buffer<WallCounts> m_counts;  // the last step's metrics (afterWallsMoved), in the backend's memory
+    IndexSelection m_restricting;  // with a wall selection: the particles the full restriction runs over
 };
 
 }  // namespace
@@ -271,9 +274,49 @@ void PereaCorderoModel::prepare(Backend backend, const FluidView& f, const GridV
     });
 }
 
+// A particle the restriction leaves as it is: no sample within the support of r^n (the box
+// walls' bound, sampleClearance), outside the contact layer, and no sample within the hit radius
+// of the segment [r^n, r*] (Algorithm 3's skip). write(i) gives it what the full pass below gives
+// such a particle, by the same operations (v' = v*, r' = r*, no P', rho' or flags), and returns
+// true; for any other particle it writes nothing and returns false. Its own pass over every
+// particle needs none of the walks' registers, and the full pass then runs over the rest only
+// (restrictMotion).
+struct UnrestrictedParticle {
+    ContourKernel K;
+    FluidView f;
+    const Vec4* xStart;
+    Vec4* xOut;
+    Vec4* vOut;
+    bool flat;
+    SPH_HOST_DEVICE bool write(int i) const {
+        const Vec3 x0 = xStart ? xyz(xStart[i]) : xyz(f.xEval[i]);
+        const float clearance = K.sampleClearance(x0);
+        if (!(clearance >= K.kernel.supportRadius)) return false;
+        const Vec3 xs = xyz(f.x[i]), vs = xyz(f.v[i]);
+        const Vec3 ub{};  // no sample within the support: no boundary frame (bid = -1 below)
+        const Vec3 w = vs - ub;
+        const float epsV = 1e-6f * K.kernel.supportRadius / K.dt;
+        const bool slow = length(w) < epsV;
+        if (K.withContactLayer && K.plane.distance(i, xyz(f.xEval[i])) < K.contactLayer && !slow)
+            return false;
+        Vec3 v1 = ub + w;
+        if (flat) v1.y = 0.f;
+        Vec3 r1 = xs + (v1 - vs) * (K.cfg.positionGain * K.dt);
+        if (K.cfg.collisionPass && !(clearance >= length(r1 - x0) + K.cfg.hitRadius)) return false;
+        if (flat) r1.y = 0.f;
+        xOut[i] = toVec4(r1);
+        vOut[i] = toVec4(v1);
+        f.pWall[i] = -1.f;
+        f.rhoWall[i] = -1.f;
+        f.wallFlags[i] = 0u;
+        return true;
+    }
+};
+
 // Stage 3 of a step (method.md, "One time step"): every particle at once, Jacobi style — it reads
 // the free state (x = r*, v = v*, xStart = r^n, vStart = v^n, rho, p) and writes v', r', P', rho'
-// and the flags into separate arrays.
+// and the flags into separate arrays, each particle its own: so the passes below may take the
+// particles in any order (a CUDA selection's).
 void PereaCorderoModel::restrictMotion(StepContext& ctx) {
     const ContourKernel K = kernelFor(ctx);
     const ContourConfig c = K.cfg;
@@ -287,8 +330,10 @@ void PereaCorderoModel::restrictMotion(StepContext& ctx) {
     const float gAbs = length(K.gravity);
     const Vec3 up = gAbs > 0.f ? K.gravity / (-gAbs) : Vec3{0.f, 0.f, 1.f};
     const bool flat = ctx.dimension == 2;
+    const UnrestrictedParticle unrestricted{K, f, xStart, xOut, vOut, flat};
 
-    parallelFor(ctx.backend, "perea_cordero.restrict", f.n, SPH_LAMBDA(int i) {
+    auto restrictOne = SPH_LAMBDA(int i) {
+        if (unrestricted.write(i)) return;
         const Vec3 x0 = xStart ? xyz(xStart[i]) : xyz(f.xEval[i]);
         const Vec3 xs = xyz(f.x[i]), vs = xyz(f.v[i]);
         uint32_t flags = 0;
@@ -505,7 +550,22 @@ void PereaCorderoModel::restrictMotion(StepContext& ctx) {
         f.pWall[i] = pWall;
         f.rhoWall[i] = rhoWall;
         f.wallFlags[i] = flags;
+    };
+    if (!m_selectWalls) {
+        parallelFor(ctx.backend, "perea_cordero.restrict", f.n, restrictOne);
+        return;
+    }
+    // Where the step selects its wall particles (search.wall_selection): the unrestricted ones in
+    // a pass of their own, then the full pass over the rest (8-10 % of the 1M dam break), in
+    // warps of their own. In one kernel the 82 registers of the walks held the whole pass at
+    // 23 % occupancy (docs/BENCHMARKS.md). The same values: each particle takes the same path.
+    uint32_t* flagsOut = f.wallFlags;
+    parallelFor(ctx.backend, "perea_cordero.restrict_unrestricted", f.n, SPH_LAMBDA(int i) {
+        if (!unrestricted.write(i)) flagsOut[i] = kWallRestrictionPending;
     });
+    const IndexList near = m_restricting.select(
+        "perea_cordero.restrict_select", f.n, SPH_LAMBDA(int i) { return flagsOut[i] == kWallRestrictionPending; });
+    parallelForSelected(ctx.backend, "perea_cordero.restrict", near, restrictOne);
 }
 
 // Stage 4-5: the contact projection against the walls at t_{n+1}, then a = (v' - v^n)/dt for the

@@ -144,6 +144,8 @@ enum WallFlag : uint32_t {
     kWallPressure = 1u << 9,      // P' computed
     kWallContactLayer = 1u << 10, // in the contact layer, not marked by eq. 1: beta, inflow speed
 };
+// Within restrictMotion only: a particle its full pass has still to take (overwritten there).
+constexpr uint32_t kWallRestrictionPending = 1u << 31;
 static_assert((kWallInteracting | kWallCollision) == kWallRestricted, "the renderer reads these as 'restricted'");
 constexpr int kWallFlagCount = 11;  // bits 0..10 above, one metrics.csv column each
 

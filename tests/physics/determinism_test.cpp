@@ -305,6 +305,13 @@ void expectWallSelectionMatchesAll(Backend backend, const char* spacing = "fluid
         EXPECT_EQ(0, std::memcmp(a.v.data(), b.v.data(), a.v.size() * sizeof(Vec4))) << method;
         EXPECT_EQ(0, std::memcmp(a.p.data(), b.p.data(), a.p.size() * sizeof(float))) << method;
         EXPECT_EQ(selected.density(), all.density()) << method;
+        // The model's counts too: Perea-Cordero's restriction runs over a selection of its own
+        // (the particles its walks reach), and its flags are counted into these.
+        EXPECT_EQ(selected.stats().modelMetrics, all.stats().modelMetrics) << method;
+        if (std::string(method) == "perea_cordero") {
+            ASSERT_FALSE(all.stats().modelMetrics.empty());
+            EXPECT_GT(all.stats().modelMetrics[0], 0) << "particles restricted (pc_interacting)";
+        }
     }
 }
 
