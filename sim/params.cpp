@@ -355,8 +355,9 @@ ParamTable makeSceneTable() {
              "CPU, a quarter of the card's free memory on CUDA");
     b.choice("search.wall_selection", "Wall selection", ACCESS(SceneDesc, search.wallSelection),
              "the boundary model's kernels run over the particles that have a wall term only (the "
-             "same state, bit for bit); auto: on CUDA when there are more particles than the card "
-             "holds threads at once, on the CPU always");
+             "same state, bit for bit); auto: on the CPU always; on CUDA when there are more particles "
+             "than the card holds threads at once, or for the ghost models (Oger 2006, "
+             "Perea-Cordero's ghost readings) with the neighbour list, whose ghost list needs it");
     b.integer("search.wall_lanes", "Wall lanes", ACCESS(SceneDesc, search.wallLanes), 0, 32,
               "the lanes sharing a particle's walk over the ghosts or the boundary samples in the "
               "boundary models' wall kernels: a power of two, threads of a warp on CUDA; the CPU adds "

@@ -66,9 +66,9 @@ bool usesListPredictedDensity(AutoOnOff setting, float motion, float smoothingLe
     return motion <= kListPredictedMotion * smoothingLength;
 }
 
-bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads) {
+bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads, bool ghostList) {
     if (setting != AutoOnOff::Auto) return setting == AutoOnOff::On;
-    return backend == Backend::Cpu || n > residentThreads;
+    return backend == Backend::Cpu || n > residentThreads || ghostList;
 }
 
 int resolvedWallLanes(int setting, int n, bool ghostWalks) {
@@ -188,8 +188,9 @@ Simulation::Simulation(const SceneDesc& scene, Backend backend, FluidLayout layo
                            scene.sourcePath))
         m_neighborList = NeighborList(backend, n, capacity,
                                       storesListGradients(scene.search.listGradients, backend, capacity));
+    const bool ghostList = m_neighborList.capacity() > 0 && m_model->wallTermsAreGhostWalks();
     m_selectWalls = wantsWallSelection(scene.search.wallSelection, backend, n,
-                                       backend == Backend::Cuda ? cudaResidentThreads() : 0);
+                                       backend == Backend::Cuda ? cudaResidentThreads() : 0, ghostList);
     m_model->setWallSelection(m_selectWalls);
     m_wallLanes = resolvedWallLanes(scene.search.wallLanes, n, m_model->wallTermsAreGhostWalks());
 
@@ -520,7 +521,7 @@ GhostListView Simulation::ghostList(const PassContext& ctx, const Terms& terms, 
         // The prediction's ghosts follow the list's rule, stored or not.
         const GhostListView none = GhostListView::unstored(atPrediction);
         if (!ctx.list.index || !terms.sharesWallWalks() || ctx.f.n > GhostListView::kIndexMask) return none;
-        // A row per position in the selection. Without one (CUDA below a wave of threads) the
+        // A row per position in the selection. Without one (search.wall_selection off) the
         // kernels walk: rows for every particle took 160 B a particle at 100k on an H100 for 3 %
         // of the step.
         const IndexList& selected = ctx.wallParticles;

@@ -80,10 +80,12 @@ bool wantsNeighbourList(AutoOnOff setting, int n, int capacity, size_t budget, c
 size_t neighbourListBudget(Backend backend);
 // Whether the wall kernels run over the selected wall particles (search.wall_selection). auto: on
 // the CPU always; on CUDA when the n particles exceed the threads the card holds at once
-// (residentThreads). Below that, a kernel over every particle is one wave whose time is a wall
-// particle's walk, so the selection only adds its launches (H200 and H100, docs/BENCHMARKS.md:
-// 0.86-0.90x at 100k, 1.06-1.59x at 1M and 4M).
-bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads);
+// (residentThreads), or when the wall terms are ghost walks with the neighbour list (ghostList:
+// the ghost list has rows only in a selection). Otherwise, below that, a kernel over every
+// particle is one wave whose time is a wall particle's walk, so the selection only adds its
+// launches (H200 and H100, docs/BENCHMARKS.md: 0.86-0.90x at 100k, 1.06-1.59x at 1M and 4M);
+// with the ghost list Perea-Cordero's 100k step went 1.35 -> 0.94 ms on an H100.
+bool wantsWallSelection(AutoOnOff setting, Backend backend, int n, int residentThreads, bool ghostList);
 // The lanes sharing a wall particle's walk (search.wall_lanes, sim/core/lanes.h; `setting` 0 is
 // auto). auto: 4 up to kWallLanesUpTo fluid particles, 1 beyond; 2 where the wall terms are ghost
 // walks (`ghostWalks`, BoundaryModel::wallTermsAreGhostWalks: the neighbour list's ghost list

@@ -37,6 +37,8 @@ struct Akinci2012Terms {
     // At its evaluation position particle i has no sample within the support: density adds
     // exactly 0 and both accelerations are 0 (the passes at xEval then skip it: IndexSelection).
     SPH_HOST_DEVICE bool wallFreeAtEval(int i) const { return farFromSamples(i, xyz(xEval[i])); }
+    // A test of the position: a particle free at xEval may reach a sample at its prediction.
+    static constexpr bool kWallFreeAtEveryPosition = false;
     // The wall terms are sample walks that lanes can share (lanes.h, search.wall_lanes).
     bool sharesWallWalks() const { return true; }
 

@@ -34,6 +34,8 @@ struct Becker2009Terms {
     SPH_HOST_DEVICE bool nearWall(int i) const { return plane[i].w < farFromWalls; }
     // No term at xEval: the density is the fluid's sum and no wall force (see Akinci2012Terms).
     SPH_HOST_DEVICE bool wallFreeAtEval(int i) const { return !nearWall(i); }
+    // nearWall is the plane at xEval: a particle without one has no term at any position.
+    static constexpr bool kWallFreeAtEveryPosition = true;
     // One thread per particle in the wall kernels (lanes.h): its one walk, the Shepard sum, is
     // left whole.
     bool sharesWallWalks() const { return false; }

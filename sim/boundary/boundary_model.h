@@ -10,6 +10,9 @@
 //     viscosityAccel(i, xi, vi, rhoi)     -> a_i        with the non-pressure forces
 //     addsPressure(), addsViscosity()     (host) false where the term is 0 for every particle:
 //                                         its kernel is not launched (an addition of 0 less)
+//     wallFreeAtEval(i)                   no term at xEval (the wall selection leaves i out)
+//     kWallFreeAtEveryPosition            (constexpr) and none at the PCISPH prediction either:
+//                                         the solver then corrects i in the fluid's kernel
 //   host hooks (each launches its own passes):
 //     prepare(...)      per-particle data of the kernel terms, on the evaluation state
 //     restrictMotion(ctx) post-solve restriction (v*, r*) -> (v', r') into ctx.end,

@@ -23,6 +23,8 @@ struct Oger2006TermsOf {
 
     // No wall plane within the support: no ghosts, so no term at all (see Akinci2012Terms).
     SPH_HOST_DEVICE bool wallFreeAtEval(int i) const { return ghosts.noPlanesNear(i); }
+    // The planes are those at xEval: without any, the ghost sums are 0 at every position.
+    static constexpr bool kWallFreeAtEveryPosition = true;
     // The wall terms are ghost walks that lanes can share (lanes.h, search.wall_lanes).
     bool sharesWallWalks() const { return true; }
 

@@ -60,6 +60,8 @@ struct PereaCorderoTermsOf {
         if (!ghostDensity || !ghostForce) return false;
         return (mode == WallDensity::None && force == WallForce::None) || ghosts.noPlanesNear(i);
     }
+    // The ghosts' planes are those at xEval: without any, the ghost sums are 0 at every position.
+    static constexpr bool kWallFreeAtEveryPosition = true;
     // The ghost walks can be shared by lanes (lanes.h, search.wall_lanes); the fractions' terms
     // have no walk to share (sample_volume's is left whole).
     bool sharesWallWalks() const { return mode == WallDensity::Ghost || force == WallForce::Ghost; }

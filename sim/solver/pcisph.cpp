@@ -37,8 +37,11 @@ struct PcisphCorrection {
     SPH_HOST_DEVICE void operator()(int i, Lanes lanes = {}) const {
         // Only the leader reads the fluid's share it will overwrite (the others' results are not kept).
         const float fluidSum = lanes.leader() ? f.rhoPred[i] : 0.f;
-        float rhoStar = terms.density(i, xyz(f.xPred[i]), fluidSum, f.xPred, lanes);
-        if (!lanes.leader()) return;  // the other lanes hold the same sum
+        const float rhoStar = terms.density(i, xyz(f.xPred[i]), fluidSum, f.xPred, lanes);
+        if (lanes.leader()) update(i, rhoStar);  // the other lanes hold the same sum
+    }
+    // The correction from rho*_i (with the model's term).
+    SPH_HOST_DEVICE void update(int i, float rhoStar) const {
         if (carriedDensity && first && carriedDensity[i] > 0.f) rhoStar = carriedDensity[i];
         f.rhoPred[i] = rhoStar;
         const float p = f.p[i] + relaxDelta * (rhoStar - target.at(i));
@@ -95,6 +98,8 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
                     i, integ.endPosition(xyz(f.x[i]), xyz(f.v[i]), integ.alpha(xyz(f.aOther[i])),
                                          integ.alpha(xyz(f.aPressure[i])))));
             });
+            const PcisphCorrection<Terms> correct{terms, f,      target,       carriedDensity,
+                                                  first, clampP, relax * delta};
             parallelFor(
                 ctx.backend, "pcisph.density", n, SPH_LAMBDA(int i) {
                     const Vec3 xp = xyz(f.xPred[i]);
@@ -114,20 +119,28 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
                             for (int j = b; j < e; ++j) add(j);
                         });
                     }
-                    f.rhoPred[i] = m * sum;  // the fluid's share (the model's term in its own kernel)
+                    // The fluid's share; the model's term in its own kernel. A particle without
+                    // a wall term anywhere in the step (kWallFreeAtEveryPosition) has rho* =
+                    // the fluid's share, bit for bit what that kernel gives it (fluidSum + 0):
+                    // its correction is made here, which saved a pass over every particle.
+                    const float fluidSum = m * sum;
+                    if (Terms::kWallFreeAtEveryPosition && correct.terms.wallFreeAtEval(i))
+                        correct.update(i, fluidSum);
+                    else
+                        f.rhoPred[i] = fluidSum;
                 });
-            // The correction of the particles without a wall term at xEval (whose term at the
-            // prediction is almost always none), then of the selected ones, which walk the walls,
-            // in warps of their own (IndexSelection): each particle once, the same operations.
-            const PcisphCorrection<Terms> correct{terms, f,      target,       carriedDensity,
-                                                  first, clampP, relax * delta};
+            // The correction of the particles without a wall term at xEval where the term's test
+            // is of the position (Akinci's clearance: whose term at the prediction is almost
+            // always none), then of the selected ones, which walk the walls, in warps of their
+            // own (IndexSelection): each particle once, the same operations.
             // Without a selection the second kernel runs over all and skips the first's, so each
             // particle gets the same lanes either way (search.wall_selection keeps the state).
-            parallelFor(
-                ctx.backend, "pcisph.density_wall", n, SPH_LAMBDA(int i) {
-                    if (!correct.terms.wallFreeAtEval(i)) return;
-                    correct(i);
-                });
+            if (!Terms::kWallFreeAtEveryPosition)
+                parallelFor(
+                    ctx.backend, "pcisph.density_wall", n, SPH_LAMBDA(int i) {
+                        if (!correct.terms.wallFreeAtEval(i)) return;
+                        correct(i);
+                    });
             parallelForSelected(
                 ctx.backend, "pcisph.density_wall_near", near, ctx.lanesFor(terms),
                 SPH_LAMBDA(int i, Lanes lanes) {

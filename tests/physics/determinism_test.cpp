@@ -348,12 +348,15 @@ TEST(WallLanes, AutoByTheParticleCountAndTheModel) {
 }
 
 TEST(WallSelection, AutoOnTheCpuAndBeyondOneWaveOnCuda) {
-    EXPECT_TRUE(wantsWallSelection(AutoOnOff::Auto, Backend::Cpu, 1000, 0));
-    // An H100: 132 multiprocessors x 2048 threads.
-    EXPECT_FALSE(wantsWallSelection(AutoOnOff::Auto, Backend::Cuda, 108262, 132 * 2048));
-    EXPECT_TRUE(wantsWallSelection(AutoOnOff::Auto, Backend::Cuda, 1017520, 132 * 2048));
-    EXPECT_TRUE(wantsWallSelection(AutoOnOff::On, Backend::Cuda, 100, 132 * 2048));
-    EXPECT_FALSE(wantsWallSelection(AutoOnOff::Off, Backend::Cpu, 1000000, 0));
+    for (bool ghostList : {false, true}) {
+        EXPECT_TRUE(wantsWallSelection(AutoOnOff::Auto, Backend::Cpu, 1000, 0, ghostList));
+        // An H100: 132 multiprocessors x 2048 threads. Below a wave only the ghost list's rows want it.
+        EXPECT_EQ(wantsWallSelection(AutoOnOff::Auto, Backend::Cuda, 108262, 132 * 2048, ghostList), ghostList);
+        EXPECT_TRUE(wantsWallSelection(AutoOnOff::Auto, Backend::Cuda, 1017520, 132 * 2048, ghostList));
+        EXPECT_TRUE(wantsWallSelection(AutoOnOff::On, Backend::Cuda, 100, 132 * 2048, ghostList));
+        EXPECT_FALSE(wantsWallSelection(AutoOnOff::Off, Backend::Cpu, 1000000, 0, ghostList));
+        EXPECT_FALSE(wantsWallSelection(AutoOnOff::Off, Backend::Cuda, 108262, 132 * 2048, ghostList));
+    }
 }
 
 // The selection's buffer holds its count and a quarter more (IndexSelection::makeRoom), not one
