@@ -140,9 +140,9 @@ TEST(Parity, ThirtyStepsFromTheSameState) {
 // body, 60 steps from the same state on both backends. The bodies' loads and contacts are summed
 // in the same order on both (reduceAlike, sim/core/parallel.h). Summed in each backend's own
 // order they differed in the last bits, and on an H200 the floating box under Perea-Cordero
-// drifted apart by 2.7e-2 spacings in 60 steps. The same order should make the states
-// bit-identical; that is not yet measured on a GPU, so the test keeps its tolerance and prints
-// the differences.
+// drifted apart by 2.7e-2 spacings in 60 steps. In the same order the states are bit-identical
+// (all twelve cases on an H100, docs/BENCHMARKS.md): the fluid's positions and densities, and
+// every body's state.
 TEST(Parity, BodiesFromTheSameState) {
     if (!cudaAvailable()) GTEST_SKIP() << "no CUDA device";
     for (const char* method : kMethods)
@@ -160,15 +160,25 @@ TEST(Parity, BodiesFromTheSameState) {
         for (const auto& [id, xa] : a.x) maxDx = std::max<double>(maxDx, length(xyz(xa) - xyz(b.x.at(id))));
         const double s = scene.fluid.spacing;
         double maxBody = 0, maxBodyV = 0;
+        int bodiesDiffering = 0;
         for (size_t k = 0; k < scene.boundaries.size(); ++k) {
             const BodyState p = cpu.bodyState(int(k)), q = gpu.bodyState(int(k));
             maxBody = std::max<double>(maxBody, length(p.position - q.position));
             maxBodyV = std::max<double>(maxBodyV, length(p.velocity - q.velocity));
+            auto same = [](const auto& u, const auto& w) { return std::memcmp(&u, &w, sizeof(u)) == 0; };
+            bodiesDiffering += !(same(p.position, q.position) && same(p.orientation, q.orientation) &&
+                                 same(p.velocity, q.velocity) && same(p.angularVelocity, q.angularVelocity));
         }
         std::printf("  %s, %s: max |dx| = %.3e spacings, bodies |dx| = %.3e spacings, |dv| = %.3e m/s\n",
                     preset, method, maxDx / s, maxBody / s, maxBodyV);
-        EXPECT_LT(maxDx, 1e-3 * s);
-        EXPECT_LT(maxBody, 1e-3 * s);
+        int fluidDiffering = 0;
+        for (const auto& [id, xa] : a.x) {
+            const Vec4 xb = b.x.at(id);
+            const float ra = a.rho.at(id), rb = b.rho.at(id);
+            fluidDiffering += std::memcmp(&xa, &xb, sizeof(Vec4)) != 0 || std::memcmp(&ra, &rb, sizeof(float)) != 0;
+        }
+        EXPECT_EQ(fluidDiffering, 0) << "particles whose position or density differ";
+        EXPECT_EQ(bodiesDiffering, 0) << "bodies whose state differs";
         EXPECT_EQ(cpu.stats().penetrating, gpu.stats().penetrating);
     }
 }
