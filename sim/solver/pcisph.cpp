@@ -147,8 +147,15 @@ PressureSolveResult solvePcisph(const PassContext& ctx, const Terms& terms, cons
                     if (!near.index && correct.terms.wallFreeAtEval(i)) return;
                     correct(i, lanes);
                 });
-            // The error comes back while the pressure forces run (the one read-back of a
-            // step's solve, asynchronous: reduceAsync).
+            // The error decides from min_iterations on, and the last iteration's is reported:
+            // before that neither its reduction nor the host's wait for it is needed (each wait
+            // leaves the GPU idle until the host has launched the next kernels).
+            if (iterations < minIt && iterations < maxIt) {
+                computePressureForces(ctx, terms, nullptr, wall.pushThrough);
+                continue;
+            }
+            // The error comes back while the pressure forces run (the one read-back of an
+            // iteration, asynchronous: reduceAsync).
             auto pendingError = reduceAsync(
                 ctx.backend, "pcisph.error", n, PcisphErrorSum{},
                 SPH_LAMBDA(int i) {
