@@ -21,7 +21,7 @@
 //     coupling()        how the wall fields (P', rho') feed the next step's solve
 //     metrics           per-step counters, appended to metrics.csv
 //
-// Adding a model: a Terms struct with the four functions and the two flags, a BoundaryModel subclass, an entry in
+// Adding a model: a Terms struct with the members above, a BoundaryModel subclass, an entry in
 // BoundaryTerms, ORILLA_FOR_EACH_BOUNDARY_TERMS and makeBoundaryModel() (boundary_model.cpp). The
 // solver passes (sim/solver/) are templates over the Terms type and stay untouched.
 //

@@ -557,14 +557,16 @@ void PereaCorderoModel::restrictMotion(StepContext& ctx) {
     }
     // Where the step selects its wall particles (search.wall_selection): the unrestricted ones in
     // a pass of their own, then the full pass over the rest (8-10 % of the 1M dam break), in
-    // warps of their own. In one kernel the 82 registers of the walks held the whole pass at
-    // 23 % occupancy (docs/BENCHMARKS.md). The same values: each particle takes the same path.
+    // warps of their own. In one kernel the 79 registers of the walks held the whole pass at
+    // 24 % occupancy, 0.22 ms of the 1M step (H100, docs/BENCHMARKS.md). The same values: each particle takes the same path.
     uint32_t* flagsOut = f.wallFlags;
-    parallelFor(ctx.backend, "perea_cordero.restrict_unrestricted", f.n, SPH_LAMBDA(int i) {
-        if (!unrestricted.write(i)) flagsOut[i] = kWallRestrictionPending;
-    });
+    parallelFor(
+        ctx.backend, "perea_cordero.restrict_unrestricted", f.n, SPH_LAMBDA(int i) {
+            if (!unrestricted.write(i)) flagsOut[i] = kWallRestrictionPending;
+        });
     const IndexList near = m_restricting.select(
-        "perea_cordero.restrict_select", f.n, SPH_LAMBDA(int i) { return flagsOut[i] == kWallRestrictionPending; });
+        "perea_cordero.restrict_select", f.n,
+        SPH_LAMBDA(int i) { return flagsOut[i] == kWallRestrictionPending; });
     parallelForSelected(ctx.backend, "perea_cordero.restrict", near, restrictOne);
 }
 

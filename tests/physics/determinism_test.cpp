@@ -351,7 +351,8 @@ TEST(WallSelection, AutoOnTheCpuAndBeyondOneWaveOnCuda) {
     for (bool ghostList : {false, true}) {
         EXPECT_TRUE(wantsWallSelection(AutoOnOff::Auto, Backend::Cpu, 1000, 0, ghostList));
         // An H100: 132 multiprocessors x 2048 threads. Below a wave only the ghost list's rows want it.
-        EXPECT_EQ(wantsWallSelection(AutoOnOff::Auto, Backend::Cuda, 108262, 132 * 2048, ghostList), ghostList);
+        EXPECT_EQ(wantsWallSelection(AutoOnOff::Auto, Backend::Cuda, 108262, 132 * 2048, ghostList),
+                  ghostList);
         EXPECT_TRUE(wantsWallSelection(AutoOnOff::Auto, Backend::Cuda, 1017520, 132 * 2048, ghostList));
         EXPECT_TRUE(wantsWallSelection(AutoOnOff::On, Backend::Cuda, 100, 132 * 2048, ghostList));
         EXPECT_FALSE(wantsWallSelection(AutoOnOff::Off, Backend::Cpu, 1000000, 0, ghostList));

@@ -175,7 +175,8 @@ TEST(Parity, BodiesFromTheSameState) {
         for (const auto& [id, xa] : a.x) {
             const Vec4 xb = b.x.at(id);
             const float ra = a.rho.at(id), rb = b.rho.at(id);
-            fluidDiffering += std::memcmp(&xa, &xb, sizeof(Vec4)) != 0 || std::memcmp(&ra, &rb, sizeof(float)) != 0;
+            fluidDiffering +=
+                std::memcmp(&xa, &xb, sizeof(Vec4)) != 0 || std::memcmp(&ra, &rb, sizeof(float)) != 0;
         }
         EXPECT_EQ(fluidDiffering, 0) << "particles whose position or density differ";
         EXPECT_EQ(bodiesDiffering, 0) << "bodies whose state differs";
