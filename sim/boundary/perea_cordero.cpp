@@ -558,7 +558,8 @@ void PereaCorderoModel::restrictMotion(StepContext& ctx) {
     // Where the step selects its wall particles (search.wall_selection): the unrestricted ones in
     // a pass of their own, then the full pass over the rest (8-10 % of the 1M dam break), in
     // warps of their own. In one kernel the 79 registers of the walks held the whole pass at
-    // 24 % occupancy, 0.22 ms of the 1M step (H100, docs/BENCHMARKS.md). The same values: each particle takes the same path.
+    // 24 % occupancy, 0.22 ms of the 1M step (H100, docs/BENCHMARKS.md). The same values: each
+    // particle takes the same path.
     uint32_t* flagsOut = f.wallFlags;
     parallelFor(
         ctx.backend, "perea_cordero.restrict_unrestricted", f.n, SPH_LAMBDA(int i) {
