@@ -520,7 +520,10 @@ GhostListView Simulation::ghostList(const PassContext& ctx, const Terms& terms, 
     } else {
         // The prediction's ghosts follow the list's rule, stored or not.
         const GhostListView none = GhostListView::unstored(atPrediction);
-        if (!ctx.list.index || !terms.sharesWallWalks() || ctx.f.n > GhostListView::kIndexMask) return none;
+        // The model's test, the one that chose the lanes and the selection (a Perea-Cordero
+        // reading without ghost terms has the type but no ghosts).
+        if (!ctx.list.index || !m_model->wallTermsAreGhostWalks() || ctx.f.n > GhostListView::kIndexMask)
+            return none;
         // A row per position in the selection. Without one (search.wall_selection off) the
         // kernels walk: rows for every particle took 160 B a particle at 100k on an H100 for 3 %
         // of the step.
