@@ -10,6 +10,7 @@
 #include <cstring>
 #include <map>
 #include <set>
+#include <variant>
 #include <vector>
 
 #include "sim/boundary/akinci2012.h"
@@ -434,6 +435,43 @@ struct SphereTankGhosts {
                                   scene.fluid.restDensity, Vec3{0, 0, -9.81f}, sim.kernel(), false);
     }
 };
+
+// Terms::kWallFreeAtEveryPosition, the promise on which PCISPH corrects a wall-free particle in
+// the fluid's kernel (sim/solver/pcisph.cpp): a particle without a wall term at xEval has none at
+// any position the step may take it to, so density(i, x, s) is s bit for bit. Akinci's test is of
+// the position and makes no such promise: some of its particles free at xEval reach a sample
+// within a support of it.
+TEST(BoundaryTerms, WallFreeAtEvalHoldsAtEveryPositionWhereTheyPromiseIt) {
+    for (const char* method : {"perea_cordero", "oger2006", "becker2009", "akinci2012"}) {
+        SCOPED_TRACE(method);
+        Simulation sim(test::loadPreset("dam_break", {"fluid.spacing=0.04", std::string("boundary.method=") + method}),
+                       Backend::Cpu);
+        for (int step = 0; step < 10; ++step) sim.step();
+        const FluidView f = sim.fluidView();
+        const float h = sim.kernel().supportRadius;
+        const Vec3 reach[] = {{h, 0, 0}, {-h, 0, 0}, {0, h, 0}, {0, -h, 0}, {0, 0, h}, {0, 0, -h}};
+        std::visit(
+            [&](const auto& terms) {
+                using Terms = std::decay_t<decltype(terms)>;
+                int free = 0, reaching = 0;
+                for (int i = 0; i < f.n; ++i) {
+                    if (!terms.wallFreeAtEval(i)) continue;
+                    ++free;
+                    const float share = 1000.f + 1e-3f * float(i % 977);
+                    for (const Vec3& d : reach) {
+                        const float rho = terms.density(i, xyz(f.xEval[i]) + d, share, f.xEval);
+                        if (Terms::kWallFreeAtEveryPosition)
+                            ASSERT_EQ(rho, share) << "particle " << i;
+                        else
+                            reaching += rho != share;
+                    }
+                }
+                EXPECT_GT(free, f.n / 4) << "most of the tank is away from the walls";
+                if (!Terms::kWallFreeAtEveryPosition) EXPECT_GT(reaching, 0);
+            },
+            sim.boundaryTerms());
+    }
+}
 
 TEST(Lanes, SlotsShareTheWalkAndAddUpToTheSerialSum) {
     SphereTankGhosts tank;
