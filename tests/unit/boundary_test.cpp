@@ -444,8 +444,9 @@ struct SphereTankGhosts {
 TEST(BoundaryTerms, WallFreeAtEvalHoldsAtEveryPositionWhereTheyPromiseIt) {
     for (const char* method : {"perea_cordero", "oger2006", "becker2009", "akinci2012"}) {
         SCOPED_TRACE(method);
-        Simulation sim(test::loadPreset("dam_break", {"fluid.spacing=0.04", std::string("boundary.method=") + method}),
-                       Backend::Cpu);
+        Simulation sim(
+            test::loadPreset("dam_break", {"fluid.spacing=0.04", std::string("boundary.method=") + method}),
+            Backend::Cpu);
         for (int step = 0; step < 10; ++step) sim.step();
         const FluidView f = sim.fluidView();
         const float h = sim.kernel().supportRadius;
