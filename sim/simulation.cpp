@@ -609,7 +609,7 @@ void Simulation::step() {
         sortAndEvaluate(dt);
         m_timer("boundary_prepare",
               [&] { m_model->prepare(m_backend, fluidView(), fluidGrid(), m_boundary.view()); });
-        const BoundaryTerms terms = m_model->terms(m_boundary.view(), m_kernel);
+        const BoundaryTerms terms = boundaryTerms();
         const bool accepted = std::visit([&](const auto& t) { return solve(t, dt, !last); }, terms);
         if (accepted) break;
         ++m_stats.rejected;

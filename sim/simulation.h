@@ -155,8 +155,8 @@ public:
     FluidView fluidView() { return m_fluid.view(m_derived.mass); }
     GridView fluidGrid() const { return m_grid.view(m_fluid.xEval.data()); }
     BoundaryView boundaryView() const { return m_boundary.view(); }
-    // The boundary model's kernel terms on the last step's evaluation state (for tests and tools;
-    // without the step's ghost list, so their ghost sums walk).
+    // The boundary model's kernel terms on the evaluation state: the step's (solve() adds its
+    // ghost list), and for tests and tools the last step's, whose ghost sums walk.
     BoundaryTerms boundaryTerms() const { return m_model->terms(m_boundary.view(), m_kernel); }
     // The geometric surfaces on the host (probes find wall normals from them).
     std::vector<Surface> hostSurfaces() const { return m_boundary.hostSurfaces(); }
